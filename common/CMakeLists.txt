@@ -1,0 +1,11 @@
+# Libraries: every algorithm lives here as plain-data functions, testable without DDS.
+#   core         geometry of sensor configurations, logging, config, counters
+#   world_model  occupancy octree (OctoMap), dense views, boundary voxels, 2D projection, deltas
+#   sim          ground-truth scenes and the simulated stereo head
+#   process      the process supervisor (launcher, multi-process tests)
+#   bus          DDS plumbing: participants, QoS profiles, typed endpoints, request/reply
+foreach(lib core world_model sim process bus)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
+    add_subdirectory(${lib})
+  endif()
+endforeach()

@@ -1,0 +1,44 @@
+// ConfigReader and JSON file loading (see config.hpp).
+#include "vsearch/core/config.hpp"
+
+#include <fstream>
+#include <sstream>
+
+namespace vsearch::core {
+
+ConfigReader::ConfigReader(const nlohmann::json& j, std::string context)
+    : j_(j), context_(std::move(context)) {
+  if (!j_.is_object()) throw ConfigError(context_ + ": expected a JSON object");
+}
+
+const nlohmann::json* ConfigReader::child(const std::string& key) {
+  seen_.insert(key);
+  if (!j_.contains(key)) return nullptr;
+  return &j_.at(key);
+}
+
+void ConfigReader::finish() const {
+  for (const auto& item : j_.items()) {
+    if (!seen_.count(item.key())) throw ConfigError(context_ + ": unknown key '" + item.key() + "'");
+  }
+}
+
+nlohmann::json read_json_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError("cannot open '" + path + "'");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw ConfigError("'" + path + "': " + e.what());
+  }
+}
+
+void require(bool ok, const std::string& context, const std::string& field, double value,
+             const std::string& why) {
+  if (ok) return;
+  std::ostringstream s;
+  s << context << ": " << field << " = " << value << ": " << why;
+  throw ConfigError(s.str());
+}
+
+}  // namespace vsearch::core

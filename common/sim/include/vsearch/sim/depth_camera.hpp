@@ -1,0 +1,47 @@
+// The simulated stereo head's depth: a pinhole depth image rendered by ray casting the scene
+// at a sensor pose, with stereo-like noise (sigma = noise_k * depth^2 along the ray) and a few
+// spurious points (mismatches), turned into a world-frame cloud.
+#pragma once
+
+#include "vsearch/sim/scene.hpp"
+
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <vector>
+
+namespace vsearch::sim {
+
+struct DepthCameraParams {
+  int width = 320;
+  int height = 240;
+  double h_fov_deg = 33.0;         // horizontal field of view (HRP-2's stereo head, paper §II-C)
+  double v_fov_deg = 0.0;          // 0: from the aspect ratio with square pixels
+  double min_range = 0.3;          // closer than this: no depth
+  double max_range = 6.0;          // farther: no depth (ray cut there, free space)
+  double noise_k = 0.001;          // depth noise sigma = noise_k * d^2 (metres)
+  double outlier_fraction = 0.0005;  // share of pixels with a spurious depth
+  std::uint64_t seed = 1;
+};
+
+// Intrinsics of the pinhole the params describe.
+struct Pinhole {
+  double fx, fy, cx, cy;
+  int width, height;
+};
+Pinhole pinhole(const DepthCameraParams& p);
+
+struct DepthFrame {
+  Eigen::Isometry3d sensor_pose = Eigen::Isometry3d::Identity();  // world from optical
+  Pinhole camera{};
+  std::vector<float> depth;             // per pixel, along the optical axis (z), 0 = none
+  std::vector<Eigen::Vector3f> points;  // world frame, pixels with depth
+  std::vector<Eigen::Vector3f> free_ends;  // world frame, ends at max_range of rays that hit nothing
+};
+
+// Renders one frame. noise and outliers are drawn from a generator seeded with
+// params.seed ^ view_id, so a view renders the same every time.
+DepthFrame render_depth(const Scene& scene, const Eigen::Isometry3d& sensor_pose,
+                        const DepthCameraParams& params, std::uint64_t view_id = 0);
+
+}  // namespace vsearch::sim

@@ -1,0 +1,29 @@
+// Filtering of a stereo cloud before it enters the map, with PCL: voxel-grid downsampling at
+// the map resolution, then radius outlier removal of isolated points (stereo mismatches).
+// Plain data in and out, so that PCL's headers stay in one translation unit.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <vector>
+
+namespace vsearch::world {
+
+struct CloudFilterParams {
+  double leaf_size = 0.05;        // voxel-grid leaf, metres (the map resolution)
+  double outlier_radius = 0.15;   // neighbourhood searched around each downsampled point
+  int outlier_min_neighbors = 2;  // fewer neighbours than this: an outlier (0 disables)
+};
+
+struct CloudFilterStats {
+  std::size_t input = 0;
+  std::size_t after_voxel_grid = 0;
+  std::size_t after_outlier_removal = 0;
+};
+
+std::vector<Eigen::Vector3f> filter_cloud(const std::vector<Eigen::Vector3f>& points,
+                                          const CloudFilterParams& params,
+                                          CloudFilterStats* stats = nullptr);
+
+}  // namespace vsearch::world

@@ -1,0 +1,35 @@
+// The 2D projection of the map on the floor plane (paper §II-A, §III-F): a column between
+// z_min (floor) and z_max (head) is occupied if any voxel in it is occupied, else unknown if
+// any is unknown, else free. The humanoid's head never goes over obstacles, so this is the map
+// the reachable area, the navigation function and A* work on.
+#pragma once
+
+#include "vsearch/world_model/dense_view.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace vsearch::world {
+
+enum class Cell2D : std::uint8_t { kFree = 0, kOccupied = 1, kUnknown = 2 };
+
+struct Grid2D {
+  double resolution = 0.0;
+  double origin_x = 0.0;  // world position of cell (0, 0)'s min corner
+  double origin_y = 0.0;
+  int width = 0;
+  int height = 0;
+  double z_min = 0.0;
+  double z_max = 0.0;
+  std::vector<std::uint8_t> cells;  // row-major, x fastest, values of Cell2D
+
+  Cell2D at(int x, int y) const {
+    return (x < 0 || y < 0 || x >= width || y >= height) ? Cell2D::kUnknown
+                                                         : static_cast<Cell2D>(cells[y * width + x]);
+  }
+};
+
+// Voxels whose centre lies in [z_min, z_max] take part.
+Grid2D project_obstacles(const DenseView& view, double z_min, double z_max);
+
+}  // namespace vsearch::world

@@ -1,0 +1,6 @@
+# One executable per service, a thin main over a node that wires topics to library calls.
+foreach(svc sim_plant map_server)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${svc}/CMakeLists.txt)
+    add_subdirectory(${svc})
+  endif()
+endforeach()
