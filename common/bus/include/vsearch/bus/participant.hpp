@@ -1,0 +1,230 @@
+// DDS plumbing over Fast DDS 2.9: a participant built from the XML profiles in deploy/qos,
+// typed writers and readers on the topics of topics.hpp, and "wait until matched".
+//
+//   bus::Participant p(bus::BusOptions::from_args(domain, "map_server"));
+//   auto cloud_in = p.reader<msg::DepthCloudPubSubType>(bus::kSensorCloud,
+//       [&](const msg::DepthCloud& c) { ... });
+//   auto delta_out = p.writer<msg::MapDeltaPubSubType>(bus::kMapDelta);
+//   delta_out->write(delta);
+//
+// Endpoints must be destroyed before their participant (declare the participant first).
+#pragma once
+
+#include "vsearch/bus/topics.hpp"
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <optional>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+namespace vsearch::bus {
+
+namespace fdds = eprosima::fastdds::dds;
+
+class BusError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct BusOptions {
+  int domain_id = 0;
+  std::string profiles_file;  // XML QoS profiles
+  std::string participant_profile = "vsearch_participant";
+  std::string name;           // participant name (the service)
+
+  // domain: >= 0 as given on the command line, < 0: $VSEARCH_DOMAIN_ID, else 0.
+  // Profiles: $VSEARCH_QOS_PROFILES, else deploy/qos/vsearch_profiles.xml of the source tree.
+  static BusOptions from(int domain, const std::string& name);
+};
+
+// Domain ids 0..232 are valid; above ~100 ports overlap the ephemeral range (DDS_NOTES).
+void validate_domain(int domain_id);
+
+class Participant;
+
+template <typename PubSubT>
+class Writer {
+ public:
+  using Msg = typename PubSubT::type;
+  Writer(Participant& p, const TopicSpec& topic);
+  Writer(Participant& p, const std::string& topic, const std::string& qos);
+  ~Writer();
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  bool write(const Msg& m) { return writer_->write(const_cast<Msg*>(&m)); }
+  int matched() const {
+    fdds::PublicationMatchedStatus s;
+    writer_->get_publication_matched_status(s);
+    return s.current_count;
+  }
+  bool wait_for_matched(int n, std::chrono::milliseconds timeout) const;
+  // Blocks until every matched reliable reader acknowledged what was written, or timeout.
+  bool wait_for_acknowledgments(std::chrono::milliseconds timeout) const;
+  fdds::DataWriter* raw() const { return writer_; }
+
+ private:
+  Participant& participant_;
+  fdds::DataWriter* writer_ = nullptr;
+};
+
+template <typename PubSubT>
+class Reader : private fdds::DataReaderListener {
+ public:
+  using Msg = typename PubSubT::type;
+  // on_sample runs on Fast DDS's receive thread; it must not throw (exceptions are caught,
+  // logged and counted as "callback_errors").
+  using Callback = std::function<void(const Msg&)>;
+  Reader(Participant& p, const TopicSpec& topic, Callback on_sample);
+  Reader(Participant& p, const std::string& topic, const std::string& qos, Callback on_sample);
+  ~Reader() override;
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  int matched() const {
+    fdds::SubscriptionMatchedStatus s;
+    reader_->get_subscription_matched_status(s);
+    return s.current_count;
+  }
+  bool wait_for_matched(int n, std::chrono::milliseconds timeout) const;
+  std::uint64_t callback_errors() const { return callback_errors_; }
+
+ private:
+  void on_data_available(fdds::DataReader* reader) override;
+  Participant& participant_;
+  Callback on_sample_;
+  fdds::DataReader* reader_ = nullptr;
+  std::atomic<std::uint64_t> callback_errors_{0};
+};
+
+class Participant {
+ public:
+  explicit Participant(const BusOptions& options);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  template <typename PubSubT>
+  std::unique_ptr<Writer<PubSubT>> writer(const TopicSpec& topic) {
+    return std::make_unique<Writer<PubSubT>>(*this, topic);
+  }
+  template <typename PubSubT>
+  std::unique_ptr<Reader<PubSubT>> reader(const TopicSpec& topic,
+                                          typename Reader<PubSubT>::Callback cb) {
+    return std::make_unique<Reader<PubSubT>>(*this, topic, std::move(cb));
+  }
+
+  const BusOptions& options() const { return options_; }
+  fdds::DomainParticipant* raw() const { return participant_; }
+
+  // Internal, for Writer / Reader: the topic of that name, registering its type once.
+  fdds::Topic* topic(const std::string& name, fdds::TopicDataType* type_if_new);
+  fdds::Publisher* publisher() const { return publisher_; }
+  fdds::Subscriber* subscriber() const { return subscriber_; }
+
+ private:
+  BusOptions options_;
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Publisher* publisher_ = nullptr;
+  fdds::Subscriber* subscriber_ = nullptr;
+  std::mutex mutex_;
+  std::map<std::string, fdds::Topic*> topics_;
+};
+
+namespace detail {
+bool wait_for(const std::function<bool()>& pred, std::chrono::milliseconds timeout);
+void log_callback_error(const std::string& topic, const char* what);
+}  // namespace detail
+
+// ---- templates ----
+
+template <typename PubSubT>
+Writer<PubSubT>::Writer(Participant& p, const TopicSpec& topic) : Writer(p, topic.name, topic.qos) {}
+
+template <typename PubSubT>
+Writer<PubSubT>::Writer(Participant& p, const std::string& topic, const std::string& qos)
+    : participant_(p) {
+  fdds::Topic* t = p.topic(topic, new PubSubT());
+  writer_ = p.publisher()->create_datawriter_with_profile(t, qos);
+  if (!writer_) throw BusError("cannot create a writer on '" + topic + "' with QoS profile '" + qos + "'");
+}
+
+template <typename PubSubT>
+Writer<PubSubT>::~Writer() {
+  if (writer_) participant_.publisher()->delete_datawriter(writer_);
+}
+
+template <typename PubSubT>
+bool Writer<PubSubT>::wait_for_matched(int n, std::chrono::milliseconds timeout) const {
+  return detail::wait_for([&] { return matched() >= n; }, timeout);
+}
+
+template <typename PubSubT>
+bool Writer<PubSubT>::wait_for_acknowledgments(std::chrono::milliseconds timeout) const {
+  const auto ms = timeout.count();
+  return writer_->wait_for_acknowledgments(
+             eprosima::fastrtps::Duration_t(static_cast<int32_t>(ms / 1000),
+                                            static_cast<uint32_t>((ms % 1000) * 1000000))) ==
+         ReturnCode_t::RETCODE_OK;
+}
+
+template <typename PubSubT>
+Reader<PubSubT>::Reader(Participant& p, const TopicSpec& topic, Callback on_sample)
+    : Reader(p, topic.name, topic.qos, std::move(on_sample)) {}
+
+template <typename PubSubT>
+Reader<PubSubT>::Reader(Participant& p, const std::string& topic, const std::string& qos,
+                        Callback on_sample)
+    : participant_(p), on_sample_(std::move(on_sample)) {
+  fdds::Topic* t = p.topic(topic, new PubSubT());
+  reader_ = p.subscriber()->create_datareader_with_profile(t, qos, this);
+  if (!reader_) throw BusError("cannot create a reader on '" + topic + "' with QoS profile '" + qos + "'");
+}
+
+template <typename PubSubT>
+Reader<PubSubT>::~Reader() {
+  if (reader_) {
+    reader_->set_listener(nullptr);
+    participant_.subscriber()->delete_datareader(reader_);
+  }
+}
+
+template <typename PubSubT>
+bool Reader<PubSubT>::wait_for_matched(int n, std::chrono::milliseconds timeout) const {
+  return detail::wait_for([&] { return matched() >= n; }, timeout);
+}
+
+template <typename PubSubT>
+void Reader<PubSubT>::on_data_available(fdds::DataReader* reader) {
+  Msg sample;
+  fdds::SampleInfo info;
+  while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+    if (!info.valid_data) continue;
+    try {
+      on_sample_(sample);
+    } catch (const std::exception& e) {
+      ++callback_errors_;
+      detail::log_callback_error(reader->get_topicdescription()->get_name(), e.what());
+    } catch (...) {
+      ++callback_errors_;
+      detail::log_callback_error(reader->get_topicdescription()->get_name(), "unknown exception");
+    }
+  }
+}
+
+}  // namespace vsearch::bus

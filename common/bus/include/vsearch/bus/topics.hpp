@@ -1,0 +1,38 @@
+// Every topic of the system and the QoS profile (deploy/qos/vsearch_profiles.xml) it uses, in
+// one place. Profiles: "state" (reliable, transient-local, keep-last 1: late joiners get the
+// latest), "stream" (reliable, volatile, keep-all: every sample matters), "large_state" (as
+// state, for multi-MB samples), "status" (as state; readers keep 64 so every service's latest
+// status survives on the one shared topic).
+#pragma once
+
+namespace vsearch::bus {
+
+struct TopicSpec {
+  const char* name;
+  const char* qos;  // data_writer / data_reader profile name
+};
+
+inline constexpr TopicSpec kRobotState{"robot/state", "state"};
+inline constexpr TopicSpec kRobotCommand{"robot/command", "stream"};
+inline constexpr TopicSpec kCommandResult{"robot/command_result", "stream"};
+inline constexpr TopicSpec kCaptureRequest{"sensor/capture", "stream"};
+inline constexpr TopicSpec kSensorCloud{"sensor/cloud", "stream"};
+inline constexpr TopicSpec kSensorImage{"sensor/image", "stream"};
+inline constexpr TopicSpec kMapDelta{"map/delta", "stream"};
+inline constexpr TopicSpec kMapSnapshot{"map/snapshot", "large_state"};
+inline constexpr TopicSpec kMapGrid2D{"map/grid2d", "state"};
+inline constexpr TopicSpec kCandidates{"vismap/candidates", "state"};
+inline constexpr TopicSpec kRatingResult{"rating/result", "stream"};
+inline constexpr TopicSpec kRatingHeartbeat{"rating/heartbeat", "stream"};
+inline constexpr TopicSpec kNextView{"planner/next_view", "stream"};
+inline constexpr TopicSpec kViewReached{"gateway/view_reached", "stream"};
+inline constexpr TopicSpec kDetections{"recognizer/detections", "stream"};
+inline constexpr TopicSpec kMissionProgress{"mission/progress", "stream"};
+inline constexpr TopicSpec kServiceStatus{"vsearch/status", "status"};
+inline constexpr TopicSpec kServiceRequest{"vsearch/request", "stream"};
+inline constexpr TopicSpec kServiceReply{"vsearch/reply", "stream"};
+// Rating jobs go to one topic per worker: rating/job/<worker id>.
+inline constexpr const char* kRatingJobPrefix = "rating/job/";
+inline constexpr const char* kRatingJobQos = "stream";
+
+}  // namespace vsearch::bus

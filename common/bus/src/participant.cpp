@@ -1,0 +1,119 @@
+// Participant construction from XML profiles, topic registry, helpers (see participant.hpp).
+#include "vsearch/bus/participant.hpp"
+
+#include "vsearch/core/log.hpp"
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#ifndef VSEARCH_DEPLOY_DIR
+#error "VSEARCH_DEPLOY_DIR must be defined by the build"
+#endif
+
+namespace vsearch::bus {
+
+void validate_domain(int domain_id) {
+  if (domain_id < 0 || domain_id > 232)
+    throw BusError("DDS domain id " + std::to_string(domain_id) + " out of range 0..232");
+}
+
+BusOptions BusOptions::from(int domain, const std::string& name) {
+  BusOptions o;
+  o.name = name;
+  if (domain >= 0) {
+    o.domain_id = domain;
+  } else if (const char* env = std::getenv("VSEARCH_DOMAIN_ID"); env && *env) {
+    char* end = nullptr;
+    const long d = std::strtol(env, &end, 10);
+    if (*end != '\0') throw BusError(std::string("VSEARCH_DOMAIN_ID='") + env + "' is not a number");
+    o.domain_id = static_cast<int>(d);
+  }
+  validate_domain(o.domain_id);
+  if (const char* env = std::getenv("VSEARCH_QOS_PROFILES"); env && *env) {
+    o.profiles_file = env;
+  } else {
+    o.profiles_file = std::string(VSEARCH_DEPLOY_DIR) + "/qos/vsearch_profiles.xml";
+  }
+  return o;
+}
+
+namespace {
+// Profiles are process-wide in Fast DDS: load each file once.
+void load_profiles_once(const std::string& file) {
+  static std::mutex m;
+  static std::string loaded;
+  std::lock_guard<std::mutex> lock(m);
+  if (loaded == file) return;
+  if (!std::filesystem::exists(file)) throw BusError("QoS profiles file '" + file + "' not found");
+  if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file) !=
+      ReturnCode_t::RETCODE_OK)
+    throw BusError("cannot load QoS profiles from '" + file + "'");
+  loaded = file;
+}
+}  // namespace
+
+Participant::Participant(const BusOptions& options) : options_(options) {
+  validate_domain(options_.domain_id);
+  load_profiles_once(options_.profiles_file);
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  fdds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile(options_.participant_profile, qos) !=
+      ReturnCode_t::RETCODE_OK)
+    throw BusError("no participant profile '" + options_.participant_profile + "' in '" +
+                   options_.profiles_file + "'");
+  qos.name(options_.name.empty() ? "vsearch" : options_.name);
+  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain_id), qos);
+  if (!participant_)
+    throw BusError("cannot create a DDS participant on domain " + std::to_string(options_.domain_id));
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (!publisher_ || !subscriber_) throw BusError("cannot create a publisher/subscriber");
+}
+
+Participant::~Participant() {
+  if (!participant_) return;
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Topic* Participant::topic(const std::string& name, fdds::TopicDataType* type_if_new) {
+  std::unique_ptr<fdds::TopicDataType> owned(type_if_new);
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (auto it = topics_.find(name); it != topics_.end()) {
+    if (it->second->get_type_name() != owned->getName())
+      throw BusError("topic '" + name + "' already has type '" + it->second->get_type_name() + "'");
+    return it->second;
+  }
+  const std::string type_name = owned->getName();
+  if (!participant_->find_type(type_name).empty()) {
+    owned.reset();
+  } else {
+    fdds::TypeSupport ts(owned.release());
+    if (ts.register_type(participant_) != ReturnCode_t::RETCODE_OK)
+      throw BusError("cannot register type '" + type_name + "'");
+  }
+  fdds::Topic* t = participant_->create_topic(name, type_name, fdds::TOPIC_QOS_DEFAULT);
+  if (!t) throw BusError("cannot create topic '" + name + "'");
+  topics_[name] = t;
+  return t;
+}
+
+namespace detail {
+bool wait_for(const std::function<bool()>& pred, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() >= end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+void log_callback_error(const std::string& topic, const char* what) {
+  core::log_error("on topic '", topic, "': ", what);
+}
+}  // namespace detail
+
+}  // namespace vsearch::bus

@@ -1,0 +1,77 @@
+// Requester / Replier (see request_reply.hpp).
+#include "vsearch/bus/request_reply.hpp"
+
+#include "vsearch/core/log.hpp"
+
+namespace vsearch::bus {
+
+Requester::Requester(Participant& p, std::string requester_id) : id_(std::move(requester_id)) {
+  out_ = p.writer<msg::ServiceRequestPubSubType>(kServiceRequest);
+  in_ = p.reader<msg::ServiceReplyPubSubType>(kServiceReply,
+                                              [this](const msg::ServiceReply& r) { on_reply(r); });
+}
+
+std::optional<Reply> Requester::call(const std::string& service, const std::string& operation,
+                                     const std::string& body_json, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  // A volatile reader that has not matched yet would miss the request: wait for both paths.
+  if (!out_->wait_for_matched(1, timeout) || !in_->wait_for_matched(1, timeout)) return std::nullopt;
+  std::uint64_t id;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    id = next_id_++;
+    pending_[id] = std::nullopt;
+  }
+  msg::ServiceRequest req;
+  req.correlation_id(id);
+  req.requester(id_);
+  req.service(service);
+  req.operation(operation);
+  req.body_json(body_json);
+  req.header().seq(id);
+  out_->write(req);
+  std::unique_lock<std::mutex> lock(mutex_);
+  cv_.wait_until(lock, deadline, [&] { return pending_[id].has_value(); });
+  std::optional<Reply> r = std::move(pending_[id]);
+  pending_.erase(id);
+  return r;
+}
+
+void Requester::on_reply(const msg::ServiceReply& r) {
+  if (r.requester() != id_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = pending_.find(r.correlation_id());
+  if (it == pending_.end() || it->second.has_value()) return;  // late or duplicate
+  it->second = Reply{r.error_code(), r.message(), r.body_json()};
+  cv_.notify_all();
+}
+
+Replier::Replier(Participant& p, std::string service, Handler handler)
+    : service_(std::move(service)), handler_(std::move(handler)) {
+  out_ = p.writer<msg::ServiceReplyPubSubType>(kServiceReply);
+  in_ = p.reader<msg::ServiceRequestPubSubType>(
+      kServiceRequest, [this](const msg::ServiceRequest& r) { on_request(r); });
+}
+
+void Replier::on_request(const msg::ServiceRequest& r) {
+  if (r.service() != service_) return;
+  Reply reply;
+  try {
+    reply = handler_(r.operation(), r.body_json());
+  } catch (const std::exception& e) {
+    reply = Reply{-1, e.what(), ""};
+  }
+  msg::ServiceReply out;
+  out.correlation_id(r.correlation_id());
+  out.requester(r.requester());
+  out.service(service_);
+  out.error_code(reply.error_code);
+  out.message(reply.message);
+  out.body_json(reply.body_json);
+  out.header().seq(r.correlation_id());
+  // The requester's reply reader may not have matched our writer yet.
+  out_->wait_for_matched(1, std::chrono::seconds(2));
+  out_->write(out);
+}
+
+}  // namespace vsearch::bus

@@ -1,0 +1,66 @@
+// StatusReporter / StatusMonitor (see status_reporter.hpp).
+#include "vsearch/bus/status_reporter.hpp"
+
+namespace vsearch::bus {
+
+StatusReporter::StatusReporter(Participant& p, std::string service, const core::Counters& counters)
+    : service_(std::move(service)), counters_(counters) {
+  out_ = p.writer<msg::ServiceStatusPubSubType>(kServiceStatus);
+}
+
+void StatusReporter::publish(const std::string& state, const std::string& last_error) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!last_error.empty()) last_error_ = last_error;
+  msg::ServiceStatus s;
+  s.header().seq(++seq_);
+  s.service(service_);
+  s.state(state);
+  std::vector<msg::Counter> cs;
+  for (const auto& [name, value] : counters_.snapshot()) {
+    msg::Counter c;
+    c.name(name);
+    c.value(value);
+    cs.push_back(c);
+    if (name == "processed") s.processed(value);
+  }
+  s.counters(cs);
+  s.last_error(last_error_);
+  out_->write(s);
+}
+
+StatusMonitor::StatusMonitor(Participant& p) {
+  in_ = p.reader<msg::ServiceStatusPubSubType>(kServiceStatus, [this](const msg::ServiceStatus& s) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = latest_.find(s.service());
+    if (it == latest_.end() || it->second.header().seq() <= s.header().seq() ||
+        s.header().seq() == 1)  // seq 1: a restarted service
+      latest_[s.service()] = s;
+  });
+}
+
+std::optional<msg::ServiceStatus> StatusMonitor::latest(const std::string& service) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = latest_.find(service);
+  if (it == latest_.end()) return std::nullopt;
+  return it->second;
+}
+
+bool StatusMonitor::wait_for_state(const std::string& service, const std::string& state,
+                                   std::chrono::milliseconds timeout) const {
+  return detail::wait_for(
+      [&] {
+        auto s = latest(service);
+        return s && s->state() == state;
+      },
+      timeout);
+}
+
+std::uint64_t StatusMonitor::counter(const std::string& service, const std::string& name) const {
+  auto s = latest(service);
+  if (!s) return 0;
+  for (const auto& c : s->counters())
+    if (c.name() == name) return c.value();
+  return 0;
+}
+
+}  // namespace vsearch::bus

@@ -1,0 +1,119 @@
+// Component tests of the DDS plumbing on a private domain (41): typed endpoints, multi-MB
+// samples arriving whole, late joiners getting the latest state, request/reply, bad options.
+#include "vsearch/bus/participant.hpp"
+#include "vsearch/bus/request_reply.hpp"
+#include "vsearch/bus/status_reporter.hpp"
+
+#include <vsearch/msg/world_mapPubSubTypes.h>
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <thread>
+
+namespace vsearch::bus {
+namespace {
+
+constexpr int kDomain = 41;
+using namespace std::chrono_literals;
+
+TEST(Bus, StreamSamplesArriveInOrder) {
+  Participant a(BusOptions::from(kDomain, "a"));
+  Participant b(BusOptions::from(kDomain, "b"));
+  std::mutex m;
+  std::vector<std::uint64_t> got;
+  auto reader = b.reader<msg::ServiceRequestPubSubType>(
+      TopicSpec{"test/stream", "stream"}, [&](const msg::ServiceRequest& r) {
+        std::lock_guard<std::mutex> lock(m);
+        got.push_back(r.correlation_id());
+      });
+  auto writer = a.writer<msg::ServiceRequestPubSubType>(TopicSpec{"test/stream", "stream"});
+  ASSERT_TRUE(writer->wait_for_matched(1, 5s));
+  ASSERT_TRUE(reader->wait_for_matched(1, 5s));
+  for (std::uint64_t i = 0; i < 200; ++i) {
+    msg::ServiceRequest r;
+    r.correlation_id(i);
+    ASSERT_TRUE(writer->write(r));
+  }
+  ASSERT_TRUE(detail::wait_for([&] { std::lock_guard<std::mutex> l(m); return got.size() == 200; }, 5s));
+  for (std::uint64_t i = 0; i < 200; ++i) EXPECT_EQ(got[i], i);
+}
+
+TEST(Bus, LargeSnapshotArrivesWholeForLateJoiner) {
+  Participant a(BusOptions::from(kDomain, "server"));
+  auto writer = a.writer<msg::MapSnapshotPubSubType>(kMapSnapshot);
+  msg::MapSnapshot snap;
+  snap.header().map_version(7);
+  std::vector<std::uint8_t> bytes(6 * 1024 * 1024);
+  for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<std::uint8_t>(i * 131 + 7);
+  snap.octree_bt(bytes);
+  ASSERT_TRUE(writer->write(snap));
+
+  // A participant that joins after the write still gets the latest snapshot, whole.
+  Participant b(BusOptions::from(kDomain, "late"));
+  std::atomic<bool> ok{false};
+  std::atomic<std::size_t> size{0};
+  auto reader = b.reader<msg::MapSnapshotPubSubType>(kMapSnapshot, [&](const msg::MapSnapshot& s) {
+    size = s.octree_bt().size();
+    ok = s.header().map_version() == 7 && s.octree_bt() == bytes;
+  });
+  ASSERT_TRUE(detail::wait_for([&] { return ok.load(); }, 10s)) << "received " << size << " bytes";
+}
+
+TEST(Bus, RequestReplyMatchesCorrelationIds) {
+  Participant a(BusOptions::from(kDomain, "client"));
+  Participant b(BusOptions::from(kDomain, "service"));
+  Replier replier(b, "echo", [](const std::string& op, const std::string& body) {
+    if (op == "fail") throw std::runtime_error("asked to fail");
+    return Reply{0, op, body + body};
+  });
+  Replier other(b, "other", [](const std::string&, const std::string&) { return Reply{5, "other", ""}; });
+  Requester req(a, "client-1");
+  for (int i = 0; i < 5; ++i) {
+    auto r = req.call("echo", "twice", std::to_string(i), 5s);
+    ASSERT_TRUE(r.has_value());
+    EXPECT_EQ(r->error_code, 0);
+    EXPECT_EQ(r->body_json, std::to_string(i) + std::to_string(i));
+  }
+  auto f = req.call("echo", "fail", "", 5s);
+  ASSERT_TRUE(f.has_value());
+  EXPECT_EQ(f->error_code, -1);
+  EXPECT_EQ(f->message, "asked to fail");
+  EXPECT_FALSE(req.call("nobody", "x", "", 300ms).has_value());
+}
+
+TEST(Bus, StatusMonitorSeesCounters) {
+  Participant a(BusOptions::from(kDomain, "svc"));
+  core::Counters counters;
+  counters.add("processed", 3);
+  counters.add("rejected.nan_point", 2);
+  StatusReporter reporter(a, "svc", counters);
+  reporter.publish("running");
+  Participant b(BusOptions::from(kDomain, "mon"));
+  StatusMonitor monitor(b);
+  ASSERT_TRUE(monitor.wait_for_state("svc", "running", 5s));
+  EXPECT_EQ(monitor.counter("svc", "rejected.nan_point"), 2u);
+  EXPECT_EQ(monitor.latest("svc")->processed(), 3u);
+}
+
+TEST(Bus, BadOptionsAreNamed) {
+  EXPECT_THROW(validate_domain(233), BusError);
+  EXPECT_THROW(validate_domain(-1), BusError);
+  BusOptions o = BusOptions::from(kDomain, "x");
+  o.profiles_file = "/nonexistent/profiles.xml";
+  try {
+    Participant p(o);
+    FAIL() << "expected BusError";
+  } catch (const BusError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/profiles.xml"), std::string::npos);
+  }
+  setenv("VSEARCH_DOMAIN_ID", "abc", 1);
+  EXPECT_THROW(BusOptions::from(-1, "x"), BusError);
+  setenv("VSEARCH_DOMAIN_ID", "17", 1);
+  EXPECT_EQ(BusOptions::from(-1, "x").domain_id, 17);
+  unsetenv("VSEARCH_DOMAIN_ID");
+}
+
+}  // namespace
+}  // namespace vsearch::bus
