@@ -24,7 +24,9 @@ struct DepthCameraParams {
   std::uint64_t seed = 1;
 };
 
-// Intrinsics of the pinhole the params describe.
+// Intrinsics of the pinhole the params describe: fx = (width / 2) / tan(h_fov / 2), fy = fx when
+// v_fov_deg is 0; pixel (u, v) has its centre at integer coordinates, cx = (width - 1) / 2,
+// cy = (height - 1) / 2, and its ray is ((u - cx) / fx, (v - cy) / fy, 1) in the optical frame.
 struct Pinhole {
   double fx, fy, cx, cy;
   int width, height;
@@ -40,7 +42,8 @@ struct DepthFrame {
 };
 
 // Renders one frame. noise and outliers are drawn from a generator seeded with
-// params.seed ^ view_id, so a view renders the same every time.
+// params.seed ^ (view_id * odd constant), so a view renders the same every time.
+// depth[v * width + u]. Throws std::invalid_argument for nonsensical params.
 DepthFrame render_depth(const Scene& scene, const Eigen::Isometry3d& sensor_pose,
                         const DepthCameraParams& params, std::uint64_t view_id = 0);
 

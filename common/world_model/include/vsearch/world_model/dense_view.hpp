@@ -47,7 +47,7 @@ class DenseView {
  private:
   Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
   double resolution_ = 0.0;
-  octomap::OcTreeKey origin_key_;
+  octomap::OcTreeKey origin_key_{0, 0, 0};
   std::vector<std::uint8_t> cells_;
 };
 

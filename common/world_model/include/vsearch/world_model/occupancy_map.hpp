@@ -35,7 +35,7 @@ class MapFormatError : public std::runtime_error {
 };
 
 struct VoxelUpdate {
-  octomap::OcTreeKey key;
+  octomap::OcTreeKey key{0, 0, 0};
   float log_odds = 0.0f;  // the voxel's new log-odds
   VoxelState state = VoxelState::kUnknown;  // its state after the update
 };
@@ -60,7 +60,13 @@ class OccupancyMap {
 
   // .bt (OctoMap binary) I/O. Reading validates the header, the resolution and the stream's
   // length, and throws MapFormatError naming what was wrong; writing is atomic on disk.
+  // The format stores each leaf as free or occupied only: after a round trip every known voxel
+  // has the clamping log-odds of its state (clamp_min / clamp_max), states are kept exactly.
+  // The file holds no sensor model: read_bt(in) uses MapParams' defaults, read_bt(in, params)
+  // the given ones (the resolution always comes from the file). load_bt's errors name the path;
+  // a file that cannot be opened is a std::runtime_error.
   static OccupancyMap read_bt(std::istream& in);
+  static OccupancyMap read_bt(std::istream& in, const MapParams& params);
   static OccupancyMap load_bt(const std::string& path);
   static OccupancyMap from_bt_bytes(const std::string& bytes);
   void write_bt(std::ostream& out) const;
@@ -82,21 +88,32 @@ class OccupancyMap {
   // in the same view). Rays longer than max_range are cut there and mark free only; free_ends
   // are ends of rays that saw nothing (free up to them, no hit). Bumps the version and returns
   // the delta from the previous version.
+  // Same voxels and values as OcTree::insertPointCloud(cloud, origin, max_range, lazy_eval,
+  // discretize=true): ends move to their voxel's centre (one ray per end voxel), a ray marks
+  // its origin voxel up to, not including, its end voxel. max_range < 0: no limit. Throws
+  // std::invalid_argument when origin is outside the octree; points outside it are skipped.
+  // Inner nodes are refreshed along the touched paths; the tree is not pruned.
   MapDelta insert_cloud(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& points,
                         double max_range, const std::vector<Eigen::Vector3f>& free_ends = {});
 
   // Applies a delta whose base_version is version(); throws std::invalid_argument otherwise
-  // (the caller resynchronises from a snapshot).
+  // (the caller resynchronises from a snapshot), or when its resolution (if set) differs.
+  // Each voxel gets the delta's log-odds exactly; then version() == delta.version.
   void apply_delta(const MapDelta& delta);
 
-  // Number of finest-depth voxels in each state inside the known part of the tree.
+  // Number of finest-depth voxels in each state inside the known part of the tree (a pruned
+  // leaf at depth d counts 8^(16-d)); kUnknown: those of the known_bounds box not known.
   std::size_t count(VoxelState s) const;
 
   // Known-space bounds (metric, voxel-aligned); false when the map is empty.
   bool known_bounds(Eigen::Vector3d& min, Eigen::Vector3d& max) const;
 
-  // True when both maps have the same voxels with the same log-odds (tests, replicas).
+  // True when both maps have the same voxels with the same log-odds (tests, replicas), compared
+  // at the finest depth (a pruned block equals the same voxels unpruned).
   bool same_voxels(const OccupancyMap& other) const;
+
+  // Merges blocks of 8 equal voxels into their parent (memory); no voxel, no version changes.
+  void prune();
 
   const octomap::OcTree& octree() const { return *tree_; }
 

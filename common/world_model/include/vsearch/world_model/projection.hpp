@@ -29,7 +29,8 @@ struct Grid2D {
   }
 };
 
-// Voxels whose centre lies in [z_min, z_max] take part.
+// Voxels of the view whose centre lies in [z_min, z_max] take part (make the view span that
+// range: of_known covers all known space). A column without any such voxel is unknown.
 Grid2D project_obstacles(const DenseView& view, double z_min, double z_max);
 
 }  // namespace vsearch::world

@@ -1,0 +1,7 @@
+# vsearch_process: the process supervisor (launcher, multi-process tests). POSIX/Linux only.
+vsearch_library(vsearch_process
+  SOURCES src/supervisor.cpp
+  DEPS vsearch_core Threads::Threads)
+if(VSEARCH_BUILD_TESTS)
+  vsearch_test(process_test LABEL unit SOURCES test/supervisor_test.cpp DEPS vsearch_process)
+endif()

@@ -1,0 +1,552 @@
+// Ground-truth scenes: JSON primitives expanded into solids, or an OctoMap .bt (see scene.hpp
+// and deploy/scenes/README.md for the file format).
+#include "vsearch/sim/scene.hpp"
+
+#include "vsearch/core/config.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace vsearch::sim {
+namespace {
+
+using core::ConfigError;
+using core::ConfigReader;
+using nlohmann::json;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kParallelEps = 1e-12;
+
+[[noreturn]] void fail(const std::string& field, const std::string& why) {
+  throw ConfigError(field + ": " + why);
+}
+
+bool finite_number(const json& v) { return v.is_number() && std::isfinite(v.get<double>()); }
+
+// A required or optional field: returns nullptr when absent and not required.
+const json* field(ConfigReader& r, const std::string& key, const std::string& path, bool required) {
+  const json* v = r.child(key);
+  if (!v && required) fail(path + "." + key, "missing");
+  return v;
+}
+
+enum class Sign { kAny, kPositive, kNonNegative };
+
+bool sign_ok(double x, Sign s) {
+  switch (s) {
+    case Sign::kPositive: return x > 0.0;
+    case Sign::kNonNegative: return x >= 0.0;
+    case Sign::kAny: return true;
+  }
+  return true;
+}
+
+const char* sign_word(Sign s) {
+  switch (s) {
+    case Sign::kPositive: return "positive ";
+    case Sign::kNonNegative: return "non-negative ";
+    case Sign::kAny: return "";
+  }
+  return "";
+}
+
+std::vector<double> numbers(const json& v, std::size_t n, Sign s, const std::string& name) {
+  std::ostringstream why;
+  why << "expected " << n << " " << sign_word(s) << "numbers";
+  if (!v.is_array() || v.size() != n) fail(name, why.str());
+  std::vector<double> out;
+  for (const auto& e : v) {
+    if (!finite_number(e) || !sign_ok(e.get<double>(), s)) fail(name, why.str());
+    out.push_back(e.get<double>());
+  }
+  return out;
+}
+
+double number(const json& v, Sign s, const std::string& name) {
+  if (!finite_number(v) || !sign_ok(v.get<double>(), s)) {
+    fail(name, std::string("expected a ") + sign_word(s) + "number");
+  }
+  return v.get<double>();
+}
+
+// Reads `key` of r into out (n numbers); keeps out when optional and absent.
+void read_numbers(ConfigReader& r, const std::string& key, const std::string& path, std::size_t n,
+                  Sign s, bool required, std::vector<double>& out) {
+  if (const json* v = field(r, key, path, required)) out = numbers(*v, n, s, path + "." + key);
+}
+
+void read_number(ConfigReader& r, const std::string& key, const std::string& path, Sign s,
+                 bool required, double& out) {
+  if (const json* v = field(r, key, path, required)) out = number(*v, s, path + "." + key);
+}
+
+Solid make_box(const std::string& name, const Eigen::Vector3d& center, const Eigen::Vector3d& size,
+               double yaw) {
+  Solid b;
+  b.kind = Solid::Kind::kBox;
+  b.center = center;
+  b.half_size = 0.5 * size;
+  b.yaw = yaw;
+  b.name = name;
+  return b;
+}
+
+// A point of an object's local frame (x, y about its centre, yaw about z) in the world.
+Eigen::Vector3d place(double cx, double cy, double yaw, double lx, double ly, double z) {
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  return {cx + c * lx - s * ly, cy + s * lx + c * ly, z};
+}
+
+struct Room {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+  double wall = 0.1;
+};
+
+Room read_room(const json& j, std::vector<Solid>& solids) {
+  ConfigReader r(j, "room");
+  Room room;
+  std::vector<double> size, origin{0.0, 0.0, 0.0};
+  read_numbers(r, "size", "room", 3, Sign::kPositive, true, size);
+  read_numbers(r, "origin", "room", 3, Sign::kAny, false, origin);
+  read_number(r, "wall_thickness", "room", Sign::kPositive, false, room.wall);
+  r.finish();
+  room.origin = Eigen::Vector3d(origin[0], origin[1], origin[2]);
+  room.size = Eigen::Vector3d(size[0], size[1], size[2]);
+
+  const Eigen::Vector3d& o = room.origin;
+  const Eigen::Vector3d& s = room.size;
+  const double t = room.wall;
+  const Eigen::Vector3d mid = o + 0.5 * s;
+  // Floor and ceiling cover the walls' footprint; walls run between them, x walls cover corners.
+  solids.push_back(make_box("room/floor", {mid.x(), mid.y(), o.z() - 0.5 * t},
+                            {s.x() + 2 * t, s.y() + 2 * t, t}, 0.0));
+  solids.push_back(make_box("room/ceiling", {mid.x(), mid.y(), o.z() + s.z() + 0.5 * t},
+                            {s.x() + 2 * t, s.y() + 2 * t, t}, 0.0));
+  solids.push_back(make_box("room/wall_xmin", {o.x() - 0.5 * t, mid.y(), mid.z()},
+                            {t, s.y() + 2 * t, s.z()}, 0.0));
+  solids.push_back(make_box("room/wall_xmax", {o.x() + s.x() + 0.5 * t, mid.y(), mid.z()},
+                            {t, s.y() + 2 * t, s.z()}, 0.0));
+  solids.push_back(make_box("room/wall_ymin", {mid.x(), o.y() - 0.5 * t, mid.z()},
+                            {s.x(), t, s.z()}, 0.0));
+  solids.push_back(make_box("room/wall_ymax", {mid.x(), o.y() + s.y() + 0.5 * t, mid.z()},
+                            {s.x(), t, s.z()}, 0.0));
+  return room;
+}
+
+void read_object(const json& j, std::size_t index, const Room& room, std::vector<Solid>& solids,
+                 std::set<std::string>& names) {
+  const std::string path = "objects[" + std::to_string(index) + "]";
+  ConfigReader r(j, path);
+  const json* type_j = field(r, "type", path, true);
+  if (!type_j->is_string()) fail(path + ".type", "expected a string");
+  const std::string type = type_j->get<std::string>();
+
+  std::string name = type + std::to_string(index);
+  if (const json* n = field(r, "name", path, false)) {
+    if (!n->is_string() || n->get<std::string>().empty()) fail(path + ".name", "expected a non-empty string");
+    name = n->get<std::string>();
+  }
+  if (!names.insert(name).second) fail(path + ".name", "duplicate object name '" + name + "'");
+
+  double yaw = 0.0;
+  const double floor = room.origin.z();
+
+  if (type == "box") {
+    std::vector<double> c, s;
+    read_numbers(r, "center", path, 3, Sign::kAny, true, c);
+    read_numbers(r, "size", path, 3, Sign::kPositive, true, s);
+    read_number(r, "yaw", path, Sign::kAny, false, yaw);
+    r.finish();
+    solids.push_back(make_box(name, {c[0], c[1], c[2]}, {s[0], s[1], s[2]}, yaw));
+  } else if (type == "cylinder") {
+    std::vector<double> c;
+    double radius = 0.0, height = 0.0;
+    read_numbers(r, "center", path, 3, Sign::kAny, true, c);
+    read_number(r, "radius", path, Sign::kPositive, true, radius);
+    read_number(r, "height", path, Sign::kPositive, true, height);
+    r.finish();
+    Solid cyl;
+    cyl.kind = Solid::Kind::kCylinder;
+    cyl.center = Eigen::Vector3d(c[0], c[1], c[2]);
+    cyl.half_size = Eigen::Vector3d(radius, radius, 0.5 * height);
+    cyl.name = name;
+    solids.push_back(cyl);
+  } else if (type == "table") {
+    std::vector<double> c, s;
+    double height = 0.0, top = 0.04, leg = 0.05;
+    read_numbers(r, "center", path, 2, Sign::kAny, true, c);
+    read_numbers(r, "size", path, 2, Sign::kPositive, true, s);
+    read_number(r, "height", path, Sign::kPositive, true, height);
+    read_number(r, "top_thickness", path, Sign::kPositive, false, top);
+    read_number(r, "leg_size", path, Sign::kPositive, false, leg);
+    read_number(r, "yaw", path, Sign::kAny, false, yaw);
+    r.finish();
+    if (top >= height) fail(path + ".top_thickness", "must be less than height");
+    if (2.0 * leg > std::min(s[0], s[1])) fail(path + ".leg_size", "legs wider than half the top");
+    solids.push_back(make_box(name + "/top", place(c[0], c[1], yaw, 0, 0, floor + height - 0.5 * top),
+                              {s[0], s[1], top}, yaw));
+    const double lx = 0.5 * (s[0] - leg), ly = 0.5 * (s[1] - leg), lh = height - top;
+    const double corners[4][2] = {{-lx, -ly}, {lx, -ly}, {lx, ly}, {-lx, ly}};
+    for (int k = 0; k < 4; ++k) {
+      solids.push_back(make_box(name + "/leg" + std::to_string(k + 1),
+                                place(c[0], c[1], yaw, corners[k][0], corners[k][1], floor + 0.5 * lh),
+                                {leg, leg, lh}, yaw));
+    }
+  } else if (type == "shelf") {
+    std::vector<double> c, s;
+    double shelves = 3, t = 0.02;
+    read_numbers(r, "center", path, 2, Sign::kAny, true, c);
+    read_numbers(r, "size", path, 3, Sign::kPositive, true, s);
+    read_number(r, "shelves", path, Sign::kNonNegative, false, shelves);
+    read_number(r, "thickness", path, Sign::kPositive, false, t);
+    read_number(r, "yaw", path, Sign::kAny, false, yaw);
+    r.finish();
+    if (shelves != std::floor(shelves) || shelves > 100) {
+      fail(path + ".shelves", "expected a whole number of boards (0..100)");
+    }
+    if (2.0 * t >= s[0] || t >= s[1] || t >= s[2]) fail(path + ".thickness", "too thick for size");
+    const double w = s[0], d = s[1], h = s[2];
+    // Local frame: width along x, depth along y, back panel on +y, open towards -y.
+    solids.push_back(make_box(name + "/left", place(c[0], c[1], yaw, -0.5 * (w - t), 0, floor + 0.5 * h),
+                              {t, d, h}, yaw));
+    solids.push_back(make_box(name + "/right", place(c[0], c[1], yaw, 0.5 * (w - t), 0, floor + 0.5 * h),
+                              {t, d, h}, yaw));
+    solids.push_back(make_box(name + "/back", place(c[0], c[1], yaw, 0, 0.5 * (d - t), floor + 0.5 * h),
+                              {w - 2 * t, t, h}, yaw));
+    const int n = static_cast<int>(shelves);
+    for (int k = 0; k < n; ++k) {
+      const double z = n == 1 ? floor + 0.5 * t : floor + 0.5 * t + k * (h - t) / (n - 1);
+      solids.push_back(make_box(name + "/board" + std::to_string(k + 1),
+                                place(c[0], c[1], yaw, 0, -0.5 * t, z), {w - 2 * t, d - t, t}, yaw));
+    }
+  } else {
+    fail(path + ".type", "unknown type '" + type + "' (box, cylinder, table, shelf)");
+  }
+}
+
+// Slab test of the ray p + t q against the box |x_i| <= h_i; returns the entry t (0 if inside).
+inline bool slab(const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& h,
+                 double& t_hit) {
+  double tn = -kInf, tf = kInf;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(q[i]) < kParallelEps) {
+      if (std::abs(p[i]) > h[i]) return false;
+      continue;
+    }
+    const double inv = 1.0 / q[i];
+    double t0 = (-h[i] - p[i]) * inv, t1 = (h[i] - p[i]) * inv;
+    if (t0 > t1) std::swap(t0, t1);
+    tn = std::max(tn, t0);
+    tf = std::min(tf, t1);
+    if (tn > tf) return false;
+  }
+  if (tf < 0.0) return false;
+  t_hit = std::max(tn, 0.0);
+  return true;
+}
+
+// Ray against one solid, in world coordinates; t_hit is the entry distance (0 from inside).
+inline bool intersect(const detail::SolidGeom& g, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                      double& t_hit) {
+  const Eigen::Vector3d rel = o - g.center;
+  if (!g.cylinder) {
+    if (!g.rotated) return slab(rel, d, g.half, t_hit);
+    // Into the box frame: rotate by -yaw about z.
+    const Eigen::Vector3d p(g.cos_yaw * rel.x() + g.sin_yaw * rel.y(),
+                            -g.sin_yaw * rel.x() + g.cos_yaw * rel.y(), rel.z());
+    const Eigen::Vector3d q(g.cos_yaw * d.x() + g.sin_yaw * d.y(),
+                            -g.sin_yaw * d.x() + g.cos_yaw * d.y(), d.z());
+    return slab(p, q, g.half, t_hit);
+  }
+  // Vertical cylinder: the side's interval meets the caps' slab.
+  const double r = g.half.x(), hz = g.half.z();
+  double tn = -kInf, tf = kInf;
+  const double a = d.x() * d.x() + d.y() * d.y();
+  const double c = rel.x() * rel.x() + rel.y() * rel.y() - r * r;
+  if (a < kParallelEps) {
+    if (c > 0.0) return false;
+  } else {
+    const double b = rel.x() * d.x() + rel.y() * d.y();
+    const double disc = b * b - a * c;
+    if (disc < 0.0) return false;
+    const double sq = std::sqrt(disc);
+    tn = (-b - sq) / a;
+    tf = (-b + sq) / a;
+  }
+  if (std::abs(d.z()) < kParallelEps) {
+    if (std::abs(rel.z()) > hz) return false;
+  } else {
+    double t0 = (-hz - rel.z()) / d.z(), t1 = (hz - rel.z()) / d.z();
+    if (t0 > t1) std::swap(t0, t1);
+    tn = std::max(tn, t0);
+    tf = std::min(tf, t1);
+  }
+  if (tn > tf || tf < 0.0) return false;
+  t_hit = std::max(tn, 0.0);
+  return true;
+}
+
+// Cheap rejection: the ray cannot meet g's bounding sphere closer than best.
+inline bool sphere_rejects(const detail::SolidGeom& g, const Eigen::Vector3d& o,
+                           const Eigen::Vector3d& d, double best) {
+  const Eigen::Vector3d v = g.center - o;
+  const double tca = v.dot(d);
+  const double r = g.radius;
+  if (tca + r < 0.0 || tca - r > best) return true;
+  return v.squaredNorm() - tca * tca > r * r;
+}
+
+bool inside(const detail::SolidGeom& g, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d rel = p - g.center;
+  if (std::abs(rel.z()) > g.half.z()) return false;
+  if (g.cylinder) return rel.x() * rel.x() + rel.y() * rel.y() <= g.half.x() * g.half.x();
+  const double x = g.cos_yaw * rel.x() + g.sin_yaw * rel.y();
+  const double y = -g.sin_yaw * rel.x() + g.cos_yaw * rel.y();
+  return std::abs(x) <= g.half.x() && std::abs(y) <= g.half.y();
+}
+
+std::string extension(const std::string& path) {
+  const auto slash = path.find_last_of('/');
+  const auto dot = path.find_last_of('.');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
+  std::string ext = path.substr(dot);
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
+  return ext;
+}
+
+std::string stem(const std::string& path) {
+  const auto slash = path.find_last_of('/');
+  std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
+  const auto dot = base.find_last_of('.');
+  return dot == std::string::npos ? base : base.substr(0, dot);
+}
+
+}  // namespace
+
+void Scene::prepare() {
+  geom_.clear();
+  geom_.reserve(solids_.size());
+  for (const Solid& s : solids_) {
+    detail::SolidGeom g;
+    g.center = s.center;
+    g.half = s.half_size;
+    g.cylinder = s.kind == Solid::Kind::kCylinder;
+    if (!g.cylinder) {
+      g.cos_yaw = std::cos(s.yaw);
+      g.sin_yaw = std::sin(s.yaw);
+      g.rotated = s.yaw != 0.0;
+      g.radius = s.half_size.norm();
+    } else {
+      g.radius = std::hypot(s.half_size.x(), s.half_size.z());
+    }
+    geom_.push_back(g);
+  }
+}
+
+Scene Scene::from_json(const nlohmann::json& j) {
+  Scene scene;
+  ConfigReader r(j, "scene");
+  scene.name_ = "scene";
+  if (const json* n = r.child("name")) {
+    if (!n->is_string()) fail("name", "expected a string");
+    scene.name_ = n->get<std::string>();
+  }
+  const json* room_j = r.child("room");
+  if (!room_j) fail("room", "missing");
+  const Room room = read_room(*room_j, scene.solids_);
+  scene.bounds_min_ = room.origin;
+  scene.bounds_max_ = room.origin + room.size;
+
+  if (const json* objs = r.child("objects")) {
+    if (!objs->is_array()) fail("objects", "expected an array");
+    std::set<std::string> names;
+    for (std::size_t i = 0; i < objs->size(); ++i) read_object((*objs)[i], i, room, scene.solids_, names);
+  }
+
+  scene.robot_start_ = {room.origin.x() + 0.5 * room.size.x(), room.origin.y() + 0.5 * room.size.y(), 0.0};
+  if (const json* rs = r.child("robot_start")) {
+    ConfigReader sr(*rs, "robot_start");
+    read_number(sr, "x", "robot_start", Sign::kAny, true, scene.robot_start_.x);
+    read_number(sr, "y", "robot_start", Sign::kAny, true, scene.robot_start_.y);
+    read_number(sr, "yaw", "robot_start", Sign::kAny, false, scene.robot_start_.yaw);
+    sr.finish();
+  }
+  r.finish();
+
+  scene.prepare();
+  const RobotStart& st = scene.robot_start_;
+  if (st.x <= scene.bounds_min_.x() || st.x >= scene.bounds_max_.x() || st.y <= scene.bounds_min_.y() ||
+      st.y >= scene.bounds_max_.y()) {
+    fail("robot_start", "outside the room");
+  }
+  // The robot's column (up to 1.6 m above the floor) must be free.
+  for (double z = 0.05; z <= std::min(1.6, room.size.z()); z += 0.05) {
+    const Eigen::Vector3d p(st.x, st.y, room.origin.z() + z);
+    for (std::size_t i = 0; i < scene.geom_.size(); ++i) {
+      if (inside(scene.geom_[i], p)) fail("robot_start", "inside '" + scene.solids_[i].name + "'");
+    }
+  }
+  return scene;
+}
+
+Scene Scene::from_octree(std::shared_ptr<const octomap::OcTree> truth) {
+  if (!truth) throw std::invalid_argument("Scene::from_octree: null tree");
+  if (truth->size() == 0) throw std::runtime_error("Scene::from_octree: the tree has no nodes");
+  Scene scene;
+  scene.name_ = "octree";
+  double x0, y0, z0, x1, y1, z1;
+  truth->getMetricMin(x0, y0, z0);
+  truth->getMetricMax(x1, y1, z1);
+  scene.bounds_min_ = Eigen::Vector3d(x0, y0, z0);
+  scene.bounds_max_ = Eigen::Vector3d(x1, y1, z1);
+  scene.truth_ = std::move(truth);
+
+  // robot_start: the column (x, y) nearest the bounds' centre, on the voxel grid, with no occupied
+  // voxel from one voxel above the bottom of the bounds (the floor) up to 1.6 m above it.
+  const octomap::OcTree& t = *scene.truth_;
+  const double res = t.getResolution();
+  const int nx = std::max(1, static_cast<int>(std::floor((x1 - x0) / res)));
+  const int ny = std::max(1, static_cast<int>(std::floor((y1 - y0) / res)));
+  const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
+  const double z_lo = z0 + 1.5 * res, z_hi = std::min(z1, z0 + 1.6);
+  std::vector<std::pair<double, std::pair<int, int>>> cells;
+  cells.reserve(static_cast<std::size_t>(nx) * ny);
+  for (int i = 0; i < nx; ++i) {
+    for (int k = 0; k < ny; ++k) {
+      const double x = x0 + (i + 0.5) * res, y = y0 + (k + 0.5) * res;
+      cells.push_back({std::hypot(x - cx, y - cy), {i, k}});
+    }
+  }
+  std::sort(cells.begin(), cells.end());
+  scene.robot_start_ = {0.0, 0.0, 0.0};
+  for (const auto& cell : cells) {
+    const double x = x0 + (cell.second.first + 0.5) * res, y = y0 + (cell.second.second + 0.5) * res;
+    bool free = true;
+    for (double z = z_lo; z <= z_hi && free; z += res) {
+      const octomap::OcTreeNode* n = t.search(x, y, z);
+      if (n && t.isNodeOccupied(n)) free = false;
+    }
+    if (free) {
+      scene.robot_start_ = {x, y, 0.0};
+      break;
+    }
+  }
+  return scene;
+}
+
+Scene Scene::load(const std::string& path) {
+  const std::string ext = extension(path);
+  if (ext == ".json") {
+    const json j = core::read_json_file(path);
+    try {
+      Scene s = from_json(j);
+      if (!j.contains("name")) s.name_ = stem(path);
+      return s;
+    } catch (const std::exception& e) {
+      throw ConfigError("'" + path + "': " + e.what());
+    }
+  }
+  if (ext == ".bt") {
+    auto tree = std::make_shared<octomap::OcTree>(0.1);
+    if (!tree->readBinary(path)) {
+      throw std::runtime_error("'" + path + "': cannot read an OctoMap binary tree (.bt)");
+    }
+    if (tree->size() == 0) throw std::runtime_error("'" + path + "': the tree has no nodes");
+    Scene s = from_octree(std::move(tree));
+    s.name_ = stem(path);
+    return s;
+  }
+  throw std::runtime_error("'" + path + "': unknown scene file extension (expected .json or .bt)");
+}
+
+void Scene::solids_in_cone(const Eigen::Vector3d& apex, const Eigen::Vector3d& axis, double half_angle,
+                           double max_range, std::vector<std::uint32_t>& out) const {
+  for (std::size_t i = 0; i < geom_.size(); ++i) {
+    const detail::SolidGeom& g = geom_[i];
+    const Eigen::Vector3d v = g.center - apex;
+    const double dist = v.norm();
+    if (dist <= g.radius) {
+      out.push_back(static_cast<std::uint32_t>(i));
+      continue;
+    }
+    if (dist - g.radius > max_range) continue;
+    const double phi = std::acos(std::clamp(v.dot(axis) / dist, -1.0, 1.0));
+    const double alpha = std::asin(std::min(1.0, g.radius / dist));
+    if (phi <= half_angle + alpha + 1e-9) out.push_back(static_cast<std::uint32_t>(i));
+  }
+}
+
+std::optional<double> Scene::raycast_among(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                                           double max_range,
+                                           const std::vector<std::uint32_t>& candidates) const {
+  if (truth_) return raycast(origin, dir, max_range);
+  if (!(max_range > 0.0)) return std::nullopt;
+  double best = max_range;
+  bool hit = false;
+  for (const std::uint32_t i : candidates) {
+    const detail::SolidGeom& g = geom_[i];
+    if (sphere_rejects(g, origin, dir, best)) continue;
+    double t;
+    if (intersect(g, origin, dir, t) && t <= best) {
+      best = t;
+      hit = true;
+    }
+  }
+  if (!hit) return std::nullopt;
+  return best;
+}
+
+std::optional<double> Scene::raycast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                                     double max_range) const {
+  if (!(max_range > 0.0)) return std::nullopt;
+  if (truth_) {
+    // castRay returns the centre of the first occupied voxel; the distance is the ray's entry
+    // into that voxel's cube (exact for the voxel, 0 when the origin is inside it).
+    octomap::point3d end;
+    const octomap::point3d o(static_cast<float>(origin.x()), static_cast<float>(origin.y()),
+                             static_cast<float>(origin.z()));
+    const octomap::point3d d(static_cast<float>(dir.x()), static_cast<float>(dir.y()),
+                             static_cast<float>(dir.z()));
+    if (!truth_->castRay(o, d, end, /*ignoreUnknownCells=*/true, max_range)) return std::nullopt;
+    const double h = 0.5 * truth_->getResolution();
+    const Eigen::Vector3d c(end.x(), end.y(), end.z());
+    double t = 0.0;
+    if (!slab(origin - c, dir, Eigen::Vector3d::Constant(h * (1.0 + 1e-6)), t)) {
+      t = std::max(0.0, (c - origin).norm() - h);  // grazing numerical miss: approximate
+    }
+    if (t > max_range) return std::nullopt;
+    return t;
+  }
+  double best = max_range;
+  bool hit = false;
+  for (const detail::SolidGeom& g : geom_) {
+    if (sphere_rejects(g, origin, dir, best)) continue;
+    double t;
+    if (intersect(g, origin, dir, t) && t <= best) {
+      best = t;
+      hit = true;
+    }
+  }
+  if (!hit) return std::nullopt;
+  return best;
+}
+
+bool Scene::occupied(const Eigen::Vector3d& p) const {
+  if (truth_) {
+    const octomap::OcTreeNode* n = truth_->search(p.x(), p.y(), p.z());
+    return n && truth_->isNodeOccupied(n);
+  }
+  for (const detail::SolidGeom& g : geom_) {
+    if (inside(g, p)) return true;
+  }
+  return false;
+}
+
+}  // namespace vsearch::sim

@@ -1,0 +1,14 @@
+# vsearch_world_model: the occupancy octree (OctoMap), dense views, boundary voxels, the 2D
+# projection, deltas between map versions, and the PCL cloud filter (PCL stays private: its
+# headers are only included by src/cloud_filter.cpp).
+vsearch_library(vsearch_world_model
+  SOURCES src/occupancy_map.cpp src/bt_io.cpp src/dense_view.cpp src/projection.cpp
+          src/cloud_filter.cpp
+  DEPS ${OCTOMAP_LIBRARIES} Eigen3::Eigen
+  PRIVATE_DEPS ${PCL_LIBRARIES})
+target_include_directories(vsearch_world_model SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
+
+if(VSEARCH_BUILD_TESTS)
+  file(GLOB WORLD_MODEL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/*_test.cpp)
+  vsearch_test(world_model_test LABEL unit SOURCES ${WORLD_MODEL_TESTS} DEPS vsearch_world_model)
+endif()

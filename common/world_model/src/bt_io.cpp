@@ -1,0 +1,193 @@
+// .bt (OctoMap binary) I/O with validation: OctoMap's own reader trusts its input (a truncated
+// stream leaves a partial tree, garbage can recurse without bound), so the header is parsed and
+// the node structure walked here first; only a stream that checks out goes to readBinaryData.
+#include "vsearch/world_model/occupancy_map.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace vsearch::world {
+
+namespace {
+
+const char* const kBinaryHeader = "# Octomap OcTree binary file";
+
+std::string printable(const std::string& s, std::size_t max_len = 40) {
+  std::string out;
+  for (char c : s.substr(0, max_len)) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u >= 32 && u < 127) {
+      out += c;
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", u);
+      out += buf;
+    }
+  }
+  if (s.size() > max_len) out += "...";
+  return out;
+}
+
+// Copies one node's bytes (and its children's, recursively) from in to out; counts nodes.
+// Returns false when the stream ends first.
+struct DataWalker {
+  std::istream& in;
+  std::string& out;
+  std::size_t nodes = 0;  // nodes seen so far (the root included)
+
+  bool node(int depth) {
+    char b[2];
+    if (!in.read(b, 2)) return false;
+    out.append(b, 2);
+    int with_children = 0;
+    for (int i = 0; i < 8; ++i) {
+      const unsigned bits = (static_cast<unsigned char>(b[i / 4]) >> (2 * (i % 4))) & 3u;
+      if (bits != 0) ++nodes;
+      if (bits == 3) ++with_children;
+    }
+    if (with_children > 0 && depth + 1 >= 16)
+      throw MapFormatError("corrupt .bt: tree deeper than 16 levels");
+    if (b[0] == 0 && b[1] == 0 && depth > 0)
+      throw MapFormatError("corrupt .bt: inner node without children");
+    for (int i = 0; i < 8; ++i) {
+      const unsigned bits = (static_cast<unsigned char>(b[i / 4]) >> (2 * (i % 4))) & 3u;
+      if (bits == 3 && !node(depth + 1)) return false;
+    }
+    return true;
+  }
+};
+
+}  // namespace
+
+OccupancyMap OccupancyMap::read_bt(std::istream& in) { return read_bt(in, MapParams{}); }
+
+OccupancyMap OccupancyMap::read_bt(std::istream& in, const MapParams& params) {
+  std::string line;
+  if (!std::getline(in, line)) throw MapFormatError("not an OctoMap binary stream: empty");
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  if (line.compare(0, std::string(kBinaryHeader).size(), kBinaryHeader) != 0)
+    throw MapFormatError("not an OctoMap binary stream: header '" + printable(line) + "'");
+
+  std::string id;
+  bool have_size = false, have_res = false, have_data = false;
+  unsigned long long size = 0;
+  double res = 0.0;
+  std::string res_text;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    std::string token;
+    ls >> token;
+    if (token == "data") {
+      have_data = true;
+      break;
+    } else if (token == "id") {
+      ls >> id;
+    } else if (token == "size") {
+      std::string v;
+      ls >> v;
+      char* end = nullptr;
+      size = std::strtoull(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || v[0] == '-')
+        throw MapFormatError("corrupt .bt header: size '" + printable(v) + "'");
+      have_size = true;
+    } else if (token == "res") {
+      ls >> res_text;
+      char* end = nullptr;
+      res = std::strtod(res_text.c_str(), &end);
+      if (res_text.empty() || *end != '\0')
+        throw MapFormatError("corrupt .bt header: resolution '" + printable(res_text) + "'");
+      have_res = true;
+    }
+    // other keywords: skipped, as OctoMap does
+  }
+  if (!have_data) throw MapFormatError("truncated .bt: header without a 'data' line");
+  if (id.empty()) throw MapFormatError("corrupt .bt header: no id line");
+  if (id != "OcTree")
+    throw MapFormatError("unsupported .bt tree type '" + printable(id) + "' (want OcTree)");
+  if (!have_res) throw MapFormatError("corrupt .bt header: no res line");
+  if (!std::isfinite(res) || res <= 0.0) throw MapFormatError("resolution " + printable(res_text));
+  if (!have_size) throw MapFormatError("corrupt .bt header: no size line");
+
+  std::string data;
+  std::size_t nodes = 0;
+  if (size > 0) {
+    DataWalker w{in, data};
+    w.nodes = 1;
+    if (!w.node(0)) {
+      std::ostringstream msg;
+      msg << "truncated .bt: expected " << size << " nodes, read " << w.nodes
+          << " (stream ended inside the node data)";
+      throw MapFormatError(msg.str());
+    }
+    nodes = w.nodes;
+    if (nodes != size) {
+      std::ostringstream msg;
+      msg << "corrupt .bt: expected " << size << " nodes, read " << nodes;
+      throw MapFormatError(msg.str());
+    }
+  }
+
+  MapParams p = params;
+  p.resolution = res;
+  OccupancyMap map(p);
+  if (size > 0) {
+    std::istringstream ds(data);
+    map.tree_->readBinaryData(ds);
+    if (map.tree_->size() != nodes) {
+      std::ostringstream msg;
+      msg << "corrupt .bt: expected " << size << " nodes, OctoMap built " << map.tree_->size();
+      throw MapFormatError(msg.str());
+    }
+  }
+  return map;
+}
+
+OccupancyMap OccupancyMap::load_bt(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open map file " + path);
+  try {
+    return read_bt(in);
+  } catch (const MapFormatError& e) {
+    throw MapFormatError(path + ": " + e.what());
+  }
+}
+
+OccupancyMap OccupancyMap::from_bt_bytes(const std::string& bytes) {
+  std::istringstream in(bytes);
+  return read_bt(in);
+}
+
+void OccupancyMap::write_bt(std::ostream& out) const {
+  if (!tree_->writeBinaryConst(out) || !out)
+    throw std::runtime_error("write_bt: writing the OctoMap stream failed");
+}
+
+void OccupancyMap::save_bt(const std::string& path) const {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write map file " + tmp);
+    write_bt(out);
+    out.flush();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error("writing map file " + tmp + " failed");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot rename " + tmp + " to " + path);
+  }
+}
+
+std::string OccupancyMap::to_bt_bytes() const {
+  std::ostringstream out(std::ios::binary);
+  write_bt(out);
+  return out.str();
+}
+
+}  // namespace vsearch::world

@@ -1,0 +1,326 @@
+// map_server node: DDS wiring around common/world_model (see map_server_node.hpp).
+#include "map_server_node.hpp"
+
+#include "vsearch/bus/convert.hpp"
+#include "vsearch/core/config.hpp"
+#include "vsearch/core/log.hpp"
+#include "vsearch/core/signals.hpp"
+#include "vsearch/world_model/dense_view.hpp"
+#include "vsearch/world_model/projection.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+namespace vsearch::map_server {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+void MapServerConfig::validate() const {
+  const std::string c = "map_server";
+  core::require(std::isfinite(map.resolution) && map.resolution > 0.001 && map.resolution < 10, c,
+                "map.resolution", map.resolution, "must be in (0.001, 10) metres");
+  core::require(std::isfinite(max_range) && max_range > 0, c, "max_range", max_range, "must be > 0");
+  core::require(max_points > 0, c, "max_points", static_cast<double>(max_points), "must be > 0");
+  core::require(z_head > z_floor, c, "z_head", z_head, "must be above z_floor");
+  core::require(snapshot_every >= 1, c, "snapshot_every", snapshot_every, "must be >= 1");
+}
+
+MapServerConfig MapServerConfig::from_json(const nlohmann::json& j) {
+  MapServerConfig cfg;
+  core::ConfigReader r(j, "map_server");
+  r.get("resolution", cfg.map.resolution);
+  r.get("prob_hit", cfg.map.prob_hit);
+  r.get("prob_miss", cfg.map.prob_miss);
+  r.get("max_range", cfg.max_range);
+  r.get("max_points", cfg.max_points);
+  r.get("outlier_radius", cfg.filter.outlier_radius);
+  r.get("outlier_min_neighbors", cfg.filter.outlier_min_neighbors);
+  r.get("z_floor", cfg.z_floor);
+  r.get("z_head", cfg.z_head);
+  r.get("snapshot_every", cfg.snapshot_every);
+  r.get("state_dir", cfg.state_dir);
+  r.finish();
+  cfg.filter.leaf_size = cfg.map.resolution;
+  cfg.validate();
+  return cfg;
+}
+
+nlohmann::json MapServerConfig::to_json() const {
+  return {{"resolution", map.resolution}, {"prob_hit", map.prob_hit}, {"prob_miss", map.prob_miss},
+          {"max_range", max_range}, {"max_points", max_points}, {"outlier_radius", filter.outlier_radius},
+          {"outlier_min_neighbors", filter.outlier_min_neighbors}, {"z_floor", z_floor}, {"z_head", z_head},
+          {"snapshot_every", snapshot_every}, {"state_dir", state_dir}};
+}
+
+MapServerNode::MapServerNode(const MapServerConfig& config)
+    : config_(config),
+      map_(config.map),
+      participant_(bus::BusOptions::from(config.domain, "map_server")),
+      status_(participant_, "map_server", counters_) {
+  config_.validate();
+  restore();
+  delta_out_ = participant_.writer<msg::MapDeltaPubSubType>(bus::kMapDelta);
+  snapshot_out_ = participant_.writer<msg::MapSnapshotPubSubType>(bus::kMapSnapshot);
+  grid_out_ = participant_.writer<msg::Grid2DPubSubType>(bus::kMapGrid2D);
+  cloud_in_ = participant_.reader<msg::DepthCloudPubSubType>(bus::kSensorCloud, [this](const msg::DepthCloud& c) {
+    if (!queue_.push_wait(c, std::chrono::seconds(30))) {
+      counters_.add("rejected.queue_full");
+      core::log_warn("sensor/cloud view ", c.view_id(), " dropped: queue full for 30 s");
+    }
+  });
+  replier_ = std::make_unique<bus::Replier>(participant_, "map_server",
+                                            [this](const std::string& op, const std::string& body) {
+                                              return on_request(op, body);
+                                            });
+}
+
+void MapServerNode::run() {
+  publish_snapshot();
+  publish_grid();
+  status_.publish("running");
+  core::log_info("ready on domain ", participant_.options().domain_id, " at map version ", map_.version());
+  auto last_status = std::chrono::steady_clock::now();
+  while (!core::stop_requested()) {
+    if (auto c = queue_.pop(50ms)) {
+      integrate(*c);
+      last_status = std::chrono::steady_clock::now();
+    } else if (std::chrono::steady_clock::now() - last_status > 1s) {
+      status_.publish("running");
+      last_status = std::chrono::steady_clock::now();
+    }
+  }
+  status_.publish("stopping");
+}
+
+bool MapServerNode::check(const msg::DepthCloud& c, std::string& why, std::string& counter) const {
+  if (!bus::valid_pose(c.sensor_pose())) {
+    counter = "rejected.bad_sensor_pose";
+    why = "sensor_pose is not finite or its quaternion is not unit";
+    return false;
+  }
+  if (c.xyz().size() % 3 != 0 || c.free_xyz().size() % 3 != 0) {
+    counter = "rejected.truncated_cloud";
+    why = "xyz has " + std::to_string(c.xyz().size()) + " floats, not a multiple of 3";
+    return false;
+  }
+  const std::size_t n = c.xyz().size() / 3 + c.free_xyz().size() / 3;
+  if (c.xyz().empty()) {
+    counter = "rejected.empty_cloud";
+    why = "the cloud has no points";
+    return false;
+  }
+  if (n > config_.max_points) {
+    counter = "rejected.oversized_cloud";
+    why = std::to_string(n) + " points, over the limit of " + std::to_string(config_.max_points);
+    return false;
+  }
+  if (!std::isfinite(c.max_range()) || c.max_range() <= 0) {
+    counter = "rejected.bad_max_range";
+    why = "max_range = " + std::to_string(c.max_range());
+    return false;
+  }
+  for (const auto* v : {&c.xyz(), &c.free_xyz()}) {
+    for (std::size_t i = 0; i < v->size(); ++i) {
+      if (!std::isfinite((*v)[i])) {
+        counter = "rejected.nonfinite_point";
+        why = std::string(v == &c.xyz() ? "xyz" : "free_xyz") + " point " + std::to_string(i / 3) +
+              " is not finite (" + std::to_string((*v)[i]) + ")";
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+void MapServerNode::integrate(const msg::DepthCloud& c) {
+  std::string why, counter;
+  if (!check(c, why, counter)) {
+    counters_.add(counter);
+    core::log_warn("sensor/cloud view ", c.view_id(), " rejected: ", why);
+    status_.publish("running", "sensor/cloud view " + std::to_string(c.view_id()) + ": " + why);
+    return;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<Eigen::Vector3f> pts(c.xyz().size() / 3), free_ends(c.free_xyz().size() / 3);
+  for (std::size_t i = 0; i < pts.size(); ++i) pts[i] = {c.xyz()[3 * i], c.xyz()[3 * i + 1], c.xyz()[3 * i + 2]};
+  for (std::size_t i = 0; i < free_ends.size(); ++i)
+    free_ends[i] = {c.free_xyz()[3 * i], c.free_xyz()[3 * i + 1], c.free_xyz()[3 * i + 2]};
+  world::CloudFilterStats fs;
+  const auto filtered = world::filter_cloud(pts, config_.filter, &fs);
+  const Eigen::Vector3d origin = bus::from_msg(c.sensor_pose()).translation();
+  world::MapDelta delta;
+  {
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    delta = map_.insert_cloud(origin, filtered, std::min<double>(config_.max_range, c.max_range()), free_ends);
+  }
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  counters_.add("processed");
+  publish_version(delta, false);
+  core::log_info("view ", c.view_id(), " -> map version ", delta.version, ": ", fs.input, " points, ",
+                 fs.after_voxel_grid, " after voxel grid, ", fs.after_outlier_removal, " after outlier removal, ",
+                 delta.voxels.size(), " voxels changed (", delta.state_changes, " states) in ", ms, " ms");
+}
+
+void MapServerNode::publish_version(const world::MapDelta& delta, bool force_snapshot) {
+  msg::MapDelta d;
+  d.header().stamp(bus::now_stamp());
+  d.header().seq(++seq_);
+  d.header().frame_id("world");
+  d.header().map_version(delta.version);
+  d.base_version(delta.base_version);
+  d.resolution(delta.resolution);
+  std::vector<msg::VoxelUpdate> voxels(delta.voxels.size());
+  for (std::size_t i = 0; i < voxels.size(); ++i) {
+    const auto& v = delta.voxels[i];
+    voxels[i].kx(v.key[0]);
+    voxels[i].ky(v.key[1]);
+    voxels[i].kz(v.key[2]);
+    voxels[i].log_odds(v.log_odds);
+    voxels[i].state(static_cast<uint8_t>(v.state));
+  }
+  d.voxels(std::move(voxels));
+  d.boundary_changes_hint(static_cast<uint32_t>(delta.state_changes));
+  delta_out_->write(d);
+  persist();
+  if (force_snapshot || delta.version % static_cast<std::uint64_t>(config_.snapshot_every) == 0) publish_snapshot();
+  publish_grid();
+  status_.publish("running");
+}
+
+void MapServerNode::publish_snapshot() {
+  msg::MapSnapshot s;
+  std::string bytes;
+  {
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    bytes = map_.to_bt_bytes();
+    s.header().map_version(map_.version());
+    s.resolution(map_.resolution());
+  }
+  s.header().stamp(bus::now_stamp());
+  s.header().seq(++seq_);
+  s.header().frame_id("world");
+  s.octree_bt(std::vector<uint8_t>(bytes.begin(), bytes.end()));
+  snapshot_out_->write(s);
+}
+
+void MapServerNode::publish_grid() {
+  world::Grid2D g;
+  std::uint64_t version;
+  {
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    version = map_.version();
+    Eigen::Vector3d lo, hi;
+    if (!map_.known_bounds(lo, hi)) return;
+    world::Box box{{lo.x(), lo.y(), config_.z_floor}, {hi.x(), hi.y(), config_.z_head}};
+    g = world::project_obstacles(world::DenseView::of(map_, box), config_.z_floor, config_.z_head);
+  }
+  msg::Grid2D m;
+  m.header().stamp(bus::now_stamp());
+  m.header().seq(++seq_);
+  m.header().frame_id("world");
+  m.header().map_version(version);
+  m.kind(msg::GRID_OBSTACLES);
+  m.resolution(g.resolution);
+  m.origin_x(g.origin_x);
+  m.origin_y(g.origin_y);
+  m.width(static_cast<uint32_t>(g.width));
+  m.height(static_cast<uint32_t>(g.height));
+  m.z_min(g.z_min);
+  m.z_max(g.z_max);
+  m.cells(std::move(g.cells));
+  grid_out_->write(m);
+}
+
+// The state directory holds map-<version>.bt and state.json naming it; state.json is replaced
+// atomically after the map file is complete, so a kill at any moment leaves a consistent pair.
+void MapServerNode::persist() {
+  if (config_.state_dir.empty()) return;
+  std::lock_guard<std::mutex> lock(map_mutex_);
+  const fs::path dir(config_.state_dir);
+  const std::string name = "map-" + std::to_string(map_.version()) + ".bt";
+  map_.save_bt((dir / name).string());
+  std::string previous;
+  if (fs::exists(dir / "state.json")) {
+    try {
+      previous = core::read_json_file((dir / "state.json").string()).value("map", "");
+    } catch (const std::exception&) {
+    }
+  }
+  {
+    std::ofstream out(dir / "state.json.tmp");
+    out << nlohmann::json{{"version", map_.version()}, {"map", name}}.dump() << "\n";
+  }
+  fs::rename(dir / "state.json.tmp", dir / "state.json");
+  if (!previous.empty() && previous != name) fs::remove(dir / previous);
+}
+
+void MapServerNode::restore() {
+  if (config_.state_dir.empty()) return;
+  const fs::path dir(config_.state_dir);
+  fs::create_directories(dir);
+  if (!fs::exists(dir / "state.json")) return;
+  try {
+    const auto j = core::read_json_file((dir / "state.json").string());
+    const std::uint64_t version = j.at("version").get<std::uint64_t>();
+    world::OccupancyMap m = world::OccupancyMap::load_bt((dir / j.at("map").get<std::string>()).string());
+    if (std::abs(m.resolution() - config_.map.resolution) > 1e-9)
+      throw std::runtime_error("stored map resolution " + std::to_string(m.resolution()) + " != configured " +
+                               std::to_string(config_.map.resolution));
+    m.set_version(version);
+    map_ = std::move(m);
+    counters_.add("restored");
+    core::log_info("restored map version ", version, " from ", (dir / "state.json").string());
+  } catch (const std::exception& e) {
+    counters_.add("rejected.corrupt_state");
+    core::log_error("cannot restore from ", config_.state_dir, ": ", e.what(), "; starting from an empty map");
+  }
+}
+
+bus::Reply MapServerNode::on_request(const std::string& op, const std::string& body) {
+  const nlohmann::json req = body.empty() ? nlohmann::json::object() : nlohmann::json::parse(body);
+  if (op == "stats") {
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    nlohmann::json counters = counters_.snapshot();
+    return {0, "ok",
+            nlohmann::json{{"version", map_.version()},
+                           {"occupied", map_.count(world::VoxelState::kOccupied)},
+                           {"free", map_.count(world::VoxelState::kFree)},
+                           {"counters", counters}}.dump()};
+  }
+  if (op == "save") {
+    const std::string path = req.at("path").get<std::string>();
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    map_.save_bt(path);
+    return {0, "saved", nlohmann::json{{"version", map_.version()}, {"path", path}}.dump()};
+  }
+  if (op == "load") {
+    const std::string path = req.at("path").get<std::string>();
+    world::MapDelta none;
+    try {
+      world::OccupancyMap m = world::OccupancyMap::load_bt(path);
+      std::lock_guard<std::mutex> lock(map_mutex_);
+      m.set_version(map_.version() + 1);
+      map_ = std::move(m);
+      none.version = none.base_version = map_.version();
+    } catch (const std::exception& e) {
+      counters_.add("rejected.bad_map_file");
+      core::log_warn("load ", path, " refused: ", e.what());
+      status_.publish("running", std::string("load: ") + e.what());
+      return {2, std::string("cannot load '") + path + "': " + e.what(), ""};
+    }
+    persist();
+    publish_snapshot();
+    publish_grid();
+    return {0, "loaded", nlohmann::json{{"version", none.version}}.dump()};
+  }
+  if (op == "snapshot") {
+    publish_snapshot();
+    return {0, "published", ""};
+  }
+  return {1, "unknown operation '" + op + "'", ""};
+}
+
+}  // namespace vsearch::map_server

@@ -1,0 +1,69 @@
+// map_server: the map of record. Takes depth clouds with their sensor pose, checks them,
+// filters them (PCL voxel grid + outlier removal), integrates them into the occupancy octree,
+// versions the map, publishes each version's delta, a full snapshot that late joiners receive,
+// and the 2D projection of obstacles; persists the map and restores it on restart.
+// Requests (bus::Replier "map_server"): save {path}, load {path}, stats, snapshot.
+#pragma once
+
+#include "vsearch/bus/participant.hpp"
+#include "vsearch/bus/request_reply.hpp"
+#include "vsearch/bus/status_reporter.hpp"
+#include "vsearch/core/counters.hpp"
+#include "vsearch/core/work_queue.hpp"
+#include "vsearch/world_model/cloud_filter.hpp"
+#include "vsearch/world_model/occupancy_map.hpp"
+
+#include <vsearch/msg/sensingPubSubTypes.h>
+#include <vsearch/msg/world_mapPubSubTypes.h>
+
+#include <nlohmann/json.hpp>
+
+namespace vsearch::map_server {
+
+struct MapServerConfig {
+  world::MapParams map;                 // resolution 5 cm, OctoMap's sensor model
+  world::CloudFilterParams filter;      // leaf = resolution, radius outlier removal
+  double max_range = 6.0;               // rays cut here (the cloud's own max_range if smaller)
+  std::size_t max_points = 1000000;     // larger clouds are refused
+  double z_floor = 0.15;                // 2D projection from this height...
+  double z_head = 1.6;                  // ...up to the top of the robot's head
+  int snapshot_every = 5;               // publish a full snapshot every N versions (and on request)
+  std::string state_dir;                // persistence (map + version); empty: none
+  int domain = -1;
+
+  void validate() const;                // throws core::ConfigError naming the field
+  static MapServerConfig from_json(const nlohmann::json& j);
+  nlohmann::json to_json() const;
+};
+
+class MapServerNode {
+ public:
+  explicit MapServerNode(const MapServerConfig& config);
+  void run();  // until core::stop_requested()
+
+ private:
+  void integrate(const msg::DepthCloud& cloud);
+  bool check(const msg::DepthCloud& cloud, std::string& why, std::string& counter) const;
+  void publish_version(const world::MapDelta& delta, bool force_snapshot);
+  void publish_snapshot();
+  void publish_grid();
+  void persist();
+  void restore();
+  bus::Reply on_request(const std::string& op, const std::string& body);
+
+  MapServerConfig config_;
+  core::Counters counters_;
+  std::mutex map_mutex_;  // the map is read by request handlers on DDS threads
+  world::OccupancyMap map_;
+  core::WorkQueue<msg::DepthCloud> queue_{16};
+  std::uint64_t seq_ = 0;
+  bus::Participant participant_;
+  bus::StatusReporter status_;
+  std::unique_ptr<bus::Writer<msg::MapDeltaPubSubType>> delta_out_;
+  std::unique_ptr<bus::Writer<msg::MapSnapshotPubSubType>> snapshot_out_;
+  std::unique_ptr<bus::Writer<msg::Grid2DPubSubType>> grid_out_;
+  std::unique_ptr<bus::Reader<msg::DepthCloudPubSubType>> cloud_in_;
+  std::unique_ptr<bus::Replier> replier_;
+};
+
+}  // namespace vsearch::map_server

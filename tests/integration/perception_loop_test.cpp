@@ -1,0 +1,115 @@
+// Integration: sim_plant and map_server as separate processes on a private DDS domain (42).
+// After a scripted look-around, the map's occupied voxels match the ground-truth surfaces the
+// views saw (precision and recall >= 0.95, one voxel of tolerance for the stereo noise), and a
+// map server killed with SIGKILL restarts at the same map version with the same map.
+#include "harness.hpp"
+
+#include "vsearch/core/geometry.hpp"
+#include "vsearch/sim/depth_camera.hpp"
+#include "vsearch/world_model/dense_view.hpp"
+#include "vsearch/world_model/occupancy_map.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <unordered_set>
+
+namespace vsearch::testing {
+namespace {
+
+using namespace std::chrono_literals;
+constexpr int kDomain = 42;
+constexpr double kHeadHeight = 1.4;
+
+struct KeyHash {
+  std::size_t operator()(const octomap::OcTreeKey& k) const {
+    return (static_cast<std::size_t>(k[0]) << 32) ^ (static_cast<std::size_t>(k[1]) << 16) ^ k[2];
+  }
+};
+using KeySet = std::unordered_set<octomap::OcTreeKey, KeyHash>;
+
+bool near(const KeySet& set, const octomap::OcTreeKey& k) {
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz) {
+        octomap::OcTreeKey n(static_cast<uint16_t>(k[0] + dx), static_cast<uint16_t>(k[1] + dy),
+                             static_cast<uint16_t>(k[2] + dz));
+        if (set.count(n)) return true;
+      }
+  return false;
+}
+
+std::uint64_t map_version(ServiceHarness& h) {
+  auto r = h.requester.call("map_server", "stats", "", 10s);
+  EXPECT_TRUE(r && r->error_code == 0);
+  return r ? nlohmann::json::parse(r->body_json).at("version").get<std::uint64_t>() : 0;
+}
+
+world::OccupancyMap save_and_load(ServiceHarness& h, const std::filesystem::path& path) {
+  auto r = h.requester.call("map_server", "save", nlohmann::json{{"path", path.string()}}.dump(), 10s);
+  EXPECT_TRUE(r && r->error_code == 0) << (r ? r->message : "no reply");
+  return world::OccupancyMap::load_bt(path.string());
+}
+
+TEST(PerceptionLoop, LookAroundMapsTheSeenSurfacesAndSurvivesKill) {
+  TempDir tmp("perception");
+  const std::string scene_path = std::string(VSEARCH_DEPLOY_DIR) + "/scenes/lab.json";
+  ServiceHarness h(kDomain, tmp.path / "logs");
+  h.start("map_server", {"--state-dir", (tmp.path / "state").string()});
+  h.start("sim_plant", {"--scene", scene_path, "--head-height", std::to_string(kHeadHeight)});
+
+  const std::vector<ViewPose> views = look_around(h, 8, {-30, 0});
+  ASSERT_EQ(views.size(), 16u);
+  ASSERT_TRUE(process::Supervisor::wait_until([&] { return h.monitor.counter("map_server", "processed") >= 16; }, 30s))
+      << h.supervisor.read_log("map_server");
+  const std::uint64_t version = map_version(h);
+  EXPECT_EQ(version, 16u);
+  const world::OccupancyMap map = save_and_load(h, tmp.path / "map.bt");
+
+  // Ground truth: the surfaces each view saw, rendered without noise.
+  const sim::Scene scene = sim::Scene::load(scene_path);
+  sim::DepthCameraParams cam;
+  cam.noise_k = 0.0;
+  cam.outlier_fraction = 0.0;
+  KeySet truth;
+  for (const auto& v : views) {
+    const auto frame = sim::render_depth(scene, core::sensor_pose({v.x, v.y, v.pan, v.tilt}, kHeadHeight), cam);
+    for (const auto& p : frame.points)
+      if (auto k = map.key_of(p.cast<double>())) truth.insert(*k);
+  }
+  KeySet occupied;
+  const world::DenseView dense = world::DenseView::of_known(map);
+  for (int z = 0; z < dense.dims().z(); ++z)
+    for (int y = 0; y < dense.dims().y(); ++y)
+      for (int x = 0; x < dense.dims().x(); ++x)
+        if (dense.at(x, y, z) == world::VoxelState::kOccupied) occupied.insert(dense.key(x, y, z));
+  ASSERT_GT(truth.size(), 1000u);
+  ASSERT_GT(occupied.size(), 1000u);
+  std::size_t tp_precision = 0, tp_recall = 0;
+  for (const auto& k : occupied) tp_precision += near(truth, k);
+  for (const auto& k : truth) tp_recall += near(occupied, k);
+  const double precision = static_cast<double>(tp_precision) / occupied.size();
+  const double recall = static_cast<double>(tp_recall) / truth.size();
+  std::cout << "precision " << precision << " recall " << recall << " (" << occupied.size() << " occupied, "
+            << truth.size() << " ground-truth surface voxels)" << std::endl;
+  EXPECT_GE(precision, 0.95);
+  EXPECT_GE(recall, 0.95);
+
+  // SIGKILL the map server; the restarted one restores the same version and map.
+  const auto killed = h.supervisor.kill("map_server");
+  EXPECT_EQ(killed.kind, process::ExitKind::kSignaled);
+  h.supervisor.restart("map_server");
+  ASSERT_TRUE(process::Supervisor::wait_until([&] { return h.monitor.counter("map_server", "restored") == 1; }, 20s))
+      << h.supervisor.read_log("map_server");
+  EXPECT_EQ(map_version(h), version);
+  const world::OccupancyMap restored = save_and_load(h, tmp.path / "restored.bt");
+  const world::DenseView a = world::DenseView::of_known(map), b = world::DenseView::of_known(restored);
+  EXPECT_EQ(a.dims(), b.dims());
+  EXPECT_TRUE(a.cells() == b.cells()) << "restored map differs";
+
+  // It keeps integrating from there: the next view is version + 1.
+  EXPECT_EQ(look_around(h, 1, {0}).size(), 1u);
+  EXPECT_TRUE(process::Supervisor::wait_until([&] { return map_version(h) == version + 1; }, 20s));
+}
+
+}  // namespace
+}  // namespace vsearch::testing

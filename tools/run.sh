@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# The README's two commands:
+#   tools/run.sh main [vsearch lookaround options]   set up, build, run the main job
+#   tools/run.sh test                                 set up, build, run the whole test suite
+# Each installs what is missing (apt) and builds build/ first (tools/setup.sh).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+what=${1:-}
+shift || true
+case "$what" in
+  main)
+    tools/setup.sh
+    exec build/bin/vsearch lookaround --out "${VSEARCH_OUT:-out/lookaround}" "$@"
+    ;;
+  test)
+    tools/setup.sh
+    status=0
+    ctest --test-dir build -L 'unit|component|integration' --output-on-failure -j 2 --timeout 300 || status=$?
+    # Processes killed by tests leave Fast DDS shared-memory segments behind.
+    fastdds shm clean >/dev/null 2>&1 || true
+    exit $status
+    ;;
+  *)
+    echo "usage: tools/run.sh main|test" >&2
+    exit 2
+    ;;
+esac

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Installs what vsearch needs from Debian 12's packages (only what is missing; safe to re-run)
+# and builds the tree in build/. Used by tools/run.sh; run it alone to set up a machine.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(
+  build-essential cmake ninja-build ccache pkg-config
+  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
+  libeigen3-dev liboctomap-dev libopencv-dev libpcl-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  iproute2 procps
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}"
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+JOBS=${VSEARCH_JOBS:-$(nproc)}
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=${VSEARCH_BUILD_TYPE:-Release} >/dev/null
+cmake --build build -j "$JOBS" ${VSEARCH_TARGETS:+--target $VSEARCH_TARGETS}

@@ -1,0 +1,143 @@
+// vsearch lookaround: starts sim_plant and map_server, turns the robot around on the spot
+// (body yaw in steps, head tilts at each), one view each, then saves the map the map server
+// built to DIR/map.bt and a summary to DIR/lookaround.json. Logs go to DIR/logs/.
+#include "lookaround.hpp"
+
+#include "services.hpp"
+
+#include "vsearch/bus/participant.hpp"
+#include "vsearch/bus/request_reply.hpp"
+#include "vsearch/core/cli.hpp"
+#include "vsearch/core/log.hpp"
+
+#include <vsearch/msg/robotPubSubTypes.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <condition_variable>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+namespace vsearch::launcher {
+
+using namespace std::chrono_literals;
+
+namespace {
+std::vector<double> parse_list(const std::string& s) {
+  std::vector<double> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) out.push_back(std::stod(item));
+  return out;
+}
+}  // namespace
+
+int lookaround_main(int argc, char** argv) {
+  core::Cli cli("vsearch lookaround",
+                "Start sim_plant and map_server as processes, look around from the robot's start pose,\n"
+                "and write the map the map server built (DIR/map.bt, DIR/lookaround.json, DIR/logs/).");
+  cli.option("scene", VSEARCH_DEPLOY_DIR "/scenes/lab.json", "scene file (JSON) or OctoMap .bt used as truth")
+      .option("out", "out/lookaround", "directory for everything the run writes")
+      .option("domain", "-1", "DDS domain id (-1: a private one for this run)")
+      .option("azimuths", "12", "body orientations, evenly spread over 360 degrees")
+      .option("tilts", "-35,-10,15", "head tilts at each orientation, degrees")
+      .option("timeout", "60", "seconds allowed for each step");
+  cli.parse(argc, argv, 2);
+  if (cli.help_requested()) {
+    std::cout << cli.help();
+    return 0;
+  }
+  const auto t_start = std::chrono::steady_clock::now();
+  const std::filesystem::path out = std::filesystem::absolute(cli.get("out"));
+  std::filesystem::create_directories(out / "logs");
+  const int domain = cli.get_int("domain") >= 0 ? cli.get_int("domain") : private_domain();
+  const std::chrono::milliseconds timeout(static_cast<long>(cli.get_double("timeout") * 1000));
+  const int azimuths = cli.get_int("azimuths");
+  const std::vector<double> tilts = parse_list(cli.get("tilts"));
+  if (azimuths < 1 || tilts.empty()) throw core::CliError("need at least one azimuth and one tilt");
+  std::filesystem::remove_all(out / "state");
+
+  process::Supervisor sup((out / "logs").string());
+  bus::Participant participant(bus::BusOptions::from(domain, "vsearch"));
+  bus::StatusMonitor monitor(participant);
+  core::log_info("DDS domain ", domain, ", output in ", out.string());
+  start_services(sup, monitor, domain,
+                 {{"sim_plant", {"--scene", cli.get("scene")}},
+                  {"map_server", {"--state-dir", (out / "state").string()}}},
+                 timeout);
+
+  auto command_out = participant.writer<msg::RobotCommandPubSubType>(bus::kRobotCommand);
+  std::mutex m;
+  std::condition_variable cv;
+  std::map<std::uint64_t, msg::CommandResult> results;
+  auto result_in = participant.reader<msg::CommandResultPubSubType>(bus::kCommandResult, [&](const msg::CommandResult& r) {
+    std::lock_guard<std::mutex> lock(m);
+    results[r.command_id()] = r;
+    cv.notify_all();
+  });
+  if (!command_out->wait_for_matched(1, timeout) || !result_in->wait_for_matched(1, timeout))
+    throw std::runtime_error("sim_plant's command topics did not match");
+
+  // The robot's pose comes from sim_plant's state (transient-local: we get the latest).
+  std::optional<msg::RobotState> state;
+  auto state_in = participant.reader<msg::RobotStatePubSubType>(bus::kRobotState, [&](const msg::RobotState& s) {
+    std::lock_guard<std::mutex> lock(m);
+    state = s;
+  });
+  if (!process::Supervisor::wait_until([&] { std::lock_guard<std::mutex> l(m); return state.has_value(); }, timeout))
+    throw std::runtime_error("no robot/state from sim_plant");
+  msg::Pose2D start = state->body();
+
+  std::uint64_t id = 0, views = 0;
+  for (int a = 0; a < azimuths; ++a) {
+    for (double tilt_deg : tilts) {
+      msg::RobotCommand c;
+      c.command_id(++id);
+      msg::Pose2D p = start;
+      p.yaw(start.yaw() + 2 * M_PI * a / azimuths);
+      c.body_path({p});
+      c.head_pan(0.0);
+      c.head_tilt(tilt_deg * M_PI / 180.0);
+      c.capture_on_arrival(true);
+      command_out->write(c);
+      std::unique_lock<std::mutex> lock(m);
+      if (!cv.wait_for(lock, timeout, [&] { return results.count(id) > 0; }))
+        throw std::runtime_error("no answer from sim_plant to command " + std::to_string(id));
+      const auto& r = results[id];
+      if (!r.reached()) {
+        core::log_warn("view refused: ", r.reason());
+        continue;
+      }
+      ++views;
+      std::cout << "view " << views << ": yaw " << std::lround(p.yaw() * 180 / M_PI) << " deg, tilt "
+                << tilt_deg << " deg" << std::endl;
+    }
+  }
+  // Every view must have reached the map before it is saved.
+  if (!process::Supervisor::wait_until([&] { return monitor.counter("map_server", "processed") >= views; }, timeout))
+    throw std::runtime_error("map_server integrated " + std::to_string(monitor.counter("map_server", "processed")) +
+                             " of " + std::to_string(views) + " views");
+  bus::Requester requester(participant, "vsearch");
+  auto saved = requester.call("map_server", "save", nlohmann::json{{"path", (out / "map.bt").string()}}.dump(), timeout);
+  if (!saved || saved->error_code != 0)
+    throw std::runtime_error("map_server did not save the map: " + (saved ? saved->message : std::string("no reply")));
+  auto stats = requester.call("map_server", "stats", "", timeout);
+  nlohmann::json summary = {
+      {"views", views},
+      {"domain", domain},
+      {"scene", cli.get("scene")},
+      {"map", (out / "map.bt").string()},
+      {"map_server", stats ? nlohmann::json::parse(stats->body_json) : nlohmann::json()},
+      {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count()}};
+  std::ofstream(out / "lookaround.json") << summary.dump(2) << "\n";
+  std::cout << "map version " << summary["map_server"].value("version", 0) << ": "
+            << summary["map_server"].value("occupied", 0) << " occupied, " << summary["map_server"].value("free", 0)
+            << " free voxels -> " << (out / "map.bt").string() << std::endl;
+  sup.stop_all();
+  return 0;
+}
+
+}  // namespace vsearch::launcher

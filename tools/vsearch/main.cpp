@@ -1,0 +1,44 @@
+// vsearch: the launcher. Starts every service as its own process on a private DDS domain,
+// drives a run, and writes everything it produces under --out.
+//
+//   vsearch lookaround [--scene FILE] [--out DIR] [--domain N] ...
+//
+// Later subcommands (explore, search, record, replay) join here.
+#include "lookaround.hpp"
+
+#include "vsearch/core/cli.hpp"
+#include "vsearch/core/log.hpp"
+
+#include <cstring>
+#include <iostream>
+
+namespace {
+const char* kUsage =
+    "usage: vsearch <subcommand> [options]\n"
+    "\n"
+    "Active visual search with the visibility map, as services over DDS.\n"
+    "\n"
+    "subcommands:\n"
+    "  lookaround   start sim_plant and map_server, turn the robot's head around from its\n"
+    "               start pose, build the map and write it (map.bt) with a summary\n"
+    "\n"
+    "Run 'vsearch <subcommand> --help' for its options.\n";
+}
+
+int main(int argc, char** argv) {
+  using namespace vsearch;
+  core::set_log_name("vsearch");
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
+    std::cout << kUsage;
+    return argc < 2 ? 2 : 0;
+  }
+  const std::string sub = argv[1];
+  try {
+    if (sub == "lookaround") return launcher::lookaround_main(argc, argv);
+  } catch (const std::exception& e) {
+    core::log_error(e.what());
+    return 1;
+  }
+  std::cerr << "vsearch: unknown subcommand '" << sub << "'\n\n" << kUsage;
+  return 2;
+}

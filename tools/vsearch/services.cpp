@@ -1,0 +1,52 @@
+// Service start-up for the launcher (see services.hpp).
+#include "services.hpp"
+
+#include "vsearch/core/log.hpp"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <random>
+
+namespace vsearch::launcher {
+
+std::string bin_dir() {
+  return std::filesystem::read_symlink("/proc/self/exe").parent_path().string();
+}
+
+int private_domain() {
+  std::random_device rd;
+  std::mt19937 gen(rd() ^ static_cast<unsigned>(getpid()));
+  return std::uniform_int_distribution<int>(20, 99)(gen);
+}
+
+void start_services(process::Supervisor& sup, bus::StatusMonitor& monitor, int domain,
+                    const std::vector<ServiceLaunch>& services, std::chrono::milliseconds timeout) {
+  for (const auto& s : services) {
+    process::ProcessSpec spec;
+    spec.name = s.name;
+    spec.executable = bin_dir() + "/" + s.name;
+    spec.args = s.args;
+    spec.args.push_back("--domain");
+    spec.args.push_back(std::to_string(domain));
+    sup.start(spec);
+  }
+  for (const auto& s : services) {
+    const bool up = process::Supervisor::wait_until(
+        [&] {
+          auto st = monitor.latest(s.name);
+          return (st && st->state() == "running") || !sup.running(s.name);
+        },
+        timeout);
+    auto st = monitor.latest(s.name);
+    if (!up || !st || st->state() != "running") {
+      std::string log = sup.read_log(s.name);
+      if (log.size() > 2000) log = log.substr(log.size() - 2000);
+      throw std::runtime_error(s.name + " did not come up (" + (sup.running(s.name) ? "no status" : "exited") +
+                               "); its log ends:\n" + log);
+    }
+    core::log_info(s.name, " is running");
+  }
+}
+
+}  // namespace vsearch::launcher

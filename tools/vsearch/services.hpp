@@ -1,0 +1,28 @@
+// Starting the system's services as processes for a launcher subcommand: where the
+// executables are, a private DDS domain per run, and waiting until each reports "running".
+#pragma once
+
+#include "vsearch/bus/status_reporter.hpp"
+#include "vsearch/process/supervisor.hpp"
+
+#include <string>
+#include <vector>
+
+namespace vsearch::launcher {
+
+// The directory of the running executable (build/bin): services are its siblings.
+std::string bin_dir();
+// A domain in [20, 99] not in use by another run's launcher on this machine (best effort).
+int private_domain();
+
+struct ServiceLaunch {
+  std::string name;
+  std::vector<std::string> args;
+};
+
+// Starts each service with --domain, waits until all report "running"; throws naming the
+// service that did not, with the tail of its log.
+void start_services(process::Supervisor& sup, bus::StatusMonitor& monitor, int domain,
+                    const std::vector<ServiceLaunch>& services, std::chrono::milliseconds timeout);
+
+}  // namespace vsearch::launcher
