@@ -2,6 +2,7 @@
 #include "map_server_node.hpp"
 
 #include "vsearch/bus/convert.hpp"
+#include "vsearch/bus/convert_map.hpp"
 #include "vsearch/core/config.hpp"
 #include "vsearch/core/log.hpp"
 #include "vsearch/core/signals.hpp"
@@ -25,7 +26,8 @@ void MapServerConfig::validate() const {
   core::require(std::isfinite(max_range) && max_range > 0, c, "max_range", max_range, "must be > 0");
   core::require(max_points > 0, c, "max_points", static_cast<double>(max_points), "must be > 0");
   core::require(z_head > z_floor, c, "z_head", z_head, "must be above z_floor");
-  core::require(snapshot_every >= 1, c, "snapshot_every", snapshot_every, "must be >= 1");
+  core::require(snapshot_every >= 1 && snapshot_every <= bus::kDeltaHistory, c, "snapshot_every", snapshot_every,
+                "must be in 1.." + std::to_string(bus::kDeltaHistory) + " (the deltas kept for late joiners)");
 }
 
 MapServerConfig MapServerConfig::from_json(const nlohmann::json& j) {
@@ -165,24 +167,9 @@ void MapServerNode::integrate(const msg::DepthCloud& c) {
 }
 
 void MapServerNode::publish_version(const world::MapDelta& delta, bool force_snapshot) {
-  msg::MapDelta d;
+  msg::MapDelta d = bus::to_msg(delta);
   d.header().stamp(bus::now_stamp());
   d.header().seq(++seq_);
-  d.header().frame_id("world");
-  d.header().map_version(delta.version);
-  d.base_version(delta.base_version);
-  d.resolution(delta.resolution);
-  std::vector<msg::VoxelUpdate> voxels(delta.voxels.size());
-  for (std::size_t i = 0; i < voxels.size(); ++i) {
-    const auto& v = delta.voxels[i];
-    voxels[i].kx(v.key[0]);
-    voxels[i].ky(v.key[1]);
-    voxels[i].kz(v.key[2]);
-    voxels[i].log_odds(v.log_odds);
-    voxels[i].state(static_cast<uint8_t>(v.state));
-  }
-  d.voxels(std::move(voxels));
-  d.boundary_changes_hint(static_cast<uint32_t>(delta.state_changes));
   delta_out_->write(d);
   persist();
   if (force_snapshot || delta.version % static_cast<std::uint64_t>(config_.snapshot_every) == 0) publish_snapshot();
@@ -192,17 +179,12 @@ void MapServerNode::publish_version(const world::MapDelta& delta, bool force_sna
 
 void MapServerNode::publish_snapshot() {
   msg::MapSnapshot s;
-  std::string bytes;
   {
     std::lock_guard<std::mutex> lock(map_mutex_);
-    bytes = map_.to_bt_bytes();
-    s.header().map_version(map_.version());
-    s.resolution(map_.resolution());
+    s = bus::to_snapshot(map_);
   }
   s.header().stamp(bus::now_stamp());
   s.header().seq(++seq_);
-  s.header().frame_id("world");
-  s.octree_bt(std::vector<uint8_t>(bytes.begin(), bytes.end()));
   snapshot_out_->write(s);
 }
 

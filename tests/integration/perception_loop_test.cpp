@@ -4,12 +4,15 @@
 // map server killed with SIGKILL restarts at the same map version with the same map.
 #include "harness.hpp"
 
+#include "vsearch/bus/convert_map.hpp"
 #include "vsearch/core/geometry.hpp"
 #include "vsearch/sim/depth_camera.hpp"
 #include "vsearch/world_model/dense_view.hpp"
 #include "vsearch/world_model/occupancy_map.hpp"
 
 #include <nlohmann/json.hpp>
+
+#include <vsearch/msg/world_mapPubSubTypes.h>
 
 #include <unordered_set>
 
@@ -93,6 +96,37 @@ TEST(PerceptionLoop, LookAroundMapsTheSeenSurfacesAndSurvivesKill) {
             << truth.size() << " ground-truth surface voxels)" << std::endl;
   EXPECT_GE(precision, 0.95);
   EXPECT_GE(recall, 0.95);
+
+  // A late joiner rebuilds the current map from the latest snapshot and the deltas after it.
+  {
+    std::mutex m;
+    std::optional<msg::MapSnapshot> snapshot;
+    std::map<std::uint64_t, world::MapDelta> deltas;
+    bus::Participant late(bus::BusOptions::from(kDomain, "late_joiner"));
+    auto snap_in = late.reader<msg::MapSnapshotPubSubType>(bus::kMapSnapshot, [&](const msg::MapSnapshot& s) {
+      std::lock_guard<std::mutex> lock(m);
+      snapshot = s;
+    });
+    auto delta_in = late.reader<msg::MapDeltaPubSubType>(bus::kMapDelta, [&](const msg::MapDelta& d) {
+      std::lock_guard<std::mutex> lock(m);
+      deltas[d.header().map_version()] = bus::from_msg(d);
+    });
+    ASSERT_TRUE(process::Supervisor::wait_until(
+        [&] {
+          std::lock_guard<std::mutex> lock(m);
+          return snapshot && deltas.count(version);
+        },
+        10s));
+    std::lock_guard<std::mutex> lock(m);
+    world::OccupancyMap replica = bus::from_snapshot(*snapshot);
+    EXPECT_LE(replica.version(), version);
+    for (auto& [v, d] : deltas)
+      if (v > replica.version()) replica.apply_delta(d);
+    EXPECT_EQ(replica.version(), version);
+    const world::DenseView a = world::DenseView::of_known(map), b = world::DenseView::of_known(replica);
+    EXPECT_EQ(a.dims(), b.dims());
+    EXPECT_TRUE(a.cells() == b.cells()) << "late joiner's map differs";
+  }
 
   // SIGKILL the map server; the restarted one restores the same version and map.
   const auto killed = h.supervisor.kill("map_server");

@@ -99,6 +99,44 @@ void for_each_leaf(const OcTree& tree, F&& f) {
   for_each_leaf(tree, tree.getRoot(), 0, OcTreeKey(0, 0, 0), f);
 }
 
+// The incremental phase of OcTree::computeRayKeys (same arithmetic, hence the same voxels) over
+// the stamp box: marks each voxel after the origin's up to, not including, the end voxel.
+// The axis choice is branch-free (it is what mispredicts); keys stay within one voxel of the
+// segment's box (a step past the end voxel's plane starts beyond the end point, so the length
+// test stops the ray), max_steps only guards against pathological arithmetic.
+void free_walk(std::ptrdiff_t end_idx, std::ptrdiff_t idx, const OcTreeKey& origin_key,
+               const int step[3], const std::ptrdiff_t dstep[3], const double t_max[3],
+               const double t_delta[3], float length, int max_steps, std::uint32_t* stamp,
+               std::uint32_t gen_free, std::vector<detail::WalkItem>& items) {
+  int cur[3] = {origin_key.k[0], origin_key.k[1], origin_key.k[2]};
+  double tx = t_max[0], ty = t_max[1], tz = t_max[2];
+  const double dx = t_delta[0], dy = t_delta[1], dz = t_delta[2];
+  const double len = length;
+  for (int n = max_steps; n > 0; --n) {
+    // dim = argmin(t_max) with computeRayKeys' tie-breaking
+    const int c01 = tx < ty;
+    const double t01 = std::min(ty, tx);  // tx < ty ? tx : ty
+    const int d01 = 1 - c01;
+    const int c2 = t01 < tz;
+    const int dim = 2 + c2 * (d01 - 2);
+    cur[dim] += step[dim];
+    idx += dstep[dim];
+    tx += dx * static_cast<double>(dim == 0);
+    ty += dy * static_cast<double>(dim == 1);
+    tz += dz * static_cast<double>(dim == 2);
+    if (idx == end_idx) return;
+    const double dist = std::min(std::min(tx, ty), tz);
+    if (dist > len) return;
+    if (stamp[idx] < gen_free) {
+      stamp[idx] = gen_free;
+      items.push_back({detail::morton(OcTreeKey(static_cast<octomap::key_type>(cur[0]),
+                                                static_cast<octomap::key_type>(cur[1]),
+                                                static_cast<octomap::key_type>(cur[2]))),
+                       0, 0});
+    }
+  }
+}
+
 // Every finest voxel under node is known with log-odds v.
 bool subtree_uniform(const OcTree& tree, const OcTreeNode* node, int depth, float v) {
   if (!tree.nodeHasChildren(node)) return node->getLogOdds() == v;
@@ -254,10 +292,10 @@ MapDelta OccupancyMap::insert_cloud(const Eigen::Vector3d& origin_d,
   for (const auto& p : points) add_ray(p, true);
   for (const auto& p : free_ends) add_ray(p, false);
 
-  // 2. Stamp box: every key of a ray lies between the origin's and its end's (padded by one).
+  // 2. Stamp box: every key of a ray lies between the origin's and its end's (padded).
   for (int i = 0; i < 3; ++i) {
-    lo[i] = std::max(0, lo[i] - 1);
-    hi[i] = std::min(65535, hi[i] + 1);
+    lo[i] = std::max(0, lo[i] - 2);
+    hi[i] = std::min(65535, hi[i] + 2);
   }
   const std::ptrdiff_t nx = hi[0] - lo[0] + 1, ny = hi[1] - lo[1] + 1, nz = hi[2] - lo[2] + 1;
   const std::size_t cells = static_cast<std::size_t>(nx * ny * nz);
@@ -303,11 +341,12 @@ MapDelta OccupancyMap::insert_cloud(const Eigen::Vector3d& origin_d,
     direction /= length;
     int step[3];
     double t_max[3], t_delta[3];
-    int cur[3] = {origin_key.k[0], origin_key.k[1], origin_key.k[2]};
     std::ptrdiff_t dstep[3];
+    int manhattan = 0;
     for (int i = 0; i < 3; ++i) {
       step[i] = direction(i) > 0.0 ? 1 : (direction(i) < 0.0 ? -1 : 0);
       dstep[i] = step[i] * stride[i];
+      manhattan += std::abs(static_cast<int>(end_key.k[i]) - static_cast<int>(origin_key.k[i]));
       if (step[i] != 0) {
         double border = tree.keyToCoord(origin_key.k[i]);
         border += static_cast<float>(step[i] * res * 0.5);
@@ -318,27 +357,8 @@ MapDelta OccupancyMap::insert_cloud(const Eigen::Vector3d& origin_d,
         t_delta[i] = std::numeric_limits<double>::max();
       }
     }
-    const std::ptrdiff_t end_idx = index_of(end_key);
-    std::ptrdiff_t idx = origin_idx;
-    for (;;) {
-      int dim;
-      if (t_max[0] < t_max[1]) dim = t_max[0] < t_max[2] ? 0 : 2;
-      else dim = t_max[1] < t_max[2] ? 1 : 2;
-      cur[dim] += step[dim];
-      if (cur[dim] < lo[dim] || cur[dim] > hi[dim]) return;  // cannot happen; be safe
-      idx += dstep[dim];
-      t_max[dim] += t_delta[dim];
-      if (idx == end_idx) return;
-      const double dist = std::min(std::min(t_max[0], t_max[1]), t_max[2]);
-      if (dist > length) return;
-      if (stamp[idx] < gen_free) {
-        stamp[idx] = gen_free;
-        s.items.push_back({detail::morton(OcTreeKey(static_cast<octomap::key_type>(cur[0]),
-                                                    static_cast<octomap::key_type>(cur[1]),
-                                                    static_cast<octomap::key_type>(cur[2]))),
-                           0, 0});
-      }
-    }
+    free_walk(index_of(end_key), origin_idx, origin_key, step, dstep, t_max, t_delta, length,
+              manhattan + 4, stamp, gen_free, s.items);
   };
   for (const auto& r : s.hit_rays) cast(r.end, r.end_key);
   for (const auto& r : s.free_rays) cast(r.end, r.end_key);

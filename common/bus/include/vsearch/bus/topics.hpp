@@ -2,7 +2,8 @@
 // one place. Profiles: "state" (reliable, transient-local, keep-last 1: late joiners get the
 // latest), "stream" (reliable, volatile, keep-all: every sample matters), "large_state" (as
 // state, for multi-MB samples), "status" (as state; readers keep 64 so every service's latest
-// status survives on the one shared topic).
+// status survives on the one shared topic), "delta" (transient-local, keep-last kDeltaHistory:
+// a late joiner gets the latest snapshot and every delta after it).
 #pragma once
 
 namespace vsearch::bus {
@@ -18,7 +19,9 @@ inline constexpr TopicSpec kCommandResult{"robot/command_result", "stream"};
 inline constexpr TopicSpec kCaptureRequest{"sensor/capture", "stream"};
 inline constexpr TopicSpec kSensorCloud{"sensor/cloud", "stream"};
 inline constexpr TopicSpec kSensorImage{"sensor/image", "stream"};
-inline constexpr TopicSpec kMapDelta{"map/delta", "stream"};
+inline constexpr TopicSpec kMapDelta{"map/delta", "delta"};
+// The delta profile keeps this many versions for late joiners; snapshots come at least as often.
+inline constexpr int kDeltaHistory = 32;
 inline constexpr TopicSpec kMapSnapshot{"map/snapshot", "large_state"};
 inline constexpr TopicSpec kMapGrid2D{"map/grid2d", "state"};
 inline constexpr TopicSpec kCandidates{"vismap/candidates", "state"};
