@@ -7,6 +7,11 @@ vsearch_library(vsearch_world_model
   DEPS ${OCTOMAP_LIBRARIES} Eigen3::Eigen
   PRIVATE_DEPS ${PCL_LIBRARIES})
 target_include_directories(vsearch_world_model SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
+if(VSEARCH_SANITIZE)
+  # Eigen picks its aligned allocator by __SANITIZE_ADDRESS__: with ASan here and not in the
+  # PCL libraries, clouds PCL allocates would be freed the other way. UBSan stays on.
+  set_source_files_properties(src/cloud_filter.cpp PROPERTIES COMPILE_OPTIONS "-fno-sanitize=address")
+endif()
 
 if(VSEARCH_BUILD_TESTS)
   file(GLOB WORLD_MODEL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/*_test.cpp)

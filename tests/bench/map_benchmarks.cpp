@@ -2,6 +2,7 @@
 //   BM_MapUpdate/baseline   OcTree::insertPointCloud of the raw frame (max-range rays as points
 //                           past max_range, OctoMap's convention for free space)
 //   BM_MapUpdate/ours       filter_cloud + OccupancyMap::insert_cloud of the same frame
+//   BM_CloudFilter/pcl|ours the filter alone, pcl::RadiusOutlierRemoval beside ours
 //   BM_RealMap/*            the real office map fr_079.bt: load, dense view, boundary voxels
 // Frames: the simulated 320x240 head in deploy/scenes/lab.json at the robot's start, into a
 // map that already holds a few earlier views; a handful of frames in turn, the map reset to the
@@ -179,6 +180,28 @@ void BM_MapUpdate_ours(benchmark::State& state) {
   }
 }
 
+// The filter alone: ours beside the reference with pcl::RadiusOutlierRemoval itself.
+template <bool kPcl>
+void BM_CloudFilter(benchmark::State& state) {
+  const auto& fx = map_update_fixture();
+  if (!fx.error.empty()) {
+    state.SkipWithError(fx.error.c_str());
+    return;
+  }
+  auto run = [&](const Frame& f) {
+    return kPcl ? vsearch::world::filter_cloud_pcl(f.points, fx.filter)
+                : vsearch::world::filter_cloud(f.points, fx.filter);
+  };
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto out = run(fx.frames[i++ % fx.frames.size()]);
+    benchmark::DoNotOptimize(out.data());
+  }
+  double kept = 0;  // per frame, over all frames (the same figure for both)
+  for (const Frame& f : fx.frames) kept += static_cast<double>(run(f).size());
+  state.counters["after_filter"] = benchmark::Counter(kept / static_cast<double>(fx.frames.size()));
+}
+
 // ---- the real map -----------------------------------------------------------------------
 
 const std::string kRealMap = VSEARCH_DATA_DIR "/maps/fr_079.bt";
@@ -322,6 +345,8 @@ void BM_RealMap_boundary_voxels(benchmark::State& state) {
 // Baselines first: the ours row then shows the ratio.
 BENCHMARK(BM_MapUpdate_baseline)->Name("BM_MapUpdate/baseline")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MapUpdate_ours)->Name("BM_MapUpdate/ours")->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_CloudFilter, true)->Name("BM_CloudFilter/pcl")->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_CloudFilter, false)->Name("BM_CloudFilter/ours")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RealMap_load_baseline)->Name("BM_RealMap/load_baseline")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RealMap_load)->Name("BM_RealMap/load")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RealMap_dense_view_baseline)

@@ -49,8 +49,8 @@ struct DataWalker {
     }
     if (with_children > 0 && depth + 1 >= 16)
       throw MapFormatError("corrupt .bt: tree deeper than 16 levels");
-    if (b[0] == 0 && b[1] == 0 && depth > 0)
-      throw MapFormatError("corrupt .bt: inner node without children");
+    if (b[0] == 0 && b[1] == 0)
+      throw MapFormatError("corrupt .bt: an inner node without children");
     for (int i = 0; i < 8; ++i) {
       const unsigned bits = (static_cast<unsigned char>(b[i / 4]) >> (2 * (i % 4))) & 3u;
       if (bits == 3 && !node(depth + 1)) return false;

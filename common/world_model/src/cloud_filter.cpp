@@ -6,53 +6,169 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <utility>
 
 namespace vsearch::world {
 
-std::vector<Eigen::Vector3f> filter_cloud(const std::vector<Eigen::Vector3f>& points,
-                                          const CloudFilterParams& params,
-                                          CloudFilterStats* stats) {
-  using Cloud = pcl::PointCloud<pcl::PointXYZ>;
-  CloudFilterStats st;
-  st.input = points.size();
+namespace {
 
-  auto in = std::make_shared<Cloud>();
+using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+
+// The finite input points as a PCL cloud, then the voxel grid (buffers reused per thread so a
+// frame does not fault in fresh pages).
+const Cloud& voxel_grid(const std::vector<Eigen::Vector3f>& points, double leaf_size,
+                        CloudFilterStats& st) {
+  thread_local Cloud::Ptr in = std::make_shared<Cloud>();
+  thread_local Cloud down;
+  st.input = points.size();
+  in->clear();
   in->reserve(points.size());
   for (const auto& p : points) {
     if (p.allFinite()) in->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
   }
   in->is_dense = true;  // non-finite points dropped above
-
-  auto down = std::make_shared<Cloud>();
-  if (params.leaf_size > 0.0 && !in->empty()) {
+  const Cloud* out = in.get();
+  if (leaf_size > 0.0 && !in->empty()) {
     pcl::VoxelGrid<pcl::PointXYZ> grid;
-    const float leaf = static_cast<float>(params.leaf_size);
+    const float leaf = static_cast<float>(leaf_size);
     grid.setLeafSize(leaf, leaf, leaf);
+    grid.setDownsampleAllData(false);  // xyz is all there is
     grid.setInputCloud(in);
-    grid.filter(*down);
-  } else {
-    down = in;
+    grid.filter(down);
+    down.is_dense = true;
+    out = &down;
   }
-  down->is_dense = true;
-  st.after_voxel_grid = down->size();
+  st.after_voxel_grid = out->size();
+  return *out;
+}
 
-  Cloud::Ptr kept = down;
+std::vector<Eigen::Vector3f> to_vectors(const Cloud& c) {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(c.size());
+  for (const auto& p : c.points) out.emplace_back(p.x, p.y, p.z);
+  return out;
+}
+
+// Keeps the points with at least min_neighbors others within radius: the criterion of
+// pcl::RadiusOutlierRemoval on a dense cloud (the k = min_neighbors + 1 nearest, the point
+// itself included, all within radius; float squared distances as FLANN's L2_Simple).
+std::vector<Eigen::Vector3f> radius_outlier_removal(const Cloud& c, double radius,
+                                                    int min_neighbors) {
+  const std::size_t n = c.size();
+  const double inv = 1.0 / radius;
+  const double r2 = radius * radius;
+  constexpr int kBias = 1 << 20;
+  auto cell_of = [&](const pcl::PointXYZ& p, int (&ijk)[3]) {
+    const float v[3] = {p.x, p.y, p.z};
+    for (int a = 0; a < 3; ++a) {
+      const double q = std::floor(static_cast<double>(v[a]) * inv);
+      ijk[a] = static_cast<int>(std::clamp(q, -kBias + 2.0, kBias - 2.0));
+    }
+  };
+  auto code_of = [&](int i, int j, int k) {
+    return (static_cast<std::uint64_t>(i + kBias) << 42) |
+           (static_cast<std::uint64_t>(j + kBias) << 21) | static_cast<std::uint64_t>(k + kBias);
+  };
+  // points sorted by cell; each cell's range found through an open-addressing table
+  thread_local std::vector<std::pair<std::uint64_t, std::uint32_t>> order;
+  order.resize(n);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    int ijk[3];
+    cell_of(c[i], ijk);
+    order[i] = {code_of(ijk[0], ijk[1], ijk[2]), i};
+  }
+  std::sort(order.begin(), order.end());
+  struct Slot {
+    std::uint64_t code = ~0ULL;
+    std::uint32_t begin = 0, end = 0;
+  };
+  std::size_t cap = 64;
+  while (cap < 2 * n) cap <<= 1;
+  thread_local std::vector<Slot> table;
+  table.assign(cap, Slot{});
+  auto slot_of = [&](std::uint64_t code) {
+    std::size_t h = (code * 0x9E3779B97F4A7C15ULL >> 17) & (cap - 1);
+    while (table[h].code != ~0ULL && table[h].code != code) h = (h + 1) & (cap - 1);
+    return h;
+  };
+  for (std::uint32_t b = 0; b < n;) {
+    std::uint32_t e = b + 1;
+    while (e < n && order[e].first == order[b].first) ++e;
+    Slot& s = table[slot_of(order[b].first)];
+    s = {order[b].first, b, e};
+    b = e;
+  }
+  static const int kOffsets[27][3] = {
+      {0, 0, 0},   {-1, 0, 0},  {1, 0, 0},   {0, -1, 0},  {0, 1, 0},   {0, 0, -1},  {0, 0, 1},
+      {-1, -1, 0}, {-1, 1, 0},  {1, -1, 0},  {1, 1, 0},   {-1, 0, -1}, {-1, 0, 1},  {1, 0, -1},
+      {1, 0, 1},   {0, -1, -1}, {0, -1, 1},  {0, 1, -1},  {0, 1, 1},   {-1, -1, -1}, {-1, -1, 1},
+      {-1, 1, -1}, {-1, 1, 1},  {1, -1, -1}, {1, -1, 1},  {1, 1, -1},  {1, 1, 1}};
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(n);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const pcl::PointXYZ& p = c[i];
+    int ijk[3];
+    cell_of(p, ijk);
+    int found = 0;
+    for (const auto& o : kOffsets) {
+      const Slot& s = table[slot_of(code_of(ijk[0] + o[0], ijk[1] + o[1], ijk[2] + o[2]))];
+      if (s.code == ~0ULL) continue;
+      for (std::uint32_t k = s.begin; k < s.end && found < min_neighbors; ++k) {
+        const std::uint32_t j = order[k].second;
+        if (j == i) continue;
+        const pcl::PointXYZ& q = c[j];
+        float d2 = 0.0f;
+        const float dx = p.x - q.x, dy = p.y - q.y, dz = p.z - q.z;
+        d2 += dx * dx;
+        d2 += dy * dy;
+        d2 += dz * dz;
+        if (static_cast<double>(d2) <= r2) ++found;
+      }
+      if (found >= min_neighbors) break;
+    }
+    if (found >= min_neighbors) out.emplace_back(p.x, p.y, p.z);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3f> filter_cloud(const std::vector<Eigen::Vector3f>& points,
+                                          const CloudFilterParams& params,
+                                          CloudFilterStats* stats) {
+  CloudFilterStats st;
+  const Cloud& down = voxel_grid(points, params.leaf_size, st);
+  std::vector<Eigen::Vector3f> out;
+  if (params.outlier_min_neighbors > 0 && params.outlier_radius > 0.0 && !down.empty())
+    out = radius_outlier_removal(down, params.outlier_radius, params.outlier_min_neighbors);
+  else
+    out = to_vectors(down);
+  st.after_outlier_removal = out.size();
+  if (stats) *stats = st;
+  return out;
+}
+
+std::vector<Eigen::Vector3f> filter_cloud_pcl(const std::vector<Eigen::Vector3f>& points,
+                                              const CloudFilterParams& params,
+                                              CloudFilterStats* stats) {
+  CloudFilterStats st;
+  auto down = std::make_shared<Cloud>(voxel_grid(points, params.leaf_size, st));
+  Cloud kept;
   if (params.outlier_min_neighbors > 0 && params.outlier_radius > 0.0 && !down->empty()) {
-    kept = std::make_shared<Cloud>();
     pcl::RadiusOutlierRemoval<pcl::PointXYZ> ror;
     ror.setInputCloud(down);
     ror.setRadiusSearch(params.outlier_radius);
     ror.setMinNeighborsInRadius(params.outlier_min_neighbors);
-    ror.filter(*kept);
+    ror.filter(kept);
+  } else {
+    kept = *down;
   }
-  st.after_outlier_removal = kept->size();
-
-  std::vector<Eigen::Vector3f> out;
-  out.reserve(kept->size());
-  for (const auto& p : kept->points) out.emplace_back(p.x, p.y, p.z);
+  st.after_outlier_removal = kept.size();
   if (stats) *stats = st;
-  return out;
+  return to_vectors(kept);
 }
 
 }  // namespace vsearch::world

@@ -109,26 +109,54 @@ octomap::OcTreeKey DenseView::key(int x, int y, int z) const {
                             static_cast<octomap::key_type>(origin_key_.k[2] + z));
 }
 
+namespace {
+
+// mask[x] = 1 where row[x] is not free and a 6-neighbour is; rows outside the view are given
+// as a row of unknown voxels. Branch-free so that it vectorises.
+void boundary_row(const std::uint8_t* __restrict row, const std::uint8_t* __restrict ym,
+                  const std::uint8_t* __restrict yp, const std::uint8_t* __restrict zm,
+                  const std::uint8_t* __restrict zp, int nx, std::uint8_t* __restrict mask) {
+  constexpr std::uint8_t kF = static_cast<std::uint8_t>(VoxelState::kFree);
+  auto at = [&](int x) {
+    const int left = x > 0 ? row[x - 1] == kF : 0;
+    const int right = x + 1 < nx ? row[x + 1] == kF : 0;
+    return static_cast<std::uint8_t>((row[x] != kF) & (left | right | (ym[x] == kF) |
+                                                       (yp[x] == kF) | (zm[x] == kF) |
+                                                       (zp[x] == kF)));
+  };
+  mask[0] = at(0);
+  for (int x = 1; x + 1 < nx; ++x) {
+    mask[x] = static_cast<std::uint8_t>(
+        (row[x] != kF) & ((row[x - 1] == kF) | (row[x + 1] == kF) | (ym[x] == kF) |
+                          (yp[x] == kF) | (zm[x] == kF) | (zp[x] == kF)));
+  }
+  if (nx > 1) mask[nx - 1] = at(nx - 1);
+}
+
+}  // namespace
+
 std::vector<Eigen::Vector3i> boundary_voxels(const DenseView& view) {
   std::vector<Eigen::Vector3i> out;
   const int nx = view.dims().x(), ny = view.dims().y(), nz = view.dims().z();
   if (nx <= 0 || ny <= 0 || nz <= 0) return out;
-  const std::uint8_t kF = static_cast<std::uint8_t>(VoxelState::kFree);
   const std::uint8_t* c = view.cells().data();
   const std::size_t sy = static_cast<std::size_t>(nx), sz = sy * ny;
+  const std::vector<std::uint8_t> unknown_row(sy + 8, static_cast<std::uint8_t>(VoxelState::kUnknown));
+  std::vector<std::uint8_t> mask(sy + 8, 0);
   for (int z = 0; z < nz; ++z) {
     for (int y = 0; y < ny; ++y) {
       const std::uint8_t* row = c + z * sz + y * sy;
-      const std::uint8_t* ym = y > 0 ? row - sy : nullptr;
-      const std::uint8_t* yp = y + 1 < ny ? row + sy : nullptr;
-      const std::uint8_t* zm = z > 0 ? row - sz : nullptr;
-      const std::uint8_t* zp = z + 1 < nz ? row + sz : nullptr;
-      for (int x = 0; x < nx; ++x) {
-        if (row[x] == kF) continue;
-        const bool b = (x > 0 && row[x - 1] == kF) || (x + 1 < nx && row[x + 1] == kF) ||
-                       (ym && ym[x] == kF) || (yp && yp[x] == kF) || (zm && zm[x] == kF) ||
-                       (zp && zp[x] == kF);
-        if (b) out.emplace_back(x, y, z);
+      boundary_row(row, y > 0 ? row - sy : unknown_row.data(),
+                   y + 1 < ny ? row + sy : unknown_row.data(),
+                   z > 0 ? row - sz : unknown_row.data(),
+                   z + 1 < nz ? row + sz : unknown_row.data(), nx, mask.data());
+      // collect the set bytes, a word at a time (boundary voxels are sparse)
+      for (int x = 0; x < nx; x += 8) {
+        std::uint64_t word;
+        std::memcpy(&word, mask.data() + x, sizeof word);
+        if (word == 0) continue;
+        for (int k = x; k < std::min(nx, x + 8); ++k)
+          if (mask[k]) out.emplace_back(k, y, z);
       }
     }
   }

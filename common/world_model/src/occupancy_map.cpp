@@ -6,8 +6,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <sstream>
+#include <unordered_map>
 
 namespace vsearch::world {
 
@@ -17,6 +19,11 @@ using octomap::OcTreeNode;
 using octomap::point3d;
 
 namespace detail {
+
+struct RayEnd {
+  OcTreeKey end_key;
+  point3d end;
+};
 
 void radix_sort(std::vector<WalkItem>& items, std::vector<WalkItem>& tmp) {
   const std::size_t n = items.size();
@@ -51,13 +58,9 @@ void radix_sort(std::vector<WalkItem>& items, std::vector<WalkItem>& tmp) {
 // frame when >= gen_free, an endpoint when == gen_hit), the rays, a hash set that
 // deduplicates free-only rays, and the update list.
 struct OccupancyMap::Scratch {
-  std::vector<std::uint32_t> stamp;
-  std::uint32_t generation = 0;
-  struct Ray {
-    OcTreeKey end_key;
-    point3d end;
-  };
-  std::vector<Ray> hit_rays, free_rays;
+  std::vector<std::uint16_t> stamp;
+  std::uint16_t generation = 0;
+  std::vector<detail::RayEnd> hit_rays, free_rays;
   std::vector<std::uint64_t> free_set;
   std::vector<detail::WalkItem> items, tmp;
 };
@@ -73,6 +76,8 @@ void apply_params(OcTree& tree, const MapParams& p) {
 }
 
 constexpr int kTreeDepth = 16;
+// Beyond this many voxels in a frame's box insert_cloud uses a hash map instead of stamps.
+constexpr std::size_t kMaxStampCells = std::size_t{1} << 25;
 
 // Calls f(node, depth, index_key) for every leaf (pruned or not) of the subtree.
 template <class F>
@@ -101,32 +106,31 @@ void for_each_leaf(const OcTree& tree, F&& f) {
 
 // The incremental phase of OcTree::computeRayKeys (same arithmetic, hence the same voxels) over
 // the stamp box: marks each voxel after the origin's up to, not including, the end voxel.
-// The axis choice is branch-free (it is what mispredicts); keys stay within one voxel of the
+// Keys stay within one voxel of the
 // segment's box (a step past the end voxel's plane starts beyond the end point, so the length
 // test stops the ray), max_steps only guards against pathological arithmetic.
 void free_walk(std::ptrdiff_t end_idx, std::ptrdiff_t idx, const OcTreeKey& origin_key,
                const int step[3], const std::ptrdiff_t dstep[3], const double t_max[3],
-               const double t_delta[3], float length, int max_steps, std::uint32_t* stamp,
-               std::uint32_t gen_free, std::vector<detail::WalkItem>& items) {
+               const double t_delta[3], float length, int max_steps, std::uint16_t* stamp,
+               std::size_t cells, std::uint16_t gen_free, std::vector<detail::WalkItem>& items) {
   int cur[3] = {origin_key.k[0], origin_key.k[1], origin_key.k[2]};
   double tx = t_max[0], ty = t_max[1], tz = t_max[2];
   const double dx = t_delta[0], dy = t_delta[1], dz = t_delta[2];
   const double len = length;
   for (int n = max_steps; n > 0; --n) {
     // dim = argmin(t_max) with computeRayKeys' tie-breaking
-    const int c01 = tx < ty;
-    const double t01 = std::min(ty, tx);  // tx < ty ? tx : ty
-    const int d01 = 1 - c01;
-    const int c2 = t01 < tz;
-    const int dim = 2 + c2 * (d01 - 2);
+    int dim;
+    if (tx < ty) dim = tx < tz ? 0 : 2;
+    else dim = ty < tz ? 1 : 2;
     cur[dim] += step[dim];
     idx += dstep[dim];
-    tx += dx * static_cast<double>(dim == 0);
-    ty += dy * static_cast<double>(dim == 1);
-    tz += dz * static_cast<double>(dim == 2);
+    if (dim == 0) tx += dx;
+    else if (dim == 1) ty += dy;
+    else tz += dz;
     if (idx == end_idx) return;
     const double dist = std::min(std::min(tx, ty), tz);
     if (dist > len) return;
+    if (static_cast<std::size_t>(idx) >= cells) return;  // cannot happen (see above)
     if (stamp[idx] < gen_free) {
       stamp[idx] = gen_free;
       items.push_back({detail::morton(OcTreeKey(static_cast<octomap::key_type>(cur[0]),
@@ -134,6 +138,110 @@ void free_walk(std::ptrdiff_t end_idx, std::ptrdiff_t idx, const OcTreeKey& orig
                                                 static_cast<octomap::key_type>(cur[2]))),
                        0, 0});
     }
+  }
+}
+
+// Steps 3 and 4 of insert_cloud on the stamp box at lo (nx * ny * ... cells): a voxel is marked
+// in this frame when its stamp is >= gen_free, an endpoint when it is gen_free + 1.
+void collect_dense(const OcTree& tree, const point3d& origin, const OcTreeKey& origin_key,
+                   const int lo[3], std::ptrdiff_t nx, std::ptrdiff_t ny, std::size_t cells,
+                   std::uint16_t* stamp, std::uint16_t gen_free, std::vector<detail::RayEnd>& hit_rays,
+                   const std::vector<detail::RayEnd>& free_rays,
+                   std::vector<detail::WalkItem>& items) {
+  const std::uint16_t gen_hit = static_cast<std::uint16_t>(gen_free + 1);
+  const std::ptrdiff_t stride[3] = {1, nx, nx * ny};
+  auto index_of = [&](const OcTreeKey& k) {
+    return (k.k[0] - lo[0]) * stride[0] + (k.k[1] - lo[1]) * stride[1] +
+           (k.k[2] - lo[2]) * stride[2];
+  };
+
+  // 3. Endpoints first: an endpoint voxel wins over any free pass in this view.
+  std::size_t n_hit = 0;
+  for (const auto& r : hit_rays) {
+    std::uint16_t& st = stamp[index_of(r.end_key)];
+    if (st == gen_hit) continue;  // same voxel as an earlier point: same ray
+    st = gen_hit;
+    items.push_back({detail::morton(r.end_key), 1, 0});
+    hit_rays[n_hit++] = r;
+  }
+  hit_rays.resize(n_hit);
+
+  // 4. Free space: the voxels each ray passes, from its origin voxel to (excluding) its end
+  //    voxel, cast like OcTree::computeRayKeys (same arithmetic, hence the same voxels).
+  const double res = tree.getResolution();
+  const std::ptrdiff_t origin_idx = index_of(origin_key);
+  auto cast = [&](const point3d& end, const OcTreeKey& end_key) {
+    if (end_key == origin_key) return;
+    if (stamp[origin_idx] < gen_free) {
+      stamp[origin_idx] = gen_free;
+      items.push_back({detail::morton(origin_key), 0, 0});
+    }
+    point3d direction = end - origin;
+    const float length = static_cast<float>(direction.norm());
+    direction /= length;
+    int step[3];
+    double t_max[3], t_delta[3];
+    std::ptrdiff_t dstep[3];
+    int manhattan = 0;
+    for (int i = 0; i < 3; ++i) {
+      step[i] = direction(i) > 0.0 ? 1 : (direction(i) < 0.0 ? -1 : 0);
+      dstep[i] = step[i] * stride[i];
+      manhattan += std::abs(static_cast<int>(end_key.k[i]) - static_cast<int>(origin_key.k[i]));
+      if (step[i] != 0) {
+        double border = tree.keyToCoord(origin_key.k[i]);
+        border += static_cast<float>(step[i] * res * 0.5);
+        t_max[i] = (border - origin(i)) / direction(i);
+        t_delta[i] = res / std::fabs(direction(i));
+      } else {
+        t_max[i] = std::numeric_limits<double>::max();
+        t_delta[i] = std::numeric_limits<double>::max();
+      }
+    }
+    free_walk(index_of(end_key), origin_idx, origin_key, step, dstep, t_max, t_delta, length,
+              manhattan + 4, stamp, cells, gen_free, items);
+  };
+  for (const auto& r : hit_rays) cast(r.end, r.end_key);
+  for (const auto& r : free_rays) cast(r.end, r.end_key);
+}
+
+// The same for a box too large for stamps (a cloud without max_range spread over a large
+// space): OcTree::computeRayKeys into a hash map.
+void collect_sparse(const OcTree& tree, const point3d& origin,
+                    const std::vector<detail::RayEnd>& hit_rays,
+                    const std::vector<detail::RayEnd>& free_rays,
+                    std::vector<detail::WalkItem>& items) {
+  std::unordered_map<OcTreeKey, bool, OcTreeKey::KeyHash> marked;  // key -> endpoint
+  for (const auto& r : hit_rays) marked[r.end_key] = true;
+  octomap::KeyRay ray;
+  for (const auto* rays : {&hit_rays, &free_rays}) {
+    for (const auto& r : *rays) {
+      if (!tree.computeRayKeys(origin, r.end, ray)) continue;
+      for (const auto& k : ray) marked.emplace(k, false);
+    }
+  }
+  for (const auto& [k, hit] : marked) items.push_back({detail::morton(k), hit ? 1u : 0u, 0});
+}
+
+// Grows [lo, hi] (inclusive keys) by the leaves under node; skips subtrees the box holds.
+void grow_bounds(const OcTree& tree, const OcTreeNode* node, int depth, int bx, int by, int bz,
+                 int (&lo)[3], int (&hi)[3]) {
+  const int size = 1 << (kTreeDepth - depth);
+  if (bx >= lo[0] && by >= lo[1] && bz >= lo[2] && bx + size - 1 <= hi[0] &&
+      by + size - 1 <= hi[1] && bz + size - 1 <= hi[2])
+    return;
+  if (!tree.nodeHasChildren(node)) {
+    const int b[3] = {bx, by, bz};
+    for (int i = 0; i < 3; ++i) {
+      lo[i] = std::min(lo[i], b[i]);
+      hi[i] = std::max(hi[i], b[i] + size - 1);
+    }
+    return;
+  }
+  const int half = size >> 1;
+  for (unsigned i = 0; i < 8; ++i) {
+    if (!tree.nodeChildExists(node, i)) continue;
+    grow_bounds(tree, tree.getNodeChild(node, i), depth + 1, bx + ((i & 1) ? half : 0),
+                by + ((i & 2) ? half : 0), bz + ((i & 4) ? half : 0), lo, hi);
   }
 }
 
@@ -299,69 +407,20 @@ MapDelta OccupancyMap::insert_cloud(const Eigen::Vector3d& origin_d,
   }
   const std::ptrdiff_t nx = hi[0] - lo[0] + 1, ny = hi[1] - lo[1] + 1, nz = hi[2] - lo[2] + 1;
   const std::size_t cells = static_cast<std::size_t>(nx * ny * nz);
-  if (s.stamp.size() < cells) s.stamp.resize(cells, 0);
-  if (s.generation >= std::numeric_limits<std::uint32_t>::max() - 4) {
-    std::fill(s.stamp.begin(), s.stamp.end(), 0);
-    s.generation = 0;
-  }
-  s.generation += 2;
-  const std::uint32_t gen_free = s.generation, gen_hit = s.generation + 1;
-  std::uint32_t* const stamp = s.stamp.data();
-  const std::ptrdiff_t stride[3] = {1, nx, nx * ny};
-  auto index_of = [&](const OcTreeKey& k) {
-    return (k.k[0] - lo[0]) * stride[0] + (k.k[1] - lo[1]) * stride[1] +
-           (k.k[2] - lo[2]) * stride[2];
-  };
   s.items.clear();
   s.items.reserve(s.hit_rays.size() * 8 + 1024);
-
-  // 3. Endpoints first: an endpoint voxel wins over any free pass in this view.
-  std::size_t n_hit = 0;
-  for (const auto& r : s.hit_rays) {
-    std::uint32_t& st = stamp[index_of(r.end_key)];
-    if (st == gen_hit) continue;  // same voxel as an earlier point: same ray
-    st = gen_hit;
-    s.items.push_back({detail::morton(r.end_key), 1, 0});
-    s.hit_rays[n_hit++] = r;
+  if (cells > kMaxStampCells) {
+    collect_sparse(tree, origin, s.hit_rays, s.free_rays, s.items);
+  } else {
+    if (s.stamp.size() < cells) s.stamp.resize(cells, 0);
+    if (s.generation >= std::numeric_limits<std::uint16_t>::max() - 4) {
+      std::fill(s.stamp.begin(), s.stamp.end(), 0);
+      s.generation = 0;
+    }
+    s.generation = static_cast<std::uint16_t>(s.generation + 2);
+    collect_dense(tree, origin, origin_key, lo, nx, ny, cells, s.stamp.data(), s.generation,
+                  s.hit_rays, s.free_rays, s.items);
   }
-  s.hit_rays.resize(n_hit);
-
-  // 4. Free space: the voxels each ray passes, from its origin voxel to (excluding) its end
-  //    voxel, cast like OcTree::computeRayKeys (same arithmetic, hence the same voxels).
-  const double res = tree.getResolution();
-  const std::ptrdiff_t origin_idx = index_of(origin_key);
-  auto cast = [&](const point3d& end, const OcTreeKey& end_key) {
-    if (end_key == origin_key) return;
-    if (stamp[origin_idx] < gen_free) {
-      stamp[origin_idx] = gen_free;
-      s.items.push_back({detail::morton(origin_key), 0, 0});
-    }
-    point3d direction = end - origin;
-    const float length = static_cast<float>(direction.norm());
-    direction /= length;
-    int step[3];
-    double t_max[3], t_delta[3];
-    std::ptrdiff_t dstep[3];
-    int manhattan = 0;
-    for (int i = 0; i < 3; ++i) {
-      step[i] = direction(i) > 0.0 ? 1 : (direction(i) < 0.0 ? -1 : 0);
-      dstep[i] = step[i] * stride[i];
-      manhattan += std::abs(static_cast<int>(end_key.k[i]) - static_cast<int>(origin_key.k[i]));
-      if (step[i] != 0) {
-        double border = tree.keyToCoord(origin_key.k[i]);
-        border += static_cast<float>(step[i] * res * 0.5);
-        t_max[i] = (border - origin(i)) / direction(i);
-        t_delta[i] = res / std::fabs(direction(i));
-      } else {
-        t_max[i] = std::numeric_limits<double>::max();
-        t_delta[i] = std::numeric_limits<double>::max();
-      }
-    }
-    free_walk(index_of(end_key), origin_idx, origin_key, step, dstep, t_max, t_delta, length,
-              manhattan + 4, stamp, gen_free, s.items);
-  };
-  for (const auto& r : s.hit_rays) cast(r.end, r.end_key);
-  for (const auto& r : s.free_rays) cast(r.end, r.end_key);
 
   // 5. One update per voxel, in Morton order, inner nodes refreshed along the touched paths.
   detail::radix_sort(s.items, s.tmp);
@@ -435,13 +494,7 @@ std::size_t OccupancyMap::count(VoxelState st) const {
 
 bool OccupancyMap::known_bounds(Eigen::Vector3d& min, Eigen::Vector3d& max) const {
   int lo[3] = {1 << 16, 1 << 16, 1 << 16}, hi[3] = {-1, -1, -1};
-  for_each_leaf(*tree_, [&](const OcTreeNode*, int depth, const OcTreeKey& k) {
-    const int size = 1 << (kTreeDepth - depth);
-    for (int i = 0; i < 3; ++i) {
-      lo[i] = std::min<int>(lo[i], k.k[i]);
-      hi[i] = std::max<int>(hi[i], k.k[i] + size - 1);
-    }
-  });
+  if (tree_->getRoot() != nullptr) grow_bounds(*tree_, tree_->getRoot(), 0, 0, 0, 0, lo, hi);
   if (hi[0] < 0) return false;
   const double res = params_.resolution;
   constexpr int c = 1 << (kTreeDepth - 1);  // key of coordinate 0

@@ -72,5 +72,32 @@ TEST(CloudFilter, RandomCloudOnePointPerLeaf) {
   EXPECT_TRUE(filter_cloud({}, CloudFilterParams{}).empty());
 }
 
+TEST(CloudFilter, SameAsPclRadiusOutlierRemoval) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f), small(-0.08f, 0.08f);
+  for (int trial = 0; trial < 6; ++trial) {
+    std::vector<Eigen::Vector3f> pts;
+    // surfaces, clusters of a few points, and lone points
+    for (int i = 0; i < 8000; ++i) pts.emplace_back(u(rng), u(rng), 0.5f + 0.01f * u(rng));
+    for (int c = 0; c < 60; ++c) {
+      const Eigen::Vector3f centre(u(rng), u(rng), 1.5f + u(rng));
+      const int size = c % 4;
+      for (int i = 0; i <= size; ++i) pts.push_back(centre + Eigen::Vector3f(small(rng), small(rng), small(rng)));
+    }
+    CloudFilterParams params;
+    params.leaf_size = trial % 2 ? 0.05 : 0.1;
+    params.outlier_radius = 0.1 + 0.05 * trial;
+    params.outlier_min_neighbors = 1 + trial % 4;
+    CloudFilterStats a, b;
+    const auto ours = filter_cloud(pts, params, &a);
+    const auto ref = filter_cloud_pcl(pts, params, &b);
+    EXPECT_EQ(a.after_voxel_grid, b.after_voxel_grid);
+    EXPECT_EQ(a.after_outlier_removal, b.after_outlier_removal) << "trial " << trial;
+    ASSERT_EQ(ours.size(), ref.size());
+    for (std::size_t i = 0; i < ours.size(); ++i) EXPECT_EQ(ours[i], ref[i]) << i;
+    EXPECT_LT(a.after_outlier_removal, a.after_voxel_grid);
+  }
+}
+
 }  // namespace
 }  // namespace vsearch::world

@@ -144,6 +144,31 @@ TEST(InsertCloud, SameVoxelsAsOctomapInsertPointCloud) {
   EXPECT_GT(ours.count(VoxelState::kOccupied), 100u);
 }
 
+TEST(InsertCloud, HugeBoxTakesTheSparsePathSameAsOctomap) {
+  // rays over a hundred metres and more: the frame's box is too large for stamps
+  const std::vector<Eigen::Vector3f> pts = {{200.0f, 0.3f, 1.0f}, {-180.0f, 5.0f, 2.0f},
+                                            {0.4f, 110.0f, 0.5f}, {3.0f, -150.0f, 4.0f},
+                                            {1.0f, 1.0f, 1.0f},   {1.01f, 1.01f, 1.01f}};
+  const Eigen::Vector3d origin(0.1, 0.2, 1.3);
+  MapParams params;
+  OccupancyMap ours(params);
+  octomap::OcTree ref(params.resolution);
+  ref.setProbHit(params.prob_hit);
+  ref.setProbMiss(params.prob_miss);
+  ref.setClampingThresMin(params.clamp_min);
+  ref.setClampingThresMax(params.clamp_max);
+  octomap::Pointcloud pc;
+  for (const auto& p : pts) pc.push_back(p.x(), p.y(), p.z());
+  for (double max_range : {160.0, -1.0}) {  // the first cuts two rays (free only)
+    ours.insert_cloud(origin, pts, max_range);
+    ref.insertPointCloud(pc, octomap::point3d(origin.x(), origin.y(), origin.z()), max_range,
+                         false, true);
+    expect_same_as_octomap(ours, ref);
+  }
+  EXPECT_GT(ours.count(VoxelState::kFree), 10000u);
+  EXPECT_EQ(ours.count(VoxelState::kOccupied), 5u);  // the last two points share a voxel
+}
+
 TEST(InsertCloud, IntoPrunedBlocksSameAsOctomap) {
   // A pruned free block (read back from a pruned .bt), then views that cut through it.
   octomap::OcTree seed(0.05);

@@ -22,8 +22,18 @@ struct CloudFilterStats {
   std::size_t after_outlier_removal = 0;
 };
 
+// pcl::VoxelGrid (centroid of each leaf), then the outlier test of pcl::RadiusOutlierRemoval
+// (a point is kept when at least outlier_min_neighbors other points lie within outlier_radius)
+// evaluated on a hash grid of radius-sized cells: the same points as filter_cloud_pcl, without
+// its per-point FLANN queries (about 3 us each, most of the filter's time). Non-finite points
+// are dropped first. Output order: PCL's voxel order.
 std::vector<Eigen::Vector3f> filter_cloud(const std::vector<Eigen::Vector3f>& points,
                                           const CloudFilterParams& params,
                                           CloudFilterStats* stats = nullptr);
+
+// The reference: pcl::VoxelGrid then pcl::RadiusOutlierRemoval itself (tests, benchmarks).
+std::vector<Eigen::Vector3f> filter_cloud_pcl(const std::vector<Eigen::Vector3f>& points,
+                                              const CloudFilterParams& params,
+                                              CloudFilterStats* stats = nullptr);
 
 }  // namespace vsearch::world
