@@ -4,7 +4,6 @@
 #include <unistd.h>
 
 #include <cmath>
-#include <condition_variable>
 
 namespace vsearch::testing {
 
@@ -52,41 +51,18 @@ void ServiceHarness::wait_running(const std::string& name) {
 }
 
 std::vector<ViewPose> look_around(ServiceHarness& h, int azimuths, const std::vector<double>& tilts_deg) {
-  auto out = h.participant.writer<msg::RobotCommandPubSubType>(bus::kRobotCommand);
-  std::mutex m;
-  std::condition_variable cv;
-  std::map<std::uint64_t, msg::CommandResult> results;
-  std::optional<msg::RobotState> state;
-  auto in = h.participant.reader<msg::CommandResultPubSubType>(bus::kCommandResult, [&](const msg::CommandResult& r) {
-    std::lock_guard<std::mutex> lock(m);
-    results[r.command_id()] = r;
-    cv.notify_all();
-  });
-  auto state_in = h.participant.reader<msg::RobotStatePubSubType>(bus::kRobotState, [&](const msg::RobotState& s) {
-    std::lock_guard<std::mutex> lock(m);
-    state = s;
-  });
-  EXPECT_TRUE(out->wait_for_matched(1, 10s));
-  EXPECT_TRUE(in->wait_for_matched(1, 10s));
-  EXPECT_TRUE(process::Supervisor::wait_until([&] { std::lock_guard<std::mutex> l(m); return state.has_value(); }, 10s));
+  bus::RobotClient robot(h.participant);
   std::vector<ViewPose> views;
-  if (!state) return views;
-  const msg::Pose2D start = state->body();
-  std::uint64_t id = 1000;
-  for (int a = 0; a < azimuths; ++a) {
-    for (double t : tilts_deg) {
-      msg::RobotCommand c;
-      c.command_id(++id);
-      msg::Pose2D p = start;
-      p.yaw(start.yaw() + 2 * M_PI * a / azimuths);
-      c.body_path({p});
-      c.head_tilt(t * M_PI / 180);
-      c.capture_on_arrival(true);
-      out->write(c);
-      std::unique_lock<std::mutex> lock(m);
-      EXPECT_TRUE(cv.wait_for(lock, 10s, [&] { return results.count(id) > 0; }));
-      if (results.count(id) && results[id].reached()) views.push_back({p.x(), p.y(), p.yaw(), t * M_PI / 180});
-    }
+  EXPECT_TRUE(robot.wait_ready(10s));
+  if (!robot.state()) return views;
+  std::vector<double> tilts;
+  for (double t : tilts_deg) tilts.push_back(t * M_PI / 180);
+  for (const auto& c : bus::look_around_commands(robot.state()->body(), azimuths, tilts, 1000 + h.commands_sent)) {
+    ++h.commands_sent;
+    const auto r = robot.execute(c, 10s);
+    EXPECT_TRUE(r.has_value()) << "no result for command " << c.command_id();
+    const auto& p = c.body_path().back();
+    if (r && r->reached()) views.push_back({p.x(), p.y(), p.yaw(), c.head_tilt()});
   }
   return views;
 }

@@ -4,6 +4,7 @@
 
 #include "vsearch/bus/participant.hpp"
 #include "vsearch/bus/request_reply.hpp"
+#include "vsearch/bus/robot_client.hpp"
 #include "vsearch/bus/status_reporter.hpp"
 #include "vsearch/process/supervisor.hpp"
 
@@ -37,7 +38,7 @@ class ServiceHarness {
   bus::Participant participant;
   bus::StatusMonitor monitor;
   bus::Requester requester;
-  std::map<std::string, std::vector<std::string>> args_;
+  std::uint64_t commands_sent = 0;  // command ids stay unique across look-arounds
 };
 
 struct ViewPose {

@@ -7,15 +7,13 @@
 
 #include "vsearch/bus/participant.hpp"
 #include "vsearch/bus/request_reply.hpp"
+#include "vsearch/bus/robot_client.hpp"
 #include "vsearch/core/cli.hpp"
 #include "vsearch/core/log.hpp"
-
-#include <vsearch/msg/robotPubSubTypes.h>
 
 #include <nlohmann/json.hpp>
 
 #include <cmath>
-#include <condition_variable>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -69,52 +67,21 @@ int lookaround_main(int argc, char** argv) {
                   {"map_server", {"--state-dir", (out / "state").string()}}},
                  timeout);
 
-  auto command_out = participant.writer<msg::RobotCommandPubSubType>(bus::kRobotCommand);
-  std::mutex m;
-  std::condition_variable cv;
-  std::map<std::uint64_t, msg::CommandResult> results;
-  auto result_in = participant.reader<msg::CommandResultPubSubType>(bus::kCommandResult, [&](const msg::CommandResult& r) {
-    std::lock_guard<std::mutex> lock(m);
-    results[r.command_id()] = r;
-    cv.notify_all();
-  });
-  if (!command_out->wait_for_matched(1, timeout) || !result_in->wait_for_matched(1, timeout))
-    throw std::runtime_error("sim_plant's command topics did not match");
-
-  // The robot's pose comes from sim_plant's state (transient-local: we get the latest).
-  std::optional<msg::RobotState> state;
-  auto state_in = participant.reader<msg::RobotStatePubSubType>(bus::kRobotState, [&](const msg::RobotState& s) {
-    std::lock_guard<std::mutex> lock(m);
-    state = s;
-  });
-  if (!process::Supervisor::wait_until([&] { std::lock_guard<std::mutex> l(m); return state.has_value(); }, timeout))
-    throw std::runtime_error("no robot/state from sim_plant");
-  msg::Pose2D start = state->body();
-
-  std::uint64_t id = 0, views = 0;
-  for (int a = 0; a < azimuths; ++a) {
-    for (double tilt_deg : tilts) {
-      msg::RobotCommand c;
-      c.command_id(++id);
-      msg::Pose2D p = start;
-      p.yaw(start.yaw() + 2 * M_PI * a / azimuths);
-      c.body_path({p});
-      c.head_pan(0.0);
-      c.head_tilt(tilt_deg * M_PI / 180.0);
-      c.capture_on_arrival(true);
-      command_out->write(c);
-      std::unique_lock<std::mutex> lock(m);
-      if (!cv.wait_for(lock, timeout, [&] { return results.count(id) > 0; }))
-        throw std::runtime_error("no answer from sim_plant to command " + std::to_string(id));
-      const auto& r = results[id];
-      if (!r.reached()) {
-        core::log_warn("view refused: ", r.reason());
-        continue;
-      }
-      ++views;
-      std::cout << "view " << views << ": yaw " << std::lround(p.yaw() * 180 / M_PI) << " deg, tilt "
-                << tilt_deg << " deg" << std::endl;
+  bus::RobotClient robot(participant);
+  if (!robot.wait_ready(timeout)) throw std::runtime_error("sim_plant's robot topics did not match, or no robot/state");
+  std::vector<double> tilts_rad;
+  for (double t : tilts) tilts_rad.push_back(t * M_PI / 180.0);
+  std::uint64_t views = 0;
+  for (const auto& c : bus::look_around_commands(robot.state()->body(), azimuths, tilts_rad)) {
+    const auto r = robot.execute(c, timeout);
+    if (!r) throw std::runtime_error("no answer from sim_plant to command " + std::to_string(c.command_id()));
+    if (!r->reached()) {
+      core::log_warn("view refused: ", r->reason());
+      continue;
     }
+    ++views;
+    std::cout << "view " << views << ": yaw " << std::lround(c.body_path().back().yaw() * 180 / M_PI)
+              << " deg, tilt " << std::lround(c.head_tilt() * 180 / M_PI) << " deg" << std::endl;
   }
   // Every view must have reached the map before it is saved.
   if (!process::Supervisor::wait_until([&] { return monitor.counter("map_server", "processed") >= views; }, timeout))
