@@ -32,4 +32,10 @@ function(vsearch_test name)
   vsearch_warnings(${name})
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES LABELS ${A_LABEL} TIMEOUT ${A_TIMEOUT})
+  if(VSEARCH_SANITIZE)
+    # Debian's libfastrtps 2.9.1 itself deletes an RTPSWriter member with a mismatched size
+    # (~RTPSWriter, inside the library): not our code, so that one ASan check is off; the
+    # services the tests start inherit the setting.
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT "ASAN_OPTIONS=new_delete_type_mismatch=0")
+  endif()
 endfunction()

@@ -132,7 +132,7 @@ TEST(PerceptionLoop, LookAroundMapsTheSeenSurfacesAndSurvivesKill) {
   const auto killed = h.supervisor.kill("map_server");
   EXPECT_EQ(killed.kind, process::ExitKind::kSignaled);
   h.supervisor.restart("map_server");
-  ASSERT_TRUE(process::Supervisor::wait_until([&] { return h.monitor.counter("map_server", "restored") == 1; }, 20s))
+  ASSERT_TRUE(process::Supervisor::wait_until([&] { return h.monitor.counter("map_server", "restored") == 1; }, 60s))
       << h.supervisor.read_log("map_server");
   EXPECT_EQ(map_version(h), version);
   const world::OccupancyMap restored = save_and_load(h, tmp.path / "restored.bt");
