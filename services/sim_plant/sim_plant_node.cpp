@@ -7,6 +7,7 @@
 #include "vsearch/core/signals.hpp"
 
 #include <cmath>
+#include <thread>
 
 namespace vsearch::sim_plant {
 
@@ -122,6 +123,13 @@ void SimPlantNode::capture(std::uint64_t command_id) {
   free_xyz.reserve(f.free_ends.size() * 3);
   for (const auto& p : f.free_ends) free_xyz.insert(free_xyz.end(), {p.x(), p.y(), p.z()});
   cloud.free_xyz(std::move(free_xyz));
+  // A volatile reader that has not matched yet misses the view: wait for a map server to
+  // match, and before the first view leave its reader side 200 ms to match as well (a
+  // writer's match comes before the reader's).
+  if (!cloud_out_->wait_for_matched(1, std::chrono::seconds(5)))
+    core::log_warn("view ", view_id_, ": no subscriber to sensor/cloud yet");
+  else if (view_id_ == 1)
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
   cloud_out_->write(cloud);
   counters_.add("processed");
   core::log_info("view ", view_id_, " (command ", command_id, "): ", f.points.size(), " points at pan ",
