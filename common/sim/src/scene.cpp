@@ -483,24 +483,35 @@ void Scene::solids_in_cone(const Eigen::Vector3d& apex, const Eigen::Vector3d& a
   }
 }
 
-std::optional<double> Scene::raycast_among(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
-                                           double max_range,
-                                           const std::vector<std::uint32_t>& candidates) const {
-  if (truth_) return raycast(origin, dir, max_range);
-  if (!(max_range > 0.0)) return std::nullopt;
+namespace {
+// The nearest hit among the solids for_each visits (for_each(visit) calls visit(geom) for each),
+// within max_range.
+template <typename ForEach>
+std::optional<double> nearest_hit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double max_range,
+                                  ForEach for_each) {
   double best = max_range;
   bool hit = false;
-  for (const std::uint32_t i : candidates) {
-    const detail::SolidGeom& g = geom_[i];
-    if (sphere_rejects(g, origin, dir, best)) continue;
+  for_each([&](const detail::SolidGeom& g) {
+    if (sphere_rejects(g, origin, dir, best)) return;
     double t;
     if (intersect(g, origin, dir, t) && t <= best) {
       best = t;
       hit = true;
     }
-  }
+  });
   if (!hit) return std::nullopt;
   return best;
+}
+}  // namespace
+
+std::optional<double> Scene::raycast_among(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                                           double max_range,
+                                           const std::vector<std::uint32_t>& candidates) const {
+  if (truth_) return raycast(origin, dir, max_range);
+  if (!(max_range > 0.0)) return std::nullopt;
+  return nearest_hit(origin, dir, max_range, [&](auto&& visit) {
+    for (const std::uint32_t i : candidates) visit(geom_[i]);
+  });
 }
 
 std::optional<double> Scene::raycast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
@@ -524,18 +535,9 @@ std::optional<double> Scene::raycast(const Eigen::Vector3d& origin, const Eigen:
     if (t > max_range) return std::nullopt;
     return t;
   }
-  double best = max_range;
-  bool hit = false;
-  for (const detail::SolidGeom& g : geom_) {
-    if (sphere_rejects(g, origin, dir, best)) continue;
-    double t;
-    if (intersect(g, origin, dir, t) && t <= best) {
-      best = t;
-      hit = true;
-    }
-  }
-  if (!hit) return std::nullopt;
-  return best;
+  return nearest_hit(origin, dir, max_range, [&](auto&& visit) {
+    for (const detail::SolidGeom& g : geom_) visit(g);
+  });
 }
 
 bool Scene::occupied(const Eigen::Vector3d& p) const {
