@@ -9,7 +9,6 @@
 #include "vsearch/world_model/dense_view.hpp"
 #include "vsearch/world_model/projection.hpp"
 
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -73,6 +72,7 @@ MapServerNode::MapServerNode(const MapServerConfig& config)
       core::log_warn("sensor/cloud view ", c.view_id(), " dropped: queue full for 30 s");
     }
   });
+  status_.track(*cloud_in_, bus::kSensorCloud.name);
   replier_ = std::make_unique<bus::Replier>(participant_, "map_server",
                                             [this](const std::string& op, const std::string& body) {
                                               return on_request(op, body);
@@ -84,15 +84,9 @@ void MapServerNode::run() {
   publish_grid();
   status_.publish("running");
   core::log_info("ready on domain ", participant_.options().domain_id, " at map version ", map_.version());
-  auto last_status = std::chrono::steady_clock::now();
   while (!core::stop_requested()) {
-    if (auto c = queue_.pop(50ms)) {
-      integrate(*c);
-      last_status = std::chrono::steady_clock::now();
-    } else if (std::chrono::steady_clock::now() - last_status > 1s) {
-      status_.publish("running");
-      last_status = std::chrono::steady_clock::now();
-    }
+    if (auto c = queue_.pop(50ms)) integrate(*c);
+    status_.tick("running");
   }
   status_.publish("stopping");
 }

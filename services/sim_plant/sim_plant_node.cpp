@@ -7,7 +7,6 @@
 #include "vsearch/core/signals.hpp"
 
 #include <cmath>
-#include <thread>
 
 namespace vsearch::sim_plant {
 
@@ -30,6 +29,8 @@ SimPlantNode::SimPlantNode(const SimPlantConfig& config)
   capture_in_ = participant_.reader<msg::CaptureRequestPubSubType>(bus::kCaptureRequest, [this](const msg::CaptureRequest& r) {
     if (!queue_.push_wait(r, std::chrono::seconds(30))) counters_.add("rejected.queue_full");
   });
+  status_.track(*command_in_, bus::kRobotCommand.name);
+  status_.track(*capture_in_, bus::kCaptureRequest.name);
   core::log_info("scene '", scene_.name(), "' from ", config.scene_path, ", ", scene_.solids().size(),
                  " solids; robot at (", x_, ", ", y_, ", yaw ", yaw_, ")");
 }
@@ -38,17 +39,13 @@ void SimPlantNode::run() {
   publish_state();
   status_.publish("running");
   core::log_info("ready on domain ", participant_.options().domain_id);
-  auto last_status = std::chrono::steady_clock::now();
   while (!core::stop_requested()) {
     if (auto w = queue_.pop(50ms)) {
       if (auto* c = std::get_if<msg::RobotCommand>(&*w)) handle(*c);
       if (std::get_if<msg::CaptureRequest>(&*w)) capture(0);
       status_.publish("running");
-      last_status = std::chrono::steady_clock::now();
-    } else if (std::chrono::steady_clock::now() - last_status > 1s) {
-      status_.publish("running");
-      last_status = std::chrono::steady_clock::now();
     }
+    status_.tick("running");
   }
   status_.publish("stopping");
 }
@@ -123,13 +120,6 @@ void SimPlantNode::capture(std::uint64_t command_id) {
   free_xyz.reserve(f.free_ends.size() * 3);
   for (const auto& p : f.free_ends) free_xyz.insert(free_xyz.end(), {p.x(), p.y(), p.z()});
   cloud.free_xyz(std::move(free_xyz));
-  // A volatile reader that has not matched yet misses the view: wait for a map server to
-  // match, and before the first view leave its reader side 200 ms to match as well (a
-  // writer's match comes before the reader's).
-  if (!cloud_out_->wait_for_matched(1, std::chrono::seconds(5)))
-    core::log_warn("view ", view_id_, ": no subscriber to sensor/cloud yet");
-  else if (view_id_ == 1)
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
   cloud_out_->write(cloud);
   counters_.add("processed");
   core::log_info("view ", view_id_, " (command ", command_id, "): ", f.points.size(), " points at pan ",

@@ -42,6 +42,7 @@ TEST(BadInput, MapServerRejectsBadCloudsAndKeepsServing) {
   h.start("map_server", {"--config", (tmp.path / "map_server.json").string()});
   auto out = h.participant.writer<msg::DepthCloudPubSubType>(bus::kSensorCloud);
   ASSERT_TRUE(out->wait_for_matched(1, 10s));
+  wait_matched(h, "map_server", bus::kSensorCloud.name);
 
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
@@ -109,6 +110,7 @@ TEST(BadInput, MapServerStartsFromACorruptStateAndCountsIt) {
   EXPECT_NE(h.supervisor.read_log("map_server").find("cannot restore"), std::string::npos);
   auto out = h.participant.writer<msg::DepthCloudPubSubType>(bus::kSensorCloud);
   ASSERT_TRUE(out->wait_for_matched(1, 10s));
+  wait_matched(h, "map_server", bus::kSensorCloud.name);
   out->write(good_cloud(1));
   EXPECT_TRUE(process::Supervisor::wait_until([&] { return h.monitor.counter("map_server", "processed") == 1; }, 10s));
 }
@@ -126,6 +128,7 @@ TEST(BadInput, SimPlantRefusesBadCommands) {
   });
   ASSERT_TRUE(out->wait_for_matched(1, 10s));
   ASSERT_TRUE(in->wait_for_matched(1, 10s));
+  wait_matched(h, "sim_plant", bus::kRobotCommand.name);
   msg::RobotCommand c;
   c.command_id(1);
   msg::Pose2D p;

@@ -50,10 +50,16 @@ void ServiceHarness::wait_running(const std::string& name) {
   ASSERT_TRUE(up && supervisor.running(name)) << name << " did not come up; log:\n" << supervisor.read_log(name);
 }
 
+void wait_matched(ServiceHarness& h, const std::string& service, const char* topic) {
+  EXPECT_TRUE(h.monitor.wait_for_matched(service, topic, 1, 10s)) << service << " never matched " << topic;
+}
+
 std::vector<ViewPose> look_around(ServiceHarness& h, int azimuths, const std::vector<double>& tilts_deg) {
-  bus::RobotClient robot(h.participant);
+  if (!h.robot) h.robot = std::make_unique<bus::RobotClient>(h.participant);
+  bus::RobotClient& robot = *h.robot;
   std::vector<ViewPose> views;
   EXPECT_TRUE(robot.wait_ready(10s));
+  wait_matched(h, "sim_plant", bus::kRobotCommand.name);
   if (!robot.state()) return views;
   std::vector<double> tilts;
   for (double t : tilts_deg) tilts.push_back(t * M_PI / 180);

@@ -38,12 +38,17 @@ class ServiceHarness {
   bus::Participant participant;
   bus::StatusMonitor monitor;
   bus::Requester requester;
+  std::unique_ptr<bus::RobotClient> robot;  // one command writer for the harness's life
   std::uint64_t commands_sent = 0;  // command ids stay unique across look-arounds
 };
 
 struct ViewPose {
   double x, y, pan, tilt;
 };
+
+// Waits until the service's reader of topic matched a writer (volatile readers miss earlier
+// samples).
+void wait_matched(ServiceHarness& h, const std::string& service, const char* topic);
 
 // Turns the robot on the spot through azimuths x tilts, one view each, and returns the
 // sensor configurations of the views sim_plant took.

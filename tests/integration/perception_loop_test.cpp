@@ -59,6 +59,7 @@ TEST(PerceptionLoop, LookAroundMapsTheSeenSurfacesAndSurvivesKill) {
   ServiceHarness h(kDomain, tmp.path / "logs");
   h.start("map_server", {"--state-dir", (tmp.path / "state").string()});
   h.start("sim_plant", {"--scene", scene_path, "--head-height", std::to_string(kHeadHeight)});
+  wait_matched(h, "map_server", bus::kSensorCloud.name);
 
   const std::vector<ViewPose> views = look_around(h, 8, {-30, 0});
   ASSERT_EQ(views.size(), 16u);
@@ -134,6 +135,7 @@ TEST(PerceptionLoop, LookAroundMapsTheSeenSurfacesAndSurvivesKill) {
   h.supervisor.restart("map_server");
   ASSERT_TRUE(process::Supervisor::wait_until([&] { return h.monitor.counter("map_server", "restored") == 1; }, 60s))
       << h.supervisor.read_log("map_server");
+  wait_matched(h, "map_server", bus::kSensorCloud.name);
   EXPECT_EQ(map_version(h), version);
   const world::OccupancyMap restored = save_and_load(h, tmp.path / "restored.bt");
   const world::DenseView a = world::DenseView::of_known(map), b = world::DenseView::of_known(restored);

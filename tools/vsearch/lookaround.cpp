@@ -68,7 +68,11 @@ int lookaround_main(int argc, char** argv) {
                  timeout);
 
   bus::RobotClient robot(participant);
-  if (!robot.wait_ready(timeout)) throw std::runtime_error("sim_plant's robot topics did not match, or no robot/state");
+  // Volatile readers miss what was written before they matched: drive only when sim_plant
+  // reads our commands and the map server reads sim_plant's clouds.
+  if (!robot.wait_ready(timeout) || !monitor.wait_for_matched("sim_plant", bus::kRobotCommand.name, 1, timeout) ||
+      !monitor.wait_for_matched("map_server", bus::kSensorCloud.name, 1, timeout))
+    throw std::runtime_error("sim_plant and map_server did not match each other and us, or no robot/state");
   std::vector<double> tilts_rad;
   for (double t : tilts) tilts_rad.push_back(t * M_PI / 180.0);
   std::uint64_t views = 0;

@@ -23,9 +23,27 @@ void StatusReporter::publish(const std::string& state, const std::string& last_e
     cs.push_back(c);
     if (name == "processed") s.processed(value);
   }
+  for (auto& t : tracked_) {
+    t.last = t.matched();
+    msg::Counter c;
+    c.name(t.name);
+    c.value(static_cast<std::uint64_t>(t.last));
+    cs.push_back(c);
+  }
+  last_publish_ = std::chrono::steady_clock::now();
   s.counters(cs);
   s.last_error(last_error_);
   out_->write(s);
+}
+
+void StatusReporter::tick(const std::string& state) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    bool due = std::chrono::steady_clock::now() - last_publish_ >= std::chrono::seconds(1);
+    for (const auto& t : tracked_) due = due || t.matched() != t.last;
+    if (!due) return;
+  }
+  publish(state);
 }
 
 StatusMonitor::StatusMonitor(Participant& p) {
@@ -61,6 +79,16 @@ std::uint64_t StatusMonitor::counter(const std::string& service, const std::stri
   for (const auto& c : s->counters())
     if (c.name() == name) return c.value();
   return 0;
+}
+
+}  // namespace vsearch::bus
+
+namespace vsearch::bus {
+
+bool StatusMonitor::wait_for_matched(const std::string& service, const std::string& topic, int n,
+                                     std::chrono::milliseconds timeout) const {
+  return detail::wait_for([&] { return counter(service, "matched." + topic) >= static_cast<std::uint64_t>(n); },
+                          timeout);
 }
 
 }  // namespace vsearch::bus

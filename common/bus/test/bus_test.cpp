@@ -97,6 +97,29 @@ TEST(Bus, StatusMonitorSeesCounters) {
   EXPECT_EQ(monitor.latest("svc")->processed(), 3u);
 }
 
+TEST(Bus, StatusReportsWhenATrackedReaderMatches) {
+  Participant a(BusOptions::from(kDomain, "svc2"));
+  core::Counters counters;
+  StatusReporter reporter(a, "svc2", counters);
+  auto reader = a.reader<msg::ServiceRequestPubSubType>(TopicSpec{"test/tracked", "stream"},
+                                                        [](const msg::ServiceRequest&) {});
+  reporter.track(*reader, "test/tracked");
+  reporter.publish("running");
+  Participant b(BusOptions::from(kDomain, "mon2"));
+  StatusMonitor monitor(b);
+  ASSERT_TRUE(monitor.wait_for_state("svc2", "running", 5s));
+  EXPECT_EQ(monitor.counter("svc2", "matched.test/tracked"), 0u);
+  auto writer = b.writer<msg::ServiceRequestPubSubType>(TopicSpec{"test/tracked", "stream"});
+  // tick() publishes when the match count changes.
+  ASSERT_TRUE(detail::wait_for(
+      [&] {
+        reporter.tick("running");
+        return monitor.counter("svc2", "matched.test/tracked") == 1;
+      },
+      5s));
+  EXPECT_TRUE(monitor.wait_for_matched("svc2", "test/tracked", 1, 1s));
+}
+
 TEST(Bus, BadOptionsAreNamed) {
   EXPECT_THROW(validate_domain(233), BusError);
   EXPECT_THROW(validate_domain(-1), BusError);

@@ -1,7 +1,9 @@
 // Publishes a service's ServiceStatus (state, processed count, counters of rejected input by
-// reason, last error) on the status topic: on every change the node reports, and at most
-// every period otherwise. Launchers and tests read it to know a service is up and what it
-// refused.
+// reason, last error, and "matched.<topic>": how many writers each tracked reader matched) on
+// the status topic: on every change the node reports, when a tracked match count changes, and
+// every second otherwise. Launchers and tests read it to know a service is up, that its
+// readers see their publishers (a volatile reader misses what was written before it
+// matched), and what it refused.
 #pragma once
 
 #include "vsearch/bus/participant.hpp"
@@ -9,18 +11,35 @@
 
 #include <vsearch/msg/commonPubSubTypes.h>
 
+#include <vector>
+
 namespace vsearch::bus {
 
 class StatusReporter {
  public:
   StatusReporter(Participant& p, std::string service, const core::Counters& counters);
   void publish(const std::string& state, const std::string& last_error = "");
+  // Reports "matched.<topic>" = matched() of that reader.
+  template <typename ReaderT>
+  void track(const ReaderT& reader, const std::string& topic) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    tracked_.push_back({"matched." + topic, [&reader] { return reader.matched(); }, -1});
+  }
+  // Called from a run loop: publishes when a tracked count changed or a second has passed.
+  void tick(const std::string& state);
 
  private:
   std::string service_;
   const core::Counters& counters_;
   std::uint64_t seq_ = 0;
   std::string last_error_;
+  struct Tracked {
+    std::string name;
+    std::function<int()> matched;
+    int last;
+  };
+  std::vector<Tracked> tracked_;
+  std::chrono::steady_clock::time_point last_publish_{};
   std::mutex mutex_;
   std::unique_ptr<Writer<msg::ServiceStatusPubSubType>> out_;
 };
@@ -33,6 +52,9 @@ class StatusMonitor {
   bool wait_for_state(const std::string& service, const std::string& state,
                       std::chrono::milliseconds timeout) const;
   std::uint64_t counter(const std::string& service, const std::string& name) const;
+  // Waits until the service's reader of topic has matched at least n writers.
+  bool wait_for_matched(const std::string& service, const std::string& topic, int n,
+                        std::chrono::milliseconds timeout) const;
 
  private:
   mutable std::mutex mutex_;
