@@ -29,9 +29,16 @@ std::optional<Reply> Requester::call(const std::string& service, const std::stri
   req.operation(operation);
   req.body_json(body_json);
   req.header().seq(id);
-  out_->write(req);
   std::unique_lock<std::mutex> lock(mutex_);
-  cv_.wait_until(lock, deadline, [&] { return pending_[id].has_value(); });
+  auto resend = std::chrono::milliseconds(50);
+  while (!pending_[id].has_value() && std::chrono::steady_clock::now() < deadline) {
+    lock.unlock();
+    out_->write(req);
+    lock.lock();
+    cv_.wait_until(lock, std::min(deadline, std::chrono::steady_clock::now() + resend),
+                   [&] { return pending_[id].has_value(); });
+    resend = std::min(resend * 2, std::chrono::milliseconds(1000));
+  }
   std::optional<Reply> r = std::move(pending_[id]);
   pending_.erase(id);
   return r;
@@ -55,22 +62,38 @@ Replier::Replier(Participant& p, std::string service, Handler handler)
 
 void Replier::on_request(const msg::ServiceRequest& r) {
   if (r.service() != service_) return;
-  Reply reply;
-  try {
-    reply = handler_(r.operation(), r.body_json());
-  } catch (const std::exception& e) {
-    reply = Reply{-1, e.what(), ""};
-  }
+  const auto key = std::make_pair(r.requester(), r.correlation_id());
   msg::ServiceReply out;
-  out.correlation_id(r.correlation_id());
-  out.requester(r.requester());
-  out.service(service_);
-  out.error_code(reply.error_code);
-  out.message(reply.message);
-  out.body_json(reply.body_json);
-  out.header().seq(r.correlation_id());
-  // The requester's reply reader may not have matched our writer yet.
-  out_->wait_for_matched(1, std::chrono::seconds(2));
+  bool repeated = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (auto it = answered_.find(key); it != answered_.end()) {
+      out = it->second;
+      repeated = true;
+    }
+  }
+  if (!repeated) {
+    Reply reply;
+    try {
+      reply = handler_(r.operation(), r.body_json());
+    } catch (const std::exception& e) {
+      reply = Reply{-1, e.what(), ""};
+    }
+    out.correlation_id(r.correlation_id());
+    out.requester(r.requester());
+    out.service(service_);
+    out.error_code(reply.error_code);
+    out.message(reply.message);
+    out.body_json(reply.body_json);
+    out.header().seq(r.correlation_id());
+    std::lock_guard<std::mutex> lock(mutex_);
+    answered_[key] = out;
+    answered_order_.push_back(key);
+    if (answered_order_.size() > kCacheSize) {
+      answered_.erase(answered_order_.front());
+      answered_order_.pop_front();
+    }
+  }
   out_->write(out);
 }
 

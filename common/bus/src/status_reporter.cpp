@@ -1,6 +1,8 @@
 // StatusReporter / StatusMonitor (see status_reporter.hpp).
 #include "vsearch/bus/status_reporter.hpp"
 
+#include "vsearch/bus/convert.hpp"
+
 namespace vsearch::bus {
 
 StatusReporter::StatusReporter(Participant& p, std::string service, const core::Counters& counters)
@@ -13,6 +15,7 @@ void StatusReporter::publish(const std::string& state, const std::string& last_e
   if (!last_error.empty()) last_error_ = last_error;
   msg::ServiceStatus s;
   s.header().seq(++seq_);
+  s.header().stamp(now_stamp());
   s.service(service_);
   s.state(state);
   std::vector<msg::Counter> cs;
@@ -50,8 +53,12 @@ StatusMonitor::StatusMonitor(Participant& p) {
   in_ = p.reader<msg::ServiceStatusPubSubType>(kServiceStatus, [this](const msg::ServiceStatus& s) {
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = latest_.find(s.service());
-    if (it == latest_.end() || it->second.header().seq() <= s.header().seq() ||
-        s.header().seq() == 1)  // seq 1: a restarted service
+    // Newest by time stamp, so that a restarted service (whose sequence numbers start again,
+    // and whose first samples a late-matching reader never sees) replaces the dead one.
+    auto key = [](const msg::ServiceStatus& x) {
+      return std::make_pair(x.header().stamp().sec(), x.header().stamp().nanosec());
+    };
+    if (it == latest_.end() || key(it->second) <= key(s))
       latest_[s.service()] = s;
   });
 }

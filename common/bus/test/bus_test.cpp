@@ -83,6 +83,24 @@ TEST(Bus, RequestReplyMatchesCorrelationIds) {
   EXPECT_FALSE(req.call("nobody", "x", "", 300ms).has_value());
 }
 
+TEST(Bus, RequestToAServiceThatStartsLateIsAnsweredOnce) {
+  Participant a(BusOptions::from(kDomain, "early_client"));
+  Requester req(a, "client-2");
+  std::atomic<int> calls{0};
+  std::optional<Reply> reply;
+  std::thread caller([&] { reply = req.call("late", "op", "", 10s); });
+  std::this_thread::sleep_for(300ms);  // the call is waiting (and resending) before the service exists
+  Participant b(BusOptions::from(kDomain, "late_service"));
+  Replier replier(b, "late", [&](const std::string&, const std::string&) {
+    ++calls;
+    return Reply{0, "ok", ""};
+  });
+  caller.join();
+  ASSERT_TRUE(reply.has_value());
+  EXPECT_EQ(reply->message, "ok");
+  EXPECT_EQ(calls.load(), 1);  // resent requests are answered from the cache, not run again
+}
+
 TEST(Bus, StatusMonitorSeesCounters) {
   Participant a(BusOptions::from(kDomain, "svc"));
   core::Counters counters;

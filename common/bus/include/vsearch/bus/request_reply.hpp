@@ -1,7 +1,10 @@
 // Request/reply over two topics (fastddsgen 2.3 generates no RPC): a Requester sends a
 // ServiceRequest with a fresh correlation id and waits for the ServiceReply that carries it;
-// a Replier answers the requests addressed to its service name. Replies to other requesters
-// and duplicates are ignored.
+// a Replier answers the requests addressed to its service name. Both topics are volatile, and
+// a reader that has not matched yet misses a sample even when the writer already sees it, so
+// the Requester resends the request (same correlation id) until the reply comes; the Replier
+// answers a repeated request with its cached reply instead of running the handler again.
+// Replies to other requesters and duplicate replies are ignored.
 #pragma once
 
 #include "vsearch/bus/participant.hpp"
@@ -9,6 +12,7 @@
 #include <vsearch/msg/commonPubSubTypes.h>
 
 #include <condition_variable>
+#include <deque>
 #include <functional>
 #include <map>
 #include <optional>
@@ -52,6 +56,10 @@ class Replier {
   void on_request(const msg::ServiceRequest& r);
   std::string service_;
   Handler handler_;
+  std::mutex mutex_;
+  std::map<std::pair<std::string, std::uint64_t>, msg::ServiceReply> answered_;  // the latest kCacheSize
+  std::deque<std::pair<std::string, std::uint64_t>> answered_order_;
+  static constexpr std::size_t kCacheSize = 256;
   std::unique_ptr<Writer<msg::ServiceReplyPubSubType>> out_;
   std::unique_ptr<Reader<msg::ServiceRequestPubSubType>> in_;
 };
