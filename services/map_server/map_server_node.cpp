@@ -210,14 +210,14 @@ void MapServerNode::publish_grid() {
   grid_out_->write(m);
 }
 
-// The state directory holds map-<version>.bt and state.json naming it; state.json is replaced
+// The state directory holds map-<version>.ot (log-odds exact) and state.json naming it; state.json is replaced
 // atomically after the map file is complete, so a kill at any moment leaves a consistent pair.
 void MapServerNode::persist() {
   if (config_.state_dir.empty()) return;
   std::lock_guard<std::mutex> lock(map_mutex_);
   const fs::path dir(config_.state_dir);
-  const std::string name = "map-" + std::to_string(map_.version()) + ".bt";
-  map_.save_bt((dir / name).string());
+  const std::string name = "map-" + std::to_string(map_.version()) + ".ot";
+  map_.save_ot((dir / name).string());
   std::string previous;
   if (fs::exists(dir / "state.json")) {
     try {
@@ -241,7 +241,7 @@ void MapServerNode::restore() {
   try {
     const auto j = core::read_json_file((dir / "state.json").string());
     const std::uint64_t version = j.at("version").get<std::uint64_t>();
-    world::OccupancyMap m = world::OccupancyMap::load_bt((dir / j.at("map").get<std::string>()).string());
+    world::OccupancyMap m = world::OccupancyMap::load((dir / j.at("map").get<std::string>()).string(), config_.map);
     if (std::abs(m.resolution() - config_.map.resolution) > 1e-9)
       throw std::runtime_error("stored map resolution " + std::to_string(m.resolution()) + " != configured " +
                                std::to_string(config_.map.resolution));
@@ -269,14 +269,14 @@ bus::Reply MapServerNode::on_request(const std::string& op, const std::string& b
   if (op == "save") {
     const std::string path = req.at("path").get<std::string>();
     std::lock_guard<std::mutex> lock(map_mutex_);
-    map_.save_bt(path);
+    map_.save(path);
     return {0, "saved", nlohmann::json{{"version", map_.version()}, {"path", path}}.dump()};
   }
   if (op == "load") {
     const std::string path = req.at("path").get<std::string>();
     world::MapDelta none;
     try {
-      world::OccupancyMap m = world::OccupancyMap::load_bt(path);
+      world::OccupancyMap m = world::OccupancyMap::load(path, config_.map);
       std::lock_guard<std::mutex> lock(map_mutex_);
       m.set_version(map_.version() + 1);
       map_ = std::move(m);

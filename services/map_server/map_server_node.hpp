@@ -2,7 +2,8 @@
 // filters them (PCL voxel grid + outlier removal), integrates them into the occupancy octree,
 // versions the map, publishes each version's delta, a full snapshot that late joiners receive,
 // and the 2D projection of obstacles; persists the map and restores it on restart.
-// Requests (bus::Replier "map_server"): save {path}, load {path}, stats, snapshot.
+// Requests (bus::Replier "map_server"): save {path}, load {path} (.ot: exact log-odds, else
+// .bt), stats, snapshot.
 #pragma once
 
 #include "vsearch/bus/participant.hpp"

@@ -1,7 +1,8 @@
 // Integration: sim_plant and map_server as separate processes on a private DDS domain (42).
 // After a scripted look-around, the map's occupied voxels match the ground-truth surfaces the
 // views saw (precision and recall >= 0.95, one voxel of tolerance for the stereo noise), and a
-// map server killed with SIGKILL restarts at the same map version with the same map.
+// map server killed with SIGKILL restarts at the same map version with the same map, log-odds
+// included.
 #include "harness.hpp"
 
 #include "vsearch/bus/convert_map.hpp"
@@ -47,10 +48,11 @@ std::uint64_t map_version(ServiceHarness& h) {
   return r ? nlohmann::json::parse(r->body_json).at("version").get<std::uint64_t>() : 0;
 }
 
+// Asks the map server to save its map (.ot: exact log-odds) and reads it back.
 world::OccupancyMap save_and_load(ServiceHarness& h, const std::filesystem::path& path) {
   auto r = h.requester.call("map_server", "save", nlohmann::json{{"path", path.string()}}.dump(), 10s);
   EXPECT_TRUE(r && r->error_code == 0) << (r ? r->message : "no reply");
-  return world::OccupancyMap::load_bt(path.string());
+  return world::OccupancyMap::load(path.string());
 }
 
 TEST(PerceptionLoop, LookAroundMapsTheSeenSurfacesAndSurvivesKill) {
@@ -67,7 +69,7 @@ TEST(PerceptionLoop, LookAroundMapsTheSeenSurfacesAndSurvivesKill) {
       << h.supervisor.read_log("map_server");
   const std::uint64_t version = map_version(h);
   EXPECT_EQ(version, 16u);
-  const world::OccupancyMap map = save_and_load(h, tmp.path / "map.bt");
+  const world::OccupancyMap map = save_and_load(h, tmp.path / "map.ot");
 
   // Ground truth: the surfaces each view saw, rendered without noise.
   const sim::Scene scene = sim::Scene::load(scene_path);
@@ -137,10 +139,8 @@ TEST(PerceptionLoop, LookAroundMapsTheSeenSurfacesAndSurvivesKill) {
       << h.supervisor.read_log("map_server");
   wait_matched(h, "map_server", bus::kSensorCloud.name);
   EXPECT_EQ(map_version(h), version);
-  const world::OccupancyMap restored = save_and_load(h, tmp.path / "restored.bt");
-  const world::DenseView a = world::DenseView::of_known(map), b = world::DenseView::of_known(restored);
-  EXPECT_EQ(a.dims(), b.dims());
-  EXPECT_TRUE(a.cells() == b.cells()) << "restored map differs";
+  const world::OccupancyMap restored = save_and_load(h, tmp.path / "restored.ot");
+  EXPECT_TRUE(restored.same_voxels(map)) << "restored map differs (voxels or log-odds)";
 
   // It keeps integrating from there: the next view is version + 1.
   EXPECT_EQ(look_around(h, 1, {0}).size(), 1u);

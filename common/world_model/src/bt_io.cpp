@@ -59,21 +59,23 @@ struct DataWalker {
   }
 };
 
-}  // namespace
+// The text header shared by .bt and .ot streams, validated: first line, id, size, res, data.
+struct StreamHeader {
+  unsigned long long size = 0;
+  double res = 0.0;
+};
 
-OccupancyMap OccupancyMap::read_bt(std::istream& in) { return read_bt(in, MapParams{}); }
-
-OccupancyMap OccupancyMap::read_bt(std::istream& in, const MapParams& params) {
+StreamHeader read_header(std::istream& in, const char* first_line, const char* kind, const char* stream_name) {
+  const std::string k(kind), stream = std::string("not an OctoMap ") + stream_name + " stream";
   std::string line;
-  if (!std::getline(in, line)) throw MapFormatError("not an OctoMap binary stream: empty");
+  if (!std::getline(in, line)) throw MapFormatError(stream + ": empty");
   if (!line.empty() && line.back() == '\r') line.pop_back();
-  if (line.compare(0, std::string(kBinaryHeader).size(), kBinaryHeader) != 0)
-    throw MapFormatError("not an OctoMap binary stream: header '" + printable(line) + "'");
+  if (line.compare(0, std::string(first_line).size(), first_line) != 0)
+    throw MapFormatError(stream + ": header '" + printable(line) + "'");
 
   std::string id;
   bool have_size = false, have_res = false, have_data = false;
-  unsigned long long size = 0;
-  double res = 0.0;
+  StreamHeader h;
   std::string res_text;
   while (std::getline(in, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -90,27 +92,71 @@ OccupancyMap OccupancyMap::read_bt(std::istream& in, const MapParams& params) {
       std::string v;
       ls >> v;
       char* end = nullptr;
-      size = std::strtoull(v.c_str(), &end, 10);
+      h.size = std::strtoull(v.c_str(), &end, 10);
       if (v.empty() || *end != '\0' || v[0] == '-')
-        throw MapFormatError("corrupt .bt header: size '" + printable(v) + "'");
+        throw MapFormatError("corrupt " + k + " header: size '" + printable(v) + "'");
       have_size = true;
     } else if (token == "res") {
       ls >> res_text;
       char* end = nullptr;
-      res = std::strtod(res_text.c_str(), &end);
+      h.res = std::strtod(res_text.c_str(), &end);
       if (res_text.empty() || *end != '\0')
-        throw MapFormatError("corrupt .bt header: resolution '" + printable(res_text) + "'");
+        throw MapFormatError("corrupt " + k + " header: resolution '" + printable(res_text) + "'");
       have_res = true;
     }
     // other keywords: skipped, as OctoMap does
   }
-  if (!have_data) throw MapFormatError("truncated .bt: header without a 'data' line");
-  if (id.empty()) throw MapFormatError("corrupt .bt header: no id line");
-  if (id != "OcTree")
-    throw MapFormatError("unsupported .bt tree type '" + printable(id) + "' (want OcTree)");
-  if (!have_res) throw MapFormatError("corrupt .bt header: no res line");
-  if (!std::isfinite(res) || res <= 0.0) throw MapFormatError("resolution " + printable(res_text));
-  if (!have_size) throw MapFormatError("corrupt .bt header: no size line");
+  if (!have_data) throw MapFormatError("truncated " + k + ": header without a 'data' line");
+  if (id.empty()) throw MapFormatError("corrupt " + k + " header: no id line");
+  if (id != "OcTree") throw MapFormatError("unsupported " + k + " tree type '" + printable(id) + "' (want OcTree)");
+  if (!have_res) throw MapFormatError("corrupt " + k + " header: no res line");
+  if (!std::isfinite(h.res) || h.res <= 0.0) throw MapFormatError("resolution " + printable(res_text));
+  if (!have_size) throw MapFormatError("corrupt " + k + " header: no size line");
+  return h;
+}
+
+// Writes to path.tmp, then renames: a reader never sees a half-written file.
+template <typename WriteFn>
+void save_atomically(const std::string& path, WriteFn write) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write map file " + tmp);
+    write(out);
+    out.flush();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error("writing map file " + tmp + " failed");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot rename " + tmp + " to " + path);
+  }
+}
+
+const char* const kFullHeader = "# Octomap OcTree file";
+
+// Opens path and reads it with read; format errors name the path.
+template <typename ReadFn>
+OccupancyMap read_file(const std::string& path, ReadFn read) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open map file " + path);
+  try {
+    return read(in);
+  } catch (const MapFormatError& e) {
+    throw MapFormatError(path + ": " + e.what());
+  }
+}
+
+}  // namespace
+
+OccupancyMap OccupancyMap::read_bt(std::istream& in) { return read_bt(in, MapParams{}); }
+
+OccupancyMap OccupancyMap::read_bt(std::istream& in, const MapParams& params) {
+  const StreamHeader h = read_header(in, kBinaryHeader, ".bt", "binary");
+  const unsigned long long size = h.size;
+  const double res = h.res;
 
   std::string data;
   std::size_t nodes = 0;
@@ -147,13 +193,7 @@ OccupancyMap OccupancyMap::read_bt(std::istream& in, const MapParams& params) {
 }
 
 OccupancyMap OccupancyMap::load_bt(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open map file " + path);
-  try {
-    return read_bt(in);
-  } catch (const MapFormatError& e) {
-    throw MapFormatError(path + ": " + e.what());
-  }
+  return read_file(path, [&](std::istream& in) { return read_bt(in); });
 }
 
 OccupancyMap OccupancyMap::from_bt_bytes(const std::string& bytes) {
@@ -167,27 +207,54 @@ void OccupancyMap::write_bt(std::ostream& out) const {
 }
 
 void OccupancyMap::save_bt(const std::string& path) const {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write map file " + tmp);
-    write_bt(out);
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error("writing map file " + tmp + " failed");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot rename " + tmp + " to " + path);
-  }
+  save_atomically(path, [&](std::ostream& out) { write_bt(out); });
 }
 
 std::string OccupancyMap::to_bt_bytes() const {
   std::ostringstream out(std::ios::binary);
   write_bt(out);
   return out.str();
+}
+
+// .ot: OctoMap's full format, every node's log-odds as a float (exact round trip).
+OccupancyMap OccupancyMap::read_ot(std::istream& in, const MapParams& params) {
+  const StreamHeader h = read_header(in, kFullHeader, ".ot", ".ot");
+  MapParams p = params;
+  p.resolution = h.res;
+  OccupancyMap map(p);
+  if (h.size > 0) {
+    map.tree_->readData(in);
+    if (!in || map.tree_->size() != h.size) {
+      std::ostringstream msg;
+      msg << "truncated or corrupt .ot: expected " << h.size << " nodes, read " << map.tree_->size();
+      throw MapFormatError(msg.str());
+    }
+  }
+  return map;
+}
+
+OccupancyMap OccupancyMap::load_ot(const std::string& path, const MapParams& params) {
+  return read_file(path, [&](std::istream& in) { return read_ot(in, params); });
+}
+
+void OccupancyMap::write_ot(std::ostream& out) const {
+  if (!tree_->write(out) || !out) throw std::runtime_error("write_ot: writing the OctoMap stream failed");
+}
+
+void OccupancyMap::save_ot(const std::string& path) const {
+  save_atomically(path, [&](std::ostream& out) { write_ot(out); });
+}
+
+OccupancyMap OccupancyMap::load(const std::string& path, const MapParams& params) {
+  const bool ot = path.size() >= 3 && path.compare(path.size() - 3, 3, ".ot") == 0;
+  if (ot) return load_ot(path, params);
+  return read_file(path, [&](std::istream& in) { return read_bt(in, params); });
+}
+
+void OccupancyMap::save(const std::string& path) const {
+  const bool ot = path.size() >= 3 && path.compare(path.size() - 3, 3, ".ot") == 0;
+  if (ot) save_ot(path);
+  else save_bt(path);
 }
 
 }  // namespace vsearch::world

@@ -11,6 +11,9 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <sstream>
+
+#include <unistd.h>
 
 namespace vsearch::world {
 namespace {
@@ -95,6 +98,49 @@ TEST(BtIo, TruncatedStreamIsRejected) {
   // cut one byte short, and cut inside the header
   EXPECT_NE(error_of(bytes.substr(0, bytes.size() - 1)).find("truncated"), std::string::npos);
   EXPECT_NE(error_of(bytes.substr(0, 60)).find("truncated"), std::string::npos);
+}
+
+TEST(OtIo, RoundTripKeepsLogOddsExactly) {
+  const OccupancyMap map = sample_map();
+  std::ostringstream out(std::ios::binary);
+  map.write_ot(out);
+  ASSERT_EQ(out.str().rfind("# Octomap OcTree file", 0), 0u);
+  std::istringstream in(out.str());
+  const OccupancyMap back = OccupancyMap::read_ot(in);
+  EXPECT_TRUE(back.same_voxels(map));
+  // .bt does not: it keeps only the states.
+  EXPECT_FALSE(OccupancyMap::from_bt_bytes(map.to_bt_bytes()).same_voxels(map));
+}
+
+TEST(OtIo, SaveAndLoadChooseTheFormatByExtension) {
+  const auto dir = std::filesystem::temp_directory_path() / ("vsearch_ot_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const OccupancyMap map = sample_map();
+  map.save((dir / "m.ot").string());
+  map.save((dir / "m.bt").string());
+  EXPECT_TRUE(OccupancyMap::load((dir / "m.ot").string()).same_voxels(map));
+  const OccupancyMap bt = OccupancyMap::load((dir / "m.bt").string());
+  EXPECT_EQ(DenseView::of_known(bt).cells(), DenseView::of_known(map).cells());
+  std::filesystem::remove_all(dir);
+}
+
+TEST(OtIo, TruncatedOrWrongStreamIsRejected) {
+  const OccupancyMap map = sample_map();
+  std::ostringstream out(std::ios::binary);
+  map.write_ot(out);
+  const std::string bytes = out.str();
+  auto error = [](const std::string& b) -> std::string {
+    std::istringstream in(b);
+    try {
+      OccupancyMap::read_ot(in);
+    } catch (const MapFormatError& e) {
+      return e.what();
+    }
+    return "(no error)";
+  };
+  EXPECT_NE(error(bytes.substr(0, bytes.size() / 2)).find("truncated or corrupt .ot"), std::string::npos)
+      << error(bytes.substr(0, bytes.size() / 2));
+  EXPECT_NE(error(map.to_bt_bytes()).find("not an OctoMap .ot stream"), std::string::npos);
 }
 
 TEST(BtIo, GarbageAndWrongHeadersAreRejected) {

@@ -72,6 +72,14 @@ class OccupancyMap {
   void write_bt(std::ostream& out) const;
   void save_bt(const std::string& path) const;
   std::string to_bt_bytes() const;
+  // .ot (OctoMap's full format): log-odds kept exactly; what persistence uses.
+  static OccupancyMap read_ot(std::istream& in, const MapParams& params = {});
+  static OccupancyMap load_ot(const std::string& path, const MapParams& params = {});
+  void write_ot(std::ostream& out) const;
+  void save_ot(const std::string& path) const;
+  // By the path's extension: .ot full, anything else .bt.
+  static OccupancyMap load(const std::string& path, const MapParams& params = {});
+  void save(const std::string& path) const;
 
   const MapParams& params() const { return params_; }
   double resolution() const { return params_.resolution; }
