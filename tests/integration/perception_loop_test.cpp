@@ -15,6 +15,7 @@
 
 #include <vsearch/msg/world_mapPubSubTypes.h>
 
+#include <algorithm>
 #include <unordered_set>
 
 namespace vsearch::testing {
@@ -99,6 +100,33 @@ TEST(PerceptionLoop, LookAroundMapsTheSeenSurfacesAndSurvivesKill) {
             << truth.size() << " ground-truth surface voxels)" << std::endl;
   EXPECT_GE(precision, 0.95);
   EXPECT_GE(recall, 0.95);
+
+  // The 2D projection of obstacles (floor to head) of this version: walls and furniture are
+  // occupied, seen floor space free, and the robot's own cell (never in view: the head looks
+  // over it) not an obstacle.
+  {
+    std::mutex m;
+    std::optional<msg::Grid2D> grid;
+    auto grid_in = h.participant.reader<msg::Grid2DPubSubType>(bus::kMapGrid2D, [&](const msg::Grid2D& g) {
+      std::lock_guard<std::mutex> lock(m);
+      grid = g;
+    });
+    ASSERT_TRUE(process::Supervisor::wait_until(
+        [&] {
+          std::lock_guard<std::mutex> lock(m);
+          return grid && grid->header().map_version() == version;
+        },
+        10s));
+    std::lock_guard<std::mutex> lock(m);
+    EXPECT_EQ(grid->kind(), msg::GRID_OBSTACLES);
+    ASSERT_EQ(grid->cells().size(), static_cast<std::size_t>(grid->width()) * grid->height());
+    const int cx = static_cast<int>((views[0].x - grid->origin_x()) / grid->resolution());
+    const int cy = static_cast<int>((views[0].y - grid->origin_y()) / grid->resolution());
+    ASSERT_TRUE(cx >= 0 && cy >= 0 && cx < static_cast<int>(grid->width()) && cy < static_cast<int>(grid->height()));
+    EXPECT_NE(grid->cells()[cy * grid->width() + cx], 1) << "the robot's cell is an obstacle";
+    EXPECT_GT(std::count(grid->cells().begin(), grid->cells().end(), 1), 200);
+    EXPECT_GT(std::count(grid->cells().begin(), grid->cells().end(), 0), 200);
+  }
 
   // A late joiner rebuilds the current map from the latest snapshot and the deltas after it.
   {
