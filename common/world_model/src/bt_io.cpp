@@ -4,6 +4,7 @@
 #include "vsearch/world_model/occupancy_map.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -55,6 +56,30 @@ struct DataWalker {
       const unsigned bits = (static_cast<unsigned char>(b[i / 4]) >> (2 * (i % 4))) & 3u;
       if (bits == 3 && !node(depth + 1)) return false;
     }
+    return true;
+  }
+};
+
+// The same for .ot data: each node is its float log-odds and a byte of child flags. OctoMap's
+// own reader recurses without limit on a truncated or corrupt stream, so it only ever sees
+// data that this walk has checked.
+struct OtDataWalker {
+  std::istream& in;
+  std::string& out;
+  std::size_t nodes = 0;
+
+  bool node(int depth) {
+    char b[5];
+    if (!in.read(b, 5)) return false;
+    out.append(b, 5);
+    ++nodes;
+    float value;
+    std::memcpy(&value, b, sizeof value);
+    if (!std::isfinite(value)) throw MapFormatError("corrupt .ot: a node's log-odds is not finite");
+    const auto children = static_cast<unsigned char>(b[4]);
+    if (children != 0 && depth + 1 > 16) throw MapFormatError("corrupt .ot: tree deeper than 16 levels");
+    for (int i = 0; i < 8; ++i)
+      if (((children >> i) & 1u) && !node(depth + 1)) return false;
     return true;
   }
 };
@@ -223,12 +248,16 @@ OccupancyMap OccupancyMap::read_ot(std::istream& in, const MapParams& params) {
   p.resolution = h.res;
   OccupancyMap map(p);
   if (h.size > 0) {
-    map.tree_->readData(in);
-    if (!in || map.tree_->size() != h.size) {
+    std::string data;
+    OtDataWalker w{in, data};
+    const bool whole = w.node(0);
+    if (!whole || w.nodes != h.size) {
       std::ostringstream msg;
-      msg << "truncated or corrupt .ot: expected " << h.size << " nodes, read " << map.tree_->size();
+      msg << (whole ? "corrupt" : "truncated") << " .ot: expected " << h.size << " nodes, read " << w.nodes;
       throw MapFormatError(msg.str());
     }
+    std::istringstream ds(data);
+    map.tree_->readData(ds);
   }
   return map;
 }

@@ -138,8 +138,13 @@ TEST(OtIo, TruncatedOrWrongStreamIsRejected) {
     }
     return "(no error)";
   };
-  EXPECT_NE(error(bytes.substr(0, bytes.size() / 2)).find("truncated or corrupt .ot"), std::string::npos)
+  EXPECT_NE(error(bytes.substr(0, bytes.size() / 2)).find("truncated .ot: expected"), std::string::npos)
       << error(bytes.substr(0, bytes.size() / 2));
+  EXPECT_NE(error(bytes.substr(0, bytes.size() - 1)).find("truncated .ot"), std::string::npos);
+  // every child flag set in the root's data: a tree that claims more nodes than it has
+  std::string deep = bytes;
+  deep[deep.find("data\n") + 5 + 4] = static_cast<char>(0xff);
+  EXPECT_NE(error(deep).find(".ot"), std::string::npos) << error(deep);
   EXPECT_NE(error(map.to_bt_bytes()).find("not an OctoMap .ot stream"), std::string::npos);
 }
 
