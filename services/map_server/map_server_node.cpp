@@ -67,9 +67,9 @@ MapServerNode::MapServerNode(const MapServerConfig& config)
   snapshot_out_ = participant_.writer<msg::MapSnapshotPubSubType>(bus::kMapSnapshot);
   grid_out_ = participant_.writer<msg::Grid2DPubSubType>(bus::kMapGrid2D);
   cloud_in_ = participant_.reader<msg::DepthCloudPubSubType>(bus::kSensorCloud, [this](const msg::DepthCloud& c) {
-    if (!queue_.push_wait(c, std::chrono::seconds(30))) {
+    if (!queue_.push(c)) {
       counters_.add("rejected.queue_full");
-      core::log_warn("sensor/cloud view ", c.view_id(), " dropped: queue full for 30 s");
+      core::log_warn("sensor/cloud view ", c.view_id(), " dropped: ", queue_.size(), " clouds already wait");
     }
   });
   status_.track(*cloud_in_, bus::kSensorCloud.name);

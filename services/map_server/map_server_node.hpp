@@ -56,7 +56,7 @@ class MapServerNode {
   core::Counters counters_;
   std::mutex map_mutex_;  // the map is read by request handlers on DDS threads
   world::OccupancyMap map_;
-  core::WorkQueue<msg::DepthCloud> queue_{16};
+  core::WorkQueue<msg::DepthCloud> queue_{64};  // clouds waiting; more are dropped and counted
   std::uint64_t seq_ = 0;
   bus::Participant participant_;
   bus::StatusReporter status_;

@@ -24,13 +24,14 @@ SimPlantNode::SimPlantNode(const SimPlantConfig& config)
   cloud_out_ = participant_.writer<msg::DepthCloudPubSubType>(bus::kSensorCloud);
   result_out_ = participant_.writer<msg::CommandResultPubSubType>(bus::kCommandResult);
   command_in_ = participant_.reader<msg::RobotCommandPubSubType>(bus::kRobotCommand, [this](const msg::RobotCommand& c) {
-    if (!queue_.push_wait(c, std::chrono::seconds(30))) counters_.add("rejected.queue_full");
+    if (!queue_.push(c)) counters_.add("rejected.queue_full");
   });
   capture_in_ = participant_.reader<msg::CaptureRequestPubSubType>(bus::kCaptureRequest, [this](const msg::CaptureRequest& r) {
-    if (!queue_.push_wait(r, std::chrono::seconds(30))) counters_.add("rejected.queue_full");
+    if (!queue_.push(r)) counters_.add("rejected.queue_full");
   });
   status_.track(*command_in_, bus::kRobotCommand.name);
   status_.track(*capture_in_, bus::kCaptureRequest.name);
+  status_.track(*cloud_out_, bus::kSensorCloud.name);  // its writer: a map server reads the views
   core::log_info("scene '", scene_.name(), "' from ", config.scene_path, ", ", scene_.solids().size(),
                  " solids; robot at (", x_, ", ", y_, ", yaw ", yaw_, ")");
 }

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <random>
 
 namespace vsearch::testing {
 namespace {
@@ -97,6 +98,40 @@ TEST(BadInput, MapServerRejectsBadCloudsAndKeepsServing) {
   EXPECT_EQ(nlohmann::json::parse(stats->body_json).at("version").get<int>(), 1);
   out->write(good_cloud(8));
   EXPECT_TRUE(process::Supervisor::wait_until([&] { return counter(h, "processed") == 2; }, 10s));
+}
+
+// A flood of clouds faster than the map server integrates them: each is integrated or dropped
+// and counted, and the server keeps answering (its receive thread never blocks).
+TEST(BadInput, MapServerFloodIsCountedAndItKeepsServing) {
+  TempDir tmp("flood");
+  ServiceHarness h(43, tmp.path / "logs");
+  h.start("map_server", {});
+  auto out = h.participant.writer<msg::DepthCloudPubSubType>(bus::kSensorCloud);
+  ASSERT_TRUE(out->wait_for_matched(1, 10s));
+  wait_matched(h, "map_server", bus::kSensorCloud.name);
+  constexpr int kClouds = 120;
+  for (int i = 0; i < kClouds; ++i) {
+    auto c = good_cloud(static_cast<std::uint64_t>(i + 1));
+    // Points all around at 4 m: many long rays, so each cloud takes a while to integrate.
+    std::vector<float> xyz;
+    std::mt19937 rng(static_cast<unsigned>(i));
+    std::normal_distribution<float> n(0.0f, 1.0f);
+    for (int k = 0; k < 40000; ++k) {
+      Eigen::Vector3f d(n(rng), n(rng), n(rng));
+      d = d.normalized() * 4.0f + Eigen::Vector3f(0, 0, 1.4f);
+      xyz.insert(xyz.end(), {d.x(), d.y(), d.z()});
+    }
+    c.xyz(std::move(xyz));
+    out->write(c);
+  }
+  ASSERT_TRUE(process::Supervisor::wait_until(
+      [&] { return counter(h, "processed") + counter(h, "rejected.queue_full") == kClouds; }, 60s))
+      << "processed " << counter(h, "processed") << ", dropped " << counter(h, "rejected.queue_full");
+  std::cout << "flood of " << kClouds << ": " << counter(h, "processed") << " integrated, "
+            << counter(h, "rejected.queue_full") << " dropped" << std::endl;
+  auto stats = h.requester.call("map_server", "stats", "", 10s);
+  ASSERT_TRUE(stats.has_value());
+  EXPECT_EQ(nlohmann::json::parse(stats->body_json).at("version").get<std::uint64_t>(), counter(h, "processed"));
 }
 
 TEST(BadInput, MapServerStartsFromACorruptStateAndCountsIt) {

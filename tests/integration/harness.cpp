@@ -61,6 +61,7 @@ std::vector<ViewPose> look_around(ServiceHarness& h, int azimuths, const std::ve
   EXPECT_TRUE(robot.wait_ready(10s));
   wait_matched(h, "sim_plant", bus::kRobotCommand.name);
   if (!robot.state()) return views;
+  const std::uint64_t processed_before = h.monitor.counter("map_server", "processed");
   std::vector<double> tilts;
   for (double t : tilts_deg) tilts.push_back(t * M_PI / 180);
   for (const auto& c : bus::look_around_commands(robot.state()->body(), azimuths, tilts, 1000 + h.commands_sent)) {
@@ -68,7 +69,11 @@ std::vector<ViewPose> look_around(ServiceHarness& h, int azimuths, const std::ve
     const auto r = robot.execute(c, 10s);
     EXPECT_TRUE(r.has_value()) << "no result for command " << c.command_id();
     const auto& p = c.body_path().back();
-    if (r && r->reached()) views.push_back({p.x(), p.y(), p.yaw(), c.head_tilt()});
+    if (!r || !r->reached()) continue;
+    views.push_back({p.x(), p.y(), p.yaw(), c.head_tilt()});
+    // One view at a time: the next once the map server integrated this one.
+    EXPECT_TRUE(process::Supervisor::wait_until(
+        [&] { return h.monitor.counter("map_server", "processed") >= processed_before + views.size(); }, 20s));
   }
   return views;
 }

@@ -50,8 +50,8 @@ struct ViewPose {
 // samples).
 void wait_matched(ServiceHarness& h, const std::string& service, const char* topic);
 
-// Turns the robot on the spot through azimuths x tilts, one view each, and returns the
-// sensor configurations of the views sim_plant took.
+// Turns the robot on the spot through azimuths x tilts, one view each, each sent once the map
+// server integrated the previous one, and returns the sensor configurations of the views.
 std::vector<ViewPose> look_around(ServiceHarness& h, int azimuths, const std::vector<double>& tilts_deg);
 
 }  // namespace vsearch::testing

@@ -63,6 +63,7 @@ TEST(PerceptionLoop, LookAroundMapsTheSeenSurfacesAndSurvivesKill) {
   h.start("map_server", {"--state-dir", (tmp.path / "state").string()});
   h.start("sim_plant", {"--scene", scene_path, "--head-height", std::to_string(kHeadHeight)});
   wait_matched(h, "map_server", bus::kSensorCloud.name);
+  wait_matched(h, "sim_plant", bus::kSensorCloud.name);
 
   const std::vector<ViewPose> views = look_around(h, 8, {-30, 0});
   ASSERT_EQ(views.size(), 16u);
@@ -166,6 +167,7 @@ TEST(PerceptionLoop, LookAroundMapsTheSeenSurfacesAndSurvivesKill) {
   ASSERT_TRUE(process::Supervisor::wait_until([&] { return h.monitor.counter("map_server", "restored") == 1; }, 60s))
       << h.supervisor.read_log("map_server");
   wait_matched(h, "map_server", bus::kSensorCloud.name);
+  wait_matched(h, "sim_plant", bus::kSensorCloud.name);
   EXPECT_EQ(map_version(h), version);
   const world::OccupancyMap restored = save_and_load(h, tmp.path / "restored.ot");
   EXPECT_TRUE(restored.same_voxels(map)) << "restored map differs (voxels or log-odds)";

@@ -68,10 +68,11 @@ int lookaround_main(int argc, char** argv) {
                  timeout);
 
   bus::RobotClient robot(participant);
-  // Volatile readers miss what was written before they matched: drive only when sim_plant
-  // reads our commands and the map server reads sim_plant's clouds.
+  // Volatile readers miss what was written before both ends matched: drive only when sim_plant
+  // reads our commands and sim_plant's cloud writer and the map server's reader see each other.
   if (!robot.wait_ready(timeout) || !monitor.wait_for_matched("sim_plant", bus::kRobotCommand.name, 1, timeout) ||
-      !monitor.wait_for_matched("map_server", bus::kSensorCloud.name, 1, timeout))
+      !monitor.wait_for_matched("map_server", bus::kSensorCloud.name, 1, timeout) ||
+      !monitor.wait_for_matched("sim_plant", bus::kSensorCloud.name, 1, timeout))
     throw std::runtime_error("sim_plant and map_server did not match each other and us, or no robot/state");
   std::vector<double> tilts_rad;
   for (double t : tilts) tilts_rad.push_back(t * M_PI / 180.0);
@@ -84,13 +85,12 @@ int lookaround_main(int argc, char** argv) {
       continue;
     }
     ++views;
+    // One view at a time, as the search loop will run: the next once this one is in the map.
+    if (!process::Supervisor::wait_until([&] { return monitor.counter("map_server", "processed") >= views; }, timeout))
+      throw std::runtime_error("map_server did not integrate view " + std::to_string(views));
     std::cout << "view " << views << ": yaw " << std::lround(c.body_path().back().yaw() * 180 / M_PI)
               << " deg, tilt " << std::lround(c.head_tilt() * 180 / M_PI) << " deg" << std::endl;
   }
-  // Every view must have reached the map before it is saved.
-  if (!process::Supervisor::wait_until([&] { return monitor.counter("map_server", "processed") >= views; }, timeout))
-    throw std::runtime_error("map_server integrated " + std::to_string(monitor.counter("map_server", "processed")) +
-                             " of " + std::to_string(views) + " views");
   bus::Requester requester(participant, "vsearch");
   auto saved = requester.call("map_server", "save", nlohmann::json{{"path", (out / "map.bt").string()}}.dump(), timeout);
   if (!saved || saved->error_code != 0)

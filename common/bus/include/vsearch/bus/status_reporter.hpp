@@ -19,7 +19,8 @@ class StatusReporter {
  public:
   StatusReporter(Participant& p, std::string service, const core::Counters& counters);
   void publish(const std::string& state, const std::string& last_error = "");
-  // Reports "matched.<topic>" = matched() of that reader.
+  // Reports "matched.<topic>" = matched() of that reader or writer. Both ends count: a sample
+  // reaches a volatile reader only once the writer has matched it, and the other way round.
   template <typename ReaderT>
   void track(const ReaderT& reader, const std::string& topic) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -52,7 +53,7 @@ class StatusMonitor {
   bool wait_for_state(const std::string& service, const std::string& state,
                       std::chrono::milliseconds timeout) const;
   std::uint64_t counter(const std::string& service, const std::string& name) const;
-  // Waits until the service's reader of topic has matched at least n writers.
+  // Waits until the service's tracked endpoint on topic has matched at least n peers.
   bool wait_for_matched(const std::string& service, const std::string& topic, int n,
                         std::chrono::milliseconds timeout) const;
 

@@ -1,8 +1,9 @@
 // A blocking queue between DDS receive threads (which must return quickly) and a service's
-// run() loop, where the work happens. Bounded: when full, push() drops and returns false, and
-// push_wait() blocks the producer (a DDS listener: reliable keep-all history then holds the
-// samples back at the writer) for up to a timeout, so a flood of input is slowed or counted
-// instead of exhausting memory.
+// run() loop, where the work happens. Bounded: when full, push() drops and returns false, so a
+// flood of input is counted instead of exhausting memory. It never blocks the producer: a
+// blocked Fast DDS receive thread also stops the acknowledgements the run loop's own reliable
+// writers wait for, which deadlocks the service. Pacing is the sender's job (the launcher
+// sends the next view once the map server has integrated the last).
 #pragma once
 
 #include <chrono>
@@ -28,22 +29,11 @@ class WorkQueue {
     return true;
   }
 
-  bool push_wait(T item, std::chrono::milliseconds timeout) {
-    {
-      std::unique_lock<std::mutex> lock(mutex_);
-      if (!space_.wait_for(lock, timeout, [&] { return items_.size() < capacity_; })) return false;
-      items_.push_back(std::move(item));
-    }
-    cv_.notify_one();
-    return true;
-  }
-
   std::optional<T> pop(std::chrono::milliseconds timeout) {
     std::unique_lock<std::mutex> lock(mutex_);
     if (!cv_.wait_for(lock, timeout, [&] { return !items_.empty(); })) return std::nullopt;
     T item = std::move(items_.front());
     items_.pop_front();
-    space_.notify_one();
     return item;
   }
 
@@ -56,7 +46,6 @@ class WorkQueue {
   std::size_t capacity_;
   mutable std::mutex mutex_;
   std::condition_variable cv_;
-  std::condition_variable space_;
   std::deque<T> items_;
 };
 
