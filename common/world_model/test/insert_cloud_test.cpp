@@ -118,16 +118,21 @@ void expect_same_as_octomap(const OccupancyMap& ours, const octomap::OcTree& ref
   EXPECT_EQ(diff_value, 0u);
 }
 
-TEST(InsertCloud, SameVoxelsAsOctomapInsertPointCloud) {
-  std::mt19937 rng(42);
-  MapParams params;
-  OccupancyMap ours(params);
-  octomap::OcTree ref(params.resolution);
+// A plain OctoMap tree with the same sensor model and thresholds as an OccupancyMap.
+void configure_like(octomap::OcTree& ref, const MapParams& params) {
   ref.setProbHit(params.prob_hit);
   ref.setProbMiss(params.prob_miss);
   ref.setClampingThresMin(params.clamp_min);
   ref.setClampingThresMax(params.clamp_max);
   ref.setOccupancyThres(params.occupancy_threshold);
+}
+
+TEST(InsertCloud, SameVoxelsAsOctomapInsertPointCloud) {
+  std::mt19937 rng(42);
+  MapParams params;
+  OccupancyMap ours(params);
+  octomap::OcTree ref(params.resolution);
+  configure_like(ref, params);
   std::uniform_real_distribution<double> uo(-0.5, 0.5);
   for (int frame = 0; frame < 6; ++frame) {
     const Eigen::Vector3d origin(uo(rng), uo(rng), 1.0 + uo(rng));
@@ -153,10 +158,7 @@ TEST(InsertCloud, HugeBoxTakesTheSparsePathSameAsOctomap) {
   MapParams params;
   OccupancyMap ours(params);
   octomap::OcTree ref(params.resolution);
-  ref.setProbHit(params.prob_hit);
-  ref.setProbMiss(params.prob_miss);
-  ref.setClampingThresMin(params.clamp_min);
-  ref.setClampingThresMax(params.clamp_max);
+  configure_like(ref, params);
   octomap::Pointcloud pc;
   for (const auto& p : pts) pc.push_back(p.x(), p.y(), p.z());
   for (double max_range : {160.0, -1.0}) {  // the first cuts two rays (free only)
