@@ -16,8 +16,6 @@ case "$what" in
     tools/setup.sh
     status=0
     ctest --test-dir build -L 'unit|component|integration' --output-on-failure -j 2 --timeout 300 || status=$?
-    # Processes killed by tests leave Fast DDS shared-memory segments behind.
-    fastdds shm clean >/dev/null 2>&1 || true
     exit $status
     ;;
   *)

@@ -1,7 +1,10 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!-- vsearch QoS profiles for Fast DDS 2.9, loaded by every service (common/bus).
-     Transports: shared memory with an 8 MB segment + UDPv4 with 4 MB socket buffers; the
-     defaults (512 KB segment) are ~10x too slow for multi-MB map snapshots.
+     Transport: UDPv4 with 4 MB socket buffers only (2 MB round trip 2.4 ms on loopback; the defaults are
+     ~10x slower for multi-MB map snapshots). No shared memory: in Fast DDS 2.9 a process restarted after
+     a SIGKILL may reuse its dead predecessor's SHM port, whose segment the peers still write into, so it
+     matches but receives nothing (eProsima/Fast-DDS #5053, fix PR #4728 not in 2.9.1); a crashed map
+     server or worker must come back whole. SHM with an 8 MB segment was only ~20 % faster.
      Endpoint profiles (names used in common/bus/include/vsearch/bus/topics.hpp):
        state        reliable, transient-local, keep-last 1: late joiners get the latest sample
        large_state  the same for multi-MB samples (map snapshots)
@@ -14,11 +17,6 @@
   <profiles>
     <transport_descriptors>
       <transport_descriptor>
-        <transport_id>vsearch_shm</transport_id>
-        <type>SHM</type>
-        <segment_size>8388608</segment_size>
-      </transport_descriptor>
-      <transport_descriptor>
         <transport_id>vsearch_udp</transport_id>
         <type>UDPv4</type>
         <sendBufferSize>4194304</sendBufferSize>
@@ -30,7 +28,6 @@
       <rtps>
         <useBuiltinTransports>false</useBuiltinTransports>
         <userTransports>
-          <transport_id>vsearch_shm</transport_id>
           <transport_id>vsearch_udp</transport_id>
         </userTransports>
         <builtin>

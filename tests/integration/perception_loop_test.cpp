@@ -175,11 +175,6 @@ TEST(PerceptionLoop, LookAroundMapsTheSeenSurfacesAndSurvivesKill) {
   // It keeps integrating from there: the next view is version + 1.
   EXPECT_EQ(look_around(h, 1, {0}).size(), 1u);
   EXPECT_TRUE(process::Supervisor::wait_until([&] { return map_version(h) == version + 1; }, 20s));
-
-  // The SIGKILL left the dead map server's shared-memory segments behind: remove them.
-  h.supervisor.stop_all();
-  const auto clean = process::run_command({"fastdds", "shm", "clean"}, 20s);
-  EXPECT_FALSE(clean.timed_out);
 }
 
 }  // namespace
