@@ -3,8 +3,9 @@
 #   world_model  occupancy octree (OctoMap), dense views, boundary voxels, 2D projection, deltas
 #   sim          ground-truth scenes and the simulated stereo head
 #   process      the process supervisor (launcher, multi-process tests)
+#   visibility   the visibility map (paper §II-C), reachable area, local maxima (§II-D)
 #   bus          DDS plumbing: participants, QoS profiles, typed endpoints, request/reply
-foreach(lib core world_model sim process bus)
+foreach(lib core world_model sim visibility process bus)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
     add_subdirectory(${lib})
   endif()

@@ -1,0 +1,267 @@
+// The visibility map: discretisation, per-layer stamps, row-wise difference arrays (see the header).
+#include "vsearch/visibility/visibility_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace vsearch::visibility {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+constexpr int kTreeMaxVal = 32768;  // OctoMap's key of coordinate 0 (16-bit keys)
+
+std::string num(double v) { return std::to_string(v); }
+}  // namespace
+
+int VisibilityParams::pan_bins() const {
+  return n_pan > 0 ? n_pan : std::max(1, static_cast<int>(std::lround(2 * kPi / (hfov / 2))));
+}
+int VisibilityParams::tilt_bins() const {
+  return n_tilt > 0 ? n_tilt : std::max(1, static_cast<int>(std::lround(kPi / (vfov / 2))));
+}
+double VisibilityParams::pan_width() const { return 2 * kPi / pan_bins(); }
+double VisibilityParams::tilt_width() const { return kPi / tilt_bins(); }
+double VisibilityParams::pan_center(int k) const { return k * pan_width(); }
+double VisibilityParams::tilt_center(int j) const { return -kPi / 2 + (j + 0.5) * tilt_width(); }
+
+void VisibilityParams::validate() const {
+  auto bad = [](const std::string& what, double v, const std::string& rule) {
+    throw std::invalid_argument("visibility: " + what + " = " + num(v) + " " + rule);
+  };
+  if (!std::isfinite(rmin) || rmin < 0) bad("rmin", rmin, "must be >= 0");
+  if (!std::isfinite(rmax) || rmax <= rmin) bad("rmax", rmax, "must be > rmin (" + num(rmin) + ")");
+  if (rmax > 50) bad("rmax", rmax, "must be <= 50 metres");
+  if (!std::isfinite(hfov) || hfov <= 0 || hfov > kPi) bad("hfov", hfov, "must be in (0, pi] radians");
+  if (!std::isfinite(vfov) || vfov <= 0 || vfov > kPi) bad("vfov", vfov, "must be in (0, pi] radians");
+  if (n_pan < 0 || n_pan > 360) bad("n_pan", n_pan, "must be in 0..360 (0: from hfov)");
+  if (n_tilt < 0 || n_tilt > 180) bad("n_tilt", n_tilt, "must be in 0..180 (0: from vfov)");
+  if (!std::isfinite(z_head)) bad("z_head", z_head, "must be finite");
+}
+
+ConfigGrid ConfigGrid::covering(double resolution, double x0, double y0, double x1, double y1) {
+  if (!(resolution > 0) || !std::isfinite(x0) || !std::isfinite(y0) || !std::isfinite(x1) || !std::isfinite(y1) ||
+      x1 < x0 || y1 < y0)
+    throw std::invalid_argument("visibility: grid bounds [" + num(x0) + ", " + num(x1) + "] x [" + num(y0) + ", " +
+                                num(y1) + "] at resolution " + num(resolution) + " are not a box");
+  ConfigGrid g;
+  g.resolution = resolution;
+  // Column key k has its centre at (k - 32768 + 0.5) res: the first centre >= x0.
+  g.key_x0 = static_cast<int>(std::ceil(x0 / resolution - 0.5)) + kTreeMaxVal;
+  g.key_y0 = static_cast<int>(std::ceil(y0 / resolution - 0.5)) + kTreeMaxVal;
+  const int kx1 = static_cast<int>(std::floor(x1 / resolution - 0.5)) + kTreeMaxVal;
+  const int ky1 = static_cast<int>(std::floor(y1 / resolution - 0.5)) + kTreeMaxVal;
+  g.nx = std::max(0, kx1 - g.key_x0 + 1);
+  g.ny = std::max(0, ky1 - g.key_y0 + 1);
+  return g;
+}
+
+double ConfigGrid::x_of(int ix) const { return (key_x0 + ix - kTreeMaxVal + 0.5) * resolution; }
+double ConfigGrid::y_of(int iy) const { return (key_y0 + iy - kTreeMaxVal + 0.5) * resolution; }
+
+bool ConfigGrid::cell_of(double x, double y, int& ix, int& iy) const {
+  if (!std::isfinite(x) || !std::isfinite(y)) return false;
+  ix = static_cast<int>(std::floor(x / resolution)) + kTreeMaxVal - key_x0;
+  iy = static_cast<int>(std::floor(y / resolution)) + kTreeMaxVal - key_y0;
+  return ix >= 0 && iy >= 0 && ix < nx && iy < ny;
+}
+
+bool ConfigGrid::operator==(const ConfigGrid& o) const {
+  return resolution == o.resolution && key_x0 == o.key_x0 && key_y0 == o.key_y0 && nx == o.nx && ny == o.ny;
+}
+
+VisibilityMap::VisibilityMap(const VisibilityParams& params, const ConfigGrid& grid) : params_(params), grid_(grid) {
+  params_.validate();
+  if (!(grid.resolution > 0) || grid.nx < 0 || grid.ny < 0 || grid.nx > 20000 || grid.ny > 20000)
+    throw std::invalid_argument("visibility: grid " + std::to_string(grid.nx) + " x " + std::to_string(grid.ny) +
+                                " at resolution " + num(grid.resolution) + " is not usable");
+  n_pan_ = params_.pan_bins();
+  n_tilt_ = params_.tilt_bins();
+  n_elem_ = n_pan_ * (n_tilt_ + 1);
+  reach_ = static_cast<int>(std::ceil(params_.rmax / grid_.resolution)) + 1;
+  if (reach_ > 32000) throw std::invalid_argument("visibility: rmax / resolution is too large");
+  rmin2_ = params_.rmin * params_.rmin;
+  rmax2_ = params_.rmax * params_.rmax;
+  wp_ = params_.pan_width();
+  wt_ = params_.tilt_width();
+  tilt0_ = params_.tilt_center(0);
+  stamps_.resize(1 << 16);
+  stamp_built_.assign(1 << 16, false);
+  values_.assign(configurations(), 0);
+  row_.assign(static_cast<std::size_t>(grid_.nx + 1) * n_elem_, 0);
+}
+
+double VisibilityMap::dz_of(int key_z) const {
+  return (key_z - kTreeMaxVal + 0.5) * grid_.resolution - params_.z_head;
+}
+
+int VisibilityMap::elementary_cell(int dx, int dy, double dz) const {
+  const double x = dx * grid_.resolution, y = dy * grid_.resolution;
+  const double h2 = x * x + y * y;
+  const double d2 = h2 + dz * dz;
+  if (d2 < rmin2_ || d2 > rmax2_) return -1;
+  double az = std::atan2(y, x);
+  if (az < 0) az += 2 * kPi;
+  int a = static_cast<int>(std::floor(az / wp_));
+  if (a >= n_pan_) a -= n_pan_;
+  if (a < 0) a = 0;
+  const double el = std::atan2(dz, std::sqrt(h2));
+  int b = static_cast<int>(std::floor((el - tilt0_) / wt_)) + 1;
+  b = std::clamp(b, 0, n_tilt_);
+  return a * (n_tilt_ + 1) + b;
+}
+
+const VisibilityMap::Stamp& VisibilityMap::stamp(int key_z) {
+  const int kz = key_z & 0xffff;
+  Stamp& s = stamps_[kz];
+  if (stamp_built_[kz]) return s;
+  const double dz = dz_of(kz);
+  s.row_begin.assign(2 * reach_ + 2, 0);
+  for (int dy = -reach_; dy <= reach_; ++dy) {
+    s.row_begin[dy + reach_] = static_cast<std::uint32_t>(s.runs.size());
+    int open = -1, start = 0;
+    for (int dx = -reach_; dx <= reach_ + 1; ++dx) {
+      const int e = dx <= reach_ ? elementary_cell(-dx, -dy, dz) : -1;  // cell - voxel = (dx, dy)
+      if (e == open) continue;
+      if (open >= 0)
+        s.runs.push_back({static_cast<std::int16_t>(start), static_cast<std::int16_t>(dx - 1),
+                          static_cast<std::uint16_t>(open)});
+      open = e;
+      start = dx;
+    }
+  }
+  s.row_begin[2 * reach_ + 1] = static_cast<std::uint32_t>(s.runs.size());
+  stamp_built_[kz] = true;
+  return s;
+}
+
+void VisibilityMap::clear() { std::fill(values_.begin(), values_.end(), 0u); }
+
+void VisibilityMap::compute(const std::vector<VoxelKey>& boundary) { accumulate(boundary, {}, true); }
+
+void VisibilityMap::update(const std::vector<VoxelKey>& added, const std::vector<VoxelKey>& removed) {
+  accumulate(added, removed, false);
+}
+
+void VisibilityMap::accumulate(const std::vector<VoxelKey>& added, const std::vector<VoxelKey>& removed,
+                               bool fresh) {
+  const int nx = grid_.nx, ny = grid_.ny, ne = n_elem_, no = orientations();
+  if (fresh) clear();
+  if (nx == 0 || ny == 0) return;
+  // Voxels by the row of their column (those farther than reach from every row contribute nothing).
+  struct Item {
+    int cx, cy;
+    const Stamp* stamp;
+    int sign;
+  };
+  std::vector<Item> items;
+  items.reserve(added.size() + removed.size());
+  for (int sign : {1, -1}) {
+    for (const VoxelKey& v : sign > 0 ? added : removed) {
+      const int cx = v.x - grid_.key_x0, cy = v.y - grid_.key_y0;
+      if (cy < -reach_ || cy >= ny + reach_ || cx < -reach_ || cx >= nx + reach_) continue;
+      items.push_back({cx, cy, &stamp(v.z), sign});
+    }
+  }
+  if (items.empty()) return;
+  std::sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.cy < b.cy || (a.cy == b.cy && a.cx < b.cx); });
+
+  std::vector<std::int32_t> pair(static_cast<std::size_t>(n_pan_) * n_tilt_);
+  std::size_t first = 0;  // first item with cy >= iy - reach
+  for (int iy = 0; iy < ny; ++iy) {
+    while (first < items.size() && items[first].cy < iy - reach_) ++first;
+    if (first == items.size()) break;
+    if (items[first].cy > iy + reach_) continue;
+    int xmin = nx, xmax = -1;
+    for (std::size_t i = first; i < items.size() && items[i].cy <= iy + reach_; ++i) {
+      const Item& it = items[i];
+      const int dy = iy - it.cy;
+      const Stamp& s = *it.stamp;
+      const Run* r = s.runs.data() + s.row_begin[dy + reach_];
+      const Run* end = s.runs.data() + s.row_begin[dy + reach_ + 1];
+      for (; r != end; ++r) {
+        const int xs = it.cx + r->dx0, xe = it.cx + r->dx1 + 1;
+        if (xe <= 0 || xs >= nx) continue;
+        const int x0 = std::max(xs, 0);
+        row_[static_cast<std::size_t>(x0) * ne + r->e] += it.sign;
+        if (xe < nx) row_[static_cast<std::size_t>(xe) * ne + r->e] -= it.sign;
+        xmin = std::min(xmin, x0);
+        xmax = std::max(xmax, std::min(xe, nx - 1));
+      }
+    }
+    if (xmax < xmin) continue;
+    // Prefix sums along x; each cell's visibilities are its 2 x 2 elementary neighbours.
+    std::int32_t* prev = nullptr;
+    std::uint32_t* out = values_.data() + (static_cast<std::size_t>(iy) * nx) * no;
+    for (int x = xmin; x <= xmax; ++x) {
+      std::int32_t* cur = row_.data() + static_cast<std::size_t>(x) * ne;
+      if (prev)
+        for (int e = 0; e < ne; ++e) cur[e] += prev[e];
+      // tilt pairs: pair[a][j] = E[a][j] + E[a][j + 1]
+      for (int a = 0; a < n_pan_; ++a) {
+        const std::int32_t* ea = cur + a * (n_tilt_ + 1);
+        std::int32_t* pa = pair.data() + a * n_tilt_;
+        for (int j = 0; j < n_tilt_; ++j) pa[j] = ea[j] + ea[j + 1];
+      }
+      std::uint32_t* o = out + static_cast<std::size_t>(x) * no;
+      for (int k = 0; k < n_pan_; ++k) {
+        const std::int32_t* lo = pair.data() + ((k + n_pan_ - 1) % n_pan_) * n_tilt_;
+        const std::int32_t* hi = pair.data() + k * n_tilt_;
+        for (int j = 0; j < n_tilt_; ++j)
+          o[k * n_tilt_ + j] += static_cast<std::uint32_t>(lo[j] + hi[j]);
+      }
+      prev = cur;
+    }
+    // Every write was in [xmin, xmax]: the row buffer is zero again for the next row.
+    std::fill(row_.begin() + static_cast<std::ptrdiff_t>(xmin) * ne,
+              row_.begin() + static_cast<std::ptrdiff_t>(xmax + 1) * ne, 0);
+  }
+}
+
+namespace {
+// Adds one voxel seen in elementary cell e to the 2 x 2 configurations around it.
+void add_elementary(std::uint32_t* cell, int e, int n_pan, int n_tilt) {
+  const int a = e / (n_tilt + 1), b = e % (n_tilt + 1);
+  for (int k : {a, (a + 1) % n_pan})
+    for (int j : {b - 1, b})
+      if (j >= 0 && j < n_tilt) ++cell[k * n_tilt + j];
+}
+}  // namespace
+
+std::vector<std::uint32_t> brute_force_visibility(const VisibilityParams& params, const ConfigGrid& grid,
+                                                  const std::vector<VoxelKey>& boundary) {
+  VisibilityMap shape(params, grid);  // the discretisation rule
+  const int no = shape.orientations();
+  std::vector<std::uint32_t> v(shape.configurations(), 0);
+  for (int iy = 0; iy < grid.ny; ++iy)
+    for (int ix = 0; ix < grid.nx; ++ix) {
+      std::uint32_t* cell = v.data() + (static_cast<std::size_t>(iy) * grid.nx + ix) * no;
+      for (const VoxelKey& b : boundary) {
+        const int e = shape.elementary_cell(b.x - (grid.key_x0 + ix), b.y - (grid.key_y0 + iy), shape.dz_of(b.z));
+        if (e >= 0) add_elementary(cell, e, shape.pan_bins(), shape.tilt_bins());
+      }
+    }
+  return v;
+}
+
+std::vector<std::uint32_t> per_sphere_visibility(const VisibilityParams& params, const ConfigGrid& grid,
+                                                 const std::vector<VoxelKey>& boundary) {
+  VisibilityMap shape(params, grid);
+  const int no = shape.orientations();
+  const int reach = static_cast<int>(std::ceil(params.rmax / grid.resolution)) + 1;
+  std::vector<std::uint32_t> v(shape.configurations(), 0);
+  for (const VoxelKey& b : boundary) {
+    const double dz = shape.dz_of(b.z);
+    const int cx = b.x - grid.key_x0, cy = b.y - grid.key_y0;
+    for (int iy = std::max(0, cy - reach); iy <= std::min(grid.ny - 1, cy + reach); ++iy)
+      for (int ix = std::max(0, cx - reach); ix <= std::min(grid.nx - 1, cx + reach); ++ix) {
+        const int e = shape.elementary_cell(cx - ix, cy - iy, dz);
+        if (e >= 0)
+          add_elementary(v.data() + (static_cast<std::size_t>(iy) * grid.nx + ix) * no, e, shape.pan_bins(),
+                         shape.tilt_bins());
+      }
+  }
+  return v;
+}
+
+}  // namespace vsearch::visibility
