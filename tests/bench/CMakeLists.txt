@@ -6,8 +6,10 @@ find_package(benchmark REQUIRED)
 
 set(VSEARCH_BENCH_SOURCES
   map_benchmarks.cpp
+  visibility_benchmarks.cpp
 )
 set(VSEARCH_BENCH_DEPS
+  vsearch_visibility
   vsearch_world_model
   vsearch_sim
   vsearch_core

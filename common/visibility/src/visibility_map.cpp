@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <tuple>
 
 namespace vsearch::visibility {
 
@@ -88,7 +89,9 @@ VisibilityMap::VisibilityMap(const VisibilityParams& params, const ConfigGrid& g
   stamps_.resize(1 << 16);
   stamp_built_.assign(1 << 16, false);
   values_.assign(configurations(), 0);
-  row_.assign(static_cast<std::size_t>(grid_.nx + 1) * n_elem_, 0);
+  pad_ = 2 * reach_ + 2;
+  row_.assign(static_cast<std::size_t>(grid_.nx + 2 * pad_) * n_elem_, 0);
+  row2_.assign(row_.size(), 0);
 }
 
 double VisibilityMap::dz_of(int key_z) const {
@@ -123,9 +126,7 @@ const VisibilityMap::Stamp& VisibilityMap::stamp(int key_z) {
     for (int dx = -reach_; dx <= reach_ + 1; ++dx) {
       const int e = dx <= reach_ ? elementary_cell(-dx, -dy, dz) : -1;  // cell - voxel = (dx, dy)
       if (e == open) continue;
-      if (open >= 0)
-        s.runs.push_back({static_cast<std::int16_t>(start), static_cast<std::int16_t>(dx - 1),
-                          static_cast<std::uint16_t>(open)});
+      if (open >= 0) s.runs.push_back({start * n_elem_ + open, dx * n_elem_ + open});
       open = e;
       start = dx;
     }
@@ -148,73 +149,139 @@ void VisibilityMap::accumulate(const std::vector<VoxelKey>& added, const std::ve
   const int nx = grid_.nx, ny = grid_.ny, ne = n_elem_, no = orientations();
   if (fresh) clear();
   if (nx == 0 || ny == 0) return;
-  // Voxels by the row of their column (those farther than reach from every row contribute nothing).
+  // Voxels in x-runs: consecutive columns of one row and layer with the same sign. A run of
+  // len voxels adds each stamp run as a trapezoid: four writes to a second-order difference row,
+  // whatever len is. Voxels farther than reach from every cell contribute nothing.
   struct Item {
-    int cx, cy;
+    int cx, cy, len;
     const Stamp* stamp;
     int sign;
   };
   std::vector<Item> items;
-  items.reserve(added.size() + removed.size());
-  for (int sign : {1, -1}) {
-    for (const VoxelKey& v : sign > 0 ? added : removed) {
-      const int cx = v.x - grid_.key_x0, cy = v.y - grid_.key_y0;
-      if (cy < -reach_ || cy >= ny + reach_ || cx < -reach_ || cx >= nx + reach_) continue;
-      items.push_back({cx, cy, &stamp(v.z), sign});
+  {
+    struct Key {
+      int sign, cy, z, cx;
+    };
+    std::vector<Key> keys;
+    keys.reserve(added.size() + removed.size());
+    for (int sign : {1, -1})
+      for (const VoxelKey& v : sign > 0 ? added : removed) {
+        const int cx = v.x - grid_.key_x0, cy = v.y - grid_.key_y0;
+        if (cy < -reach_ || cy >= ny + reach_ || cx < -reach_ || cx >= nx + reach_) continue;
+        keys.push_back({sign, cy, v.z, cx});
+      }
+    std::sort(keys.begin(), keys.end(), [](const Key& p, const Key& q) {
+      return std::tie(p.cy, p.sign, p.z, p.cx) < std::tie(q.cy, q.sign, q.z, q.cx);
+    });
+    for (std::size_t i = 0; i < keys.size();) {
+      std::size_t j = i + 1;
+      while (j < keys.size() && keys[j].cy == keys[i].cy && keys[j].sign == keys[i].sign && keys[j].z == keys[i].z &&
+             keys[j].cx == keys[j - 1].cx + 1)
+        ++j;
+      items.push_back({keys[i].cx, keys[i].cy, static_cast<int>(j - i), &stamp(keys[i].z), keys[i].sign});
+      i = j;
     }
   }
   if (items.empty()) return;
-  std::sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.cy < b.cy || (a.cy == b.cy && a.cx < b.cx); });
 
-  std::vector<std::int32_t> pair(static_cast<std::size_t>(n_pan_) * n_tilt_);
+  std::vector<std::int32_t> pair(static_cast<std::size_t>(ne)), pair1(pair.size()), pair2(pair.size());
+  std::int32_t* const row0 = row_.data() + static_cast<std::size_t>(pad_) * ne;  // column 0
+  std::int32_t* const row2 = row2_.data() + static_cast<std::size_t>(pad_) * ne;
   std::size_t first = 0;  // first item with cy >= iy - reach
   for (int iy = 0; iy < ny; ++iy) {
     while (first < items.size() && items[first].cy < iy - reach_) ++first;
     if (first == items.size()) break;
     if (items[first].cy > iy + reach_) continue;
-    int xmin = nx, xmax = -1;
+    // Every voxel's runs land in [cx - reach, cx + reach + 1] (the buffer has room on both sides);
+    // writes right of the grid are never read, writes left of it are folded into column 0.
+    int xmin = nx, xmax = -1, left = 0, xmax2 = -1, left2 = 0;
     for (std::size_t i = first; i < items.size() && items[i].cy <= iy + reach_; ++i) {
       const Item& it = items[i];
-      const int dy = iy - it.cy;
       const Stamp& s = *it.stamp;
+      const int dy = iy - it.cy;
       const Run* r = s.runs.data() + s.row_begin[dy + reach_];
       const Run* end = s.runs.data() + s.row_begin[dy + reach_ + 1];
-      for (; r != end; ++r) {
-        const int xs = it.cx + r->dx0, xe = it.cx + r->dx1 + 1;
-        if (xe <= 0 || xs >= nx) continue;
-        const int x0 = std::max(xs, 0);
-        row_[static_cast<std::size_t>(x0) * ne + r->e] += it.sign;
-        if (xe < nx) row_[static_cast<std::size_t>(xe) * ne + r->e] -= it.sign;
-        xmin = std::min(xmin, x0);
-        xmax = std::max(xmax, std::min(xe, nx - 1));
+      if (r == end) continue;
+      const int sign = it.sign;
+      if (it.len == 1) {
+        std::int32_t* base = row0 + static_cast<std::ptrdiff_t>(it.cx) * ne;
+        for (; r != end; ++r) {
+          base[r->first] += sign;
+          base[r->past] -= sign;
+        }
+        left = std::max(left, reach_ - it.cx);
+      } else {
+        std::int32_t* base = row2 + static_cast<std::ptrdiff_t>(it.cx) * ne;
+        std::int32_t* shifted = base + static_cast<std::ptrdiff_t>(it.len) * ne;
+        for (; r != end; ++r) {
+          base[r->first] += sign;
+          shifted[r->first] -= sign;
+          base[r->past] -= sign;
+          shifted[r->past] += sign;
+        }
+        left2 = std::max(left2, reach_ - it.cx);
+        xmax2 = std::max(xmax2, std::min(nx - 1, it.cx + it.len + reach_ + 1));
       }
+      xmin = std::min(xmin, std::max(0, it.cx - reach_));
+      xmax = std::max(xmax, std::min(nx - 1, it.cx + it.len + reach_));
     }
     if (xmax < xmin) continue;
-    // Prefix sums along x; each cell's visibilities are its 2 x 2 elementary neighbours.
-    std::int32_t* prev = nullptr;
-    std::uint32_t* out = values_.data() + (static_cast<std::size_t>(iy) * nx) * no;
-    for (int x = xmin; x <= xmax; ++x) {
-      std::int32_t* cur = row_.data() + static_cast<std::size_t>(x) * ne;
-      if (prev)
-        for (int e = 0; e < ne; ++e) cur[e] += prev[e];
-      // tilt pairs: pair[a][j] = E[a][j] + E[a][j + 1]
-      for (int a = 0; a < n_pan_; ++a) {
-        const std::int32_t* ea = cur + a * (n_tilt_ + 1);
-        std::int32_t* pa = pair.data() + a * n_tilt_;
-        for (int j = 0; j < n_tilt_; ++j) pa[j] = ea[j] + ea[j + 1];
+    // Fold the writes left of column 0 into it (second-order ones after their first prefix sum).
+    std::int32_t* acc2 = pair2.data();  // running first prefix of the second-order row
+    const bool runs = xmax2 >= 0;
+    if (runs) {
+      left = std::max(left, left2);
+      std::fill(pair2.begin(), pair2.end(), 0);
+      for (int x = -left2; x < 0; ++x) {
+        std::int32_t* c2 = row2 + static_cast<std::ptrdiff_t>(x) * ne;
+        std::int32_t* c1 = row0 + static_cast<std::ptrdiff_t>(x) * ne;
+        for (int e = 0; e < ne; ++e) {
+          acc2[e] += c2[e];
+          c1[e] += acc2[e];
+          c2[e] = 0;
+        }
       }
+    }
+    for (int x = -left; x < 0; ++x) {
+      std::int32_t* c = row0 + static_cast<std::ptrdiff_t>(x) * ne;
+      for (int e = 0; e < ne; ++e) {
+        row0[e] += c[e];
+        c[e] = 0;
+      }
+    }
+    // One pass along x: prefix sums (second order, then first), and each cell's visibilities as
+    // its 2 x 2 elementary neighbours.
+    std::int32_t* acc = pair1.data();
+    std::fill(pair1.begin(), pair1.end(), 0);
+    std::uint32_t* out = values_.data() + (static_cast<std::size_t>(iy) * nx) * no;
+    const int nt = n_tilt_, nt1 = n_tilt_ + 1;
+    for (int x = xmin; x <= xmax; ++x) {
+      std::int32_t* c1 = row0 + static_cast<std::ptrdiff_t>(x) * ne;
+      if (runs && x <= xmax2) {
+        std::int32_t* c2 = row2 + static_cast<std::ptrdiff_t>(x) * ne;
+        for (int e = 0; e < ne; ++e) {
+          acc2[e] += c2[e];
+          acc[e] += c1[e] + acc2[e];
+        }
+      } else {
+        for (int e = 0; e < ne; ++e) acc[e] += c1[e];
+      }
+      // pairs over tilt, flat: pair[a (nt + 1) + j] = E[a][j] + E[a][j + 1] (j = nt unused)
+      for (int e = 0; e + 1 < ne; ++e) pair[e] = acc[e] + acc[e + 1];
       std::uint32_t* o = out + static_cast<std::size_t>(x) * no;
       for (int k = 0; k < n_pan_; ++k) {
-        const std::int32_t* lo = pair.data() + ((k + n_pan_ - 1) % n_pan_) * n_tilt_;
-        const std::int32_t* hi = pair.data() + k * n_tilt_;
-        for (int j = 0; j < n_tilt_; ++j)
-          o[k * n_tilt_ + j] += static_cast<std::uint32_t>(lo[j] + hi[j]);
+        const std::int32_t* lo = pair.data() + (k == 0 ? n_pan_ - 1 : k - 1) * nt1;
+        const std::int32_t* hi = pair.data() + k * nt1;
+        std::uint32_t* ok = o + k * nt;
+        for (int j = 0; j < nt; ++j) ok[j] += static_cast<std::uint32_t>(lo[j] + hi[j]);
       }
-      prev = cur;
     }
-    // Every write was in [xmin, xmax]: the row buffer is zero again for the next row.
-    std::fill(row_.begin() + static_cast<std::ptrdiff_t>(xmin) * ne,
-              row_.begin() + static_cast<std::ptrdiff_t>(xmax + 1) * ne, 0);
+    if (runs)
+      std::fill(row2 + static_cast<std::ptrdiff_t>(xmin) * ne, row2 + static_cast<std::ptrdiff_t>(nx + pad_) * ne, 0);
+    // Zero the buffer again for the next row: the prefix cells, and the writes right of the grid.
+    std::fill(row0 + static_cast<std::ptrdiff_t>(xmin) * ne, row0 + static_cast<std::ptrdiff_t>(xmax + 1) * ne, 0);
+    if (xmax == nx - 1)
+      std::fill(row0 + static_cast<std::ptrdiff_t>(nx) * ne, row0 + static_cast<std::ptrdiff_t>(nx + pad_) * ne, 0);
   }
 }
 

@@ -116,6 +116,33 @@ TEST(VisibilityMap, IncrementalEqualsFullAfterRandomDeltas) {
   EXPECT_EQ(inc.values(), brute_force_visibility(p, g, current));
 }
 
+// Walls and floors: runs of voxels along x (the second-order path), some crossing the grid's edges.
+TEST(VisibilityMap, RunsOfVoxelsEqualBruteForce) {
+  std::mt19937 rng(11);
+  const ConfigGrid g = small_grid(30, 12);
+  const VisibilityParams p = small_params();
+  std::uniform_int_distribution<int> x(g.key_x0 - 20, g.key_x0 + g.nx + 5), y(g.key_y0 - 6, g.key_y0 + g.ny + 6),
+      z(kZero, kZero + 20), len(1, 25);
+  std::set<std::tuple<int, int, int>> seen;
+  std::vector<VoxelKey> voxels, removed;
+  for (int r = 0; r < 30; ++r) {
+    const int x0 = x(rng), y0 = y(rng), z0 = z(rng), n = len(rng);
+    for (int i = 0; i < n; ++i)
+      if (seen.insert({x0 + i, y0, z0}).second) voxels.push_back({x0 + i, y0, z0});
+  }
+  VisibilityMap m(p, g);
+  m.compute(voxels);
+  EXPECT_EQ(m.values(), brute_force_visibility(p, g, voxels));
+  // Remove a run from the middle of a wall and part of another: still the reference.
+  const std::vector<VoxelKey> before = voxels;
+  removed.assign(voxels.begin() + 3, voxels.begin() + 40);
+  voxels.erase(voxels.begin() + 3, voxels.begin() + 40);
+  m.update({}, removed);
+  EXPECT_EQ(m.values(), brute_force_visibility(p, g, voxels));
+  m.update(removed, {});
+  EXPECT_EQ(m.values(), brute_force_visibility(p, g, before));
+}
+
 // A voxel just beside the +x axis on either side of it: seen by the bins around pan 0
 // (k = 0 and, across 360 degrees, k = n - 1), never by the opposite ones.
 TEST(VisibilityMap, PanWrapsAroundZero) {

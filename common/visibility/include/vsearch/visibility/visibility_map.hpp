@@ -115,9 +115,10 @@ class VisibilityMap {
   double dz_of(int key_z) const;
 
  private:
+  // A run of cells [dx0, dx1] in one elementary cell e, as the two offsets its difference-array
+  // writes have in the row buffer from the voxel's column: dx0 * n_elem + e and (dx1 + 1) * n_elem + e.
   struct Run {
-    std::int16_t dx0, dx1;  // cells, inclusive
-    std::uint16_t e;        // elementary cell
+    std::int32_t first, past;
   };
   struct Stamp {
     std::vector<Run> runs;
@@ -135,7 +136,9 @@ class VisibilityMap {
   std::vector<Stamp> stamps_;          // by key_z (65536, built on demand)
   std::vector<bool> stamp_built_;
   std::vector<std::uint32_t> values_;
-  std::vector<std::int32_t> row_;      // [ix][e] difference / prefix row
+  int pad_ = 0;                        // row buffer cells left of column 0 (runs starting left of the grid)
+  std::vector<std::int32_t> row_;      // [pad + ix][e] difference / prefix row, ix in [-pad, nx + pad)
+  std::vector<std::int32_t> row2_;     // the same, second-order differences of runs of voxels
 };
 
 // The reference: for every configuration, count the boundary voxels it sees (same layout).
