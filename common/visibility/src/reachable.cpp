@@ -1,0 +1,83 @@
+// The reachable area on the 2D projection (see reachable.hpp): OpenCV's distance transform
+// inflates the obstacles, its connected components give the part joined to the robot's cell.
+#include "vsearch/visibility/reachable.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <sstream>
+
+namespace vsearch::visibility {
+
+ReachableArea reachable_area(const world::Grid2D& g, const ConfigGrid& grid, double robot_x, double robot_y,
+                             const ReachableParams& params) {
+  ReachableArea out;
+  out.mask.assign(grid.cells(), 0);
+  auto where = [&] {
+    std::ostringstream s;
+    s << "robot at (" << robot_x << ", " << robot_y << ")";
+    return s.str();
+  };
+  if (!std::isfinite(robot_x) || !std::isfinite(robot_y)) {
+    out.error = where() + " is outside the map (not a finite position)";
+    return out;
+  }
+  if (g.width <= 0 || g.height <= 0 || g.cells.size() != static_cast<std::size_t>(g.width) * g.height) {
+    out.error = where() + " is outside the map (the 2D map is empty)";
+    return out;
+  }
+  if (std::abs(g.resolution - grid.resolution) > 1e-9) {
+    out.error = "2D map resolution " + std::to_string(g.resolution) + " differs from the grid's " +
+                std::to_string(grid.resolution);
+    return out;
+  }
+  const double res = g.resolution;
+  const int rx = static_cast<int>(std::floor((robot_x - g.origin_x) / res));
+  const int ry = static_cast<int>(std::floor((robot_y - g.origin_y) / res));
+  if (rx < 0 || ry < 0 || rx >= g.width || ry >= g.height) {
+    std::ostringstream s;
+    s << where() << " is outside the map (x in [" << g.origin_x << ", " << g.origin_x + g.width * res << "], y in ["
+      << g.origin_y << ", " << g.origin_y + g.height * res << "])";
+    out.error = s.str();
+    return out;
+  }
+  if (g.at(rx, ry) == world::Cell2D::kOccupied) {
+    out.error = where() + " is inside an obstacle";
+    return out;
+  }
+  const cv::Mat cells(g.height, g.width, CV_8U, const_cast<std::uint8_t*>(g.cells.data()));
+  // Distance (cells) from each cell to the nearest obstacle cell.
+  cv::Mat not_obstacle = cells != static_cast<int>(world::Cell2D::kOccupied);
+  cv::Mat dist;
+  cv::distanceTransform(not_obstacle, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  // A cell is clear when its centre is at least footprint + margin from the nearest obstacle
+  // cell's edge (half a cell nearer than its centre).
+  const float inflate = static_cast<float>((params.footprint_radius + params.safety_margin) / res + 0.5);
+  const double own2 = std::pow(params.footprint_radius / res, 2);
+  cv::Mat walkable(g.height, g.width, CV_8U);
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) {
+      const auto c = static_cast<world::Cell2D>(cells.at<std::uint8_t>(y, x));
+      const bool own = (x - rx) * (x - rx) + (y - ry) * (y - ry) <= own2;  // where the robot stands now
+      walkable.at<std::uint8_t>(y, x) =
+          c != world::Cell2D::kOccupied && (own || (c == world::Cell2D::kFree && dist.at<float>(y, x) >= inflate));
+    }
+  cv::Mat labels;
+  cv::connectedComponents(walkable, labels, 4, CV_32S);
+  const int mine = labels.at<int>(ry, rx);
+  // Config cell (ix, iy) is 2D cell (ix + ox, iy + oy): both grids are aligned with the voxel columns.
+  const int ox = static_cast<int>(std::lround((grid.x_of(0) - g.origin_x) / res - 0.5));
+  const int oy = static_cast<int>(std::lround((grid.y_of(0) - g.origin_y) / res - 0.5));
+  for (int iy = 0; iy < grid.ny; ++iy)
+    for (int ix = 0; ix < grid.nx; ++ix) {
+      const int x = ix + ox, y = iy + oy;
+      if (x < 0 || y < 0 || x >= g.width || y >= g.height) continue;
+      if (labels.at<int>(y, x) == mine) {
+        out.mask[static_cast<std::size_t>(iy) * grid.nx + ix] = 1;
+        ++out.cells;
+      }
+    }
+  return out;
+}
+
+}  // namespace vsearch::visibility

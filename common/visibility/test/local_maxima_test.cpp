@@ -1,0 +1,227 @@
+// Local maxima against the window-scanning reference, the pan wrap-around of the window, the
+// reachable area (inflation, robot outside the map or in an obstacle), the boundary tracker
+// against a full rescan, and the pictures.
+#include "vsearch/visibility/boundary_tracker.hpp"
+#include "vsearch/visibility/local_maxima.hpp"
+#include "vsearch/visibility/pictures.hpp"
+#include "vsearch/visibility/reachable.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <set>
+#include <tuple>
+#include <unistd.h>
+
+namespace vsearch::visibility {
+namespace {
+
+constexpr int kZero = 32768;
+
+ConfigGrid grid(int nx, int ny) {
+  ConfigGrid g;
+  g.resolution = 0.05;
+  g.key_x0 = kZero;
+  g.key_y0 = kZero;
+  g.nx = nx;
+  g.ny = ny;
+  return g;
+}
+
+VisibilityParams params() {
+  VisibilityParams p;
+  p.rmin = 0.1;
+  p.rmax = 0.5;
+  p.z_head = 0.5;
+  p.n_pan = 12;
+  p.n_tilt = 6;
+  return p;
+}
+
+bool same(const std::vector<Candidate>& a, const std::vector<Candidate>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (std::tie(a[i].ix, a[i].iy, a[i].k, a[i].j, a[i].visibility) !=
+        std::tie(b[i].ix, b[i].iy, b[i].k, b[i].j, b[i].visibility))
+      return false;
+  return true;
+}
+
+TEST(LocalMaxima, EqualsReferenceOnRandomMaps) {
+  for (unsigned seed : {1u, 2u, 3u}) {
+    std::mt19937 rng(seed);
+    const ConfigGrid g = grid(26, 19);
+    std::uniform_int_distribution<int> x(kZero - 5, kZero + 30), y(kZero - 5, kZero + 23), z(kZero, kZero + 18);
+    std::vector<VoxelKey> voxels;
+    for (int i = 0; i < 120; ++i) voxels.push_back({x(rng), y(rng), z(rng)});
+    VisibilityMap m(params(), g);
+    m.compute(voxels);
+    std::vector<std::uint8_t> reachable(g.cells(), 1);
+    if (seed > 1)
+      for (std::size_t c = 0; c < reachable.size(); ++c) reachable[c] = (rng() % 5) != 0;
+    const auto fast = local_maxima(m, reachable);
+    const auto ref = local_maxima_reference(m, reachable);
+    EXPECT_TRUE(same(fast, ref)) << "seed " << seed << ": " << fast.size() << " vs " << ref.size();
+    ASSERT_FALSE(fast.empty());
+    for (std::size_t i = 1; i < fast.size(); ++i) EXPECT_GE(fast[i - 1].visibility, fast[i].visibility);
+    for (const auto& c : fast) {
+      EXPECT_TRUE(reachable[static_cast<std::size_t>(c.iy) * g.nx + c.ix]);
+      EXPECT_GT(c.visibility, 0u);
+    }
+    // Far fewer candidates than configurations.
+    EXPECT_LT(fast.size() * 20, m.configurations());
+  }
+}
+
+// One voxel on the +x axis: its four configurations tie (pan bins 0 and n - 1 across the wrap,
+// two tilt bins); with a 3-bin window one survives per cell, in index order.
+TEST(LocalMaxima, PanWindowWrapsAround) {
+  VisibilityParams p = params();
+  const ConfigGrid g = grid(1, 1);
+  VisibilityMap m(p, g);
+  m.compute({{kZero + 6, kZero, kZero + 9}});
+  const auto c = local_maxima(m, {});
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_EQ(c[0].k, 0);  // bins 0 and 11 tie; 11 is in 0's window only through the wrap
+  LocalMaximaParams one;
+  one.window_orientation = 1;
+  EXPECT_EQ(local_maxima(m, {}, one).size(), 4u);
+  EXPECT_TRUE(same(local_maxima_reference(m, {}), c));
+}
+
+TEST(LocalMaxima, ClustersSumOrientationsOverTheReachableArea) {
+  const ConfigGrid g = grid(8, 5);
+  VisibilityMap m(params(), g);
+  m.compute({{kZero + 4, kZero + 2, kZero + 9}, {kZero + 1, kZero + 4, kZero + 4}});
+  std::vector<std::uint8_t> reachable(g.cells(), 1);
+  reachable[3] = 0;
+  const auto cl = clusters(m, reachable);
+  for (int iy = 0; iy < g.ny; ++iy)
+    for (int ix = 0; ix < g.nx; ++ix) {
+      std::uint64_t sum = 0;
+      for (int k = 0; k < m.pan_bins(); ++k)
+        for (int j = 0; j < m.tilt_bins(); ++j) sum += m.at(ix, iy, k, j);
+      const std::size_t cell = static_cast<std::size_t>(iy) * g.nx + ix;
+      EXPECT_EQ(cl[cell], reachable[cell] ? sum : 0u);
+    }
+}
+
+// A 2D map 40 x 20 cells at 5 cm: free, a wall across x = 20 with a door of `door` cells.
+world::Grid2D room(int door) {
+  world::Grid2D g;
+  g.resolution = 0.05;
+  g.origin_x = 0.0;
+  g.origin_y = 0.0;
+  g.width = 40;
+  g.height = 20;
+  g.cells.assign(800, 0);
+  for (int y = 0; y < 20; ++y)
+    if (y < 8 || y >= 8 + door) g.cells[y * 40 + 20] = 1;
+  return g;
+}
+
+TEST(Reachable, InflationClosesNarrowDoors) {
+  const ConfigGrid cg = ConfigGrid::covering(0.05, 0.025, 0.025, 1.975, 0.975);
+  ASSERT_EQ(cg.nx, 40);
+  ReachableParams p;
+  p.footprint_radius = 0.1;
+  p.safety_margin = 0.05;  // 0.15 m clear of the wall cells' edges: a 0.25 m door is too narrow
+  const auto wide = reachable_area(room(10), cg, 0.3, 0.5, p);
+  ASSERT_TRUE(wide.ok()) << wide.error;
+  const auto narrow = reachable_area(room(5), cg, 0.3, 0.5, p);
+  ASSERT_TRUE(narrow.ok()) << narrow.error;
+  auto at = [&](const ReachableArea& a, double x, double y) {
+    int ix, iy;
+    EXPECT_TRUE(cg.cell_of(x, y, ix, iy));
+    return a.mask[static_cast<std::size_t>(iy) * cg.nx + ix] != 0;
+  };
+  EXPECT_TRUE(at(wide, 1.6, 0.5)) << "through the wide door";
+  EXPECT_FALSE(at(narrow, 1.6, 0.5)) << "the narrow door is closed by the inflation";
+  EXPECT_TRUE(at(narrow, 0.6, 0.5));
+  EXPECT_FALSE(at(wide, 1.0, 0.2)) << "the wall itself";
+  EXPECT_FALSE(at(wide, 0.93, 0.2)) << "within the inflation of the wall";
+  EXPECT_LT(narrow.cells, wide.cells);
+}
+
+TEST(Reachable, RobotOutsideTheMapOrInAnObstacleIsAnError) {
+  const ConfigGrid cg = ConfigGrid::covering(0.05, 0.025, 0.025, 1.975, 0.975);
+  const auto out = reachable_area(room(10), cg, 5.0, 0.5);
+  EXPECT_FALSE(out.ok());
+  EXPECT_NE(out.error.find("outside the map"), std::string::npos) << out.error;
+  EXPECT_EQ(out.cells, 0u);
+  const auto nan = reachable_area(room(10), cg, std::nan(""), 0.5);
+  EXPECT_NE(nan.error.find("outside the map"), std::string::npos) << nan.error;
+  const auto wall = reachable_area(room(10), cg, 1.025, 0.1);
+  EXPECT_NE(wall.error.find("inside an obstacle"), std::string::npos) << wall.error;
+}
+
+// Unknown cells are not walkable, except the robot's own footprint (its column is never seen).
+TEST(Reachable, UnknownIsNotWalkableButTheRobotsOwnCellIs) {
+  world::Grid2D g = room(10);
+  for (int y = 0; y < 20; ++y)
+    for (int x = 0; x < 40; ++x)
+      if (std::abs(x - 6) <= 1 && std::abs(y - 10) <= 1) g.cells[y * 40 + x] = 2;
+  for (int y = 0; y < 20; ++y) g.cells[y * 40 + 12] = 2;  // an unknown strip
+  const ConfigGrid cg = ConfigGrid::covering(0.05, 0.025, 0.025, 1.975, 0.975);
+  const auto a = reachable_area(g, cg, 0.325, 0.525);
+  ASSERT_TRUE(a.ok()) << a.error;
+  EXPECT_TRUE(a.mask[10 * 40 + 6]);
+  EXPECT_TRUE(a.mask[10 * 40 + 3]);
+  EXPECT_FALSE(a.mask[10 * 40 + 15]) << "beyond the unknown strip";
+}
+
+TEST(BoundaryTracker, UpdatesEqualAFullRescan) {
+  world::OccupancyMap map;
+  BoundaryTracker tracker;
+  tracker.reset(map);
+  EXPECT_EQ(tracker.size(), 0u);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int view = 0; view < 6; ++view) {
+    std::vector<Eigen::Vector3f> pts;
+    for (int i = 0; i < 400; ++i) pts.push_back({2.0f + 0.3f * u(rng), 1.5f * u(rng), 1.0f + u(rng)});
+    const auto delta = map.insert_cloud({0.2 * view, 0.1 * view, 1.0}, pts, 5.0);
+    const std::size_t before = tracker.size();
+    const auto change = tracker.update(map, delta);
+    EXPECT_EQ(tracker.size(), before + change.added.size() - change.removed.size());
+    BoundaryTracker full;
+    full.reset(map);
+    auto a = tracker.voxels(), b = full.voxels();
+    auto key = [](const VoxelKey& v) { return std::tie(v.x, v.y, v.z); };
+    std::sort(a.begin(), a.end(), [&](const VoxelKey& p, const VoxelKey& q) { return key(p) < key(q); });
+    std::sort(b.begin(), b.end(), [&](const VoxelKey& p, const VoxelKey& q) { return key(p) < key(q); });
+    ASSERT_EQ(a.size(), b.size()) << "view " << view;
+    EXPECT_TRUE(a == b) << "view " << view;
+  }
+  EXPECT_GT(tracker.size(), 100u);
+}
+
+TEST(Pictures, WritesTwoPngs) {
+  const ConfigGrid g = grid(30, 20);
+  VisibilityMap m(params(), g);
+  m.compute({{kZero + 10, kZero + 10, kZero + 9}, {kZero + 20, kZero + 5, kZero + 3}});
+  const auto cand = local_maxima(m, {});
+  world::Grid2D obstacles = room(10);
+  PictureInputs in;
+  in.map = &m;
+  in.obstacles = &obstacles;
+  in.candidates = &cand;
+  in.robot_x = 0.5;
+  in.robot_y = 0.5;
+  const auto dir = std::filesystem::temp_directory_path() / ("vsearch-pictures-" + std::to_string(::getpid()));
+  const auto files = write_pictures(dir.string(), in);
+  ASSERT_EQ(files.size(), 2u);
+  for (const auto& f : files) {
+    std::ifstream s(f, std::ios::binary);
+    char sig[4] = {};
+    s.read(sig, 4);
+    EXPECT_EQ(std::string(sig, 4), "\x89PNG") << f;
+  }
+  std::filesystem::remove_all(dir);
+  EXPECT_THROW(write_pictures("/proc/no/such/dir", in), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace vsearch::visibility
