@@ -5,22 +5,31 @@
 //   BM_VisibilityMapIncremental    VisibilityMap::update with one view's boundary change, beside
 //                                  a full recompute of the new map
 //   BM_LocalMaxima                 non-maximum suppression 9 x 9 x 3 x 3 over the reachable area
-//   BM_RealMap_VisibilityMap/*     the same on the real office map fr_079.bt
+//   BM_LocalMaxima/baseline        the same rule by scanning each configuration's whole window
+//   BM_RealMap_*                   the same on the real office map fr_079.bt (the per-sphere
+//                                  baseline there on every 64th boundary voxel, beside ours on the
+//                                  same sample: on all of them it would take minutes)
 // The paper's case: deploy/scenes/lab.json (12 x 6 x 3 m) at 5 cm, mapped from the robot's start
 // until it has ~14,500 boundary voxels; configurations 240 x 120 x 200 (20 pan x 10 tilt bins of
 // 18 degrees), Rmin 0.5 m, Rmax 3 m, visual plane 1.4 m. One core (the library is single-threaded).
 #include "vsearch/core/geometry.hpp"
 #include "vsearch/sim/depth_camera.hpp"
 #include "vsearch/sim/scene.hpp"
+#include "vsearch/visibility/local_maxima.hpp"
+#include "vsearch/visibility/reachable.hpp"
 #include "vsearch/visibility/visibility_map.hpp"
 #include "vsearch/world_model/cloud_filter.hpp"
 #include "vsearch/world_model/dense_view.hpp"
 #include "vsearch/world_model/occupancy_map.hpp"
+#include "vsearch/world_model/projection.hpp"
 
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <functional>
+#include <stdexcept>
 #include <memory>
 #include <set>
 #include <string>
@@ -43,50 +52,78 @@ std::vector<VoxelKey> boundary_keys(const world::OccupancyMap& map) {
   return out;
 }
 
-struct LabCase {
+// One benchmark case: a map's boundary voxels, the change one more view makes, the reachable area.
+struct Case {
   std::string error;
   VisibilityParams params;
   ConfigGrid grid;
-  std::vector<VoxelKey> boundary;        // the paper's case
+  std::vector<VoxelKey> boundary;
   std::vector<VoxelKey> added, removed;  // the next view's change
   std::vector<VoxelKey> next_boundary;
+  std::vector<std::uint8_t> reachable;
+  double robot_x = 0, robot_y = 0;
 };
 
-const LabCase& lab_case() {
-  static const LabCase c = [] {
-    LabCase lc;
+VisibilityParams paper_params(double z_head) {
+  VisibilityParams p;
+  p.n_pan = 20;  // the paper's 200 orientations: 20 x 10 bins of 18 degrees
+  p.n_tilt = 10;
+  p.rmin = 0.5;
+  p.rmax = 3.0;
+  p.z_head = z_head;
+  return p;
+}
+
+void finish_case(Case& c, world::OccupancyMap& map, double z_floor, const std::function<void()>& next_view) {
+  c.boundary = boundary_keys(map);
+  // The 2D projection over the configuration grid (the robot's own column is unknown).
+  const double h = c.grid.resolution / 2;
+  const world::Grid2D g2 = world::project_obstacles(
+      world::DenseView::of(map, world::Box{{c.grid.x_of(0) - h, c.grid.y_of(0) - h, z_floor},
+                                           {c.grid.x_of(c.grid.nx - 1) + h, c.grid.y_of(c.grid.ny - 1) + h,
+                                            c.params.z_head}}),
+      z_floor, c.params.z_head);
+  const auto area = visibility::reachable_area(g2, c.grid, c.robot_x, c.robot_y);
+  if (!area.ok()) throw std::runtime_error(area.error);
+  c.reachable = area.mask;
+  next_view();
+  c.next_boundary = boundary_keys(map);
+  std::set<std::tuple<int, int, int>> before, after;
+  for (const auto& v : c.boundary) before.insert({v.x, v.y, v.z});
+  for (const auto& v : c.next_boundary) after.insert({v.x, v.y, v.z});
+  for (const auto& v : c.next_boundary)
+    if (!before.count({v.x, v.y, v.z})) c.added.push_back(v);
+  for (const auto& v : c.boundary)
+    if (!after.count({v.x, v.y, v.z})) c.removed.push_back(v);
+}
+
+const Case& lab_case() {
+  static const Case c = [] {
+    Case lc;
     try {
       const auto scene = sim::Scene::load(VSEARCH_DEPLOY_DIR "/scenes/lab.json");
-      lc.params.n_pan = 20;
-      lc.params.n_tilt = 10;
-      lc.params.rmin = 0.5;
-      lc.params.rmax = 3.0;
-      lc.params.z_head = 1.4;
+      lc.params = paper_params(1.4);
       lc.grid = ConfigGrid::covering(0.05, scene.bounds_min().x(), scene.bounds_min().y(), scene.bounds_max().x(),
                                      scene.bounds_max().y());
       sim::DepthCameraParams cam;
       world::OccupancyMap map;
       const auto& s = scene.robot_start();
+      lc.robot_x = s.x;
+      lc.robot_y = s.y;
       std::uint64_t id = 1;
       auto insert = [&](double pan_deg, double tilt) {
         const auto pose = core::sensor_pose({s.x, s.y, s.yaw + pan_deg * M_PI / 180, tilt}, 1.4);
         const auto f = sim::render_depth(scene, pose, cam, id++);
         map.insert_cloud(pose.translation(), world::filter_cloud(f.points, {}), cam.max_range, f.free_ends);
       };
-      // The first views of a look-around, a few degrees apart, until ~14,500 boundary voxels.
+      // The first views of a look-around: at the floor in front (so that the robot has
+      // somewhere to go), then ahead a few degrees apart until ~14,500 boundary voxels; then the
+      // next view of the look-around, 30 degrees on.
       double pan = 0;
-      insert(pan, -0.25);
-      while ((lc.boundary = boundary_keys(map)).size() < 14500) insert(pan += 4, -0.25);
-      // The next view of the look-around (30 degrees on).
-      insert(pan + 30, -0.25);
-      lc.next_boundary = boundary_keys(map);
-      std::set<std::tuple<int, int, int>> before, after;
-      for (const auto& v : lc.boundary) before.insert({v.x, v.y, v.z});
-      for (const auto& v : lc.next_boundary) after.insert({v.x, v.y, v.z});
-      for (const auto& v : lc.next_boundary)
-        if (!before.count({v.x, v.y, v.z})) lc.added.push_back(v);
-      for (const auto& v : lc.boundary)
-        if (!after.count({v.x, v.y, v.z})) lc.removed.push_back(v);
+      insert(pan, -1.2);
+      insert(pan, -0.7);
+      while (boundary_keys(map).size() < 14500) insert(pan += 4, -0.25);
+      finish_case(lc, map, 0.05, [&] { insert(pan + 30, -0.25); });
     } catch (const std::exception& e) {
       lc.error = e.what();
     }
@@ -95,42 +132,97 @@ const LabCase& lab_case() {
   return c;
 }
 
-void counters(benchmark::State& state, const LabCase& c, const VisibilityMap& m) {
+// The real office map: configurations over its whole x-y extent; the robot in the most open
+// place (largest reachable area); "one view" rendered in the map itself (a sim scene over the
+// octree) from there and inserted.
+const std::string kRealMap = VSEARCH_DATA_DIR "/maps/fr_079.bt";
+const Case& real_case() {
+  static const Case c = [] {
+    Case rc;
+    try {
+      if (!std::filesystem::exists(kRealMap)) throw std::runtime_error(kRealMap + " missing");
+      world::OccupancyMap map = world::OccupancyMap::load_bt(kRealMap);
+      Eigen::Vector3d lo, hi;
+      map.known_bounds(lo, hi);
+      const double z_floor = 0.1;  // the floor's voxels are at z = -0.1 .. 0
+      rc.params = paper_params(1.4);
+      rc.grid = ConfigGrid::covering(map.resolution(), lo.x(), lo.y(), hi.x(), hi.y());
+      const double h = rc.grid.resolution / 2;
+      const auto g2 = world::project_obstacles(
+          world::DenseView::of(map, world::Box{{rc.grid.x_of(0) - h, rc.grid.y_of(0) - h, z_floor},
+                                               {rc.grid.x_of(rc.grid.nx - 1) + h, rc.grid.y_of(rc.grid.ny - 1) + h,
+                                                rc.params.z_head}}),
+          z_floor, rc.params.z_head);
+      std::size_t best = 0;
+      for (double y = lo.y() + 1; y < hi.y() - 1; y += 2.0)
+        for (double x = lo.x() + 1; x < hi.x() - 1; x += 2.0) {
+          const auto a = visibility::reachable_area(g2, rc.grid, x, y);
+          if (a.ok() && a.cells > best) {
+            best = a.cells;
+            rc.robot_x = x;
+            rc.robot_y = y;
+          }
+        }
+      if (best == 0) throw std::runtime_error("no free place in " + kRealMap);
+      auto truth = std::make_shared<octomap::OcTree>(map.octree());
+      const auto scene = sim::Scene::from_octree(truth);
+      finish_case(rc, map, z_floor, [&] {
+        sim::DepthCameraParams cam;
+        const auto pose = core::sensor_pose({rc.robot_x, rc.robot_y, 0.0, -0.25}, rc.params.z_head);
+        const auto f = sim::render_depth(scene, pose, cam, 1);
+        map.insert_cloud(pose.translation(), world::filter_cloud(f.points, {}), cam.max_range, f.free_ends);
+      });
+    } catch (const std::exception& e) {
+      rc.error = e.what();
+    }
+    return rc;
+  }();
+  return c;
+}
+
+void counters(benchmark::State& state, const Case& c, const VisibilityMap& m) {
   state.counters["boundary_voxels"] = benchmark::Counter(static_cast<double>(c.boundary.size()));
   state.counters["configurations"] = benchmark::Counter(static_cast<double>(m.configurations()));
 }
 
-void BM_VisibilityMap_baseline(benchmark::State& state) {
-  const LabCase& c = lab_case();
+// Every 64th boundary voxel: the per-sphere method on the whole real map would take minutes.
+std::vector<VoxelKey> sample(const std::vector<VoxelKey>& v, std::size_t every) {
+  std::vector<VoxelKey> out;
+  for (std::size_t i = 0; i < v.size(); i += every) out.push_back(v[i]);
+  return out;
+}
+
+void visibility_baseline(benchmark::State& state, const Case& c, std::size_t every) {
   if (!c.error.empty()) return state.SkipWithError(c.error.c_str());
+  const auto voxels = sample(c.boundary, every);
   VisibilityMap ours(c.params, c.grid);
-  ours.compute(c.boundary);
+  ours.compute(voxels);
   for (auto _ : state) {
-    auto v = visibility::per_sphere_visibility(c.params, c.grid, c.boundary);
+    auto v = visibility::per_sphere_visibility(c.params, c.grid, voxels);
     benchmark::DoNotOptimize(v.data());
     state.PauseTiming();
     if (v != ours.values()) state.SkipWithError("baseline and ours differ");
     state.ResumeTiming();
   }
   counters(state, c, ours);
+  state.counters["voxels_used"] = benchmark::Counter(static_cast<double>(voxels.size()));
 }
 
-void BM_VisibilityMap_ours(benchmark::State& state) {
-  const LabCase& c = lab_case();
+void visibility_ours(benchmark::State& state, const Case& c, std::size_t every) {
   if (!c.error.empty()) return state.SkipWithError(c.error.c_str());
+  const auto voxels = sample(c.boundary, every);
   VisibilityMap m(c.params, c.grid);
-  m.compute(c.boundary);  // builds the layer stamps once (cached per map)
+  m.compute(voxels);  // builds the layer stamps once (cached per map)
   for (auto _ : state) {
-    m.compute(c.boundary);
+    m.compute(voxels);
     benchmark::DoNotOptimize(m.values().data());
   }
   counters(state, c, m);
+  state.counters["voxels_used"] = benchmark::Counter(static_cast<double>(voxels.size()));
 }
 
-void BM_VisibilityMapIncremental(benchmark::State& state) {
-  const LabCase& c = lab_case();
+void incremental(benchmark::State& state, const Case& c, bool full) {
   if (!c.error.empty()) return state.SkipWithError(c.error.c_str());
-  const bool full = state.range(0) == 1;
   VisibilityMap m(c.params, c.grid);
   m.compute(c.next_boundary);
   m.compute(c.boundary);
@@ -153,25 +245,50 @@ void BM_VisibilityMapIncremental(benchmark::State& state) {
   counters(state, c, m);
 }
 
+void maxima(benchmark::State& state, const Case& c, bool reference) {
+  if (!c.error.empty()) return state.SkipWithError(c.error.c_str());
+  VisibilityMap m(c.params, c.grid);
+  m.compute(c.boundary);
+  const auto expect = visibility::local_maxima(m, c.reachable);
+  std::size_t n = 0;
+  for (auto _ : state) {
+    const auto cand = reference ? visibility::local_maxima_reference(m, c.reachable) : visibility::local_maxima(m, c.reachable);
+    n = cand.size();
+    state.PauseTiming();
+    if (reference && cand.size() != expect.size()) state.SkipWithError("reference and ours differ");
+    state.ResumeTiming();
+  }
+  std::size_t reachable = 0;
+  for (auto r : c.reachable) reachable += r != 0;
+  state.counters["candidates"] = benchmark::Counter(static_cast<double>(n));
+  state.counters["reachable_cells"] = benchmark::Counter(static_cast<double>(reachable));
+  counters(state, c, m);
+}
+
+void BM_VisibilityMap_baseline(benchmark::State& s) { visibility_baseline(s, lab_case(), 1); }
+void BM_VisibilityMap_ours(benchmark::State& s) { visibility_ours(s, lab_case(), 1); }
+void BM_VisibilityMapIncremental_ours(benchmark::State& s) { incremental(s, lab_case(), false); }
+void BM_VisibilityMapIncremental_full(benchmark::State& s) { incremental(s, lab_case(), true); }
+void BM_LocalMaxima_ours(benchmark::State& s) { maxima(s, lab_case(), false); }
+void BM_LocalMaxima_baseline(benchmark::State& s) { maxima(s, lab_case(), true); }
+void BM_RealMap_VisibilityMap_baseline(benchmark::State& s) { visibility_baseline(s, real_case(), 64); }
+void BM_RealMap_VisibilityMap_ours_sample(benchmark::State& s) { visibility_ours(s, real_case(), 64); }
+void BM_RealMap_VisibilityMap_ours(benchmark::State& s) { visibility_ours(s, real_case(), 1); }
+void BM_RealMap_VisibilityMapIncremental_ours(benchmark::State& s) { incremental(s, real_case(), false); }
+void BM_RealMap_VisibilityMapIncremental_full(benchmark::State& s) { incremental(s, real_case(), true); }
+void BM_RealMap_LocalMaxima_ours(benchmark::State& s) { maxima(s, real_case(), false); }
+
 }  // namespace
 
 BENCHMARK(BM_VisibilityMap_baseline)->Name("BM_VisibilityMap/baseline")->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_VisibilityMap_ours)->Name("BM_VisibilityMap/ours")->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_VisibilityMapIncremental)->Name("BM_VisibilityMapIncremental/ours")->Arg(0)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_VisibilityMapIncremental)->Name("BM_VisibilityMapIncremental/full")->Arg(1)->Unit(benchmark::kMillisecond);
-namespace {
-std::size_t xruns(std::vector<VoxelKey> v) {
-  std::sort(v.begin(), v.end(), [](const VoxelKey& a, const VoxelKey& b) { return std::tie(a.z, a.y, a.x) < std::tie(b.z, b.y, b.x); });
-  std::size_t runs = 0;
-  for (std::size_t i = 0; i < v.size(); ++i) runs += i == 0 || v[i].z != v[i-1].z || v[i].y != v[i-1].y || v[i].x != v[i-1].x + 1;
-  return runs;
-}
-void BM_Runs(benchmark::State& state) {
-  const LabCase& c = lab_case();
-  for (auto _ : state) {}
-  state.counters["runs_boundary"] = xruns(c.boundary);
-  state.counters["runs_added"] = xruns(c.added);
-  state.counters["runs_removed"] = xruns(c.removed);
-}
-}
-BENCHMARK(BM_Runs);
+BENCHMARK(BM_VisibilityMapIncremental_ours)->Name("BM_VisibilityMapIncremental/ours")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisibilityMapIncremental_full)->Name("BM_VisibilityMapIncremental/full")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LocalMaxima_baseline)->Name("BM_LocalMaxima/baseline")->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_LocalMaxima_ours)->Name("BM_LocalMaxima/ours")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RealMap_VisibilityMap_baseline)->Name("BM_RealMap_VisibilityMap/baseline_1_in_64")->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_RealMap_VisibilityMap_ours_sample)->Name("BM_RealMap_VisibilityMap/ours_1_in_64")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RealMap_VisibilityMap_ours)->Name("BM_RealMap_VisibilityMap/ours")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RealMap_VisibilityMapIncremental_ours)->Name("BM_RealMap_VisibilityMapIncremental/ours")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RealMap_VisibilityMapIncremental_full)->Name("BM_RealMap_VisibilityMapIncremental/full")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RealMap_LocalMaxima_ours)->Name("BM_RealMap_LocalMaxima/ours")->Unit(benchmark::kMillisecond);

@@ -132,53 +132,74 @@ std::vector<Candidate> local_maxima(const VisibilityMap& map, const std::vector<
   const int ho = std::min(params.window_orientation / 2, np);
   const int hxy = params.window_xy / 2;
   const auto& v = map.values();
+  // Only the reachable cells' bounding box matters: values elsewhere count as 0 in every window.
+  int x0 = nx, x1 = -1, y0 = ny, y1 = -1;
+  for (int iy = 0; iy < ny; ++iy)
+    for (int ix = 0; ix < nx; ++ix)
+      if (is_reachable(reachable, static_cast<std::size_t>(iy) * nx + ix)) {
+        x0 = std::min(x0, ix);
+        x1 = std::max(x1, ix);
+        y0 = std::min(y0, iy);
+        y1 = std::max(y1, iy);
+      }
+  if (x1 < x0) return {};
+  const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
+  const std::size_t bcells = static_cast<std::size_t>(bw) * bh;
   thread_local std::vector<std::uint32_t> a, b, g, r;
-  a.resize(v.size());
-  b.resize(v.size());
-  // 1. Per cell, the maximum over the orientation window (tilt clamped, pan wrapped); 0 where unreachable.
+  a.resize(bcells * no);
+  b.resize(bcells * no);
+  // 1. Per cell of the box, the maximum over the orientation window (tilt clamped, pan wrapped);
+  //    0 where unreachable. Tilt first (shifted copies, vectorised over the whole vector), then pan.
   std::vector<std::uint32_t> t(static_cast<std::size_t>(no));
-  for (std::size_t cell = 0; cell < map.grid().cells(); ++cell) {
-    std::uint32_t* ac = a.data() + cell * no;
-    if (!is_reachable(reachable, cell)) {
-      std::fill_n(ac, no, 0u);
-      continue;
-    }
-    const std::uint32_t* vc = v.data() + cell * no;
-    for (int k = 0; k < np; ++k)
-      for (int j = 0; j < nt; ++j) {
-        std::uint32_t m = 0;
-        for (int dj = -ho; dj <= ho; ++dj)
-          if (j + dj >= 0 && j + dj < nt) m = std::max(m, vc[k * nt + j + dj]);
-        t[k * nt + j] = m;
+  for (int by = 0; by < bh; ++by)
+    for (int bx = 0; bx < bw; ++bx) {
+      const std::size_t cell = static_cast<std::size_t>(by + y0) * nx + (bx + x0);
+      std::uint32_t* ac = a.data() + (static_cast<std::size_t>(by) * bw + bx) * no;
+      if (!is_reachable(reachable, cell)) {
+        std::fill_n(ac, no, 0u);
+        continue;
       }
-    for (int k = 0; k < np; ++k) {
-      std::uint32_t* o = ac + k * nt;
-      std::copy_n(t.data() + k * nt, nt, o);
+      const std::uint32_t* vc = v.data() + cell * no;
+      std::copy_n(vc, no, t.data());
+      for (int dj = 1; dj <= ho; ++dj) {
+        // t[o] = max(t[o], v[o - dj], v[o + dj]) within each pan bin's tilt vector
+        for (int o = 0; o < no; ++o) {
+          const int j = o % nt;
+          std::uint32_t m = t[o];
+          if (j >= dj) m = std::max(m, vc[o - dj]);
+          if (j + dj < nt) m = std::max(m, vc[o + dj]);
+          t[o] = m;
+        }
+      }
+      std::copy_n(t.data(), no, ac);
       for (int dk = 1; dk <= ho; ++dk) {
-        const std::uint32_t* lo = t.data() + ((k - dk) % np + np) % np * nt;
-        const std::uint32_t* hi = t.data() + (k + dk) % np * nt;
-        for (int j = 0; j < nt; ++j) o[j] = std::max(o[j], std::max(lo[j], hi[j]));
+        const int s = dk * nt;  // pan neighbours are whole tilt vectors apart, wrapping around
+        for (int o = 0; o < no; ++o) {
+          const std::uint32_t lo = t[(o - s + no) % no], hi = t[(o + s) % no];
+          ac[o] = std::max(ac[o], std::max(lo, hi));
+        }
       }
     }
+  // 2. Along x, each row of the box; 3. along y, each column.
+  for (int by = 0; by < bh; ++by) {
+    const std::size_t row = static_cast<std::size_t>(by) * bw * no;
+    running_max(a.data() + row, b.data() + row, bw, no, no, hxy, g, r);
   }
-  // 2. Along x, each row; 3. along y, each column of cells.
-  for (int iy = 0; iy < ny; ++iy) {
-    const std::size_t row = static_cast<std::size_t>(iy) * nx * no;
-    running_max(a.data() + row, b.data() + row, nx, no, no, hxy, g, r);
-  }
-  for (int ix = 0; ix < nx; ++ix) {
-    const std::size_t col = static_cast<std::size_t>(ix) * no;
-    running_max(b.data() + col, a.data() + col, ny, static_cast<std::size_t>(nx) * no, no, hxy, g, r);
+  for (int bx = 0; bx < bw; ++bx) {
+    const std::size_t col = static_cast<std::size_t>(bx) * no;
+    running_max(b.data() + col, a.data() + col, bh, static_cast<std::size_t>(bw) * no, no, hxy, g, r);
   }
   // 4. Survivors: reachable, > 0 and equal to their window's maximum.
   std::vector<std::size_t> survivors;
-  for (std::size_t cell = 0; cell < map.grid().cells(); ++cell) {
-    if (!is_reachable(reachable, cell)) continue;
-    const std::uint32_t* vc = v.data() + cell * no;
-    const std::uint32_t* mc = a.data() + cell * no;
-    for (int o = 0; o < no; ++o)
-      if (vc[o] != 0 && vc[o] == mc[o]) survivors.push_back(cell * no + o);
-  }
+  for (int by = 0; by < bh; ++by)
+    for (int bx = 0; bx < bw; ++bx) {
+      const std::size_t cell = static_cast<std::size_t>(by + y0) * nx + (bx + x0);
+      if (!is_reachable(reachable, cell)) continue;
+      const std::uint32_t* vc = v.data() + cell * no;
+      const std::uint32_t* mc = a.data() + (static_cast<std::size_t>(by) * bw + bx) * no;
+      for (int o = 0; o < no; ++o)
+        if (vc[o] != 0 && vc[o] == mc[o]) survivors.push_back(cell * no + o);
+    }
   return settle(map, survivors, params);
 }
 
