@@ -6,12 +6,14 @@
 //                                  a full recompute of the new map
 //   BM_LocalMaxima                 non-maximum suppression 9 x 9 x 3 x 3 over the reachable area
 //   BM_LocalMaxima/baseline        the same rule by scanning each configuration's whole window
+//                                  (both over all configurations; /ours_reachable: the reachable area)
 //   BM_RealMap_*                   the same on the real office map fr_079.bt (the per-sphere
 //                                  baseline there on every 64th boundary voxel, beside ours on the
 //                                  same sample: on all of them it would take minutes)
 // The paper's case: deploy/scenes/lab.json (12 x 6 x 3 m) at 5 cm, mapped from the robot's start
 // until it has ~14,500 boundary voxels; configurations 240 x 120 x 200 (20 pan x 10 tilt bins of
 // 18 degrees), Rmin 0.5 m, Rmax 3 m, visual plane 1.4 m. One core (the library is single-threaded).
+// The reachable area (for local maxima) is taken from the most open free place of each map.
 #include "vsearch/core/geometry.hpp"
 #include "vsearch/sim/depth_camera.hpp"
 #include "vsearch/sim/scene.hpp"
@@ -83,9 +85,21 @@ void finish_case(Case& c, world::OccupancyMap& map, double z_floor, const std::f
                                            {c.grid.x_of(c.grid.nx - 1) + h, c.grid.y_of(c.grid.ny - 1) + h,
                                             c.params.z_head}}),
       z_floor, c.params.z_head);
-  const auto area = visibility::reachable_area(g2, c.grid, c.robot_x, c.robot_y);
-  if (!area.ok()) throw std::runtime_error(area.error);
-  c.reachable = area.mask;
+  // The robot in the most open place it could be (the largest reachable area on a 0.5 m lattice).
+  std::size_t best = 0;
+  for (int iy = 0; iy < c.grid.ny; iy += 10)
+    for (int ix = 0; ix < c.grid.nx; ix += 10) {
+      auto a = visibility::reachable_area(g2, c.grid, c.grid.x_of(ix), c.grid.y_of(iy));
+      if (a.ok() && a.cells > best && g2.at(static_cast<int>((c.grid.x_of(ix) - g2.origin_x) / g2.resolution),
+                                             static_cast<int>((c.grid.y_of(iy) - g2.origin_y) / g2.resolution)) ==
+                                          world::Cell2D::kFree) {
+        best = a.cells;
+        c.robot_x = c.grid.x_of(ix);
+        c.robot_y = c.grid.y_of(iy);
+        c.reachable = std::move(a.mask);
+      }
+    }
+  if (best == 0) throw std::runtime_error("no free place in the map");
   next_view();
   c.next_boundary = boundary_keys(map);
   std::set<std::tuple<int, int, int>> before, after;
@@ -108,8 +122,6 @@ const Case& lab_case() {
       sim::DepthCameraParams cam;
       world::OccupancyMap map;
       const auto& s = scene.robot_start();
-      lc.robot_x = s.x;
-      lc.robot_y = s.y;
       std::uint64_t id = 1;
       auto insert = [&](double pan_deg, double tilt) {
         const auto pose = core::sensor_pose({s.x, s.y, s.yaw + pan_deg * M_PI / 180, tilt}, 1.4);
@@ -132,9 +144,8 @@ const Case& lab_case() {
   return c;
 }
 
-// The real office map: configurations over its whole x-y extent; the robot in the most open
-// place (largest reachable area); "one view" rendered in the map itself (a sim scene over the
-// octree) from there and inserted.
+// The real office map: configurations over its whole x-y extent; "one view" rendered in the map
+// itself (a sim scene over the octree) from the robot's place and inserted.
 const std::string kRealMap = VSEARCH_DATA_DIR "/maps/fr_079.bt";
 const Case& real_case() {
   static const Case c = [] {
@@ -147,23 +158,6 @@ const Case& real_case() {
       const double z_floor = 0.1;  // the floor's voxels are at z = -0.1 .. 0
       rc.params = paper_params(1.4);
       rc.grid = ConfigGrid::covering(map.resolution(), lo.x(), lo.y(), hi.x(), hi.y());
-      const double h = rc.grid.resolution / 2;
-      const auto g2 = world::project_obstacles(
-          world::DenseView::of(map, world::Box{{rc.grid.x_of(0) - h, rc.grid.y_of(0) - h, z_floor},
-                                               {rc.grid.x_of(rc.grid.nx - 1) + h, rc.grid.y_of(rc.grid.ny - 1) + h,
-                                                rc.params.z_head}}),
-          z_floor, rc.params.z_head);
-      std::size_t best = 0;
-      for (double y = lo.y() + 1; y < hi.y() - 1; y += 2.0)
-        for (double x = lo.x() + 1; x < hi.x() - 1; x += 2.0) {
-          const auto a = visibility::reachable_area(g2, rc.grid, x, y);
-          if (a.ok() && a.cells > best) {
-            best = a.cells;
-            rc.robot_x = x;
-            rc.robot_y = y;
-          }
-        }
-      if (best == 0) throw std::runtime_error("no free place in " + kRealMap);
       auto truth = std::make_shared<octomap::OcTree>(map.octree());
       const auto scene = sim::Scene::from_octree(truth);
       finish_case(rc, map, z_floor, [&] {
@@ -245,14 +239,16 @@ void incremental(benchmark::State& state, const Case& c, bool full) {
   counters(state, c, m);
 }
 
-void maxima(benchmark::State& state, const Case& c, bool reference) {
+// Over every configuration (the paper's 5.76 million), or over the reachable area only.
+void maxima(benchmark::State& state, const Case& c, bool reference, bool reachable_only) {
   if (!c.error.empty()) return state.SkipWithError(c.error.c_str());
   VisibilityMap m(c.params, c.grid);
   m.compute(c.boundary);
-  const auto expect = visibility::local_maxima(m, c.reachable);
+  const std::vector<std::uint8_t> mask = reachable_only ? c.reachable : std::vector<std::uint8_t>{};
+  const auto expect = visibility::local_maxima(m, mask);
   std::size_t n = 0;
   for (auto _ : state) {
-    const auto cand = reference ? visibility::local_maxima_reference(m, c.reachable) : visibility::local_maxima(m, c.reachable);
+    const auto cand = reference ? visibility::local_maxima_reference(m, mask) : visibility::local_maxima(m, mask);
     n = cand.size();
     state.PauseTiming();
     if (reference && cand.size() != expect.size()) state.SkipWithError("reference and ours differ");
@@ -260,6 +256,7 @@ void maxima(benchmark::State& state, const Case& c, bool reference) {
   }
   std::size_t reachable = 0;
   for (auto r : c.reachable) reachable += r != 0;
+  state.SetLabel(reachable_only ? "reachable area" : "all configurations");
   state.counters["candidates"] = benchmark::Counter(static_cast<double>(n));
   state.counters["reachable_cells"] = benchmark::Counter(static_cast<double>(reachable));
   counters(state, c, m);
@@ -269,14 +266,16 @@ void BM_VisibilityMap_baseline(benchmark::State& s) { visibility_baseline(s, lab
 void BM_VisibilityMap_ours(benchmark::State& s) { visibility_ours(s, lab_case(), 1); }
 void BM_VisibilityMapIncremental_ours(benchmark::State& s) { incremental(s, lab_case(), false); }
 void BM_VisibilityMapIncremental_full(benchmark::State& s) { incremental(s, lab_case(), true); }
-void BM_LocalMaxima_ours(benchmark::State& s) { maxima(s, lab_case(), false); }
-void BM_LocalMaxima_baseline(benchmark::State& s) { maxima(s, lab_case(), true); }
+void BM_LocalMaxima_ours(benchmark::State& s) { maxima(s, lab_case(), false, false); }
+void BM_LocalMaxima_baseline(benchmark::State& s) { maxima(s, lab_case(), true, false); }
+void BM_LocalMaxima_reachable(benchmark::State& s) { maxima(s, lab_case(), false, true); }
 void BM_RealMap_VisibilityMap_baseline(benchmark::State& s) { visibility_baseline(s, real_case(), 64); }
 void BM_RealMap_VisibilityMap_ours_sample(benchmark::State& s) { visibility_ours(s, real_case(), 64); }
 void BM_RealMap_VisibilityMap_ours(benchmark::State& s) { visibility_ours(s, real_case(), 1); }
 void BM_RealMap_VisibilityMapIncremental_ours(benchmark::State& s) { incremental(s, real_case(), false); }
 void BM_RealMap_VisibilityMapIncremental_full(benchmark::State& s) { incremental(s, real_case(), true); }
-void BM_RealMap_LocalMaxima_ours(benchmark::State& s) { maxima(s, real_case(), false); }
+void BM_RealMap_LocalMaxima_ours(benchmark::State& s) { maxima(s, real_case(), false, false); }
+void BM_RealMap_LocalMaxima_reachable(benchmark::State& s) { maxima(s, real_case(), false, true); }
 
 }  // namespace
 
@@ -286,9 +285,11 @@ BENCHMARK(BM_VisibilityMapIncremental_ours)->Name("BM_VisibilityMapIncremental/o
 BENCHMARK(BM_VisibilityMapIncremental_full)->Name("BM_VisibilityMapIncremental/full")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LocalMaxima_baseline)->Name("BM_LocalMaxima/baseline")->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_LocalMaxima_ours)->Name("BM_LocalMaxima/ours")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LocalMaxima_reachable)->Name("BM_LocalMaxima/ours_reachable")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RealMap_VisibilityMap_baseline)->Name("BM_RealMap_VisibilityMap/baseline_1_in_64")->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_RealMap_VisibilityMap_ours_sample)->Name("BM_RealMap_VisibilityMap/ours_1_in_64")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RealMap_VisibilityMap_ours)->Name("BM_RealMap_VisibilityMap/ours")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RealMap_VisibilityMapIncremental_ours)->Name("BM_RealMap_VisibilityMapIncremental/ours")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RealMap_VisibilityMapIncremental_full)->Name("BM_RealMap_VisibilityMapIncremental/full")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RealMap_LocalMaxima_ours)->Name("BM_RealMap_LocalMaxima/ours")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RealMap_LocalMaxima_reachable)->Name("BM_RealMap_LocalMaxima/ours_reachable")->Unit(benchmark::kMillisecond);

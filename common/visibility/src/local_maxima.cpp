@@ -1,11 +1,12 @@
 // Local maxima and clusters of the visibility map (see local_maxima.hpp).
-// Fast path: the window maximum is separable; a max over the orientation window per cell, then
-// running maxima (van Herk / Gil-Werman, three max operations per value whatever the window) along
-// x and along y, each over the cell's whole orientation vector at once. Configurations equal to
-// their window maximum survive; ties among them are settled greedily in candidate order.
+// Fast path: the window maximum is separable (orientation window per cell, then x, then y), each
+// step a flat loop over whole orientation vectors (compiled for AVX2 too, picked at run time);
+// rows stream through a ring of window_xy rows so that the work stays in cache. Configurations
+// equal to their window maximum survive; ties among them are settled greedily in candidate order.
 #include "vsearch/visibility/local_maxima.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
 
@@ -26,60 +27,6 @@ void check(const VisibilityMap& map, const std::vector<std::uint8_t>& reachable,
 
 bool is_reachable(const std::vector<std::uint8_t>& reachable, std::size_t cell) {
   return reachable.empty() || reachable[cell] != 0;
-}
-
-// Running maximum over a window of w = 2 h + 1 along one axis of n vectors of length len, the i-th
-// at data + i * stride; out the same shape. Values outside [0, n) do not exist.
-void running_max(const std::uint32_t* in, std::uint32_t* out, int n, std::size_t stride, int len, int h,
-                 std::vector<std::uint32_t>& g, std::vector<std::uint32_t>& r) {
-  if (h == 0) {
-    for (int i = 0; i < n; ++i) std::copy_n(in + i * stride, len, out + i * stride);
-    return;
-  }
-  const int w = 2 * h + 1;
-  g.resize(static_cast<std::size_t>(n) * len);
-  r.resize(static_cast<std::size_t>(n) * len);
-  // g: prefix maxima within blocks of w; r: suffix maxima within blocks of w.
-  for (int i = 0; i < n; ++i) {
-    const std::uint32_t* a = in + i * stride;
-    std::uint32_t* gi = g.data() + static_cast<std::size_t>(i) * len;
-    if (i % w == 0) {
-      std::copy_n(a, len, gi);
-    } else {
-      const std::uint32_t* gp = gi - len;
-      for (int e = 0; e < len; ++e) gi[e] = std::max(gp[e], a[e]);
-    }
-  }
-  for (int i = n - 1; i >= 0; --i) {
-    const std::uint32_t* a = in + i * stride;
-    std::uint32_t* ri = r.data() + static_cast<std::size_t>(i) * len;
-    if (i % w == w - 1 || i == n - 1) {
-      std::copy_n(a, len, ri);
-    } else {
-      const std::uint32_t* rn = ri + len;
-      for (int e = 0; e < len; ++e) ri[e] = std::max(rn[e], a[e]);
-    }
-  }
-  // max over [i - h, i + h] = max(r[i - h], g[i + h]) (clamped at the ends: those blocks are partial).
-  for (int i = 0; i < n; ++i) {
-    const int lo = std::max(0, i - h), hi = std::min(n - 1, i + h);
-    const std::uint32_t* rl = r.data() + static_cast<std::size_t>(lo) * len;
-    const std::uint32_t* gh = g.data() + static_cast<std::size_t>(hi) * len;
-    std::uint32_t* o = out + i * stride;
-    if (lo / w == hi / w) {
-      // Window inside one block (only at the ends): g[hi] over the block start..hi covers it when
-      // lo is the block's start, else take the direct maximum.
-      if (lo % w == 0) {
-        std::copy_n(gh, len, o);
-      } else {
-        std::copy_n(in + lo * stride, len, o);
-        for (int k = lo + 1; k <= hi; ++k)
-          for (int e = 0; e < len; ++e) o[e] = std::max(o[e], in[k * stride + e]);
-      }
-    } else {
-      for (int e = 0; e < len; ++e) o[e] = std::max(rl[e], gh[e]);
-    }
-  }
 }
 
 std::vector<Candidate> settle(const VisibilityMap& map, std::vector<std::size_t>& survivors,
@@ -125,9 +72,116 @@ std::vector<Candidate> settle(const VisibilityMap& map, std::vector<std::size_t>
 
 }  // namespace
 
-std::vector<Candidate> local_maxima(const VisibilityMap& map, const std::vector<std::uint8_t>& reachable,
-                                    const LocalMaximaParams& params) {
-  check(map, reachable, params);
+namespace {
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
+#define VSEARCH_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define VSEARCH_CLONES
+#endif
+
+// The orientation window's maximum for one cell: tilt neighbours (clamped) then pan neighbours
+// (wrapped), each as flat loops over the cell's vector; the few tilt entries whose flat
+// neighbours belong to another pan bin are redone. pad: no + 2 nt ho scratch values.
+// 0: all zero; else the bits of all values or-ed (> 0xffff: they do not fit 16 bits).
+VSEARCH_CLONES std::uint32_t or_all(const std::uint32_t* v, int n) {
+  std::uint32_t any = 0;
+  for (int o = 0; o < n; ++o) any |= v[o];
+  return any;
+}
+
+// Returns false when a value does not fit T (out is then meaningless).
+template <typename T>
+VSEARCH_CLONES bool orientation_max(const std::uint32_t* v, T* out, int np, int nt, int ho, T* pad) {
+  const int no = np * nt;
+  const std::uint32_t bits = or_all(v, no);
+  if (bits == 0) {  // common in partly explored maps
+    std::fill_n(out, no, T{0});
+    return true;
+  }
+  if (bits > std::numeric_limits<T>::max()) return false;
+  if (ho == 1 && nt >= 2 && np >= 3) {  // the paper's 3 x 3 window, branch-free
+    T* u = pad + nt;  // u[-nt .. no + nt): tilt maxima with the pan wrap copied in
+    u[0] = static_cast<T>(std::max(v[0], v[1]));
+    for (int o = 1; o < no - 1; ++o) u[o] = static_cast<T>(std::max(v[o], std::max(v[o - 1], v[o + 1])));
+    u[no - 1] = static_cast<T>(std::max(v[no - 1], v[no - 2]));
+    for (int k = 0; k < np; ++k) {  // the ends of each tilt vector: their flat neighbours belong to other pans
+      u[k * nt] = static_cast<T>(std::max(v[k * nt], v[k * nt + 1]));
+      u[k * nt + nt - 1] = static_cast<T>(std::max(v[k * nt + nt - 1], v[k * nt + nt - 2]));
+    }
+    std::copy_n(u + no - nt, nt, u - nt);
+    std::copy_n(u, nt, u + no);
+    for (int o = 0; o < no; ++o) out[o] = std::max(u[o], std::max(u[o - nt], u[o + nt]));
+    return true;
+  }
+  T* t = pad + nt * ho;  // t[-nt ho .. no + nt ho) with the pan wrap copied in
+  for (int o = 0; o < no; ++o) out[o] = static_cast<T>(v[o]);
+  for (int d = 1; d <= ho && d < no; ++d) {
+    // branch-free over the inner entries, so that it vectorises; the edges below
+    for (int o = d; o < no - d; ++o) out[o] = std::max(out[o], static_cast<T>(std::max(v[o - d], v[o + d])));
+    for (int o = 0; o < d; ++o) out[o] = std::max(out[o], static_cast<T>(v[o + d]));
+    for (int o = no - d; o < no; ++o) out[o] = std::max(out[o], static_cast<T>(v[o - d]));
+  }
+  for (int k = 0; k < np; ++k)
+    for (int j : {0, nt - 1}) {
+      for (int e = 0; e < ho && e < nt; ++e) {
+        const int jj = j == 0 ? e : nt - 1 - e;
+        std::uint32_t m = 0;
+        for (int q = std::max(0, jj - ho); q <= std::min(nt - 1, jj + ho); ++q) m = std::max(m, v[k * nt + q]);
+        out[k * nt + jj] = static_cast<T>(m);
+      }
+    }
+  std::copy_n(out, no, t);
+  for (int d = 1; d <= ho; ++d) {
+    std::copy_n(t + no - d * nt, d * nt, t - d * nt);
+    std::copy_n(t, d * nt, t + no);
+  }
+  for (int o = 0; o < no; ++o) {
+    T m = t[o];
+    for (int d = 1; d <= ho; ++d) m = std::max(m, std::max(t[o - d * nt], t[o + d * nt]));
+    out[o] = m;
+  }
+  return true;
+}
+
+// out[x] = max of in[x - h .. x + h] (clamped) over n vectors of len.
+template <typename T>
+VSEARCH_CLONES void window_max_x(const T* in, T* out, int n, int len, int h) {
+  for (int x = 0; x < n; ++x) {
+    T* o = out + static_cast<std::size_t>(x) * len;
+    const int lo = std::max(0, x - h), hi = std::min(n - 1, x + h);
+    std::copy_n(in + static_cast<std::size_t>(lo) * len, len, o);
+    for (int k = lo + 1; k <= hi; ++k) {
+      const T* a = in + static_cast<std::size_t>(k) * len;
+      for (int e = 0; e < len; ++e) o[e] = std::max(o[e], a[e]);
+    }
+  }
+}
+
+template <typename T>
+VSEARCH_CLONES void max_into(T* o, const T* a, std::size_t n) {
+  for (std::size_t e = 0; e < n; ++e) o[e] = std::max(o[e], a[e]);
+}
+
+// Whether any of the cell's configurations is nonzero and equal to its window maximum.
+template <typename T>
+VSEARCH_CLONES bool any_survivor(const std::uint32_t* v, const T* m, int no) {
+  int any = 0;
+  for (int o = 0; o < no; ++o) any |= (v[o] != 0) & (v[o] == m[o]);
+  return any != 0;
+}
+
+
+}  // namespace
+
+// Row by row: each row's orientation maxima, then its running maxima along x, kept in a ring of
+// window_xy rows; a row's window maximum is the maximum over its ring neighbours. Everything but
+// the visibility values themselves stays in cache.
+// T: 16 bits when every value fits (half the memory traffic, twice the lanes), else 32.
+// Returns false when T is too narrow for the values.
+template <typename T>
+bool survivors_of(const VisibilityMap& map, const std::vector<std::uint8_t>& reachable,
+                  const LocalMaximaParams& params, std::vector<std::size_t>& survivors) {
   const int nx = map.grid().nx, ny = map.grid().ny, np = map.pan_bins(), nt = map.tilt_bins(), no = np * nt;
   const int ho = std::min(params.window_orientation / 2, np);
   const int hxy = params.window_xy / 2;
@@ -142,64 +196,63 @@ std::vector<Candidate> local_maxima(const VisibilityMap& map, const std::vector<
         y0 = std::min(y0, iy);
         y1 = std::max(y1, iy);
       }
-  if (x1 < x0) return {};
+  survivors.clear();
+  if (x1 < x0) return true;
   const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
-  const std::size_t bcells = static_cast<std::size_t>(bw) * bh;
-  thread_local std::vector<std::uint32_t> a, b, g, r;
-  a.resize(bcells * no);
-  b.resize(bcells * no);
-  // 1. Per cell of the box, the maximum over the orientation window (tilt clamped, pan wrapped);
-  //    0 where unreachable. Tilt first (shifted copies, vectorised over the whole vector), then pan.
-  std::vector<std::uint32_t> t(static_cast<std::size_t>(no));
-  for (int by = 0; by < bh; ++by)
+  const std::size_t row_len = static_cast<std::size_t>(bw) * no;
+  const int ring_n = 2 * hxy + 1;
+  std::vector<T> orient(row_len), ring(static_cast<std::size_t>(ring_n) * row_len), m(row_len);
+  std::vector<T> pad(static_cast<std::size_t>(no + 2 * nt * ho));
+  std::vector<char> row_any(static_cast<std::size_t>(bh), 0);  // a row of the box with a reachable cell
+  bool fits = true;
+  auto make_row = [&](int by) {  // orientation + x maxima of box row by into its ring slot
+    T* slot = ring.data() + static_cast<std::size_t>(by % ring_n) * row_len;
+    bool any = false;
     for (int bx = 0; bx < bw; ++bx) {
       const std::size_t cell = static_cast<std::size_t>(by + y0) * nx + (bx + x0);
-      std::uint32_t* ac = a.data() + (static_cast<std::size_t>(by) * bw + bx) * no;
+      T* oc = orient.data() + static_cast<std::size_t>(bx) * no;
       if (!is_reachable(reachable, cell)) {
-        std::fill_n(ac, no, 0u);
+        std::fill_n(oc, no, T{0});
         continue;
       }
-      const std::uint32_t* vc = v.data() + cell * no;
-      std::copy_n(vc, no, t.data());
-      for (int dj = 1; dj <= ho; ++dj) {
-        // t[o] = max(t[o], v[o - dj], v[o + dj]) within each pan bin's tilt vector
-        for (int o = 0; o < no; ++o) {
-          const int j = o % nt;
-          std::uint32_t m = t[o];
-          if (j >= dj) m = std::max(m, vc[o - dj]);
-          if (j + dj < nt) m = std::max(m, vc[o + dj]);
-          t[o] = m;
-        }
-      }
-      std::copy_n(t.data(), no, ac);
-      for (int dk = 1; dk <= ho; ++dk) {
-        const int s = dk * nt;  // pan neighbours are whole tilt vectors apart, wrapping around
-        for (int o = 0; o < no; ++o) {
-          const std::uint32_t lo = t[(o - s + no) % no], hi = t[(o + s) % no];
-          ac[o] = std::max(ac[o], std::max(lo, hi));
-        }
-      }
+      any = true;
+      fits = orientation_max(v.data() + cell * no, oc, np, nt, ho, pad.data()) && fits;
     }
-  // 2. Along x, each row of the box; 3. along y, each column.
+    row_any[static_cast<std::size_t>(by)] = any;
+    if (any) {
+      window_max_x(orient.data(), slot, bw, no, hxy);
+    } else {
+      std::fill_n(slot, row_len, T{0});
+    }
+  };
+  for (int by = 0; by < std::min(bh, hxy); ++by) make_row(by);
   for (int by = 0; by < bh; ++by) {
-    const std::size_t row = static_cast<std::size_t>(by) * bw * no;
-    running_max(a.data() + row, b.data() + row, bw, no, no, hxy, g, r);
-  }
-  for (int bx = 0; bx < bw; ++bx) {
-    const std::size_t col = static_cast<std::size_t>(bx) * no;
-    running_max(b.data() + col, a.data() + col, bh, static_cast<std::size_t>(bw) * no, no, hxy, g, r);
-  }
-  // 4. Survivors: reachable, > 0 and equal to their window's maximum.
-  std::vector<std::size_t> survivors;
-  for (int by = 0; by < bh; ++by)
+    if (by + hxy < bh) make_row(by + hxy);
+    if (!fits) return false;
+    if (!row_any[static_cast<std::size_t>(by)]) continue;
+    const int lo = std::max(0, by - hxy), hi = std::min(bh - 1, by + hxy);
+    std::copy_n(ring.data() + static_cast<std::size_t>(lo % ring_n) * row_len, row_len, m.data());
+    for (int k = lo + 1; k <= hi; ++k)
+      max_into(m.data(), ring.data() + static_cast<std::size_t>(k % ring_n) * row_len, row_len);
     for (int bx = 0; bx < bw; ++bx) {
       const std::size_t cell = static_cast<std::size_t>(by + y0) * nx + (bx + x0);
       if (!is_reachable(reachable, cell)) continue;
       const std::uint32_t* vc = v.data() + cell * no;
-      const std::uint32_t* mc = a.data() + (static_cast<std::size_t>(by) * bw + bx) * no;
+      const T* mc = m.data() + static_cast<std::size_t>(bx) * no;
+      if (!any_survivor(vc, mc, no)) continue;
       for (int o = 0; o < no; ++o)
         if (vc[o] != 0 && vc[o] == mc[o]) survivors.push_back(cell * no + o);
     }
+  }
+  return true;
+}
+
+std::vector<Candidate> local_maxima(const VisibilityMap& map, const std::vector<std::uint8_t>& reachable,
+                                    const LocalMaximaParams& params) {
+  check(map, reachable, params);
+  std::vector<std::size_t> survivors;
+  if (!survivors_of<std::uint16_t>(map, reachable, params, survivors))
+    survivors_of<std::uint32_t>(map, reachable, params, survivors);
   return settle(map, survivors, params);
 }
 

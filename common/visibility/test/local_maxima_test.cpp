@@ -70,6 +70,11 @@ TEST(LocalMaxima, EqualsReferenceOnRandomMaps) {
       EXPECT_TRUE(reachable[static_cast<std::size_t>(c.iy) * g.nx + c.ix]);
       EXPECT_GT(c.visibility, 0u);
     }
+    // Wider windows take the general path.
+    LocalMaximaParams wide;
+    wide.window_xy = 5;
+    wide.window_orientation = 5;
+    EXPECT_TRUE(same(local_maxima(m, reachable, wide), local_maxima_reference(m, reachable, wide))) << "seed " << seed;
     // Far fewer candidates than configurations.
     EXPECT_LT(fast.size() * 20, m.configurations());
   }
@@ -89,6 +94,19 @@ TEST(LocalMaxima, PanWindowWrapsAround) {
   one.window_orientation = 1;
   EXPECT_EQ(local_maxima(m, {}, one).size(), 4u);
   EXPECT_TRUE(same(local_maxima_reference(m, {}), c));
+}
+
+// Visibilities over 16 bits take the 32-bit path: the same candidates as the reference.
+TEST(LocalMaxima, LargeVisibilitiesTakeTheWidePath) {
+  const ConfigGrid g = grid(12, 9);
+  VisibilityMap m(params(), g);
+  std::vector<VoxelKey> voxels(70000, VoxelKey{kZero + 6, kZero + 4, kZero + 9});  // one voxel, counted 70000 times
+  voxels.push_back({kZero + 1, kZero + 1, kZero + 5});
+  m.compute(voxels);
+  const auto c = local_maxima(m, {});
+  ASSERT_FALSE(c.empty());
+  EXPECT_GE(c.front().visibility, 70000u);
+  EXPECT_TRUE(same(c, local_maxima_reference(m, {})));
 }
 
 TEST(LocalMaxima, ClustersSumOrientationsOverTheReachableArea) {
