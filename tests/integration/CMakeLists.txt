@@ -1,5 +1,5 @@
 # Multi-process tests: real services as processes, real DDS, on private domains
-# (bus_test 41, perception loop 42, bad input 43/44).
+# (bus_test 41, perception loop 42, bad input 43/44, visibility map 45/46).
 add_library(vsearch_test_harness STATIC harness.cpp)
 target_link_libraries(vsearch_test_harness PUBLIC vsearch_process vsearch_bus GTest::gtest)
 target_compile_definitions(vsearch_test_harness PRIVATE VSEARCH_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
@@ -9,8 +9,11 @@ vsearch_test(perception_loop_test LABEL integration TIMEOUT 240
   SOURCES perception_loop_test.cpp DEPS vsearch_test_harness vsearch_sim vsearch_world_model)
 vsearch_test(bad_input_test LABEL component TIMEOUT 120
   SOURCES bad_input_test.cpp DEPS vsearch_test_harness vsearch_world_model)
+vsearch_test(visibility_map_test LABEL integration TIMEOUT 300
+  SOURCES visibility_map_test.cpp DEPS vsearch_test_harness vsearch_world_model vsearch_sim)
 foreach(t perception_loop_test bad_input_test)
   add_dependencies(${t} sim_plant map_server)
 endforeach()
-# Both use DDS domains of their own, but the perception loop is the heavier: run it alone.
-set_tests_properties(perception_loop_test PROPERTIES RUN_SERIAL TRUE)
+add_dependencies(visibility_map_test sim_plant map_server visibility_map)
+# All use DDS domains of their own, but the loops are the heavier: run them alone.
+set_tests_properties(perception_loop_test visibility_map_test PROPERTIES RUN_SERIAL TRUE)

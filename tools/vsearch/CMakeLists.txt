@@ -4,4 +4,4 @@ target_link_libraries(vsearch PRIVATE vsearch_process vsearch_bus vsearch_core)
 target_compile_definitions(vsearch PRIVATE VSEARCH_DEPLOY_DIR="${VSEARCH_DEPLOY_DIR}")
 vsearch_warnings(vsearch)
 # The launcher starts the services: build them with it.
-add_dependencies(vsearch sim_plant map_server)
+add_dependencies(vsearch sim_plant map_server visibility_map)

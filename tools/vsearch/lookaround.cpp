@@ -1,6 +1,8 @@
-// vsearch lookaround: starts sim_plant and map_server, turns the robot around on the spot
-// (body yaw in steps, head tilts at each), one view each, then saves the map the map server
-// built to DIR/map.bt and a summary to DIR/lookaround.json. Logs go to DIR/logs/.
+// vsearch lookaround: starts sim_plant, map_server and visibility_map, turns the robot around on
+// the spot (body yaw in steps, head tilts at each), one view each, then saves the map the map
+// server built to DIR/map.bt, waits for the visibility map's candidate views of that final map
+// version, has their pictures written to DIR/pictures/, and writes a summary to
+// DIR/lookaround.json. Logs go to DIR/logs/.
 #include "lookaround.hpp"
 
 #include "services.hpp"
@@ -11,12 +13,16 @@
 #include "vsearch/core/cli.hpp"
 #include "vsearch/core/log.hpp"
 
+#include <vsearch/msg/planningPubSubTypes.h>
+
 #include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <mutex>
+#include <optional>
 #include <sstream>
 
 namespace vsearch::launcher {
@@ -35,8 +41,9 @@ std::vector<double> parse_list(const std::string& s) {
 
 int lookaround_main(int argc, char** argv) {
   core::Cli cli("vsearch lookaround",
-                "Start sim_plant and map_server as processes, look around from the robot's start pose,\n"
-                "and write the map the map server built (DIR/map.bt, DIR/lookaround.json, DIR/logs/).");
+                "Start sim_plant, map_server and visibility_map as processes, look around from the robot's\n"
+                "start pose, and write the map the map server built and the visibility map's candidate views\n"
+                "of it (DIR/map.bt, DIR/pictures/, DIR/lookaround.json, DIR/logs/).");
   cli.option("scene", VSEARCH_DEPLOY_DIR "/scenes/lab.json", "scene file (JSON) or OctoMap .bt used as truth")
       .option("out", "out/lookaround", "directory for everything the run writes")
       .option("domain", "-1", "DDS domain id (-1: a private one for this run)")
@@ -64,8 +71,16 @@ int lookaround_main(int argc, char** argv) {
   core::log_info("DDS domain ", domain, ", output in ", out.string());
   start_services(sup, monitor, domain,
                  {{"sim_plant", {"--scene", cli.get("scene")}},
-                  {"map_server", {"--state-dir", (out / "state").string()}}},
+                  {"map_server", {"--state-dir", (out / "state").string()}},
+                  {"visibility_map", {}}},
                  timeout);
+  // The latest candidate set (vismap/candidates keeps the latest for late joiners too).
+  std::mutex candidates_mutex;
+  std::optional<msg::CandidateSet> candidates;
+  auto candidates_in = participant.reader<msg::CandidateSetPubSubType>(bus::kCandidates, [&](const msg::CandidateSet& c) {
+    std::lock_guard<std::mutex> lock(candidates_mutex);
+    candidates = c;
+  });
 
   bus::RobotClient robot(participant);
   // Volatile readers miss what was written before both ends matched: drive only when sim_plant
@@ -96,17 +111,51 @@ int lookaround_main(int argc, char** argv) {
   if (!saved || saved->error_code != 0)
     throw std::runtime_error("map_server did not save the map: " + (saved ? saved->message : std::string("no reply")));
   auto stats = requester.call("map_server", "stats", "", timeout);
+  if (!stats || stats->error_code != 0) throw std::runtime_error("map_server did not answer stats");
+  const std::uint64_t version = nlohmann::json::parse(stats->body_json).value("version", std::uint64_t{0});
+
+  // The visibility map of the final map version: its candidates, their pictures, its stats.
+  std::size_t n_candidates = 0;
+  const bool have_candidates = process::Supervisor::wait_until(
+      [&] {
+        std::lock_guard<std::mutex> lock(candidates_mutex);
+        if (!candidates || candidates->header().map_version() != version) return false;
+        n_candidates = candidates->candidates().size();
+        return true;
+      },
+      timeout);
+  if (!have_candidates) {
+    const auto st = monitor.latest("visibility_map");
+    throw std::runtime_error("visibility_map published no candidates for map version " + std::to_string(version) +
+                             (st && !st->last_error().empty() ? ": " + st->last_error() : std::string()));
+  }
+  auto pictures = requester.call("visibility_map", "pictures",
+                                 nlohmann::json{{"dir", (out / "pictures").string()}}.dump(), timeout);
+  if (!pictures || pictures->error_code != 0)
+    throw std::runtime_error("visibility_map did not write its pictures: " +
+                             (pictures ? pictures->message : std::string("no reply")));
+  auto vis_stats = requester.call("visibility_map", "stats", "", timeout);
+  if (!vis_stats || vis_stats->error_code != 0) throw std::runtime_error("visibility_map did not answer stats");
+  const nlohmann::json vis = nlohmann::json::parse(vis_stats->body_json);
+
   nlohmann::json summary = {
       {"views", views},
       {"domain", domain},
       {"scene", cli.get("scene")},
       {"map", (out / "map.bt").string()},
-      {"map_server", stats ? nlohmann::json::parse(stats->body_json) : nlohmann::json()},
+      {"map_server", nlohmann::json::parse(stats->body_json)},
+      {"candidates", n_candidates},
+      {"configurations", vis.value("configurations", std::uint64_t{0})},
+      {"boundary_voxels", vis.value("boundary_voxels", std::uint64_t{0})},
+      {"pictures", nlohmann::json::parse(pictures->body_json).value("files", nlohmann::json::array())},
+      {"visibility_map", vis},
       {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count()}};
   std::ofstream(out / "lookaround.json") << summary.dump(2) << "\n";
   std::cout << "map version " << summary["map_server"].value("version", 0) << ": "
             << summary["map_server"].value("occupied", 0) << " occupied, " << summary["map_server"].value("free", 0)
             << " free voxels -> " << (out / "map.bt").string() << std::endl;
+  std::cout << n_candidates << " candidate views of " << summary["configurations"] << " configurations ("
+            << summary["boundary_voxels"] << " boundary voxels) -> " << (out / "pictures").string() << std::endl;
   sup.stop_all();
   return 0;
 }

@@ -19,8 +19,9 @@ const char* kUsage =
     "Active visual search with the visibility map, as services over DDS.\n"
     "\n"
     "subcommands:\n"
-    "  lookaround   start sim_plant and map_server, turn the robot's head around from its\n"
-    "               start pose, build the map and write it (map.bt) with a summary\n"
+    "  lookaround   start sim_plant, map_server and visibility_map, turn the robot's head\n"
+    "               around from its start pose, build the map and write it (map.bt), the\n"
+    "               visibility map's candidate views (pictures/) and a summary\n"
     "\n"
     "Run 'vsearch <subcommand> --help' for its options.\n";
 }

@@ -114,6 +114,45 @@ int VisibilityMap::elementary_cell(int dx, int dy, double dz) const {
   return a * (n_tilt_ + 1) + b;
 }
 
+namespace {
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
+#define VSEARCH_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define VSEARCH_CLONES
+#endif
+
+// One cell of a row: the prefix sums along x (second order when acc2, then first order) give the
+// cell's elementary counts acc; its visibilities are the 2 x 2 elementary neighbours, added to o.
+VSEARCH_CLONES void fold_cell(std::int32_t* acc, std::int32_t* acc2, const std::int32_t* c1, const std::int32_t* c2,
+                              std::int32_t* pair, std::uint32_t* o, int ne, int np, int nt) {
+  std::int32_t any = 0;
+  if (acc2) {
+    for (int e = 0; e < ne; ++e) {
+      acc2[e] += c2[e];
+      acc[e] += c1[e] + acc2[e];
+      any |= acc[e];
+    }
+  } else {
+    for (int e = 0; e < ne; ++e) {
+      acc[e] += c1[e];
+      any |= acc[e];
+    }
+  }
+  if (any == 0) return;  // nothing changes here
+  // pairs over tilt, flat: pair[a (nt + 1) + j] = E[a][j] + E[a][j + 1] (j = nt unused)
+  for (int e = 0; e + 1 < ne; ++e) pair[e] = acc[e] + acc[e + 1];
+  const int nt1 = nt + 1;
+  for (int k = 0; k < np; ++k) {
+    const std::int32_t* lo = pair + (k == 0 ? np - 1 : k - 1) * nt1;
+    const std::int32_t* hi = pair + k * nt1;
+    std::uint32_t* ok = o + k * nt;
+    for (int j = 0; j < nt; ++j) ok[j] += static_cast<std::uint32_t>(lo[j] + hi[j]);
+  }
+}
+
+}  // namespace
+
 const VisibilityMap::Stamp& VisibilityMap::stamp(int key_z) {
   const int kz = key_z & 0xffff;
   Stamp& s = stamps_[kz];
@@ -254,28 +293,11 @@ void VisibilityMap::accumulate(const std::vector<VoxelKey>& added, const std::ve
     std::int32_t* acc = pair1.data();
     std::fill(pair1.begin(), pair1.end(), 0);
     std::uint32_t* out = values_.data() + (static_cast<std::size_t>(iy) * nx) * no;
-    const int nt = n_tilt_, nt1 = n_tilt_ + 1;
-    for (int x = xmin; x <= xmax; ++x) {
-      std::int32_t* c1 = row0 + static_cast<std::ptrdiff_t>(x) * ne;
-      if (runs && x <= xmax2) {
-        std::int32_t* c2 = row2 + static_cast<std::ptrdiff_t>(x) * ne;
-        for (int e = 0; e < ne; ++e) {
-          acc2[e] += c2[e];
-          acc[e] += c1[e] + acc2[e];
-        }
-      } else {
-        for (int e = 0; e < ne; ++e) acc[e] += c1[e];
-      }
-      // pairs over tilt, flat: pair[a (nt + 1) + j] = E[a][j] + E[a][j + 1] (j = nt unused)
-      for (int e = 0; e + 1 < ne; ++e) pair[e] = acc[e] + acc[e + 1];
-      std::uint32_t* o = out + static_cast<std::size_t>(x) * no;
-      for (int k = 0; k < n_pan_; ++k) {
-        const std::int32_t* lo = pair.data() + (k == 0 ? n_pan_ - 1 : k - 1) * nt1;
-        const std::int32_t* hi = pair.data() + k * nt1;
-        std::uint32_t* ok = o + k * nt;
-        for (int j = 0; j < nt; ++j) ok[j] += static_cast<std::uint32_t>(lo[j] + hi[j]);
-      }
-    }
+    const int nt = n_tilt_;
+    for (int x = xmin; x <= xmax; ++x)
+      fold_cell(acc, runs && x <= xmax2 ? acc2 : nullptr, row0 + static_cast<std::ptrdiff_t>(x) * ne,
+                row2 + static_cast<std::ptrdiff_t>(x) * ne, pair.data(), out + static_cast<std::size_t>(x) * no, ne,
+                n_pan_, nt);
     if (runs)
       std::fill(row2 + static_cast<std::ptrdiff_t>(xmin) * ne, row2 + static_cast<std::ptrdiff_t>(nx + pad_) * ne, 0);
     // Zero the buffer again for the next row: the prefix cells, and the writes right of the grid.

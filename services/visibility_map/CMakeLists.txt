@@ -1,0 +1,3 @@
+add_executable(visibility_map main.cpp visibility_map_node.cpp)
+target_link_libraries(visibility_map PRIVATE vsearch_visibility vsearch_world_model vsearch_bus vsearch_core)
+vsearch_warnings(visibility_map)

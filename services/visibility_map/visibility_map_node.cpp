@@ -1,0 +1,543 @@
+// visibility_map node: DDS wiring around common/visibility (see visibility_map_node.hpp).
+#include "visibility_map_node.hpp"
+
+#include "vsearch/bus/convert.hpp"
+#include "vsearch/bus/convert_map.hpp"
+#include "vsearch/core/config.hpp"
+#include "vsearch/core/geometry.hpp"
+#include "vsearch/core/log.hpp"
+#include "vsearch/core/signals.hpp"
+#include "vsearch/visibility/pictures.hpp"
+#include "vsearch/world_model/dense_view.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace vsearch::visibility_map {
+
+using namespace std::chrono_literals;
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+constexpr std::size_t kMaxBuffered = 4 * bus::kDeltaHistory;  // deltas kept while resynchronising
+constexpr std::size_t kMaxBatch = 64;                         // work items folded into one pass...
+constexpr auto kMaxBatchTime = 1s;                            // ...or as many as arrive within this
+constexpr auto kSnapshotRetry = 2s;                           // re-ask while still resynchronising
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+bool odd_in(int v, int lo, int hi) { return v >= lo && v <= hi && v % 2 == 1; }
+}  // namespace
+
+void VisibilityMapConfig::validate() const {
+  const std::string c = "visibility_map";
+  core::require(std::isfinite(rmin) && rmin >= 0, c, "rmin", rmin, "must be >= 0 metres");
+  core::require(std::isfinite(rmax) && rmax > rmin, c, "rmax", rmax, "must be > rmin (" + std::to_string(rmin) + ")");
+  core::require(rmax <= 50, c, "rmax", rmax, "must be <= 50 metres");
+  core::require(std::isfinite(hfov_deg) && hfov_deg > 0 && hfov_deg <= 180, c, "hfov_deg", hfov_deg,
+                "must be in (0, 180] degrees");
+  core::require(std::isfinite(vfov_deg) && vfov_deg > 0 && vfov_deg <= 180, c, "vfov_deg", vfov_deg,
+                "must be in (0, 180] degrees");
+  core::require(n_pan >= 0 && n_pan <= 360, c, "n_pan", n_pan, "must be in 0..360 (0: from hfov_deg)");
+  core::require(n_tilt >= 0 && n_tilt <= 180, c, "n_tilt", n_tilt, "must be in 0..180 (0: from vfov_deg)");
+  core::require(std::isfinite(z_floor), c, "z_floor", z_floor, "must be finite");
+  core::require(std::isfinite(z_head) && z_head > z_floor, c, "z_head", z_head,
+                "must be above z_floor (" + std::to_string(z_floor) + ")");
+  core::require(std::isfinite(footprint_radius) && footprint_radius >= 0 && footprint_radius <= 10, c,
+                "footprint_radius", footprint_radius, "must be in [0, 10] metres");
+  core::require(std::isfinite(safety_margin) && safety_margin >= 0 && safety_margin <= 10, c, "safety_margin",
+                safety_margin, "must be in [0, 10] metres");
+  core::require(odd_in(window_xy, 1, 101), c, "window_xy", window_xy, "must be odd, in 1..101 cells");
+  core::require(odd_in(window_orientation, 1, 101), c, "window_orientation", window_orientation,
+                "must be odd, in 1..101 bins");
+  core::require(max_candidates >= 0, c, "max_candidates", static_cast<double>(max_candidates),
+                "must be >= 0 (0: all local maxima)");
+  core::require(std::isfinite(grid_margin) && grid_margin >= 0 && grid_margin <= 100, c, "grid_margin", grid_margin,
+                "must be in [0, 100] metres");
+  core::require(std::isfinite(robot_move_threshold) && robot_move_threshold >= 0, c, "robot_move_threshold",
+                robot_move_threshold, "must be >= 0 metres");
+}
+
+VisibilityMapConfig VisibilityMapConfig::from_json(const nlohmann::json& j) {
+  VisibilityMapConfig cfg;
+  core::ConfigReader r(j, "visibility_map");
+  r.get("rmin", cfg.rmin);
+  r.get("rmax", cfg.rmax);
+  r.get("hfov_deg", cfg.hfov_deg);
+  r.get("vfov_deg", cfg.vfov_deg);
+  r.get("n_pan", cfg.n_pan);
+  r.get("n_tilt", cfg.n_tilt);
+  r.get("z_head", cfg.z_head);
+  r.get("z_floor", cfg.z_floor);
+  r.get("footprint_radius", cfg.footprint_radius);
+  r.get("safety_margin", cfg.safety_margin);
+  r.get("window_xy", cfg.window_xy);
+  r.get("window_orientation", cfg.window_orientation);
+  r.get("max_candidates", cfg.max_candidates);
+  r.get("grid_margin", cfg.grid_margin);
+  r.get("robot_move_threshold", cfg.robot_move_threshold);
+  r.finish();
+  cfg.validate();
+  return cfg;
+}
+
+nlohmann::json VisibilityMapConfig::to_json() const {
+  return {{"rmin", rmin},
+          {"rmax", rmax},
+          {"hfov_deg", hfov_deg},
+          {"vfov_deg", vfov_deg},
+          {"n_pan", n_pan},
+          {"n_tilt", n_tilt},
+          {"z_head", z_head},
+          {"z_floor", z_floor},
+          {"footprint_radius", footprint_radius},
+          {"safety_margin", safety_margin},
+          {"window_xy", window_xy},
+          {"window_orientation", window_orientation},
+          {"max_candidates", max_candidates},
+          {"grid_margin", grid_margin},
+          {"robot_move_threshold", robot_move_threshold}};
+}
+
+visibility::VisibilityParams VisibilityMapConfig::visibility_params() const {
+  visibility::VisibilityParams p;
+  p.rmin = rmin;
+  p.rmax = rmax;
+  p.hfov = hfov_deg * kPi / 180.0;
+  p.vfov = vfov_deg * kPi / 180.0;
+  p.n_pan = n_pan;
+  p.n_tilt = n_tilt;
+  p.z_head = z_head;
+  return p;
+}
+
+visibility::ReachableParams VisibilityMapConfig::reachable_params() const {
+  visibility::ReachableParams p;
+  p.footprint_radius = footprint_radius;
+  p.safety_margin = safety_margin;
+  return p;
+}
+
+visibility::LocalMaximaParams VisibilityMapConfig::maxima_params() const {
+  visibility::LocalMaximaParams p;
+  p.window_xy = window_xy;
+  p.window_orientation = window_orientation;
+  p.max_candidates = static_cast<std::size_t>(max_candidates);
+  return p;
+}
+
+VisibilityMapNode::VisibilityMapNode(const VisibilityMapConfig& config)
+    : config_(config),
+      vparams_(config.visibility_params()),
+      participant_(bus::BusOptions::from(config.domain, "visibility_map")),
+      status_(participant_, "visibility_map", counters_) {
+  config_.validate();
+  vparams_.validate();
+  requester_ = std::make_unique<bus::Requester>(participant_, "visibility_map");
+  candidates_out_ = participant_.writer<msg::CandidateSetPubSubType>(bus::kCandidates);
+  snapshot_in_ = participant_.reader<msg::MapSnapshotPubSubType>(
+      bus::kMapSnapshot, [this](const msg::MapSnapshot& s) { enqueue(s, bus::kMapSnapshot.name); });
+  delta_in_ = participant_.reader<msg::MapDeltaPubSubType>(
+      bus::kMapDelta, [this](const msg::MapDelta& d) { enqueue(d, bus::kMapDelta.name); });
+  robot_in_ = participant_.reader<msg::RobotStatePubSubType>(
+      bus::kRobotState, [this](const msg::RobotState& r) { enqueue(r, bus::kRobotState.name); });
+  status_.track(*snapshot_in_, bus::kMapSnapshot.name);
+  status_.track(*delta_in_, bus::kMapDelta.name);
+  status_.track(*robot_in_, bus::kRobotState.name);
+  status_.track(*candidates_out_, bus::kCandidates.name);
+  replier_ = std::make_unique<bus::Replier>(participant_, "visibility_map",
+                                            [this](const std::string& op, const std::string& body) {
+                                              return on_request(op, body);
+                                            });
+  core::log_info("visibility map: ", vparams_.pan_bins(), " pan x ", vparams_.tilt_bins(), " tilt bins, R in [",
+                 config_.rmin, ", ", config_.rmax, "] m, visual plane at ", config_.z_head, " m");
+}
+
+VisibilityMapNode::~VisibilityMapNode() {
+  if (snapshot_call_.valid()) snapshot_call_.wait();
+}
+
+// Runs on a DDS receive thread: queue and return.
+void VisibilityMapNode::enqueue(Work w, const char* topic) {
+  if (!queue_.push(std::move(w))) {
+    counters_.add("rejected.queue_full");
+    core::log_warn(topic, " sample dropped: ", queue_.size(), " samples already wait");
+  }
+}
+
+void VisibilityMapNode::run() {
+  status_.publish("running");
+  core::log_info("ready on domain ", participant_.options().domain_id);
+  while (!core::stop_requested()) {
+    if (auto w = queue_.pop(50ms)) {
+      Batch b;
+      b.from_version = replica_.version();
+      try {
+        std::visit([&](const auto& item) { handle(item, b); }, *w);
+        const auto batch_start = std::chrono::steady_clock::now();
+        for (std::size_t n = 1; n < kMaxBatch && std::chrono::steady_clock::now() - batch_start < kMaxBatchTime; ++n) {
+          auto more = queue_.pop(0ms);
+          if (!more) break;
+          std::visit([&](const auto& item) { handle(item, b); }, *more);
+        }
+        if (b.versions > 0 || b.robot_moved) {
+          std::lock_guard<std::mutex> lock(results_mutex_);
+          update_visibility(b);
+          evaluate(b);
+        }
+      } catch (const std::exception& e) {
+        counters_.add("errors");
+        core::log_error("at map version ", replica_.version(), ": ", e.what());
+        status_.publish("running", e.what());
+      }
+      status_.publish("running");
+    }
+    if (resyncing_ && std::chrono::steady_clock::now() - last_snapshot_request_ > kSnapshotRetry)
+      request_snapshot("still no snapshot at or after version " + std::to_string(replica_.version()));
+    status_.tick("running");
+  }
+  status_.publish("stopping");
+}
+
+void VisibilityMapNode::handle(const msg::MapSnapshot& s, Batch& b) {
+  const std::uint64_t v = s.header().map_version();
+  const std::uint64_t mine = replica_.version();
+  if (v < mine || (v == mine && fed_ && !resyncing_)) {
+    counters_.add("ignored.old_snapshot");
+    return;
+  }
+  world::OccupancyMap m;
+  try {
+    m = bus::from_snapshot(s);
+  } catch (const std::exception& e) {
+    counters_.add("rejected.bad_snapshot");
+    core::log_error("map/snapshot version ", v, " rejected: ", e.what());
+    status_.publish("running", std::string("map/snapshot version ") + std::to_string(v) + ": " + e.what());
+    return;
+  }
+  const bool was_resyncing = resyncing_;
+  replica_ = std::move(m);
+  fed_ = true;
+  resyncing_ = false;
+  tracker_.reset(replica_);
+  counters_.add("processed");
+  if (was_resyncing) counters_.add("resyncs");
+  ++b.versions;
+  b.full = true;
+  core::log_info("map/snapshot version ", v, " replaces the replica (version ", mine,
+                 was_resyncing ? ", resynchronising" : "", "): ", tracker_.size(), " boundary voxels");
+  apply_buffered(b);
+}
+
+// After a snapshot: the buffered deltas that follow it are applied; the rest cannot be (older,
+// or they do not join the snapshot's version: forged, or from a history we lost) and are dropped.
+void VisibilityMapNode::apply_buffered(Batch& b) {
+  std::size_t applied = 0, dropped = 0;
+  for (auto& [v, d] : buffered_) {
+    if (v <= replica_.version()) {
+      ++dropped;
+      continue;
+    }
+    if (d.base_version != replica_.version()) {
+      ++dropped;
+      continue;
+    }
+    apply(d, b);
+    ++applied;
+  }
+  if (applied || dropped)
+    core::log_info("after the snapshot: ", applied, " buffered deltas applied, ", dropped,
+                   " dropped; replica at version ", replica_.version());
+  buffered_.clear();
+}
+
+void VisibilityMapNode::handle(const msg::MapDelta& m, Batch& b) {
+  world::MapDelta d = bus::from_msg(m);
+  const std::uint64_t mine = replica_.version();
+  if (d.version <= d.base_version) {
+    counters_.add("rejected.bad_delta");
+    core::log_warn("map/delta ", d.base_version, " -> ", d.version, " rejected: its version is not after its base");
+    return;
+  }
+  if (d.version <= mine) {
+    counters_.add("ignored.old_delta");
+    return;
+  }
+  if (d.base_version == mine) {
+    try {
+      apply(d, b);
+    } catch (const std::invalid_argument& e) {
+      counters_.add("rejected.bad_delta");
+      core::log_error("map/delta ", d.base_version, " -> ", d.version, " rejected: ", e.what());
+      status_.publish("running", std::string("map/delta ") + std::to_string(d.version) + ": " + e.what());
+      resyncing_ = true;
+      request_snapshot("a delta that does not apply");
+    }
+    return;
+  }
+  if (d.base_version > mine) {
+    counters_.add("rejected.version_gap");
+    const std::string why = "map/delta " + std::to_string(d.base_version) + " -> " + std::to_string(d.version) +
+                            " skips versions: the replica is at version " + std::to_string(mine);
+    if (!resyncing_) {
+      core::log_error(why, "; buffered, resynchronising from a snapshot");
+      status_.publish("running", why);
+    } else {
+      core::log_info(why, "; buffered while resynchronising");
+    }
+    buffered_[d.version] = std::move(d);
+    while (buffered_.size() > kMaxBuffered) buffered_.erase(buffered_.begin());
+    resyncing_ = true;
+    request_snapshot("version gap");
+    return;
+  }
+  // base < mine < version: it overlaps versions the replica already has.
+  counters_.add("rejected.overlapping_delta");
+  core::log_error("map/delta ", d.base_version, " -> ", d.version, " overlaps the replica's version ", mine,
+                  "; resynchronising from a snapshot");
+  resyncing_ = true;
+  request_snapshot("overlapping delta");
+}
+
+void VisibilityMapNode::apply(const world::MapDelta& d, Batch& b) {
+  replica_.apply_delta(d);
+  fed_ = true;
+  const visibility::BoundaryChange change = tracker_.update(replica_, d);
+  counters_.add("processed");
+  ++b.versions;
+  b.added += change.added.size();
+  b.removed += change.removed.size();
+  if (b.full || !vm_) {
+    b.full = true;
+    return;
+  }
+  Eigen::Vector3d lo, hi;
+  if (!replica_.known_bounds(lo, hi)) {
+    b.full = true;
+    return;
+  }
+  const double m = config_.grid_margin;
+  const auto grid =
+      visibility::ConfigGrid::covering(replica_.resolution(), lo.x() - m, lo.y() - m, hi.x() + m, hi.y() + m);
+  if (grid != vm_->grid()) {
+    b.full = true;
+    return;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  {
+    std::lock_guard<std::mutex> lock(results_mutex_);
+    vm_->update(change.added, change.removed);
+    if (b.versions == 1 || results_.visibility_kind != "incremental") results_.visibility_ms = 0;
+    results_.visibility_ms += ms_since(t0);
+    results_.visibility_kind = "incremental";
+  }
+  counters_.add("incremental_updates");
+}
+
+void VisibilityMapNode::request_snapshot(const std::string& why) {
+  if (snapshot_call_.valid() &&
+      snapshot_call_.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
+    return;  // one request in flight
+  last_snapshot_request_ = std::chrono::steady_clock::now();
+  counters_.add("snapshot_requests");
+  core::log_info("asking map_server for a snapshot (", why, ")");
+  // The call waits for the reply: off the worker, which keeps draining the queue meanwhile.
+  snapshot_call_ = std::async(std::launch::async, [this] {
+    const auto r = requester_->call("map_server", "snapshot", "", 3s);
+    if (!r) core::log_warn("map_server did not answer the snapshot request");
+    else if (r->error_code != 0) core::log_warn("map_server refused the snapshot request: ", r->message);
+  });
+}
+
+void VisibilityMapNode::handle(const msg::RobotState& r, Batch& b) {
+  const auto& p = r.body();
+  if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.yaw())) {
+    counters_.add("rejected.bad_robot_state");
+    core::log_warn("robot/state seq ", r.header().seq(), " rejected: body pose (", p.x(), ", ", p.y(), ", ", p.yaw(),
+                   ") is not finite");
+    return;
+  }
+  robot_ = r;
+  if (!evaluated_at_ ||
+      std::hypot(p.x() - evaluated_at_->first, p.y() - evaluated_at_->second) > config_.robot_move_threshold)
+    b.robot_moved = true;
+}
+
+// Caller holds results_mutex_.
+void VisibilityMapNode::update_visibility(Batch& b) {
+  results_.version = replica_.version();
+  results_.boundary_voxels = tracker_.size();
+  if (!b.full) return;
+  Eigen::Vector3d lo, hi;
+  if (!replica_.known_bounds(lo, hi)) {
+    vm_.reset();
+    return;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const double m = config_.grid_margin;
+  const auto grid =
+      visibility::ConfigGrid::covering(replica_.resolution(), lo.x() - m, lo.y() - m, hi.x() + m, hi.y() + m);
+  if (!vm_ || vm_->grid() != grid) {
+    vm_.reset();  // free the old one first: both can be large
+    vm_ = std::make_unique<visibility::VisibilityMap>(vparams_, grid);
+  }
+  vm_->compute(tracker_.voxels());
+  results_.visibility_ms = ms_since(t0);
+  results_.visibility_kind = "full";
+  counters_.add("full_recomputes");
+}
+
+// Caller holds results_mutex_.
+void VisibilityMapNode::evaluate(const Batch& b) {
+  const std::uint64_t version = replica_.version();
+  std::string vis_line;
+  if (b.versions > 0) {
+    std::ostringstream s;
+    s << "map version " << version;
+    if (b.versions > 1) s << " (" << b.versions << " versions from " << b.from_version << ")";
+    s << ": " << tracker_.size() << " boundary voxels (+" << b.added << " -" << b.removed << "), "
+      << (vm_ ? results_.visibility_kind : std::string("no map")) << " in " << results_.visibility_ms << " ms";
+    vis_line = s.str();
+  }
+  if (!robot_ || !vm_) {
+    if (!vis_line.empty()) core::log_info(vis_line, !robot_ ? "; no robot state yet" : "");
+    return;
+  }
+  const double rx = robot_->body().x(), ry = robot_->body().y();
+  evaluated_at_ = std::make_pair(rx, ry);
+  Eigen::Vector3d lo, hi;
+  if (!replica_.known_bounds(lo, hi)) return;
+  auto t0 = std::chrono::steady_clock::now();
+  // The known x-y box grown by one (unknown) voxel: a robot standing in the first known column
+  // (its own start cell, after the first view) must not fall outside by a rounding of its
+  // position against the grid's origin.
+  const double pad = replica_.resolution();
+  world::Grid2D obstacles = world::project_obstacles(
+      world::DenseView::of(replica_, world::Box{{lo.x() - pad, lo.y() - pad, config_.z_floor},
+                                                {hi.x() + pad, hi.y() + pad, config_.z_head}}),
+      config_.z_floor, config_.z_head);
+  const double projection_ms = ms_since(t0);
+  t0 = std::chrono::steady_clock::now();
+  visibility::ReachableArea reach =
+      visibility::reachable_area(obstacles, vm_->grid(), rx, ry, config_.reachable_params());
+  const double reachable_ms = ms_since(t0);
+  if (!reach.ok()) {
+    const std::string counter = reach.error.find("inside an obstacle") != std::string::npos ? "rejected.robot_in_obstacle"
+                                : reach.error.find("outside the map") != std::string::npos ? "rejected.robot_outside_map"
+                                                                                            : "rejected.reachable_error";
+    counters_.add(counter);
+    results_.reachable_error = reach.error;
+    core::log_warn(vis_line.empty() ? "" : vis_line + "; ", "no candidates at map version ", version, ": ",
+                   reach.error);
+    status_.publish("running", reach.error);
+    return;
+  }
+  t0 = std::chrono::steady_clock::now();
+  std::vector<visibility::Candidate> candidates = visibility::local_maxima(*vm_, reach.mask, config_.maxima_params());
+  const double maxima_ms = ms_since(t0);
+
+  const visibility::ConfigGrid& grid = vm_->grid();
+  msg::CandidateSet cs;
+  cs.header().stamp(bus::now_stamp());
+  cs.header().seq(++seq_);
+  cs.header().frame_id("world");
+  cs.header().map_version(version);
+  cs.robot(robot_->body());
+  cs.configurations(vm_->configurations());
+  std::vector<msg::Candidate> out(candidates.size());
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    const auto& c = candidates[i];
+    msg::SensorConfiguration sc;
+    sc.x(grid.x_of(c.ix));
+    sc.y(grid.y_of(c.iy));
+    sc.pan(core::wrap_angle(vparams_.pan_center(c.k)));
+    sc.tilt(vparams_.tilt_center(c.j));
+    out[i].config(sc);
+    out[i].visibility(c.visibility);
+  }
+  cs.candidates(std::move(out));
+  candidates_out_->write(cs);
+  counters_.add("published");
+
+  results_.reachable_error.clear();
+  results_.candidates_version = version;
+  results_.obstacles = std::move(obstacles);
+  results_.reachable = std::move(reach);
+  results_.candidates = std::move(candidates);
+  results_.have_candidates = true;
+  results_.robot_x = rx;
+  results_.robot_y = ry;
+  results_.projection_ms = projection_ms;
+  results_.reachable_ms = reachable_ms;
+  results_.maxima_ms = maxima_ms;
+  if (vis_line.empty()) {
+    std::ostringstream s;
+    s << "robot moved to (" << rx << ", " << ry << ") at map version " << version;
+    vis_line = s.str();
+  }
+  core::log_info(vis_line, "; ", results_.candidates.size(), " candidates over ", results_.reachable.cells,
+                 " reachable cells, local maxima in ", maxima_ms, " ms (projection ", projection_ms,
+                 " ms, reachable ", reachable_ms, " ms)");
+}
+
+// Runs on a DDS receive thread; waits for the worker to finish a pass (results_mutex_).
+bus::Reply VisibilityMapNode::on_request(const std::string& op, const std::string& body) {
+  const nlohmann::json req = body.empty() ? nlohmann::json::object() : nlohmann::json::parse(body);
+  if (op == "stats") {
+    std::lock_guard<std::mutex> lock(results_mutex_);
+    nlohmann::json j = {{"version", results_.version},
+                        {"candidates_version", results_.candidates_version},
+                        {"boundary_voxels", results_.boundary_voxels},
+                        {"candidates", results_.candidates.size()},
+                        {"configurations", vm_ ? vm_->configurations() : 0},
+                        {"reachable_cells", results_.reachable.cells},
+                        {"reachable_error", results_.reachable_error},
+                        {"timings_ms",
+                         {{"visibility", results_.visibility_ms},
+                          {"visibility_kind", results_.visibility_kind},
+                          {"projection", results_.projection_ms},
+                          {"reachable", results_.reachable_ms},
+                          {"local_maxima", results_.maxima_ms}}},
+                        {"counters", counters_.snapshot()}};
+    if (vm_)
+      j["grid"] = {{"nx", vm_->grid().nx},
+                   {"ny", vm_->grid().ny},
+                   {"resolution", vm_->grid().resolution},
+                   {"x0", vm_->grid().x_of(0)},
+                   {"y0", vm_->grid().y_of(0)},
+                   {"pan_bins", vm_->pan_bins()},
+                   {"tilt_bins", vm_->tilt_bins()}};
+    return {0, "ok", j.dump()};
+  }
+  if (op == "pictures") {
+    if (!req.is_object() || !req.contains("dir") || !req.at("dir").is_string() ||
+        req.at("dir").get<std::string>().empty())
+      return {1, "pictures needs a body {\"dir\": \"<directory>\"}", ""};
+    const std::string dir = req.at("dir").get<std::string>();
+    std::lock_guard<std::mutex> lock(results_mutex_);
+    if (!vm_ || !results_.have_candidates || results_.reachable.mask.size() != vm_->grid().cells())
+      return {2, "no candidates computed yet (needs a map and the robot state)", ""};
+    visibility::PictureInputs in;
+    in.map = vm_.get();
+    in.obstacles = &results_.obstacles;
+    in.reachable = &results_.reachable.mask;
+    in.candidates = &results_.candidates;
+    in.robot_x = results_.robot_x;
+    in.robot_y = results_.robot_y;
+    try {
+      const auto files = visibility::write_pictures(dir, in);
+      core::log_info("pictures of map version ", results_.candidates_version, " written to ", dir);
+      return {0, "written",
+              nlohmann::json{{"files", files}, {"version", results_.candidates_version},
+                             {"candidates", results_.candidates.size()}}.dump()};
+    } catch (const std::exception& e) {
+      counters_.add("rejected.pictures");
+      core::log_warn("pictures into ", dir, " failed: ", e.what());
+      return {3, e.what(), ""};
+    }
+  }
+  return {1, "unknown operation '" + op + "'", ""};
+}
+
+}  // namespace vsearch::visibility_map

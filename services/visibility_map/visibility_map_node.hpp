@@ -1,0 +1,138 @@
+// visibility_map: the visibility map service (paper §II-C, §II-D). Keeps a replica of the map of
+// record (map/snapshot + map/delta, by version, resynchronising from a snapshot on a gap), the
+// boundary voxels (incrementally, from each delta), the visibility map over the configurations
+// (x, y, pan, tilt) of the visual plane (recomputed when the grid grows, else updated with the
+// boundary's change), and the latest robot state. On each new map version and each robot move it
+// computes the reachable area around the robot and the local maxima of the visibility map over
+// it, and publishes them as a CandidateSet on vismap/candidates. Algorithms live in
+// common/visibility; DDS callbacks only queue, one worker loop does everything.
+// Requests (bus::Replier "visibility_map"): pictures {dir} (clusters.png, candidates.png), stats.
+#pragma once
+
+#include "vsearch/bus/participant.hpp"
+#include "vsearch/bus/request_reply.hpp"
+#include "vsearch/bus/status_reporter.hpp"
+#include "vsearch/core/counters.hpp"
+#include "vsearch/core/work_queue.hpp"
+#include "vsearch/visibility/boundary_tracker.hpp"
+#include "vsearch/visibility/local_maxima.hpp"
+#include "vsearch/visibility/reachable.hpp"
+#include "vsearch/visibility/visibility_map.hpp"
+#include "vsearch/world_model/occupancy_map.hpp"
+#include "vsearch/world_model/projection.hpp"
+
+#include <vsearch/msg/planningPubSubTypes.h>
+#include <vsearch/msg/robotPubSubTypes.h>
+#include <vsearch/msg/world_mapPubSubTypes.h>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <future>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <variant>
+
+namespace vsearch::visibility_map {
+
+struct VisibilityMapConfig {
+  double rmin = 0.5;                   // metres: recognition range of the object (paper §II-B)
+  double rmax = 3.0;
+  double hfov_deg = 33.0;              // the camera's field of view
+  double vfov_deg = 33.0;
+  int n_pan = 0;                       // pan bins (0: from hfov, bins of half the field of view)
+  int n_tilt = 0;                      // tilt bins (0: from vfov)
+  double z_head = 1.4;                 // the visual plane; the 2D projection goes up to here...
+  double z_floor = 0.05;               // ...from here
+  double footprint_radius = 0.35;      // reachable area: obstacles inflated by these two
+  double safety_margin = 0.10;
+  int window_xy = 9;                   // local maxima window: cells (odd)...
+  int window_orientation = 3;          // ...and pan / tilt bins (odd)
+  std::int64_t max_candidates = 0;     // 0: all local maxima
+  double grid_margin = 1.0;            // metres added around the map's known x-y bounds
+  double robot_move_threshold = 0.05;  // metres the robot must move to recompute the candidates
+  int domain = -1;
+
+  void validate() const;               // throws core::ConfigError naming the key
+  static VisibilityMapConfig from_json(const nlohmann::json& j);
+  nlohmann::json to_json() const;
+  visibility::VisibilityParams visibility_params() const;
+  visibility::ReachableParams reachable_params() const;
+  visibility::LocalMaximaParams maxima_params() const;
+};
+
+class VisibilityMapNode {
+ public:
+  explicit VisibilityMapNode(const VisibilityMapConfig& config);
+  ~VisibilityMapNode();
+  void run();  // until core::stop_requested()
+
+ private:
+  using Work = std::variant<msg::MapSnapshot, msg::MapDelta, msg::RobotState>;
+  // What one pass of the worker loop changed.
+  struct Batch {
+    std::uint64_t from_version = 0;
+    std::size_t versions = 0;         // map versions handled
+    std::size_t added = 0, removed = 0;
+    bool full = false;                // the visibility map must be recomputed from scratch
+    bool robot_moved = false;
+  };
+
+  void enqueue(Work w, const char* topic);
+  void handle(const msg::MapSnapshot& s, Batch& b);
+  void handle(const msg::MapDelta& d, Batch& b);
+  void handle(const msg::RobotState& r, Batch& b);
+  void apply(const world::MapDelta& d, Batch& b);
+  void apply_buffered(Batch& b);
+  void request_snapshot(const std::string& why);
+  void update_visibility(Batch& b);
+  void evaluate(const Batch& b);
+  bus::Reply on_request(const std::string& op, const std::string& body);
+
+  VisibilityMapConfig config_;
+  visibility::VisibilityParams vparams_;
+  core::Counters counters_;
+  core::WorkQueue<Work> queue_{256};
+
+  // Worker state (only the worker thread touches these without results_mutex_; it takes the
+  // lock to change what request handlers read: vm_, results_).
+  world::OccupancyMap replica_;
+  bool fed_ = false;                   // a snapshot or delta was applied
+  visibility::BoundaryTracker tracker_;
+  std::map<std::uint64_t, world::MapDelta> buffered_;  // by version, waiting for a resync
+  bool resyncing_ = false;
+  std::chrono::steady_clock::time_point last_snapshot_request_{};
+  std::future<void> snapshot_call_;
+  std::optional<msg::RobotState> robot_;
+  std::optional<std::pair<double, double>> evaluated_at_;  // robot x, y of the last evaluation
+  std::uint64_t seq_ = 0;
+
+  mutable std::mutex results_mutex_;
+  std::unique_ptr<visibility::VisibilityMap> vm_;
+  struct Results {
+    std::uint64_t version = 0;         // replica version of the visibility map
+    std::uint64_t candidates_version = 0;  // map version of the latest published candidates
+    std::size_t boundary_voxels = 0;
+    world::Grid2D obstacles;
+    visibility::ReachableArea reachable;
+    std::vector<visibility::Candidate> candidates;
+    bool have_candidates = false;
+    double robot_x = 0, robot_y = 0;
+    std::string reachable_error;       // why the latest evaluation published nothing ("" when it did)
+    std::string visibility_kind;       // "full" / "incremental"
+    double visibility_ms = 0, projection_ms = 0, reachable_ms = 0, maxima_ms = 0;
+  } results_;
+
+  bus::Participant participant_;
+  bus::StatusReporter status_;
+  std::unique_ptr<bus::Requester> requester_;
+  std::unique_ptr<bus::Writer<msg::CandidateSetPubSubType>> candidates_out_;
+  std::unique_ptr<bus::Reader<msg::MapSnapshotPubSubType>> snapshot_in_;
+  std::unique_ptr<bus::Reader<msg::MapDeltaPubSubType>> delta_in_;
+  std::unique_ptr<bus::Reader<msg::RobotStatePubSubType>> robot_in_;
+  std::unique_ptr<bus::Replier> replier_;
+};
+
+}  // namespace vsearch::visibility_map
