@@ -23,6 +23,8 @@ void MapServerConfig::validate() const {
   core::require(std::isfinite(map.resolution) && map.resolution > 0.001 && map.resolution < 10, c,
                 "map.resolution", map.resolution, "must be in (0.001, 10) metres");
   core::require(std::isfinite(max_range) && max_range > 0, c, "max_range", max_range, "must be > 0");
+  core::require(std::isfinite(min_range) && min_range >= 0 && min_range < max_range, c, "min_range", min_range,
+                "must be in [0, max_range)");
   core::require(max_points > 0, c, "max_points", static_cast<double>(max_points), "must be > 0");
   core::require(z_head > z_floor, c, "z_head", z_head, "must be above z_floor");
   core::require(snapshot_every >= 1 && snapshot_every <= bus::kDeltaHistory, c, "snapshot_every", snapshot_every,
@@ -36,6 +38,7 @@ MapServerConfig MapServerConfig::from_json(const nlohmann::json& j) {
   r.get("prob_hit", cfg.map.prob_hit);
   r.get("prob_miss", cfg.map.prob_miss);
   r.get("max_range", cfg.max_range);
+  r.get("min_range", cfg.min_range);
   r.get("max_points", cfg.max_points);
   r.get("outlier_radius", cfg.filter.outlier_radius);
   r.get("outlier_min_neighbors", cfg.filter.outlier_min_neighbors);
@@ -51,7 +54,7 @@ MapServerConfig MapServerConfig::from_json(const nlohmann::json& j) {
 
 nlohmann::json MapServerConfig::to_json() const {
   return {{"resolution", map.resolution}, {"prob_hit", map.prob_hit}, {"prob_miss", map.prob_miss},
-          {"max_range", max_range}, {"max_points", max_points}, {"outlier_radius", filter.outlier_radius},
+          {"max_range", max_range}, {"min_range", min_range}, {"max_points", max_points}, {"outlier_radius", filter.outlier_radius},
           {"outlier_min_neighbors", filter.outlier_min_neighbors}, {"z_floor", z_floor}, {"z_head", z_head},
           {"snapshot_every", snapshot_every}, {"state_dir", state_dir}};
 }
@@ -140,13 +143,24 @@ void MapServerNode::integrate(const msg::DepthCloud& c) {
     return;
   }
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<Eigen::Vector3f> pts(c.xyz().size() / 3), free_ends(c.free_xyz().size() / 3);
-  for (std::size_t i = 0; i < pts.size(); ++i) pts[i] = {c.xyz()[3 * i], c.xyz()[3 * i + 1], c.xyz()[3 * i + 2]};
+  const Eigen::Vector3d origin = bus::from_msg(c.sensor_pose()).translation();
+  const Eigen::Vector3f o = origin.cast<float>();
+  const float min2 = static_cast<float>(config_.min_range * config_.min_range);
+  std::vector<Eigen::Vector3f> pts, free_ends(c.free_xyz().size() / 3);
+  pts.reserve(c.xyz().size() / 3);
+  std::size_t near = 0;
+  for (std::size_t i = 0; i < c.xyz().size() / 3; ++i) {
+    const Eigen::Vector3f p(c.xyz()[3 * i], c.xyz()[3 * i + 1], c.xyz()[3 * i + 2]);
+    if ((p - o).squaredNorm() < min2) {
+      ++near;
+      continue;
+    }
+    pts.push_back(p);
+  }
   for (std::size_t i = 0; i < free_ends.size(); ++i)
     free_ends[i] = {c.free_xyz()[3 * i], c.free_xyz()[3 * i + 1], c.free_xyz()[3 * i + 2]};
   world::CloudFilterStats fs;
   const auto filtered = world::filter_cloud(pts, config_.filter, &fs);
-  const Eigen::Vector3d origin = bus::from_msg(c.sensor_pose()).translation();
   world::MapDelta delta;
   {
     std::lock_guard<std::mutex> lock(map_mutex_);
@@ -155,7 +169,8 @@ void MapServerNode::integrate(const msg::DepthCloud& c) {
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   counters_.add("processed");
   publish_version(delta, false);
-  core::log_info("view ", c.view_id(), " -> map version ", delta.version, ": ", fs.input, " points, ",
+  core::log_info("view ", c.view_id(), " -> map version ", delta.version, ": ", fs.input, " points (", near,
+                 " nearer than ", config_.min_range, " m dropped), ",
                  fs.after_voxel_grid, " after voxel grid, ", fs.after_outlier_removal, " after outlier removal, ",
                  delta.voxels.size(), " voxels changed (", delta.state_changes, " states) in ", ms, " ms");
 }

@@ -25,6 +25,7 @@ struct MapServerConfig {
   world::MapParams map;                 // resolution 5 cm, OctoMap's sensor model
   world::CloudFilterParams filter;      // leaf = resolution, radius outlier removal
   double max_range = 6.0;               // rays cut here (the cloud's own max_range if smaller)
+  double min_range = 0.6;               // points nearer the sensor are dropped: stereo mismatches crowd there
   std::size_t max_points = 1000000;     // larger clouds are refused
   double z_floor = 0.15;                // 2D projection from this height...
   double z_head = 1.6;                  // ...up to the top of the robot's head

@@ -48,6 +48,8 @@ void VisibilityMapConfig::validate() const {
                 "footprint_radius", footprint_radius, "must be in [0, 10] metres");
   core::require(std::isfinite(safety_margin) && safety_margin >= 0 && safety_margin <= 10, c, "safety_margin",
                 safety_margin, "must be in [0, 10] metres");
+  core::require(std::isfinite(blind_radius) && blind_radius >= 0 && blind_radius <= 10, c, "blind_radius",
+                blind_radius, "must be in [0, 10] metres");
   core::require(odd_in(window_xy, 1, 101), c, "window_xy", window_xy, "must be odd, in 1..101 cells");
   core::require(odd_in(window_orientation, 1, 101), c, "window_orientation", window_orientation,
                 "must be odd, in 1..101 bins");
@@ -72,6 +74,8 @@ VisibilityMapConfig VisibilityMapConfig::from_json(const nlohmann::json& j) {
   r.get("z_floor", cfg.z_floor);
   r.get("footprint_radius", cfg.footprint_radius);
   r.get("safety_margin", cfg.safety_margin);
+  r.get("blind_radius", cfg.blind_radius);
+  r.get("unknown_walkable", cfg.unknown_walkable);
   r.get("window_xy", cfg.window_xy);
   r.get("window_orientation", cfg.window_orientation);
   r.get("max_candidates", cfg.max_candidates);
@@ -93,6 +97,8 @@ nlohmann::json VisibilityMapConfig::to_json() const {
           {"z_floor", z_floor},
           {"footprint_radius", footprint_radius},
           {"safety_margin", safety_margin},
+          {"blind_radius", blind_radius},
+          {"unknown_walkable", unknown_walkable},
           {"window_xy", window_xy},
           {"window_orientation", window_orientation},
           {"max_candidates", max_candidates},
@@ -116,6 +122,8 @@ visibility::ReachableParams VisibilityMapConfig::reachable_params() const {
   visibility::ReachableParams p;
   p.footprint_radius = footprint_radius;
   p.safety_margin = safety_margin;
+  p.blind_radius = blind_radius;
+  p.unknown_walkable = unknown_walkable;
   return p;
 }
 
@@ -317,9 +325,7 @@ void VisibilityMapNode::apply(const world::MapDelta& d, Batch& b) {
     b.full = true;
     return;
   }
-  const double m = config_.grid_margin;
-  const auto grid =
-      visibility::ConfigGrid::covering(replica_.resolution(), lo.x() - m, lo.y() - m, hi.x() + m, hi.y() + m);
+  const auto grid = config_grid(lo, hi);
   if (grid != vm_->grid()) {
     b.full = true;
     return;
@@ -364,6 +370,14 @@ void VisibilityMapNode::handle(const msg::RobotState& r, Batch& b) {
     b.robot_moved = true;
 }
 
+// The configuration grid: the known x-y box plus the margin, its edges rounded out to whole
+// metres so that it changes (a full recompute) only when the map grows by a metre or so.
+visibility::ConfigGrid VisibilityMapNode::config_grid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const {
+  const double m = config_.grid_margin;
+  return visibility::ConfigGrid::covering(replica_.resolution(), std::floor(lo.x() - m), std::floor(lo.y() - m),
+                                          std::ceil(hi.x() + m), std::ceil(hi.y() + m));
+}
+
 // Caller holds results_mutex_.
 void VisibilityMapNode::update_visibility(Batch& b) {
   results_.version = replica_.version();
@@ -375,12 +389,12 @@ void VisibilityMapNode::update_visibility(Batch& b) {
     return;
   }
   const auto t0 = std::chrono::steady_clock::now();
-  const double m = config_.grid_margin;
-  const auto grid =
-      visibility::ConfigGrid::covering(replica_.resolution(), lo.x() - m, lo.y() - m, hi.x() + m, hi.y() + m);
-  if (!vm_ || vm_->grid() != grid) {
+  const auto grid = config_grid(lo, hi);
+  if (!vm_ || vm_->grid().resolution != grid.resolution) {
     vm_.reset();  // free the old one first: both can be large
     vm_ = std::make_unique<visibility::VisibilityMap>(vparams_, grid);
+  } else if (vm_->grid() != grid) {
+    vm_->set_grid(grid);  // keeps the layer stamps
   }
   vm_->compute(tracker_.voxels());
   results_.visibility_ms = ms_since(t0);
@@ -409,13 +423,12 @@ void VisibilityMapNode::evaluate(const Batch& b) {
   Eigen::Vector3d lo, hi;
   if (!replica_.known_bounds(lo, hi)) return;
   auto t0 = std::chrono::steady_clock::now();
-  // The known x-y box grown by one (unknown) voxel: a robot standing in the first known column
-  // (its own start cell, after the first view) must not fall outside by a rounding of its
-  // position against the grid's origin.
-  const double pad = replica_.resolution();
+  // The 2D projection over the configuration grid (its margin is unknown space).
+  const visibility::ConfigGrid& cg = vm_->grid();
+  const double h = cg.resolution / 2;
   world::Grid2D obstacles = world::project_obstacles(
-      world::DenseView::of(replica_, world::Box{{lo.x() - pad, lo.y() - pad, config_.z_floor},
-                                                {hi.x() + pad, hi.y() + pad, config_.z_head}}),
+      world::DenseView::of(replica_, world::Box{{cg.x_of(0) - h, cg.y_of(0) - h, config_.z_floor},
+                                                {cg.x_of(cg.nx - 1) + h, cg.y_of(cg.ny - 1) + h, config_.z_head}}),
       config_.z_floor, config_.z_head);
   const double projection_ms = ms_since(t0);
   t0 = std::chrono::steady_clock::now();
@@ -423,9 +436,10 @@ void VisibilityMapNode::evaluate(const Batch& b) {
       visibility::reachable_area(obstacles, vm_->grid(), rx, ry, config_.reachable_params());
   const double reachable_ms = ms_since(t0);
   if (!reach.ok()) {
-    const std::string counter = reach.error.find("inside an obstacle") != std::string::npos ? "rejected.robot_in_obstacle"
-                                : reach.error.find("outside the map") != std::string::npos ? "rejected.robot_outside_map"
-                                                                                            : "rejected.reachable_error";
+    using Error = visibility::ReachableArea::Error;
+    const std::string counter = reach.kind == Error::kInObstacle   ? "rejected.robot_in_obstacle"
+                                : reach.kind == Error::kOutsideMap ? "rejected.robot_outside_map"
+                                                                   : "rejected.reachable_error";
     counters_.add(counter);
     results_.reachable_error = reach.error;
     core::log_warn(vis_line.empty() ? "" : vis_line + "; ", "no candidates at map version ", version, ": ",

@@ -48,6 +48,8 @@ struct VisibilityMapConfig {
   double z_floor = 0.05;               // ...from here
   double footprint_radius = 0.35;      // reachable area: obstacles inflated by these two
   double safety_margin = 0.10;
+  double blind_radius = 1.5;      // unknown floor walkable this near the robot
+  bool unknown_walkable = false;  // every unknown cell walkable (candidates may lie behind unseen walls)
   int window_xy = 9;                   // local maxima window: cells (odd)...
   int window_orientation = 3;          // ...and pan / tilt bins (odd)
   std::int64_t max_candidates = 0;     // 0: all local maxima
@@ -87,6 +89,7 @@ class VisibilityMapNode {
   void apply(const world::MapDelta& d, Batch& b);
   void apply_buffered(Batch& b);
   void request_snapshot(const std::string& why);
+  visibility::ConfigGrid config_grid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const;
   void update_visibility(Batch& b);
   void evaluate(const Batch& b);
   bus::Reply on_request(const std::string& op, const std::string& body);

@@ -18,56 +18,64 @@ ReachableArea reachable_area(const world::Grid2D& g, const ConfigGrid& grid, dou
     s << "robot at (" << robot_x << ", " << robot_y << ")";
     return s.str();
   };
-  if (!std::isfinite(robot_x) || !std::isfinite(robot_y)) {
-    out.error = where() + " is outside the map (not a finite position)";
+  auto fail = [&](ReachableArea::Error kind, std::string why) {
+    out.kind = kind;
+    out.error = std::move(why);
     return out;
-  }
-  if (g.width <= 0 || g.height <= 0 || g.cells.size() != static_cast<std::size_t>(g.width) * g.height) {
-    out.error = where() + " is outside the map (the 2D map is empty)";
-    return out;
-  }
-  if (std::abs(g.resolution - grid.resolution) > 1e-9) {
-    out.error = "2D map resolution " + std::to_string(g.resolution) + " differs from the grid's " +
-                std::to_string(grid.resolution);
-    return out;
-  }
+  };
+  if (!std::isfinite(robot_x) || !std::isfinite(robot_y))
+    return fail(ReachableArea::Error::kOutsideMap, where() + " is outside the map (not a finite position)");
+  if (g.width <= 0 || g.height <= 0 || g.cells.size() != static_cast<std::size_t>(g.width) * g.height)
+    return fail(ReachableArea::Error::kOutsideMap, where() + " is outside the map (the 2D map is empty)");
+  if (std::abs(g.resolution - grid.resolution) > 1e-9)
+    return fail(ReachableArea::Error::kBadMap, "2D map resolution " + std::to_string(g.resolution) +
+                                                   " differs from the grid's " + std::to_string(grid.resolution));
   const double res = g.resolution;
-  const int rx = static_cast<int>(std::floor((robot_x - g.origin_x) / res));
-  const int ry = static_cast<int>(std::floor((robot_y - g.origin_y) / res));
+  // Cells by voxel column (keys), as the octree and the grid count them: no rounding of the
+  // origin's metres decides which column the robot is in.
+  // (OctoMap's coordToKey: floor(x * (1 / res)).)
+  const double inv = 1.0 / res;
+  const long kx0 = std::lround(g.origin_x * inv), ky0 = std::lround(g.origin_y * inv);
+  const int rx = static_cast<int>(static_cast<long>(std::floor(robot_x * inv)) - kx0);
+  const int ry = static_cast<int>(static_cast<long>(std::floor(robot_y * inv)) - ky0);
   if (rx < 0 || ry < 0 || rx >= g.width || ry >= g.height) {
     std::ostringstream s;
     s << where() << " is outside the map (x in [" << g.origin_x << ", " << g.origin_x + g.width * res << "], y in ["
       << g.origin_y << ", " << g.origin_y + g.height * res << "])";
-    out.error = s.str();
-    return out;
+    return fail(ReachableArea::Error::kOutsideMap, s.str());
   }
-  if (g.at(rx, ry) == world::Cell2D::kOccupied) {
-    out.error = where() + " is inside an obstacle";
-    return out;
-  }
+  if (g.at(rx, ry) == world::Cell2D::kOccupied) return fail(ReachableArea::Error::kInObstacle, where() + " is inside an obstacle");
   const cv::Mat cells(g.height, g.width, CV_8U, const_cast<std::uint8_t*>(g.cells.data()));
-  // Distance (cells) from each cell to the nearest obstacle cell.
+  const double own2 = std::pow(params.footprint_radius / res, 2);
+  auto own = [&](int x, int y) { return (x - rx) * (x - rx) + (y - ry) * (y - ry) <= own2; };  // where the robot stands
+  // Distance (cells) from each cell to the nearest obstacle cell (those under the robot ignored).
   cv::Mat not_obstacle = cells != static_cast<int>(world::Cell2D::kOccupied);
+  for (int y = std::max(0, ry - static_cast<int>(params.footprint_radius / res) - 1);
+       y <= std::min(g.height - 1, ry + static_cast<int>(params.footprint_radius / res) + 1); ++y)
+    for (int x = std::max(0, rx - static_cast<int>(params.footprint_radius / res) - 1);
+         x <= std::min(g.width - 1, rx + static_cast<int>(params.footprint_radius / res) + 1); ++x)
+      if (own(x, y)) not_obstacle.at<std::uint8_t>(y, x) = 255;
   cv::Mat dist;
   cv::distanceTransform(not_obstacle, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
   // A cell is clear when its centre is at least footprint + margin from the nearest obstacle
   // cell's edge (half a cell nearer than its centre).
   const float inflate = static_cast<float>((params.footprint_radius + params.safety_margin) / res + 0.5);
-  const double own2 = std::pow(params.footprint_radius / res, 2);
+  const double blind2 = std::pow(params.blind_radius / res, 2);
   cv::Mat walkable(g.height, g.width, CV_8U);
   for (int y = 0; y < g.height; ++y)
     for (int x = 0; x < g.width; ++x) {
       const auto c = static_cast<world::Cell2D>(cells.at<std::uint8_t>(y, x));
-      const bool own = (x - rx) * (x - rx) + (y - ry) * (y - ry) <= own2;  // where the robot stands now
+      const bool blind = (x - rx) * (x - rx) + (y - ry) * (y - ry) <= blind2;
+      const bool open = c == world::Cell2D::kFree || (c == world::Cell2D::kUnknown && (params.unknown_walkable || blind));
       walkable.at<std::uint8_t>(y, x) =
-          c != world::Cell2D::kOccupied && (own || (c == world::Cell2D::kFree && dist.at<float>(y, x) >= inflate));
+          own(x, y) || (c != world::Cell2D::kOccupied && open && dist.at<float>(y, x) >= inflate);
     }
   cv::Mat labels;
   cv::connectedComponents(walkable, labels, 4, CV_32S);
   const int mine = labels.at<int>(ry, rx);
   // Config cell (ix, iy) is 2D cell (ix + ox, iy + oy): both grids are aligned with the voxel columns.
-  const int ox = static_cast<int>(std::lround((grid.x_of(0) - g.origin_x) / res - 0.5));
-  const int oy = static_cast<int>(std::lround((grid.y_of(0) - g.origin_y) / res - 0.5));
+  const int ox = static_cast<int>(grid.key_x0 - 32768 - kx0);
+  const int oy = static_cast<int>(grid.key_y0 - 32768 - ky0);
   for (int iy = 0; iy < grid.ny; ++iy)
     for (int ix = 0; ix < grid.nx; ++ix) {
       const int x = ix + ox, y = iy + oy;

@@ -62,8 +62,9 @@ double ConfigGrid::y_of(int iy) const { return (key_y0 + iy - kTreeMaxVal + 0.5)
 
 bool ConfigGrid::cell_of(double x, double y, int& ix, int& iy) const {
   if (!std::isfinite(x) || !std::isfinite(y)) return false;
-  ix = static_cast<int>(std::floor(x / resolution)) + kTreeMaxVal - key_x0;
-  iy = static_cast<int>(std::floor(y / resolution)) + kTreeMaxVal - key_y0;
+  const double inv = 1.0 / resolution;  // OctoMap's coordToKey
+  ix = static_cast<int>(std::floor(x * inv)) + kTreeMaxVal - key_x0;
+  iy = static_cast<int>(std::floor(y * inv)) + kTreeMaxVal - key_y0;
   return ix >= 0 && iy >= 0 && ix < nx && iy < ny;
 }
 
@@ -90,6 +91,17 @@ VisibilityMap::VisibilityMap(const VisibilityParams& params, const ConfigGrid& g
   stamp_built_.assign(1 << 16, false);
   values_.assign(configurations(), 0);
   pad_ = 2 * reach_ + 2;
+  row_.assign(static_cast<std::size_t>(grid_.nx + 2 * pad_) * n_elem_, 0);
+  row2_.assign(row_.size(), 0);
+}
+
+void VisibilityMap::set_grid(const ConfigGrid& grid) {
+  if (grid.resolution != grid_.resolution || grid.nx < 0 || grid.ny < 0 || grid.nx > 20000 || grid.ny > 20000)
+    throw std::invalid_argument("visibility: set_grid to " + std::to_string(grid.nx) + " x " + std::to_string(grid.ny) +
+                                " at resolution " + num(grid.resolution) + " from resolution " + num(grid_.resolution));
+  grid_ = grid;
+  values_.assign(configurations(), 0);
+  values_.shrink_to_fit();
   row_.assign(static_cast<std::size_t>(grid_.nx + 2 * pad_) * n_elem_, 0);
   row2_.assign(row_.size(), 0);
 }

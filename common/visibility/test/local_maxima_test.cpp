@@ -167,27 +167,78 @@ TEST(Reachable, RobotOutsideTheMapOrInAnObstacleIsAnError) {
   const ConfigGrid cg = ConfigGrid::covering(0.05, 0.025, 0.025, 1.975, 0.975);
   const auto out = reachable_area(room(10), cg, 5.0, 0.5);
   EXPECT_FALSE(out.ok());
+  EXPECT_EQ(out.kind, ReachableArea::Error::kOutsideMap);
   EXPECT_NE(out.error.find("outside the map"), std::string::npos) << out.error;
   EXPECT_EQ(out.cells, 0u);
   const auto nan = reachable_area(room(10), cg, std::nan(""), 0.5);
   EXPECT_NE(nan.error.find("outside the map"), std::string::npos) << nan.error;
   const auto wall = reachable_area(room(10), cg, 1.025, 0.1);
+  EXPECT_EQ(wall.kind, ReachableArea::Error::kInObstacle);
   EXPECT_NE(wall.error.find("inside an obstacle"), std::string::npos) << wall.error;
 }
 
-// Unknown cells are not walkable, except the robot's own footprint (its column is never seen).
-TEST(Reachable, UnknownIsNotWalkableButTheRobotsOwnCellIs) {
+// Unknown cells are walkable within the blind radius around the robot only (or everywhere
+// with unknown_walkable).
+TEST(Reachable, UnknownIsWalkableOnlyWhereTheRobotCannotSee) {
   world::Grid2D g = room(10);
   for (int y = 0; y < 20; ++y)
     for (int x = 0; x < 40; ++x)
       if (std::abs(x - 6) <= 1 && std::abs(y - 10) <= 1) g.cells[y * 40 + x] = 2;
   for (int y = 0; y < 20; ++y) g.cells[y * 40 + 12] = 2;  // an unknown strip
   const ConfigGrid cg = ConfigGrid::covering(0.05, 0.025, 0.025, 1.975, 0.975);
-  const auto a = reachable_area(g, cg, 0.325, 0.525);
+  ReachableParams known_only;
+  known_only.footprint_radius = 0.1;
+  known_only.safety_margin = 0.05;
+  known_only.blind_radius = 0.1;
+  const auto a = reachable_area(g, cg, 0.325, 0.525, known_only);
   ASSERT_TRUE(a.ok()) << a.error;
   EXPECT_TRUE(a.mask[10 * 40 + 6]);
   EXPECT_TRUE(a.mask[10 * 40 + 3]);
   EXPECT_FALSE(a.mask[10 * 40 + 15]) << "beyond the unknown strip";
+  // Only obstacles block: the strip is crossed; or the strip is in the blind radius.
+  ReachableParams p = known_only;
+  p.unknown_walkable = true;
+  const auto b = reachable_area(g, cg, 0.325, 0.525, p);
+  ASSERT_TRUE(b.ok()) << b.error;
+  EXPECT_TRUE(b.mask[10 * 40 + 15]);
+  p = known_only;
+  p.blind_radius = 0.5;
+  const auto c = reachable_area(g, cg, 0.325, 0.525, p);
+  EXPECT_TRUE(c.mask[10 * 40 + 15]);
+  EXPECT_FALSE(c.mask[1 * 40 + 12]) << "the strip beyond the blind radius";
+}
+
+// Obstacle cells under the robot's footprint are sensor artefacts: ignored (not its own cell).
+TEST(Reachable, ObstaclesUnderTheRobotAreIgnored) {
+  world::Grid2D g = room(10);
+  g.cells[10 * 40 + 8] = 1;  // 0.1 m from the robot at cell (6, 10)
+  const ConfigGrid cg = ConfigGrid::covering(0.05, 0.025, 0.025, 1.975, 0.975);
+  ReachableParams p;
+  p.footprint_radius = 0.15;
+  p.safety_margin = 0.05;
+  const auto a = reachable_area(g, cg, 0.325, 0.525, p);
+  ASSERT_TRUE(a.ok()) << a.error;
+  EXPECT_TRUE(a.mask[10 * 40 + 8]);
+  EXPECT_TRUE(a.mask[10 * 40 + 16]) << "not inflated either";
+  g.cells[10 * 40 + 6] = 1;
+  const auto b = reachable_area(g, cg, 0.325, 0.525, p);
+  EXPECT_EQ(b.kind, ReachableArea::Error::kInObstacle);
+}
+
+// A robot in the first column of the 2D map whose origin's metres round above its position
+// (1.2000000000000002 for key 24 at 5 cm): still that column.
+TEST(Reachable, TheRobotsCellComesFromTheVoxelColumnNotFromRounding) {
+  world::Grid2D g = room(10);
+  g.origin_x = 24 * 0.05;
+  g.origin_y = 60 * 0.05;
+  ASSERT_GT(g.origin_x, 1.2);
+  const ConfigGrid cg = ConfigGrid::covering(0.05, 1.225, 3.025, 3.175, 3.975);
+  ReachableParams p;
+  p.footprint_radius = 0.05;
+  p.safety_margin = 0.0;
+  const auto a = reachable_area(g, cg, 1.2, 3.5, p);
+  ASSERT_TRUE(a.ok()) << a.error;
+  EXPECT_EQ(a.mask[0], 1) << "config cell (0, 0) is 2D cell (0, 0)";
 }
 
 TEST(BoundaryTracker, UpdatesEqualAFullRescan) {

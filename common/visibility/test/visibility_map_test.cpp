@@ -143,6 +143,23 @@ TEST(VisibilityMap, RunsOfVoxelsEqualBruteForce) {
   EXPECT_EQ(m.values(), brute_force_visibility(p, g, before));
 }
 
+// Moving to another grid keeps the stamps and gives the same values as a fresh map.
+TEST(VisibilityMap, SetGridEqualsAFreshMap) {
+  std::mt19937 rng(5);
+  const ConfigGrid a = small_grid(20, 15);
+  ConfigGrid b = small_grid(31, 12);
+  b.key_x0 -= 4;
+  const auto voxels = random_voxels(rng, 120, b);
+  VisibilityMap m(small_params(), a);
+  m.compute(voxels);
+  m.set_grid(b);
+  m.compute(voxels);
+  EXPECT_EQ(m.values(), brute_force_visibility(small_params(), b, voxels));
+  ConfigGrid c = b;
+  c.resolution = 0.1;
+  EXPECT_THROW(m.set_grid(c), std::invalid_argument);
+}
+
 // A voxel just beside the +x axis on either side of it: seen by the bins around pan 0
 // (k = 0 and, across 360 degrees, k = n - 1), never by the opposite ones.
 TEST(VisibilityMap, PanWrapsAroundZero) {

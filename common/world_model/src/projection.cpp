@@ -6,7 +6,18 @@
 
 namespace vsearch::world {
 
-Grid2D project_obstacles(const DenseView& view, double z_min, double z_max) {
+namespace {
+// An occupied voxel without any occupied 26-neighbour: a lone stereo mismatch, not an obstacle.
+bool isolated(const DenseView& v, int x, int y, int z) {
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        if ((dx || dy || dz) && v.at(x + dx, y + dy, z + dz) == VoxelState::kOccupied) return false;
+  return true;
+}
+}  // namespace
+
+Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool ignore_isolated) {
   Grid2D g;
   g.resolution = view.resolution();
   const Eigen::Vector3d o = view.origin();
@@ -32,7 +43,13 @@ Grid2D project_obstacles(const DenseView& view, double z_min, double z_max) {
       std::fill(rank.begin(), rank.end(), 0);
       for (int z = zlo; z <= zhi; ++z) {
         const std::uint8_t* slice = cells + static_cast<std::size_t>(z) * plane;
-        for (std::size_t i = 0; i < plane; ++i) rank[i] = std::max(rank[i], kRank[slice[i] % 3]);
+        for (std::size_t i = 0; i < plane; ++i) {
+          std::uint8_t r = kRank[slice[i] % 3];
+          if (r == 2 && ignore_isolated &&
+              isolated(view, static_cast<int>(i % g.width), static_cast<int>(i / g.width), z))
+            r = 1;  // unknown: what is behind the mismatch was not seen either
+          rank[i] = std::max(rank[i], r);
+        }
       }
     }
   }

@@ -159,7 +159,8 @@ TEST(Projection, ColumnsOccupiedUnknownFree) {
   set_voxels(m2, v2);
   set_voxels(m2, {{0, 0, 16, kO}, {3, 0, 38, kO}});
   const DenseView view = view_of(m2, 0, 3, 0, 0, 0, 39);
-  const Grid2D g = project_obstacles(view, 0.0, 1.8);
+  // (single voxels here: lone ones are not ignored in this test, see IsolatedVoxelsAreNotObstacles)
+  const Grid2D g = project_obstacles(view, 0.0, 1.8, false);
   ASSERT_EQ(g.width, 4);
   ASSERT_EQ(g.height, 1);
   EXPECT_DOUBLE_EQ(g.resolution, 0.05);
@@ -171,14 +172,29 @@ TEST(Projection, ColumnsOccupiedUnknownFree) {
   EXPECT_EQ(g.at(-1, 0), Cell2D::kUnknown);
   EXPECT_EQ(g.at(0, 1), Cell2D::kUnknown);
   // with the head higher the voxel at 1.9 m counts
-  EXPECT_EQ(project_obstacles(view, 0.0, 1.95).at(3, 0), Cell2D::kOccupied);
+  EXPECT_EQ(project_obstacles(view, 0.0, 1.95, false).at(3, 0), Cell2D::kOccupied);
   // z range [1.0, 1.8] leaves out the table top and the unknown voxel
-  const Grid2D high = project_obstacles(view, 1.0, 1.8);
+  const Grid2D high = project_obstacles(view, 1.0, 1.8, false);
   EXPECT_EQ(high.at(0, 0), Cell2D::kFree);
   EXPECT_EQ(high.at(1, 0), Cell2D::kFree);
   // a range without any voxel of the view: unknown
   EXPECT_EQ(project_obstacles(view, 5.0, 6.0).at(2, 0), Cell2D::kUnknown);
   (void)map;
+}
+
+// A lone occupied voxel (a stereo mismatch in mid-air) is unknown, not an obstacle; two touching
+// ones (even diagonally) are an obstacle.
+TEST(Projection, IsolatedVoxelsAreNotObstacles) {
+  OccupancyMap map;
+  set_voxels(map, box(0, 5, 0, 0, 0, 39, kF));
+  set_voxels(map, {{1, 0, 16, kO}, {4, 0, 20, kO}, {5, 0, 21, kO}});
+  const DenseView view = view_of(map, 0, 5, 0, 0, 0, 39);
+  const Grid2D g = project_obstacles(view, 0.0, 1.8);
+  EXPECT_EQ(g.at(1, 0), Cell2D::kUnknown);
+  EXPECT_EQ(g.at(4, 0), Cell2D::kOccupied);
+  EXPECT_EQ(g.at(5, 0), Cell2D::kOccupied);
+  EXPECT_EQ(g.at(2, 0), Cell2D::kFree);
+  EXPECT_EQ(project_obstacles(view, 0.0, 1.8, false).at(1, 0), Cell2D::kOccupied);
 }
 
 }  // namespace

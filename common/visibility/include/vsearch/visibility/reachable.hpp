@@ -1,7 +1,13 @@
 // The reachable area (paper §II-D): the cells of the visual plane connected to the robot's cell
 // on the 2D projection of the map (obstacles between floor and head height), after inflating
-// obstacles by the robot's footprint radius plus a safety margin. Unknown cells are not
-// walkable, except within the footprint around the robot (its own column is never seen).
+// obstacles by the robot's footprint radius plus a safety margin.
+// - Walkable: known free cells clear of the inflated obstacles, and unknown cells within
+//   blind_radius of the robot (the floor its camera does not see from where it stands, about
+//   z_head / tan(lowest tilt + vfov / 2): 1.1 m for a head at 1.4 m tilted 35 degrees down, more where the look-around left gaps).
+//   unknown_walkable = true makes every unknown cell walkable (only obstacles block): candidates
+//   may then lie behind walls not seen yet.
+// - Obstacle cells within the footprint around the robot are ignored (the robot stands there:
+//   they are sensor artefacts), unless the robot's own cell is one.
 #pragma once
 
 #include "vsearch/visibility/visibility_map.hpp"
@@ -16,13 +22,17 @@ namespace vsearch::visibility {
 struct ReachableParams {
   double footprint_radius = 0.35;  // metres, half the HRP-2's walking bounding box diagonal
   double safety_margin = 0.10;     // metres
+  double blind_radius = 1.5;       // metres
+  bool unknown_walkable = false;
 };
 
 struct ReachableArea {
+  enum class Error { kNone, kOutsideMap, kInObstacle, kBadMap };
   std::vector<std::uint8_t> mask;  // over the ConfigGrid, iy * nx + ix, 1 = reachable
   std::size_t cells = 0;           // reachable cells
-  std::string error;               // non-empty: the robot is outside the map or in an obstacle
-  bool ok() const { return error.empty(); }
+  Error kind = Error::kNone;
+  std::string error;               // what was wrong, naming the robot's position
+  bool ok() const { return kind == Error::kNone; }
 };
 
 // obstacles: the 2D projection (same resolution as the grid, cells aligned with the OctoMap keys).

@@ -94,6 +94,9 @@ class VisibilityMap {
   int orientations() const { return n_pan_ * n_tilt_; }
   std::uint64_t configurations() const { return static_cast<std::uint64_t>(grid_.cells()) * orientations(); }
 
+  // Moves to another grid of the same resolution (values cleared; the layer stamps, which do not
+  // depend on the grid, are kept). Throws std::invalid_argument for another resolution.
+  void set_grid(const ConfigGrid& grid);
   // Recompute from all boundary voxels.
   void compute(const std::vector<VoxelKey>& boundary);
   // Apply a change of the boundary set: the result equals compute() on the new set.

@@ -31,6 +31,8 @@ struct Grid2D {
 
 // Voxels of the view whose centre lies in [z_min, z_max] take part (make the view span that
 // range: of_known covers all known space). A column without any such voxel is unknown.
-Grid2D project_obstacles(const DenseView& view, double z_min, double z_max);
+// ignore_isolated: an occupied voxel with no occupied 26-neighbour (a lone stereo mismatch; real
+// surfaces are never one voxel alone) counts as unknown, not as an obstacle.
+Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool ignore_isolated = true);
 
 }  // namespace vsearch::world
