@@ -4,6 +4,7 @@
 //   BM_VisibilityMap/ours          VisibilityMap::compute (stamps + row difference arrays)
 //   BM_VisibilityMapIncremental    VisibilityMap::update with one view's boundary change, beside
 //                                  a full recompute of the new map
+//   BM_VisibilityMapIncremental/lookaround_36_views   every view of a 36-view look-around in turn
 //   BM_LocalMaxima                 non-maximum suppression 9 x 9 x 3 x 3 over the reachable area
 //   BM_LocalMaxima/baseline        the same rule by scanning each configuration's whole window
 //                                  (both over all configurations; /ours_reachable: the reachable area)
@@ -17,6 +18,7 @@
 #include "vsearch/core/geometry.hpp"
 #include "vsearch/sim/depth_camera.hpp"
 #include "vsearch/sim/scene.hpp"
+#include "vsearch/visibility/boundary_tracker.hpp"
 #include "vsearch/visibility/local_maxima.hpp"
 #include "vsearch/visibility/reachable.hpp"
 #include "vsearch/visibility/visibility_map.hpp"
@@ -262,6 +264,79 @@ void maxima(benchmark::State& state, const Case& c, bool reference, bool reachab
   counters(state, c, m);
 }
 
+// A whole look-around from the lab's start (12 azimuths x 3 tilts, as `vsearch lookaround`):
+// the boundary change of every view, applied in turn; the last map checked against a full one.
+struct LookAround {
+  std::string error;
+  VisibilityParams params;
+  ConfigGrid grid;
+  std::vector<std::vector<VoxelKey>> added, removed;
+  std::vector<VoxelKey> last;
+};
+
+const LookAround& look_around() {
+  static const LookAround c = [] {
+    LookAround la;
+    try {
+      const auto scene = sim::Scene::load(VSEARCH_DEPLOY_DIR "/scenes/lab.json");
+      la.params = paper_params(1.4);
+      la.grid = ConfigGrid::covering(0.05, scene.bounds_min().x(), scene.bounds_min().y(), scene.bounds_max().x(),
+                                     scene.bounds_max().y());
+      sim::DepthCameraParams cam;
+      world::OccupancyMap map;
+      visibility::BoundaryTracker tracker;
+      tracker.reset(map);
+      const auto& s = scene.robot_start();
+      std::uint64_t id = 1;
+      for (double tilt : {-35.0, -10.0, 15.0})
+        for (int a = 0; a < 12; ++a) {
+          const auto pose = core::sensor_pose({s.x, s.y, s.yaw + a * M_PI / 6, tilt * M_PI / 180}, 1.4);
+          const auto f = sim::render_depth(scene, pose, cam, id++);
+          const auto delta =
+              map.insert_cloud(pose.translation(), world::filter_cloud(f.points, {}), cam.max_range, f.free_ends);
+          auto change = tracker.update(map, delta);
+          la.added.push_back(std::move(change.added));
+          la.removed.push_back(std::move(change.removed));
+        }
+      la.last = tracker.voxels();
+    } catch (const std::exception& e) {
+      la.error = e.what();
+    }
+    return la;
+  }();
+  return c;
+}
+
+void BM_VisibilityMapIncremental_lookaround(benchmark::State& state) {
+  const LookAround& c = look_around();
+  if (!c.error.empty()) return state.SkipWithError(c.error.c_str());
+  VisibilityMap m(c.params, c.grid);
+  VisibilityMap check(c.params, c.grid);
+  check.compute(c.last);
+  std::size_t changes = 0, largest = 0;
+  for (std::size_t v = 0; v < c.added.size(); ++v) {
+    changes += c.added[v].size() + c.removed[v].size();
+    largest = std::max(largest, c.added[v].size() + c.removed[v].size());
+  }
+  for (auto _ : state) {
+    state.PauseTiming();
+    m.clear();
+    state.ResumeTiming();
+    for (std::size_t v = 0; v < c.added.size(); ++v) m.update(c.added[v], c.removed[v]);
+    state.PauseTiming();
+    if (m.values() != check.values()) state.SkipWithError("incremental differs from a full recompute");
+    state.ResumeTiming();
+  }
+  const double views = static_cast<double>(c.added.size());
+  state.SetLabel("36 views; time is for all of them");
+  state.counters["views"] = benchmark::Counter(views);
+  state.counters["ms_per_view"] = benchmark::Counter(
+      views, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["changes_per_view"] = benchmark::Counter(static_cast<double>(changes) / views);
+  state.counters["largest_change"] = benchmark::Counter(static_cast<double>(largest));
+  state.counters["final_boundary_voxels"] = benchmark::Counter(static_cast<double>(c.last.size()));
+}
+
 void BM_VisibilityMap_baseline(benchmark::State& s) { visibility_baseline(s, lab_case(), 1); }
 void BM_VisibilityMap_ours(benchmark::State& s) { visibility_ours(s, lab_case(), 1); }
 void BM_VisibilityMapIncremental_ours(benchmark::State& s) { incremental(s, lab_case(), false); }
@@ -283,6 +358,7 @@ BENCHMARK(BM_VisibilityMap_baseline)->Name("BM_VisibilityMap/baseline")->Unit(be
 BENCHMARK(BM_VisibilityMap_ours)->Name("BM_VisibilityMap/ours")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisibilityMapIncremental_ours)->Name("BM_VisibilityMapIncremental/ours")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisibilityMapIncremental_full)->Name("BM_VisibilityMapIncremental/full")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisibilityMapIncremental_lookaround)->Name("BM_VisibilityMapIncremental/lookaround_36_views")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LocalMaxima_baseline)->Name("BM_LocalMaxima/baseline")->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_LocalMaxima_ours)->Name("BM_LocalMaxima/ours")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LocalMaxima_reachable)->Name("BM_LocalMaxima/ours_reachable")->Unit(benchmark::kMillisecond);

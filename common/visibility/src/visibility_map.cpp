@@ -136,18 +136,22 @@ namespace {
 
 // One cell of a row: the prefix sums along x (second order when acc2, then first order) give the
 // cell's elementary counts acc; its visibilities are the 2 x 2 elementary neighbours, added to o.
-VSEARCH_CLONES void fold_cell(std::int32_t* acc, std::int32_t* acc2, const std::int32_t* c1, const std::int32_t* c2,
+// The difference cells it reads are zeroed for the next row.
+VSEARCH_CLONES void fold_cell(std::int32_t* acc, std::int32_t* acc2, std::int32_t* c1, std::int32_t* c2,
                               std::int32_t* pair, std::uint32_t* o, int ne, int np, int nt) {
   std::int32_t any = 0;
   if (acc2) {
     for (int e = 0; e < ne; ++e) {
       acc2[e] += c2[e];
       acc[e] += c1[e] + acc2[e];
+      c1[e] = 0;
+      c2[e] = 0;
       any |= acc[e];
     }
   } else {
     for (int e = 0; e < ne; ++e) {
       acc[e] += c1[e];
+      c1[e] = 0;
       any |= acc[e];
     }
   }
@@ -310,10 +314,9 @@ void VisibilityMap::accumulate(const std::vector<VoxelKey>& added, const std::ve
       fold_cell(acc, runs && x <= xmax2 ? acc2 : nullptr, row0 + static_cast<std::ptrdiff_t>(x) * ne,
                 row2 + static_cast<std::ptrdiff_t>(x) * ne, pair.data(), out + static_cast<std::size_t>(x) * no, ne,
                 n_pan_, nt);
+    // fold_cell zeroed [xmin, xmax]; what is left: second-order writes past xmax2 and writes right of the grid.
     if (runs)
-      std::fill(row2 + static_cast<std::ptrdiff_t>(xmin) * ne, row2 + static_cast<std::ptrdiff_t>(nx + pad_) * ne, 0);
-    // Zero the buffer again for the next row: the prefix cells, and the writes right of the grid.
-    std::fill(row0 + static_cast<std::ptrdiff_t>(xmin) * ne, row0 + static_cast<std::ptrdiff_t>(xmax + 1) * ne, 0);
+      std::fill(row2 + static_cast<std::ptrdiff_t>(xmax2 + 1) * ne, row2 + static_cast<std::ptrdiff_t>(nx + pad_) * ne, 0);
     if (xmax == nx - 1)
       std::fill(row0 + static_cast<std::ptrdiff_t>(nx) * ne, row0 + static_cast<std::ptrdiff_t>(nx + pad_) * ne, 0);
   }
