@@ -48,8 +48,8 @@ struct VisibilityMapConfig {
   double z_floor = 0.05;               // ...from here
   double footprint_radius = 0.35;      // reachable area: obstacles inflated by these two
   double safety_margin = 0.10;
-  double blind_radius = 1.5;      // unknown floor walkable this near the robot
-  bool unknown_walkable = false;  // every unknown cell walkable (candidates may lie behind unseen walls)
+  double blind_radius = 1.5;           // unknown floor walkable this near the robot
+  bool unknown_walkable = false;       // every unknown cell walkable (candidates may lie behind unseen walls)
   int window_xy = 9;                   // local maxima window: cells (odd)...
   int window_orientation = 3;          // ...and pan / tilt bins (odd)
   std::int64_t max_candidates = 0;     // 0: all local maxima
