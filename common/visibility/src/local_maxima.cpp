@@ -5,6 +5,8 @@
 // equal to their window maximum survive; ties among them are settled greedily in candidate order.
 #include "vsearch/visibility/local_maxima.hpp"
 
+#include "clones.hpp"
+
 #include <algorithm>
 #include <limits>
 #include <numeric>
@@ -73,12 +75,6 @@ std::vector<Candidate> settle(const VisibilityMap& map, std::vector<std::size_t>
 }  // namespace
 
 namespace {
-
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
-#define VSEARCH_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define VSEARCH_CLONES
-#endif
 
 // The orientation window's maximum for one cell: tilt neighbours (clamped) then pan neighbours
 // (wrapped), each as flat loops over the cell's vector; the few tilt entries whose flat

@@ -1,6 +1,8 @@
 // The visibility map: discretisation, per-layer stamps, row-wise difference arrays (see the header).
 #include "vsearch/visibility/visibility_map.hpp"
 
+#include "clones.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -127,12 +129,6 @@ int VisibilityMap::elementary_cell(int dx, int dy, double dz) const {
 }
 
 namespace {
-
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
-#define VSEARCH_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define VSEARCH_CLONES
-#endif
 
 // One cell of a row: the prefix sums along x (second order when acc2, then first order) give the
 // cell's elementary counts acc; its visibilities are the 2 x 2 elementary neighbours, added to o.
