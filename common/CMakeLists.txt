@@ -4,8 +4,10 @@
 #   sim          ground-truth scenes and the simulated stereo head
 #   process      the process supervisor (launcher, multi-process tests)
 #   visibility   the visibility map (paper §II-C), reachable area, local maxima (§II-D)
+#   navigation   inflated obstacles, navigation function NF, A*, motion cost (§III-F)
+#   rating       rating a configuration (§III-C..E): field of view by ray casting, DP, NI
 #   bus          DDS plumbing: participants, QoS profiles, typed endpoints, request/reply
-foreach(lib core world_model sim visibility process bus)
+foreach(lib core world_model sim visibility navigation rating process bus)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
     add_subdirectory(${lib})
   endif()

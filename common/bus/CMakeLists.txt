@@ -1,7 +1,7 @@
 # vsearch_bus: DDS plumbing over Fast DDS (participant from XML profiles, typed endpoints,
 # request/reply, service status). The only library that links the generated IDL types.
 vsearch_library(vsearch_bus
-  SOURCES src/participant.cpp src/request_reply.cpp src/status_reporter.cpp src/convert.cpp src/convert_map.cpp src/robot_client.cpp
+  SOURCES src/participant.cpp src/request_reply.cpp src/status_reporter.cpp src/convert.cpp src/convert_map.cpp src/robot_client.cpp src/map_replica.cpp
   DEPS vsearch_msgs vsearch_core vsearch_world_model fastrtps fastcdr Eigen3::Eigen)
 target_compile_definitions(vsearch_bus PRIVATE VSEARCH_DEPLOY_DIR="${VSEARCH_DEPLOY_DIR}")
 if(VSEARCH_BUILD_TESTS)

@@ -19,10 +19,8 @@ using namespace std::chrono_literals;
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
-constexpr std::size_t kMaxBuffered = 4 * bus::kDeltaHistory;  // deltas kept while resynchronising
 constexpr std::size_t kMaxBatch = 64;                         // work items folded into one pass...
 constexpr auto kMaxBatchTime = 1s;                            // ...or as many as arrive within this
-constexpr auto kSnapshotRetry = 2s;                           // re-ask while still resynchronising
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -143,6 +141,9 @@ VisibilityMapNode::VisibilityMapNode(const VisibilityMapConfig& config)
   config_.validate();
   vparams_.validate();
   requester_ = std::make_unique<bus::Requester>(participant_, "visibility_map");
+  replica_ = std::make_unique<bus::MapReplica>(counters_, status_, *requester_,
+                                               bus::MapReplica::Listener{[this] { replaced(); },
+                                                                         [this](const world::MapDelta& d) { applied(d); }});
   candidates_out_ = participant_.writer<msg::CandidateSetPubSubType>(bus::kCandidates);
   snapshot_in_ = participant_.reader<msg::MapSnapshotPubSubType>(
       bus::kMapSnapshot, [this](const msg::MapSnapshot& s) { enqueue(s, bus::kMapSnapshot.name); });
@@ -162,9 +163,8 @@ VisibilityMapNode::VisibilityMapNode(const VisibilityMapConfig& config)
                  config_.rmin, ", ", config_.rmax, "] m, visual plane at ", config_.z_head, " m");
 }
 
-VisibilityMapNode::~VisibilityMapNode() {
-  if (snapshot_call_.valid()) snapshot_call_.wait();
-}
+// The replica first: a snapshot request in flight uses requester_.
+VisibilityMapNode::~VisibilityMapNode() { replica_.reset(); }
 
 // Runs on a DDS receive thread: queue and return.
 void VisibilityMapNode::enqueue(Work w, const char* topic) {
@@ -180,7 +180,7 @@ void VisibilityMapNode::run() {
   while (!core::stop_requested()) {
     if (auto w = queue_.pop(50ms)) {
       Batch b;
-      b.from_version = replica_.version();
+      b.from_version = map().version();
       try {
         std::visit([&](const auto& item) { handle(item, b); }, *w);
         const auto batch_start = std::chrono::steady_clock::now();
@@ -196,123 +196,41 @@ void VisibilityMapNode::run() {
         }
       } catch (const std::exception& e) {
         counters_.add("errors");
-        core::log_error("at map version ", replica_.version(), ": ", e.what());
+        core::log_error("at map version ", map().version(), ": ", e.what());
         status_.publish("running", e.what());
       }
       status_.publish("running");
     }
-    if (resyncing_ && std::chrono::steady_clock::now() - last_snapshot_request_ > kSnapshotRetry)
-      request_snapshot("still no snapshot at or after version " + std::to_string(replica_.version()));
+    replica_->tick();
     status_.tick("running");
   }
   status_.publish("stopping");
 }
 
 void VisibilityMapNode::handle(const msg::MapSnapshot& s, Batch& b) {
-  const std::uint64_t v = s.header().map_version();
-  const std::uint64_t mine = replica_.version();
-  if (v < mine || (v == mine && fed_ && !resyncing_)) {
-    counters_.add("ignored.old_snapshot");
-    return;
-  }
-  world::OccupancyMap m;
-  try {
-    m = bus::from_snapshot(s);
-  } catch (const std::exception& e) {
-    counters_.add("rejected.bad_snapshot");
-    core::log_error("map/snapshot version ", v, " rejected: ", e.what());
-    status_.publish("running", std::string("map/snapshot version ") + std::to_string(v) + ": " + e.what());
-    return;
-  }
-  const bool was_resyncing = resyncing_;
-  replica_ = std::move(m);
-  fed_ = true;
-  resyncing_ = false;
-  tracker_.reset(replica_);
-  counters_.add("processed");
-  if (was_resyncing) counters_.add("resyncs");
-  ++b.versions;
-  b.full = true;
-  core::log_info("map/snapshot version ", v, " replaces the replica (version ", mine,
-                 was_resyncing ? ", resynchronising" : "", "): ", tracker_.size(), " boundary voxels");
-  apply_buffered(b);
+  batch_ = &b;
+  replica_->handle(s);
+  batch_ = nullptr;
 }
 
-// After a snapshot: the buffered deltas that follow it are applied; the rest cannot be (older,
-// or they do not join the snapshot's version: forged, or from a history we lost) and are dropped.
-void VisibilityMapNode::apply_buffered(Batch& b) {
-  std::size_t applied = 0, dropped = 0;
-  for (auto& [v, d] : buffered_) {
-    if (v <= replica_.version()) {
-      ++dropped;
-      continue;
-    }
-    if (d.base_version != replica_.version()) {
-      ++dropped;
-      continue;
-    }
-    apply(d, b);
-    ++applied;
-  }
-  if (applied || dropped)
-    core::log_info("after the snapshot: ", applied, " buffered deltas applied, ", dropped,
-                   " dropped; replica at version ", replica_.version());
-  buffered_.clear();
+void VisibilityMapNode::handle(const msg::MapDelta& d, Batch& b) {
+  batch_ = &b;
+  replica_->handle(d);
+  batch_ = nullptr;
 }
 
-void VisibilityMapNode::handle(const msg::MapDelta& m, Batch& b) {
-  world::MapDelta d = bus::from_msg(m);
-  const std::uint64_t mine = replica_.version();
-  if (d.version <= d.base_version) {
-    counters_.add("rejected.bad_delta");
-    core::log_warn("map/delta ", d.base_version, " -> ", d.version, " rejected: its version is not after its base");
-    return;
-  }
-  if (d.version <= mine) {
-    counters_.add("ignored.old_delta");
-    return;
-  }
-  if (d.base_version == mine) {
-    try {
-      apply(d, b);
-    } catch (const std::invalid_argument& e) {
-      counters_.add("rejected.bad_delta");
-      core::log_error("map/delta ", d.base_version, " -> ", d.version, " rejected: ", e.what());
-      status_.publish("running", std::string("map/delta ") + std::to_string(d.version) + ": " + e.what());
-      resyncing_ = true;
-      request_snapshot("a delta that does not apply");
-    }
-    return;
-  }
-  if (d.base_version > mine) {
-    counters_.add("rejected.version_gap");
-    const std::string why = "map/delta " + std::to_string(d.base_version) + " -> " + std::to_string(d.version) +
-                            " skips versions: the replica is at version " + std::to_string(mine);
-    if (!resyncing_) {
-      core::log_error(why, "; buffered, resynchronising from a snapshot");
-      status_.publish("running", why);
-    } else {
-      core::log_info(why, "; buffered while resynchronising");
-    }
-    buffered_[d.version] = std::move(d);
-    while (buffered_.size() > kMaxBuffered) buffered_.erase(buffered_.begin());
-    resyncing_ = true;
-    request_snapshot("version gap");
-    return;
-  }
-  // base < mine < version: it overlaps versions the replica already has.
-  counters_.add("rejected.overlapping_delta");
-  core::log_error("map/delta ", d.base_version, " -> ", d.version, " overlaps the replica's version ", mine,
-                  "; resynchronising from a snapshot");
-  resyncing_ = true;
-  request_snapshot("overlapping delta");
+// The replica was replaced by a snapshot: the boundary from scratch, a full recompute.
+void VisibilityMapNode::replaced() {
+  tracker_.reset(map());
+  ++batch_->versions;
+  batch_->full = true;
+  core::log_info("replica at version ", map().version(), ": ", tracker_.size(), " boundary voxels");
 }
 
-void VisibilityMapNode::apply(const world::MapDelta& d, Batch& b) {
-  replica_.apply_delta(d);
-  fed_ = true;
-  const visibility::BoundaryChange change = tracker_.update(replica_, d);
-  counters_.add("processed");
+// A delta was applied: the boundary's change, and the incremental update when the grid holds.
+void VisibilityMapNode::applied(const world::MapDelta& d) {
+  Batch& b = *batch_;
+  const visibility::BoundaryChange change = tracker_.update(map(), d);
   ++b.versions;
   b.added += change.added.size();
   b.removed += change.removed.size();
@@ -321,7 +239,7 @@ void VisibilityMapNode::apply(const world::MapDelta& d, Batch& b) {
     return;
   }
   Eigen::Vector3d lo, hi;
-  if (!replica_.known_bounds(lo, hi)) {
+  if (!map().known_bounds(lo, hi)) {
     b.full = true;
     return;
   }
@@ -339,21 +257,6 @@ void VisibilityMapNode::apply(const world::MapDelta& d, Batch& b) {
     results_.visibility_kind = "incremental";
   }
   counters_.add("incremental_updates");
-}
-
-void VisibilityMapNode::request_snapshot(const std::string& why) {
-  if (snapshot_call_.valid() &&
-      snapshot_call_.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
-    return;  // one request in flight
-  last_snapshot_request_ = std::chrono::steady_clock::now();
-  counters_.add("snapshot_requests");
-  core::log_info("asking map_server for a snapshot (", why, ")");
-  // The call waits for the reply: off the worker, which keeps draining the queue meanwhile.
-  snapshot_call_ = std::async(std::launch::async, [this] {
-    const auto r = requester_->call("map_server", "snapshot", "", 3s);
-    if (!r) core::log_warn("map_server did not answer the snapshot request");
-    else if (r->error_code != 0) core::log_warn("map_server refused the snapshot request: ", r->message);
-  });
 }
 
 void VisibilityMapNode::handle(const msg::RobotState& r, Batch& b) {
@@ -374,17 +277,17 @@ void VisibilityMapNode::handle(const msg::RobotState& r, Batch& b) {
 // metres so that it changes (a full recompute) only when the map grows by a metre or so.
 visibility::ConfigGrid VisibilityMapNode::config_grid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const {
   const double m = config_.grid_margin;
-  return visibility::ConfigGrid::covering(replica_.resolution(), std::floor(lo.x() - m), std::floor(lo.y() - m),
+  return visibility::ConfigGrid::covering(map().resolution(), std::floor(lo.x() - m), std::floor(lo.y() - m),
                                           std::ceil(hi.x() + m), std::ceil(hi.y() + m));
 }
 
 // Caller holds results_mutex_.
 void VisibilityMapNode::update_visibility(Batch& b) {
-  results_.version = replica_.version();
+  results_.version = map().version();
   results_.boundary_voxels = tracker_.size();
   if (!b.full) return;
   Eigen::Vector3d lo, hi;
-  if (!replica_.known_bounds(lo, hi)) {
+  if (!map().known_bounds(lo, hi)) {
     vm_.reset();
     return;
   }
@@ -404,7 +307,7 @@ void VisibilityMapNode::update_visibility(Batch& b) {
 
 // Caller holds results_mutex_.
 void VisibilityMapNode::evaluate(const Batch& b) {
-  const std::uint64_t version = replica_.version();
+  const std::uint64_t version = map().version();
   std::string vis_line;
   if (b.versions > 0) {
     std::ostringstream s;
@@ -421,13 +324,13 @@ void VisibilityMapNode::evaluate(const Batch& b) {
   const double rx = robot_->body().x(), ry = robot_->body().y();
   evaluated_at_ = std::make_pair(rx, ry);
   Eigen::Vector3d lo, hi;
-  if (!replica_.known_bounds(lo, hi)) return;
+  if (!map().known_bounds(lo, hi)) return;
   auto t0 = std::chrono::steady_clock::now();
   // The 2D projection over the configuration grid (its margin is unknown space).
   const visibility::ConfigGrid& cg = vm_->grid();
   const double h = cg.resolution / 2;
   world::Grid2D obstacles = world::project_obstacles(
-      world::DenseView::of(replica_, world::Box{{cg.x_of(0) - h, cg.y_of(0) - h, config_.z_floor},
+      world::DenseView::of(map(), world::Box{{cg.x_of(0) - h, cg.y_of(0) - h, config_.z_floor},
                                                 {cg.x_of(cg.nx - 1) + h, cg.y_of(cg.ny - 1) + h, config_.z_head}}),
       config_.z_floor, config_.z_head);
   const double projection_ms = ms_since(t0);

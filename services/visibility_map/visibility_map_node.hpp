@@ -9,6 +9,7 @@
 // Requests (bus::Replier "visibility_map"): pictures {dir} (clusters.png, candidates.png), stats.
 #pragma once
 
+#include "vsearch/bus/map_replica.hpp"
 #include "vsearch/bus/participant.hpp"
 #include "vsearch/bus/request_reply.hpp"
 #include "vsearch/bus/status_reporter.hpp"
@@ -46,7 +47,7 @@ struct VisibilityMapConfig {
   int n_tilt = 0;                      // tilt bins (0: from vfov)
   double z_head = 1.4;                 // the visual plane; the 2D projection goes up to here...
   double z_floor = 0.05;               // ...from here
-  double footprint_radius = 0.35;      // reachable area: obstacles inflated by these two
+  double footprint_radius = 0.39;      // reachable area: obstacles inflated by these two (hypot(0.30, 0.25): as the planner)
   double safety_margin = 0.10;
   double blind_radius = 1.5;           // unknown floor walkable this near the robot
   bool unknown_walkable = false;       // every unknown cell walkable (candidates may lie behind unseen walls)
@@ -86,9 +87,9 @@ class VisibilityMapNode {
   void handle(const msg::MapSnapshot& s, Batch& b);
   void handle(const msg::MapDelta& d, Batch& b);
   void handle(const msg::RobotState& r, Batch& b);
-  void apply(const world::MapDelta& d, Batch& b);
-  void apply_buffered(Batch& b);
-  void request_snapshot(const std::string& why);
+  void replaced();
+  void applied(const world::MapDelta& d);
+  const world::OccupancyMap& map() const { return replica_->map(); }
   visibility::ConfigGrid config_grid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const;
   void update_visibility(Batch& b);
   void evaluate(const Batch& b);
@@ -101,13 +102,9 @@ class VisibilityMapNode {
 
   // Worker state (only the worker thread touches these without results_mutex_; it takes the
   // lock to change what request handlers read: vm_, results_).
-  world::OccupancyMap replica_;
-  bool fed_ = false;                   // a snapshot or delta was applied
+  std::unique_ptr<bus::MapReplica> replica_;  // (after requester_ and status_: made in the constructor)
+  Batch* batch_ = nullptr;                    // the pass the replica's listener adds to
   visibility::BoundaryTracker tracker_;
-  std::map<std::uint64_t, world::MapDelta> buffered_;  // by version, waiting for a resync
-  bool resyncing_ = false;
-  std::chrono::steady_clock::time_point last_snapshot_request_{};
-  std::future<void> snapshot_call_;
   std::optional<msg::RobotState> robot_;
   std::optional<std::pair<double, double>> evaluated_at_;  // robot x, y of the last evaluation
   std::uint64_t seq_ = 0;

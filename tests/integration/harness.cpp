@@ -30,9 +30,13 @@ ServiceHarness::ServiceHarness(int d, const std::filesystem::path& log_dir)
 ServiceHarness::~ServiceHarness() { supervisor.stop_all(); }
 
 void ServiceHarness::start(const std::string& name, std::vector<std::string> args) {
+  start(name, name, std::move(args));
+}
+
+void ServiceHarness::start(const std::string& name, const std::string& executable, std::vector<std::string> args) {
   process::ProcessSpec spec;
   spec.name = name;
-  spec.executable = std::string(VSEARCH_BIN_DIR) + "/" + name;
+  spec.executable = std::string(VSEARCH_BIN_DIR) + "/" + executable;
   spec.args = std::move(args);
   spec.args.push_back("--domain");
   spec.args.push_back(std::to_string(domain));

@@ -31,6 +31,8 @@ class ServiceHarness {
   ~ServiceHarness();
   // Starts build/bin/<name> with args + --domain and waits until it reports "running".
   void start(const std::string& name, std::vector<std::string> args);
+  // The same for a process labelled (logs, status name) otherwise than its executable.
+  void start(const std::string& label, const std::string& executable, std::vector<std::string> args);
   void wait_running(const std::string& name);
 
   int domain;

@@ -20,7 +20,7 @@
 namespace vsearch::visibility {
 
 struct ReachableParams {
-  double footprint_radius = 0.35;  // metres, half the HRP-2's walking bounding box diagonal
+  double footprint_radius = 0.39;  // metres: hypot(0.30, 0.25), the HRP-2 walking bounding box (as the planner)
   double safety_margin = 0.10;     // metres
   double blind_radius = 1.5;       // metres
   bool unknown_walkable = false;

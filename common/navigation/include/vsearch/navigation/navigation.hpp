@@ -1,0 +1,89 @@
+// Navigation on the 2D projection of the map (paper §III-F, Fig. 5): the obstacle grid inflated
+// for the robot's footprint, the navigation function NF (wavefront propagation of the Chamfer
+// distance from the robot's cell), A* for the footprint, and the motion cost MC.
+//
+// Cells: a position (x, y) is in cell (floor(x / res) - lround(origin_x / res), same in y), the
+// voxel-column (OctoMap key) rule of the reachable area; a cell's centre is origin + (i + 0.5) res.
+// Moves (NF and A* alike): 8-connected over unblocked cells; a diagonal move only when both
+// orthogonal cells it passes are unblocked too (no corner cutting).
+// Metrics:
+// - NF: the 3-4 Chamfer distance scaled to metres, orthogonal step res, diagonal step res * 4/3,
+//   computed exactly (integer weights 3 / 4, Dijkstra with a bucket queue): NF is the length of
+//   the shortest allowed path under those weights, k * res / 3 for an integer k.
+// - A*: Euclidean steps, res and res * sqrt(2); its length L to a goal is the shortest under
+//   those weights, so NF(goal) <= L <= (3 sqrt(2) / 4) NF(goal) (about 1.061 NF): the 3-4 mask
+//   underestimates a diagonal by 5.7 %, never overestimates.
+// Inconsistent input (Grid2D.cells or the blocked mask not width * height long) throws
+// std::invalid_argument; an empty grid gives empty results.
+#pragma once
+
+#include "vsearch/core/geometry.hpp"
+#include "vsearch/world_model/projection.hpp"
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace vsearch::navigation {
+
+struct FootprintParams {
+  double half_length = 0.30;  // metres: half the walking bounding box along the body's x
+  double half_width = 0.25;   // ... and y
+  double safety_margin = 0.10;
+  bool unknown_blocked = false;  // unknown cells are obstacles too (else only occupied ones)
+  double free_radius = 0.35;     // cells this near the robot are free (it stands there)
+};
+
+// Cells the robot's centre may not enter: within the footprint's circumscribed radius + margin
+// of an obstacle cell (the bounding box turns while walking). 1 = blocked, per cell of the grid.
+// Exactly: r = hypot(half_length, half_width) + safety_margin; obstacle cells are the occupied
+// ones (and the unknown ones when unknown_blocked); a cell is blocked when it is an obstacle or
+// its centre is nearer than r to the nearest obstacle cell's edge, taken as the Euclidean
+// centre-to-centre distance (OpenCV's exact distance transform) minus half a cell (exact along
+// rows and columns; along a diagonal it overstates the clearance by at most 0.21 cell).
+// Free disc: the cells whose centre is within free_radius of the robot's cell's centre are
+// never blocked and are no obstacles for the inflation (the robot stands there: what the map
+// shows there is the robot or a sensor artefact), as the reachable area ignores obstacles under
+// the robot. Unless the robot's own cell is occupied (the robot is in an obstacle, as
+// reachable_area's kInObstacle), or the robot is outside the grid: then there is no free disc.
+std::vector<std::uint8_t> inflate(const world::Grid2D& grid, const FootprintParams& fp, double robot_x,
+                                  double robot_y);
+
+// NF: the 3-4 Chamfer distance (metres; orthogonal step res, diagonal step res * 4/3, see the
+// top of this file) from the robot's cell through unblocked cells; +inf where unreachable.
+// The robot outside the grid (or at a non-finite position) or on a blocked cell: +inf
+// everywhere (inflate() keeps the robot's cell free unless it is occupied).
+struct NavigationFunction {
+  int width = 0, height = 0;
+  double resolution = 0.0, origin_x = 0.0, origin_y = 0.0;  // as the Grid2D
+  std::vector<float> distance;                              // row-major, +inf = unreachable
+  float at(double x, double y) const;  // the value of (x, y)'s cell; +inf outside the grid
+};
+NavigationFunction navigation_function(const world::Grid2D& grid, const std::vector<std::uint8_t>& blocked,
+                                       double robot_x, double robot_y);
+
+struct Path {
+  std::vector<Eigen::Vector2d> points;  // cell centres from start to goal (metres)
+  double length = 0.0;                  // metres
+};
+// A* over unblocked cells (8-connected, no corner cutting past blocked cells; steps res and
+// res * sqrt(2), octile heuristic, so the path is a shortest one); nullopt if the start or the
+// goal cell is outside the grid or blocked, or no path joins them. Start = goal: one point,
+// length 0.
+std::optional<Path> astar(const world::Grid2D& grid, const std::vector<std::uint8_t>& blocked, double from_x,
+                          double from_y, double to_x, double to_y);
+
+struct MotionWeights {
+  double alpha_nf = 1.0;  // all >= 0
+  double alpha_p = 0.0;
+  double alpha_t = 0.0;
+};
+// MC = alpha_nf NF(x, y) + sqrt(alpha_p dpan^2 + alpha_t dtilt^2) (paper eq. 5), with NF taken
+// at (to.x, to.y) (nf was computed from `from`'s position), dpan = wrap_angle(to.pan - from.pan)
+// (radians, in (-pi, pi]) and dtilt = to.tilt - from.tilt. NF = +inf (unreachable) gives +inf,
+// whatever alpha_nf.
+double motion_cost(const NavigationFunction& nf, const core::SensorConfiguration& from,
+                   const core::SensorConfiguration& to, const MotionWeights& w);
+
+}  // namespace vsearch::navigation

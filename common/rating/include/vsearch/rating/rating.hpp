@@ -1,0 +1,129 @@
+// Rating a sensor configuration (paper §III-C..E): the field of view Psi by ray casting through a
+// dense view of the octree, the detection probability term DP and the new-information term NI
+// with its bounds Imin / Imax. Motion cost and the full rating function RF live in
+// vsearch/navigation (they need the navigation function) and in the planner.
+//
+// Definitions (every voxel counted once per rating, whatever number of rays cross it):
+// - rays: a grid of rays_x x rays_y rays through the camera's field of view (hfov x vfov around
+//   the configuration's line of sight, pinhole: rays through evenly spaced points of the image
+//   plane), from the sensor at (x, y, z_head); each ray is traversed voxel by voxel (the voxels
+//   OctoMap's computeRayKeys yields from the sensor to the point at distance rmax) and a voxel
+//   counts when the distance from the sensor to its centre is in [rmin, rmax];
+// - N: the voxels of the unoccluded field of view (every voxel the rays cross);
+// - Imax: the unknown voxels before the first occupied voxel of each ray (unknown transparent);
+// - Imin: the unknown voxels that are the first non-free voxel of their ray (unknown occludes:
+//   only the surface of unknown space is seen);
+// - Psi: the voxels before and including the first occupied voxel of each ray (occlusion by
+//   known obstacles), free or unknown ones contributing to DP;
+// - DP = sum over Psi of p(v, t) rho(v), rho the resolution factor documented at rho();
+// - NI = alpha_avg (Imax + Imin) / (2 N) + alpha_err Imin / Imax, and NI = 0 when Imax = 0.
+#pragma once
+
+#include "vsearch/core/geometry.hpp"
+#include "vsearch/world_model/dense_view.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace vsearch::rating {
+
+struct RatingParams {
+  double rmin = 0.5;  // metres (object model, paper §II-B)
+  double rmax = 3.0;
+  double hfov = 33.0 * 3.14159265358979323846 / 180.0;  // radians
+  double vfov = 33.0 * 3.14159265358979323846 / 180.0;
+  // Rays across x down (each <= 4096). 0: enough that neighbouring rays are at most one voxel
+  // apart at depth rmax, ceil(2 rmax tan(fov / 2) / resolution) + 1 (37 x 37 for the defaults at
+  // 5 cm). The resolution is the view's: Rater (and rate_with_octomap) replace 0 by that count,
+  // so Rater::params() holds the effective numbers.
+  int rays_x = 0;
+  int rays_y = 0;
+  double z_head = 1.4;
+  double alpha_avg = 1.0;  // NI weights (paper eq. 4)
+  double alpha_err = 1.0;
+  // Throws std::invalid_argument naming the parameter: 0 <= rmin < rmax (finite), hfov and
+  // vfov in (0, pi), rays_x and rays_y in [0, 4096], z_head and the alphas finite.
+  void validate() const;
+  // Effective rays_x / rays_y for voxels of `resolution` metres (default: MapParams' 5 cm).
+  int rays_across(double resolution = 0.05) const;
+  int rays_down(double resolution = 0.05) const;
+};
+
+struct Terms {
+  double dp = 0.0;
+  std::uint32_t i_min = 0;
+  std::uint32_t i_max = 0;
+  std::uint32_t n = 0;
+  double ni = 0.0;
+};
+
+// The resolution factor of a voxel at distance d from the sensor, seen at angle theta off the
+// line of sight: rho = (rmin / d)^2 cos(theta), clamped to [0, 1] (image resolution on the
+// object falls with the square of the distance, and towards the image's edge).
+double rho(const RatingParams& p, double d, double theta);
+
+// How Rater::rate walks its rays; every kernel gives the same terms (the tests hold each to the
+// baseline). kAuto: AVX2 where the CPU has it, else SSE2 (x86-64), else scalar.
+enum class RayKernel { kAuto, kScalar, kSse2, kAvx2 };
+
+// probability: p(v, t) per voxel of view (view.index order), empty = 0 everywhere; voxels
+// outside the view have p = 0 and are unknown. The Rater keeps references to view and
+// probability (they must outlive it) and a stamp box of 2^(3 b) uint16 around the sensor, 2^b >=
+// 2 ceil(rmax / resolution) + 5 (128^3, 4 MiB, for the defaults at 5 cm). The constructor
+// validates params (std::invalid_argument) and checks the probability's size.
+//
+// Ray traversal: the keys OcTree::computeRayKeys(origin, end) yields, with origin the sensor and
+// end the point at rmax along the ray, both in float as OctoMap takes them: the sensor's voxel
+// first, the end key excluded; a ray whose end is outside the octree's range yields nothing.
+// Counting (per voxel, each set at most once per rating): a voxel with its centre in
+// [rmin, rmax] of the sensor is in N when any ray crosses it; in Psi (DP; Imax if unknown) when
+// any ray reaches it before or at its first occupied voxel; in Imin when it is unknown and the
+// first non-free voxel of ANY ray, even if another ray passed it after that ray's own first
+// unknown voxel. Voxels nearer than rmin count in nothing but still occlude: an occupied one ends
+// the ray for Psi / Imax / Imin, an unknown one ends it for Imin (unknown occludes), e.g. an
+// unknown sensor voxel gives Imin = 0.
+
+class Rater {
+ public:
+  Rater(const world::DenseView& view, const std::vector<float>& probability, const RatingParams& params);
+  Terms rate(const core::SensorConfiguration& c) const;  // thread-compatible: one Rater per thread
+  const RatingParams& params() const { return params_; }
+  // Picks the kernel (tests, benchmarks); throws std::invalid_argument when this build or CPU
+  // lacks it. kernel(): the one in use (never kAuto).
+  void use_kernel(RayKernel k);
+  RayKernel kernel() const { return kernel_; }
+
+ private:
+  const world::DenseView& view_;
+  const std::vector<float>& probability_;
+  RatingParams params_;
+  RayKernel kernel_ = RayKernel::kScalar;
+  int box_radius_ = 0;  // the stamp box: voxels within box_radius_ of the sensor's on each axis,
+  int box_bits_ = 0;    // 2^box_bits_ a side
+  std::vector<double> optical_;  // the rays' unit directions in the optical frame (x, y, z each)
+  // Per voxel of the box: (generation << 2) | flags (1: in Psi, 2: in Imin) of the rating that
+  // last counted it (its generation this rating's: in N); 14-bit generations, the box is
+  // cleared when they wrap.
+  mutable std::vector<std::uint16_t> stamp_;
+  mutable std::uint32_t generation_ = 0;
+  // Scratch reused by every rating: per axis and box coordinate the squared centre offset and
+  // the offset times the line of sight; a batch of rays' voxel indices and exit distances; Psi's
+  // voxels (box index, p) in the order they were counted.
+  mutable std::vector<double> table_;
+  mutable std::vector<std::int64_t> walk_index_;
+  mutable std::vector<float> walk_dist_;
+  mutable std::vector<std::uint32_t> rec_box_;
+  mutable std::vector<float> rec_p_;
+};
+
+// The baseline: the same terms with OctoMap's own ray casting on the octree (computeRayKeys and
+// a search() per voxel until the ray's first occupied voxel, hash sets of keys for "once"), as
+// OctoMap-based planners do. Same rays, same values, exactly, when view holds every known voxel
+// the rays reach (DenseView::of_known): states come from the tree, p from the view.
+// Throws std::invalid_argument on bad params, a probability of the wrong size, or a tree whose
+// resolution is not the view's.
+Terms rate_with_octomap(const octomap::OcTree& tree, const world::DenseView& view,
+                        const std::vector<float>& probability, const RatingParams& params,
+                        const core::SensorConfiguration& c);
+
+}  // namespace vsearch::rating

@@ -1,0 +1,309 @@
+// The rating terms on small hand-built maps, and Rater against the OctoMap baseline.
+#include "vsearch/rating/rating.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace vsearch;
+using rating::RatingParams;
+using rating::Terms;
+using world::VoxelState;
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct Voxel {
+  int x, y, z;  // relative to key 32768 (voxel 0 spans [0, resolution) on each axis)
+  VoxelState state;
+};
+
+// Sets voxels to free / occupied (clamping log-odds) through one delta.
+void set_voxels(world::OccupancyMap& map, const std::vector<Voxel>& voxels) {
+  world::MapDelta d;
+  d.base_version = map.version();
+  d.version = map.version() + 1;
+  d.resolution = map.resolution();
+  for (const auto& v : voxels) {
+    world::VoxelUpdate u;
+    u.key = octomap::OcTreeKey(static_cast<octomap::key_type>(32768 + v.x), static_cast<octomap::key_type>(32768 + v.y),
+                               static_cast<octomap::key_type>(32768 + v.z));
+    u.state = v.state;
+    u.log_odds = octomap::logodds(v.state == VoxelState::kOccupied ? map.params().clamp_max : map.params().clamp_min);
+    d.voxels.push_back(u);
+  }
+  map.apply_delta(d);
+}
+
+world::OccupancyMap map_at(double resolution) {
+  world::MapParams mp;
+  mp.resolution = resolution;
+  return world::OccupancyMap(mp);
+}
+
+// The corridor along +x at 10 cm, row y = z = 0: voxel x has its centre at 0.05 + 0.1 x.
+//   x:     0 1 2 3 | 4 5 | 6 | 7 | 8 9 10 11
+//   state: free    | unkn| f | occ | free
+// The camera sits at the centre of voxel 0 looking along +x: voxel x is at distance 0.1 x.
+world::OccupancyMap corridor(const std::function<VoxelState(int)>& state) {
+  auto map = map_at(0.1);
+  std::vector<Voxel> v;
+  for (int x = 0; x <= 11; ++x) {
+    const VoxelState s = state(x);
+    if (s != VoxelState::kUnknown) v.push_back({x, 0, 0, s});
+  }
+  set_voxels(map, v);
+  return map;
+}
+
+VoxelState corridor_state(int x) {
+  if (x == 4 || x == 5) return VoxelState::kUnknown;
+  if (x == 7) return VoxelState::kOccupied;
+  return VoxelState::kFree;
+}
+
+RatingParams corridor_params(int rays) {
+  RatingParams p;
+  p.rmin = 0.25;  // voxels 3.. are in range (0.3 m and on)
+  p.rmax = 1.0;   // the ray ends in voxel 10 (excluded): voxels 0..9
+  p.hfov = p.vfov = 0.02;  // at most 1 cm off the row's axis at 1 m: every ray stays in the row
+  p.rays_x = p.rays_y = rays;
+  p.z_head = 0.05;
+  return p;
+}
+
+const core::SensorConfiguration kAlongX{0.05, 0.05, 0.0, 0.0};
+
+std::vector<float> probability_on(const world::DenseView& view, const std::vector<std::pair<int, float>>& xs) {
+  std::vector<float> p(view.cells().size(), 0.0f);
+  for (const auto& [x, value] : xs) {
+    const int vx = x - (view.origin_key()[0] - 32768);
+    const int vy = 0 - (view.origin_key()[1] - 32768);
+    const int vz = 0 - (view.origin_key()[2] - 32768);
+    p.at(view.index(vx, vy, vz)) = value;
+  }
+  return p;
+}
+
+void expect_same(const Terms& a, const Terms& b, const std::string& what) {
+  EXPECT_EQ(a.n, b.n) << what;
+  EXPECT_EQ(a.i_min, b.i_min) << what;
+  EXPECT_EQ(a.i_max, b.i_max) << what;
+  EXPECT_EQ(a.dp, b.dp) << what;  // exactly
+  EXPECT_EQ(a.ni, b.ni) << what;
+}
+
+TEST(Rating, CorridorByHand) {
+  const auto map = corridor(corridor_state);
+  const auto view = world::DenseView::of_known(map);
+  // p = 1 before range (1), on the unknown (5) and free (6) voxels in Psi, 0.5 on the wall (7),
+  // 1 behind the wall (9): DP = rho(0.5) + rho(0.6) + 0.5 rho(0.7).
+  const auto prob = probability_on(view, {{1, 1.0f}, {5, 1.0f}, {6, 1.0f}, {7, 0.5f}, {9, 1.0f}});
+  for (int rays : {1, 15}) {  // 15 x 15 rays cross the same voxels: each counted once
+    const RatingParams p = corridor_params(rays);
+    const rating::Rater rater(view, prob, p);
+    const Terms t = rater.rate(kAlongX);
+    EXPECT_EQ(t.n, 7u) << rays;      // voxels 3..9
+    EXPECT_EQ(t.i_max, 2u) << rays;  // 4, 5 (before the wall)
+    EXPECT_EQ(t.i_min, 1u) << rays;  // 4, the first non-free voxel
+    const double dp = rating::rho(p, 0.5, 0) + rating::rho(p, 0.6, 0) + 0.5 * rating::rho(p, 0.7, 0);
+    EXPECT_NEAR(t.dp, dp, 1e-12) << rays;
+    EXPECT_NEAR(t.dp, 0.25 * 0.25 / 0.25 + 0.0625 / 0.36 + 0.5 * 0.0625 / 0.49, 1e-12) << rays;
+    EXPECT_NEAR(t.ni, (2.0 + 1.0) / (2.0 * 7.0) + 1.0 / 2.0, 1e-12) << rays;
+    expect_same(t, rating::rate_with_octomap(map.octree(), view, prob, p, kAlongX), "corridor");
+    // The same rating again: stamps of the previous one do not leak.
+    expect_same(t, rater.rate(kAlongX), "again");
+  }
+}
+
+TEST(Rating, NiIsZeroWithoutUnknownVoxels) {
+  const auto map = corridor([](int x) { return x == 5 ? VoxelState::kOccupied : VoxelState::kFree; });
+  const auto view = world::DenseView::of_known(map);
+  const std::vector<float> none;
+  const Terms t = rating::Rater(view, none, corridor_params(1)).rate(kAlongX);
+  EXPECT_EQ(t.n, 7u);
+  EXPECT_EQ(t.i_max, 0u);
+  EXPECT_EQ(t.i_min, 0u);
+  EXPECT_EQ(t.ni, 0.0);
+  EXPECT_EQ(t.dp, 0.0);
+}
+
+TEST(Rating, OccludersNearerThanRminStillOcclude) {
+  const std::vector<float> none;
+  {  // occupied at 0.2 m: Psi is empty, N is not
+    const auto map = corridor([](int x) {
+      return x == 2 ? VoxelState::kOccupied : corridor_state(x);
+    });
+    const auto view = world::DenseView::of_known(map);
+    const auto prob = probability_on(view, {{5, 1.0f}, {6, 1.0f}});
+    const Terms t = rating::Rater(view, prob, corridor_params(1)).rate(kAlongX);
+    EXPECT_EQ(t.n, 7u);
+    EXPECT_EQ(t.i_max, 0u);
+    EXPECT_EQ(t.i_min, 0u);
+    EXPECT_EQ(t.dp, 0.0);
+    EXPECT_EQ(t.ni, 0.0);
+  }
+  {  // unknown at 0.2 m: it hides the unknown voxels behind for Imin, not for Imax
+    const auto map = corridor([](int x) { return x == 2 ? VoxelState::kUnknown : corridor_state(x); });
+    const auto view = world::DenseView::of_known(map);
+    const Terms t = rating::Rater(view, none, corridor_params(1)).rate(kAlongX);
+    EXPECT_EQ(t.n, 7u);
+    EXPECT_EQ(t.i_max, 2u);
+    EXPECT_EQ(t.i_min, 0u);
+    EXPECT_NEAR(t.ni, 2.0 / 14.0, 1e-12);
+  }
+}
+
+TEST(Rating, OutsideTheViewIsUnknown) {
+  // An empty map: every voxel unknown, the sensor's own (out of range) the first of every ray.
+  const auto map = map_at(0.1);
+  const auto view = world::DenseView::of_known(map);
+  RatingParams p;
+  p.rmax = 1.5;
+  const std::vector<float> none;
+  const Terms t = rating::Rater(view, none, p).rate({0.3, 0.2, 0.4, -0.2});
+  EXPECT_GT(t.n, 300u);  // 10 x 10 rays of ~10 voxels in range
+  EXPECT_EQ(t.i_max, t.n);
+  EXPECT_EQ(t.i_min, 0u);
+  EXPECT_NEAR(t.ni, 0.5, 1e-12);
+  expect_same(t, rating::rate_with_octomap(map.octree(), view, none, p, {0.3, 0.2, 0.4, -0.2}), "empty");
+}
+
+TEST(Rating, Rho) {
+  RatingParams p;
+  p.rmin = 0.5;
+  EXPECT_NEAR(rating::rho(p, 1.0, 0.0), 0.25, 1e-15);
+  EXPECT_NEAR(rating::rho(p, 1.0, kPi / 3), 0.125, 1e-15);
+  EXPECT_NEAR(rating::rho(p, 0.5, kPi / 3), 0.5, 1e-15);
+  EXPECT_NEAR(rating::rho(p, 2.0, 0.0), 1.0 / 16, 1e-15);
+  EXPECT_EQ(rating::rho(p, 0.25, 0.0), 1.0);  // nearer than rmin: clamped
+  EXPECT_EQ(rating::rho(p, 0.0, 0.0), 1.0);
+  EXPECT_EQ(rating::rho(p, 1.0, kPi / 2 + 0.1), 0.0);  // behind the image plane
+}
+
+TEST(Rating, RayCounts) {
+  RatingParams p;  // 3 m, 33 x 33 degrees
+  EXPECT_EQ(p.rays_across(0.05), 37);  // ceil(6 tan(16.5 deg) / 0.05) + 1 = ceil(35.5) + 1
+  EXPECT_EQ(p.rays_down(0.05), 37);
+  EXPECT_EQ(p.rays_across(), 37);
+  EXPECT_EQ(p.rays_across(0.1), 19);
+  p.hfov = 60 * kPi / 180;
+  EXPECT_EQ(p.rays_across(0.05), static_cast<int>(std::ceil(6 * std::tan(kPi / 6) / 0.05)) + 1);
+  p.rays_x = 5;
+  EXPECT_EQ(p.rays_across(0.05), 5);
+  // Rater holds the effective numbers of its view's resolution.
+  const auto map = map_at(0.1);
+  const auto view = world::DenseView::of_known(map);
+  const std::vector<float> none;
+  const rating::Rater r(view, none, RatingParams{});
+  EXPECT_EQ(r.params().rays_x, 19);
+  EXPECT_EQ(r.params().rays_y, 19);
+}
+
+void expect_bad(const std::function<void(RatingParams&)>& change, const std::string& name) {
+  RatingParams p;
+  change(p);
+  try {
+    p.validate();
+    ADD_FAILURE() << name << ": no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+  }
+  const auto map = map_at(0.1);
+  const auto view = world::DenseView::of_known(map);
+  const std::vector<float> none;
+  EXPECT_THROW(rating::Rater(view, none, p), std::invalid_argument) << name;
+  EXPECT_THROW(rating::rate_with_octomap(map.octree(), view, none, p, {}), std::invalid_argument) << name;
+}
+
+TEST(Rating, BadParamsThrowNamingTheParameter) {
+  EXPECT_NO_THROW(RatingParams{}.validate());
+  expect_bad([](RatingParams& p) { p.rmin = -0.1; }, "rmin");
+  expect_bad([](RatingParams& p) { p.rmin = NAN; }, "rmin");
+  expect_bad([](RatingParams& p) { p.rmax = 0.4; }, "rmax");
+  expect_bad([](RatingParams& p) { p.rmax = INFINITY; }, "rmax");
+  expect_bad([](RatingParams& p) { p.hfov = 0; }, "hfov");
+  expect_bad([](RatingParams& p) { p.hfov = kPi; }, "hfov");
+  expect_bad([](RatingParams& p) { p.vfov = -1; }, "vfov");
+  expect_bad([](RatingParams& p) { p.rays_x = -1; }, "rays_x");
+  expect_bad([](RatingParams& p) { p.rays_y = 5000; }, "rays_y");
+  expect_bad([](RatingParams& p) { p.z_head = NAN; }, "z_head");
+  expect_bad([](RatingParams& p) { p.alpha_avg = INFINITY; }, "alpha_avg");
+  expect_bad([](RatingParams& p) { p.alpha_err = NAN; }, "alpha_err");
+  // A probability that is not one value per voxel of the view.
+  const auto map = corridor(corridor_state);
+  const auto view = world::DenseView::of_known(map);
+  const std::vector<float> short_p(3, 0.0f);
+  EXPECT_THROW(rating::Rater(view, short_p, RatingParams{}), std::invalid_argument);
+  EXPECT_THROW(rating::rate_with_octomap(map.octree(), view, short_p, RatingParams{}, {}), std::invalid_argument);
+}
+
+// A random map (seeded): a box of voxels half free, a tenth occupied, the rest unknown, and a
+// random probability field; Rater must give the baseline's terms exactly.
+void random_case(double resolution, int nx, int ny, int nz, bool prune, const RatingParams& p, unsigned seed) {
+  auto map = map_at(resolution);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Voxel> v;
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) {
+        const double r = u(rng);
+        // coherent blocks too (pruned leaves): every voxel of an 8-block of one kind
+        const bool block_free = ((x / 2) + (y / 2) + (z / 2)) % 7 == 0;
+        if (block_free || r < 0.5)
+          v.push_back({x, y, z, VoxelState::kFree});
+        else if (r < 0.6)
+          v.push_back({x, y, z, VoxelState::kOccupied});
+      }
+  set_voxels(map, v);
+  if (prune) map.prune();
+  const auto view = world::DenseView::of_known(map);
+  std::vector<float> prob(view.cells().size());
+  for (auto& q : prob) q = u(rng) < 0.3 ? 0.0f : static_cast<float>(u(rng));
+  const rating::Rater rater(view, prob, p);
+  const double sx = nx * resolution, sy = ny * resolution;
+  std::vector<core::SensorConfiguration> cs = {
+      {sx / 2, sy / 2, 0.0, 0.0},           {sx / 2, sy / 2, kPi / 2, 0.0},         // axis-aligned: ties
+      {sx / 2, sy / 2, kPi, kPi / 3},       {sx / 2, sy / 2, -kPi, -kPi / 3},       // pan at +-180, tilt +-60
+      {sx / 3, sy / 4, kPi - 1e-9, 0.7},    {sx / 3, sy / 4, -kPi + 1e-9, -0.7},
+      {sx / 4, sy / 3, 3.1, kPi / 3},       {sx / 4, sy / 3, -3.1, -kPi / 3},
+      {0.5, 0.5, kPi / 4, kPi / 4},         {resolution * 3, resolution * 3, kPi / 4, 0.0},  // on borders
+      {-1.0, -1.0, kPi / 4, -0.2},          {sx + 0.5, sy / 2, kPi, 0.1},           // outside the view
+  };
+  for (int k = 0; k < 20; ++k)
+    cs.push_back({u(rng) * sx, u(rng) * sy, (u(rng) * 2 - 1) * kPi, (u(rng) * 2 - 1) * kPi / 3});
+  for (const auto& c : cs) {
+    const Terms a = rater.rate(c);
+    const Terms b = rating::rate_with_octomap(map.octree(), view, prob, p, c);
+    const std::string what = "seed " + std::to_string(seed) + " at (" + std::to_string(c.x) + ", " +
+                             std::to_string(c.y) + ", " + std::to_string(c.pan) + ", " + std::to_string(c.tilt) + ")";
+    expect_same(a, b, what);
+    EXPECT_LE(a.i_min, a.i_max) << what;
+    EXPECT_LE(a.i_max, a.n) << what;
+  }
+}
+
+TEST(Rating, EqualsOctomapBaselineOnRandomMaps) {
+  RatingParams p;
+  p.rmax = 2.0;
+  p.z_head = 1.0;
+  random_case(0.1, 40, 36, 22, false, p, 1);
+  random_case(0.1, 40, 36, 22, true, p, 2);
+  p.rays_x = 9;
+  p.rays_y = 31;
+  p.hfov = 1.2;
+  p.z_head = 0.93;
+  random_case(0.1, 30, 30, 20, true, p, 3);
+  RatingParams q;  // the defaults at 5 cm (37 x 37 rays)
+  q.z_head = 0.8;
+  random_case(0.05, 64, 60, 32, true, q, 4);
+}
+
+}  // namespace

@@ -1,0 +1,12 @@
+// planner: chooses the next view from the visibility map's candidates (see planner_node.hpp).
+#include "planner_node.hpp"
+
+#include "vsearch/core/service_main.hpp"
+
+int main(int argc, char** argv) {
+  using namespace vsearch;
+  return core::service_main<planner::PlannerConfig, planner::PlannerNode>(
+      argc, argv, "planner",
+      "Chooses the next view: examines the visibility map's candidates, has the rating workers rate\n"
+      "them, and publishes the best one with an A* path on planner/next_view.");
+}

@@ -1,0 +1,279 @@
+// rating_worker node: DDS wiring around common/rating (see rating_worker_node.hpp).
+#include "rating_worker_node.hpp"
+
+#include "vsearch/bus/convert.hpp"
+#include "vsearch/core/config.hpp"
+#include "vsearch/core/log.hpp"
+#include "vsearch/core/signals.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+
+namespace vsearch::rating_worker {
+
+using namespace std::chrono_literals;
+
+namespace {
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+std::string default_id() {
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0) host[0] = 0;
+  std::string h(host);
+  for (char& c : h)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return (h.empty() ? std::string("worker") : h) + "-" + std::to_string(getpid());
+}
+}  // namespace
+
+void RatingWorkerConfig::validate() const {
+  const std::string c = "rating_worker";
+  rating_params().validate();
+  core::require(std::isfinite(heartbeat_ms) && heartbeat_ms >= 10 && heartbeat_ms <= 5000, c, "heartbeat_ms",
+                heartbeat_ms, "must be in [10, 5000]");
+  core::require(std::isfinite(job_wait_s) && job_wait_s > 0 && job_wait_s <= 600, c, "job_wait_s", job_wait_s,
+                "must be in (0, 600]");
+  core::require(std::isfinite(job_delay_ms) && job_delay_ms >= 0 && job_delay_ms <= 60000, c, "job_delay_ms",
+                job_delay_ms, "must be in [0, 60000]");
+  for (char ch : worker_id)
+    core::require(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-', c, "worker_id",
+                  static_cast<double>(ch), "may hold letters, digits, '_' and '-' only (it names a topic)");
+}
+
+RatingWorkerConfig RatingWorkerConfig::from_json(const nlohmann::json& j) {
+  RatingWorkerConfig cfg;
+  core::ConfigReader r(j, "rating_worker");
+  r.get("worker_id", cfg.worker_id);
+  r.get("rmin", cfg.rmin);
+  r.get("rmax", cfg.rmax);
+  r.get("hfov_deg", cfg.hfov_deg);
+  r.get("vfov_deg", cfg.vfov_deg);
+  r.get("rays_x", cfg.rays_x);
+  r.get("rays_y", cfg.rays_y);
+  r.get("z_head", cfg.z_head);
+  r.get("heartbeat_ms", cfg.heartbeat_ms);
+  r.get("job_wait_s", cfg.job_wait_s);
+  r.get("job_delay_ms", cfg.job_delay_ms);
+  r.finish();
+  cfg.validate();
+  return cfg;
+}
+
+nlohmann::json RatingWorkerConfig::to_json() const {
+  return {{"worker_id", worker_id}, {"rmin", rmin},         {"rmax", rmax},
+          {"hfov_deg", hfov_deg},   {"vfov_deg", vfov_deg}, {"rays_x", rays_x},
+          {"rays_y", rays_y},       {"z_head", z_head},     {"heartbeat_ms", heartbeat_ms},
+          {"job_wait_s", job_wait_s}, {"job_delay_ms", job_delay_ms}};
+}
+
+rating::RatingParams RatingWorkerConfig::rating_params() const {
+  rating::RatingParams p;
+  p.rmin = rmin;
+  p.rmax = rmax;
+  p.hfov = hfov_deg * kDeg;
+  p.vfov = vfov_deg * kDeg;
+  p.rays_x = rays_x;
+  p.rays_y = rays_y;
+  p.z_head = z_head;
+  return p;
+}
+
+RatingWorkerNode::RatingWorkerNode(const RatingWorkerConfig& config)
+    : config_(config),
+      id_(config.worker_id.empty() ? default_id() : config.worker_id),
+      participant_(bus::BusOptions::from(config.domain, "rating_worker-" + id_)),
+      status_(participant_, "rating_worker-" + id_, counters_) {
+  config_.validate();
+  requester_ = std::make_unique<bus::Requester>(participant_, "rating_worker-" + id_);
+  replica_ = std::make_unique<bus::MapReplica>(counters_, status_, *requester_, bus::MapReplica::Listener{});
+  result_out_ = participant_.writer<msg::RatingResultPubSubType>(bus::kRatingResult);
+  heartbeat_out_ = participant_.writer<msg::WorkerHeartbeatPubSubType>(bus::kRatingHeartbeat);
+  snapshot_in_ = participant_.reader<msg::MapSnapshotPubSubType>(bus::kMapSnapshot, [this](const msg::MapSnapshot& s) {
+    if (!queue_.push(s)) counters_.add("rejected.queue_full");
+  });
+  delta_in_ = participant_.reader<msg::MapDeltaPubSubType>(bus::kMapDelta, [this](const msg::MapDelta& d) {
+    if (!queue_.push(d)) counters_.add("rejected.queue_full");
+  });
+  job_in_ = std::make_unique<bus::Reader<msg::RatingJobPubSubType>>(
+      participant_, std::string(bus::kRatingJobPrefix) + id_, bus::kRatingJobQos, [this](const msg::RatingJob& j) {
+        if (!queue_.push(j)) {
+          counters_.add("rejected.queue_full");
+          core::log_warn("job ", j.job_id(), " dropped: the queue is full");
+        }
+      });
+  status_.track(*snapshot_in_, bus::kMapSnapshot.name);
+  status_.track(*delta_in_, bus::kMapDelta.name);
+  status_.track(*job_in_, std::string(bus::kRatingJobPrefix) + id_);
+  status_.track(*result_out_, bus::kRatingResult.name);
+}
+
+RatingWorkerNode::~RatingWorkerNode() { replica_.reset(); }  // a snapshot request in flight uses requester_
+
+void RatingWorkerNode::run() {
+  status_.publish("running");
+  core::log_info("worker ", id_, " ready on domain ", participant_.options().domain_id, ", jobs on ",
+                 bus::kRatingJobPrefix, id_);
+  const auto period = std::chrono::microseconds(static_cast<long>(config_.heartbeat_ms * 1000));
+  while (!core::stop_requested()) {
+    if (std::chrono::steady_clock::now() - last_heartbeat_ >= period) heartbeat();
+    if (auto w = queue_.pop(std::chrono::duration_cast<std::chrono::milliseconds>(period / 4))) {
+      try {
+        std::visit([&](const auto& item) { handle(item); }, *w);
+      } catch (const std::exception& e) {
+        counters_.add("errors");
+        core::log_error("at map version ", replica_->version(), ": ", e.what());
+        status_.publish("running", e.what());
+      }
+    }
+    serve_pending();
+    replica_->tick();
+    status_.tick("running");
+  }
+  status_.publish("stopping");
+}
+
+void RatingWorkerNode::heartbeat() {
+  last_heartbeat_ = std::chrono::steady_clock::now();
+  msg::WorkerHeartbeat h;
+  h.header().stamp(bus::now_stamp());
+  h.header().seq(++seq_);
+  h.header().map_version(replica_->version());
+  h.worker_id(id_);
+  h.queued_jobs(static_cast<std::uint32_t>(pending_.size() + queue_.size()));
+  h.replica_version(replica_->version());
+  heartbeat_out_->write(h);
+}
+
+void RatingWorkerNode::handle(const msg::RatingJob& j) {
+  if (j.worker_id() != id_) {
+    counters_.add("rejected.not_mine");
+    core::log_warn("job ", j.job_id(), " names worker '", j.worker_id(), "', not this one (", id_, "): ignored");
+    return;
+  }
+  if (j.candidates().size() != j.candidate_index().size()) {
+    refuse(j, 2,
+           "job " + std::to_string(j.job_id()) + " has " + std::to_string(j.candidates().size()) + " candidates but " +
+               std::to_string(j.candidate_index().size()) + " indices",
+           "rejected.malformed_job");
+    return;
+  }
+  pending_.push_back({j, std::chrono::steady_clock::now()});
+  serve_pending();
+}
+
+// Jobs whose version the replica has are rated; those that waited too long are refused.
+void RatingWorkerNode::serve_pending() {
+  const auto now = std::chrono::steady_clock::now();
+  for (auto it = pending_.begin(); it != pending_.end();) {
+    const std::uint64_t want = it->job.header().map_version();
+    if (replica_->fed() && replica_->version() >= want) {
+      const msg::RatingJob job = std::move(it->job);
+      it = pending_.erase(it);
+      rate(job);
+      continue;
+    }
+    if (now - it->since > std::chrono::duration<double>(config_.job_wait_s)) {
+      const msg::RatingJob job = std::move(it->job);
+      it = pending_.erase(it);
+      refuse(job, 1,
+             "job " + std::to_string(job.job_id()) + " names map version " + std::to_string(want) +
+                 ", which did not arrive in " + std::to_string(config_.job_wait_s) + " s (replica at version " +
+                 std::to_string(replica_->version()) + ")",
+             "rejected.unknown_version");
+      continue;
+    }
+    ++it;
+  }
+}
+
+void RatingWorkerNode::refresh_view() {
+  if (view_ && view_version_ == replica_->version()) return;
+  rater_.reset();
+  view_ = std::make_unique<world::DenseView>(world::DenseView::of_known(replica_->map()));
+  view_version_ = replica_->version();
+  // Uniform target probability over the voxels that can hold it (not occupied).
+  const auto& cells = view_->cells();
+  std::size_t open = 0;
+  for (auto c : cells) open += static_cast<world::VoxelState>(c) != world::VoxelState::kOccupied;
+  probability_.assign(cells.size(), 0.0f);
+  if (open) {
+    const float p = 1.0f / static_cast<float>(open);
+    for (std::size_t i = 0; i < cells.size(); ++i)
+      if (static_cast<world::VoxelState>(cells[i]) != world::VoxelState::kOccupied) probability_[i] = p;
+  }
+  rater_ = std::make_unique<rating::Rater>(*view_, probability_, config_.rating_params());
+}
+
+void RatingWorkerNode::rate(const msg::RatingJob& j) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (config_.job_delay_ms > 0) {  // heartbeats go on meanwhile: only the work is slow
+    const auto until = t0 + std::chrono::duration<double, std::milli>(config_.job_delay_ms);
+    while (std::chrono::steady_clock::now() < until && !core::stop_requested()) {
+      heartbeat();
+      std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<long>(std::min(config_.heartbeat_ms, 50.0))));
+    }
+  }
+  refresh_view();
+  msg::RatingResult r;
+  r.header().stamp(bus::now_stamp());
+  r.header().seq(++seq_);
+  r.header().map_version(replica_->version());
+  r.job_id(j.job_id());
+  r.decision_id(j.decision_id());
+  r.worker_id(id_);
+  const auto& w = j.weights();
+  std::vector<msg::CandidateRating> out(j.candidates().size());
+  std::size_t bad = 0;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const auto& c = j.candidates()[i];
+    out[i].index(j.candidate_index()[i]);
+    if (!std::isfinite(c.x()) || !std::isfinite(c.y()) || !std::isfinite(c.pan()) || !std::isfinite(c.tilt()) ||
+        std::abs(c.tilt()) > 3.14159265358979323846 / 2 + 1e-9) {
+      out[i].error(1);
+      ++bad;
+      continue;
+    }
+    const rating::Terms t = rater_->rate({c.x(), c.y(), c.pan(), c.tilt()});
+    out[i].dp(t.dp);
+    out[i].i_min(t.i_min);
+    out[i].i_max(t.i_max);
+    out[i].n(t.n);
+    out[i].ni(t.ni);
+    out[i].mc(0.0);  // the planner adds the motion cost (it holds the navigation function)
+    out[i].rf(w.lambda_dp() * t.dp + w.lambda_ni() * t.ni);
+    out[i].error(0);
+  }
+  if (bad) {
+    counters_.add("rejected.bad_configuration", bad);
+    core::log_warn("job ", j.job_id(), ": ", bad, " of ", out.size(),
+                   " configurations are not finite or tilt beyond +-90 degrees: error 1");
+  }
+  r.ratings(std::move(out));
+  r.error_code(0);
+  result_out_->write(r);
+  counters_.add("jobs");
+  counters_.add("candidates", j.candidates().size());
+  core::log_info("job ", j.job_id(), " (decision ", j.decision_id(), "): ", j.candidates().size(),
+                 " candidates at map version ", replica_->version(), " in ",
+                 std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(), " ms");
+}
+
+void RatingWorkerNode::refuse(const msg::RatingJob& j, int code, const std::string& why, const char* counter) {
+  counters_.add(counter);
+  core::log_warn(why);
+  msg::RatingResult r;
+  r.header().stamp(bus::now_stamp());
+  r.header().seq(++seq_);
+  r.header().map_version(replica_->version());
+  r.job_id(j.job_id());
+  r.decision_id(j.decision_id());
+  r.worker_id(id_);
+  r.error_code(code);
+  r.error_message(why);
+  result_out_->write(r);
+}
+
+}  // namespace vsearch::rating_worker

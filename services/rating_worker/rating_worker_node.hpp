@@ -1,0 +1,99 @@
+// rating_worker: rates candidate views for the planner (paper §III-C..E). Keeps a replica of the
+// map by version (bus::MapReplica), takes rating jobs on its own topic rating/job/<worker id>,
+// waits until its replica has the version a job names (at most job_wait_s, then refuses the job
+// as naming an unknown version), rates every candidate (DP, Imin, Imax, N, NI; the planner adds
+// the motion cost) and answers on rating/result. A heartbeat every heartbeat_ms on
+// rating/heartbeat tells the planner it is alive and how many jobs wait. Any number of workers,
+// started in any order, on any host: the planner finds them by their heartbeats. Its status
+// (vsearch/status) is reported as rating_worker-<worker id>.
+// Until target probabilities come with the map (issue 6), p(v, t) is uniform over the voxels
+// that are not occupied.
+#pragma once
+
+#include "vsearch/bus/map_replica.hpp"
+#include "vsearch/bus/participant.hpp"
+#include "vsearch/bus/request_reply.hpp"
+#include "vsearch/bus/status_reporter.hpp"
+#include "vsearch/core/counters.hpp"
+#include "vsearch/core/work_queue.hpp"
+#include "vsearch/rating/rating.hpp"
+
+#include <vsearch/msg/planningPubSubTypes.h>
+#include <vsearch/msg/world_mapPubSubTypes.h>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <deque>
+#include <memory>
+#include <string>
+#include <variant>
+
+namespace vsearch::rating_worker {
+
+struct RatingWorkerConfig {
+  std::string worker_id;     // "" = <hostname>-<pid>
+  double rmin = 0.5;         // metres (object model)
+  double rmax = 3.0;
+  double hfov_deg = 33.0;
+  double vfov_deg = 33.0;
+  int rays_x = 0;            // 0: neighbouring rays one voxel apart at rmax
+  int rays_y = 0;
+  double z_head = 1.4;
+  double heartbeat_ms = 100;
+  double job_wait_s = 2.0;   // how long a job may wait for its map version
+  double job_delay_ms = 0;   // a pause before each job: a slow host, for trying the planner's failover
+  int domain = -1;
+
+  void validate() const;
+  static RatingWorkerConfig from_json(const nlohmann::json& j);
+  nlohmann::json to_json() const;
+  rating::RatingParams rating_params() const;
+};
+
+class RatingWorkerNode {
+ public:
+  explicit RatingWorkerNode(const RatingWorkerConfig& config);
+  ~RatingWorkerNode();
+  void run();  // until core::stop_requested()
+  const std::string& id() const { return id_; }
+
+ private:
+  using Work = std::variant<msg::MapSnapshot, msg::MapDelta, msg::RatingJob>;
+  struct Pending {
+    msg::RatingJob job;
+    std::chrono::steady_clock::time_point since;
+  };
+  void handle(const msg::RatingJob& j);
+  void handle(const msg::MapSnapshot& s) { replica_->handle(s); }
+  void handle(const msg::MapDelta& d) { replica_->handle(d); }
+  void serve_pending();
+  void rate(const msg::RatingJob& j);
+  void refuse(const msg::RatingJob& j, int code, const std::string& why, const char* counter);
+  void heartbeat();
+  void refresh_view();
+
+  RatingWorkerConfig config_;
+  std::string id_;
+  core::Counters counters_;
+  core::WorkQueue<Work> queue_{256};
+  std::deque<Pending> pending_;
+  std::unique_ptr<world::DenseView> view_;  // of the replica at view_version_
+  std::uint64_t view_version_ = 0;
+  std::vector<float> probability_;
+  std::unique_ptr<rating::Rater> rater_;
+  std::uint64_t seq_ = 0;
+  std::chrono::steady_clock::time_point last_heartbeat_{};
+
+  bus::Participant participant_;
+  bus::StatusReporter status_;
+  std::unique_ptr<bus::Requester> requester_;
+  std::unique_ptr<bus::MapReplica> replica_;
+  std::unique_ptr<bus::Writer<msg::RatingResultPubSubType>> result_out_;
+  std::unique_ptr<bus::Writer<msg::WorkerHeartbeatPubSubType>> heartbeat_out_;
+  std::unique_ptr<bus::Reader<msg::MapSnapshotPubSubType>> snapshot_in_;
+  std::unique_ptr<bus::Reader<msg::MapDeltaPubSubType>> delta_in_;
+  std::unique_ptr<bus::Reader<msg::RatingJobPubSubType>> job_in_;
+};
+
+}  // namespace vsearch::rating_worker

@@ -1,0 +1,172 @@
+// Rating benchmarks (paper §III-C..E), each beside its baseline in the same run:
+//   BM_RateCandidate/ours       rating::Rater::rate: integer DDA on the dense view, stamps
+//   BM_RateCandidate/baseline   rating::rate_with_octomap: OcTree::computeRayKeys, a search() per
+//                               voxel, hash sets of keys
+//   BM_RealMap_RateCandidate/*  the same on the real office map fr_079.bt
+// The lab case: deploy/scenes/lab.json (12 x 6 x 3 m) at 5 cm after a 36-view look-around from
+// the robot's start (12 azimuths x tilts -35, -10, 15 degrees, as `vsearch lookaround`), a
+// uniform probability over its unknown and free voxels (sum 1), Rmin 0.5 m, Rmax 3 m,
+// 33 x 33 degrees (37 x 37 rays), visual plane 1.4 m; 50 configurations spread over the room
+// (seeded: x, y uniform, sensor voxel not occupied, pan uniform, tilt in [-45, 45] degrees).
+// Each iteration rates all of them; ms_per_candidate is the time per configuration, one core.
+// Before timing, ours and the baseline are compared on every configuration (exactly equal terms).
+#include "vsearch/core/geometry.hpp"
+#include "vsearch/rating/rating.hpp"
+#include "vsearch/sim/depth_camera.hpp"
+#include "vsearch/sim/scene.hpp"
+#include "vsearch/world_model/cloud_filter.hpp"
+#include "vsearch/world_model/dense_view.hpp"
+#include "vsearch/world_model/occupancy_map.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace vsearch;
+
+struct RatingCase {
+  std::string error;
+  std::unique_ptr<world::OccupancyMap> map;
+  world::DenseView view;
+  std::vector<float> probability;
+  rating::RatingParams params;
+  std::vector<core::SensorConfiguration> configs;
+  std::vector<rating::Terms> expected;  // the baseline's terms per configuration
+};
+
+rating::RatingParams paper_params() {
+  rating::RatingParams p;
+  p.rmin = 0.5;
+  p.rmax = 3.0;
+  p.hfov = p.vfov = 33.0 * M_PI / 180.0;
+  p.z_head = 1.4;
+  return p;
+}
+
+// Uniform over the view's unknown and free voxels; configurations in [lo, hi] whose sensor voxel
+// is not occupied (free_only: known free), seeded.
+void finish(RatingCase& c, double x0, double y0, double x1, double y1, bool free_only, unsigned seed) {
+  c.view = world::DenseView::of_known(*c.map);
+  const auto& cells = c.view.cells();
+  std::size_t open = 0;
+  for (auto s : cells) open += s != static_cast<std::uint8_t>(world::VoxelState::kOccupied);
+  c.probability.assign(cells.size(), 0.0f);
+  for (std::size_t i = 0; i < cells.size(); ++i)
+    if (cells[i] != static_cast<std::uint8_t>(world::VoxelState::kOccupied))
+      c.probability[i] = static_cast<float>(1.0 / static_cast<double>(open));
+  c.params = paper_params();
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int tries = 0; c.configs.size() < 50 && tries < 100000; ++tries) {
+    const core::SensorConfiguration cfg{x0 + u(rng) * (x1 - x0), y0 + u(rng) * (y1 - y0), (u(rng) * 2 - 1) * M_PI,
+                                        (u(rng) * 2 - 1) * M_PI / 4};
+    const auto s = c.map->state_at({cfg.x, cfg.y, c.params.z_head});
+    if (s == world::VoxelState::kOccupied || (free_only && s != world::VoxelState::kFree)) continue;
+    c.configs.push_back(cfg);
+  }
+  if (c.configs.size() < 50) throw std::runtime_error("too few configurations");
+  for (const auto& cfg : c.configs)
+    c.expected.push_back(rating::rate_with_octomap(c.map->octree(), c.view, c.probability, c.params, cfg));
+}
+
+const RatingCase& lab_case() {
+  static const RatingCase c = [] {
+    RatingCase rc;
+    try {
+      const auto scene = sim::Scene::load(VSEARCH_DEPLOY_DIR "/scenes/lab.json");
+      sim::DepthCameraParams cam;
+      rc.map = std::make_unique<world::OccupancyMap>();
+      const auto& s = scene.robot_start();
+      std::uint64_t id = 1;
+      for (double tilt : {-35.0, -10.0, 15.0})
+        for (int a = 0; a < 12; ++a) {
+          const auto pose = core::sensor_pose({s.x, s.y, s.yaw + a * M_PI / 6, tilt * M_PI / 180}, 1.4);
+          const auto f = sim::render_depth(scene, pose, cam, id++);
+          rc.map->insert_cloud(pose.translation(), world::filter_cloud(f.points, {}), cam.max_range, f.free_ends);
+        }
+      const auto lo = scene.bounds_min(), hi = scene.bounds_max();
+      finish(rc, lo.x() + 0.3, lo.y() + 0.3, hi.x() - 0.3, hi.y() - 0.3, false, 7);
+    } catch (const std::exception& e) {
+      rc.error = e.what();
+    }
+    return rc;
+  }();
+  return c;
+}
+
+const std::string kRealMap = VSEARCH_DATA_DIR "/maps/fr_079.bt";
+const RatingCase& real_case() {
+  static const RatingCase c = [] {
+    RatingCase rc;
+    try {
+      if (!std::filesystem::exists(kRealMap)) throw std::runtime_error(kRealMap + " missing");
+      rc.map = std::make_unique<world::OccupancyMap>(world::OccupancyMap::load_bt(kRealMap));
+      Eigen::Vector3d lo, hi;
+      rc.map->known_bounds(lo, hi);
+      finish(rc, lo.x(), lo.y(), hi.x(), hi.y(), true, 11);  // in the corridors and offices
+    } catch (const std::exception& e) {
+      rc.error = e.what();
+    }
+    return rc;
+  }();
+  return c;
+}
+
+bool same(const rating::Terms& a, const rating::Terms& b) {
+  return a.n == b.n && a.i_min == b.i_min && a.i_max == b.i_max && a.dp == b.dp && a.ni == b.ni;
+}
+
+void rate_candidates(benchmark::State& state, const RatingCase& c, bool baseline) {
+  if (!c.error.empty()) return state.SkipWithError(c.error.c_str());
+  const rating::Rater rater(c.view, c.probability, c.params);
+  double n = 0, i_min = 0, i_max = 0, dp = 0;
+  for (std::size_t k = 0; k < c.configs.size(); ++k) {  // untimed: ours == baseline, exactly
+    const rating::Terms t = rater.rate(c.configs[k]);
+    if (!same(t, c.expected[k])) {
+      const std::string e = "ours and the baseline differ at configuration " + std::to_string(k);
+      return state.SkipWithError(e.c_str());
+    }
+    n += t.n;
+    i_min += t.i_min;
+    i_max += t.i_max;
+    dp += t.dp;
+  }
+  for (auto _ : state) {
+    for (const auto& cfg : c.configs) {
+      const rating::Terms t = baseline ? rating::rate_with_octomap(c.map->octree(), c.view, c.probability, c.params, cfg)
+                                       : rater.rate(cfg);
+      benchmark::DoNotOptimize(t);
+    }
+  }
+  const double m = static_cast<double>(c.configs.size());
+  state.SetLabel(baseline ? "OcTree::computeRayKeys + search" : "dense view DDA + stamps");
+  state.counters["candidates"] = benchmark::Counter(m);
+  // (m / 1000) candidates per second, inverted: milliseconds per candidate
+  state.counters["ms_per_candidate"] =
+      benchmark::Counter(m / 1000.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["rays"] = benchmark::Counter(static_cast<double>(rater.params().rays_x * rater.params().rays_y));
+  state.counters["N_mean"] = benchmark::Counter(n / m);
+  state.counters["Imin_mean"] = benchmark::Counter(i_min / m);
+  state.counters["Imax_mean"] = benchmark::Counter(i_max / m);
+  state.counters["DP_mean"] = benchmark::Counter(dp / m);
+}
+
+void BM_RateCandidate_ours(benchmark::State& s) { rate_candidates(s, lab_case(), false); }
+void BM_RateCandidate_baseline(benchmark::State& s) { rate_candidates(s, lab_case(), true); }
+void BM_RealMap_RateCandidate_ours(benchmark::State& s) { rate_candidates(s, real_case(), false); }
+void BM_RealMap_RateCandidate_baseline(benchmark::State& s) { rate_candidates(s, real_case(), true); }
+
+}  // namespace
+
+BENCHMARK(BM_RateCandidate_ours)->Name("BM_RateCandidate/ours")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RateCandidate_baseline)->Name("BM_RateCandidate/baseline")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RealMap_RateCandidate_ours)->Name("BM_RealMap_RateCandidate/ours")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RealMap_RateCandidate_baseline)->Name("BM_RealMap_RateCandidate/baseline")->Unit(benchmark::kMillisecond);
