@@ -82,7 +82,6 @@ enum class RayKernel { kAuto, kScalar, kSse2, kAvx2 };
 // unknown voxel. Voxels nearer than rmin count in nothing but still occlude: an occupied one ends
 // the ray for Psi / Imax / Imin, an unknown one ends it for Imin (unknown occludes), e.g. an
 // unknown sensor voxel gives Imin = 0.
-
 class Rater {
  public:
   Rater(const world::DenseView& view, const std::vector<float>& probability, const RatingParams& params);
