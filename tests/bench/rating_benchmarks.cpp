@@ -1,15 +1,19 @@
 // Rating benchmarks (paper §III-C..E), each beside its baseline in the same run:
-//   BM_RateCandidate/ours       rating::Rater::rate: integer DDA on the dense view, stamps
+//   BM_RateCandidate/ours       rating::Rater::rate: computeRayKeys' DDA in SIMD lanes on the
+//                               dense view, stamps (/ours_sse2, /ours_scalar: the other kernels)
 //   BM_RateCandidate/baseline   rating::rate_with_octomap: OcTree::computeRayKeys, a search() per
 //                               voxel, hash sets of keys
-//   BM_RealMap_RateCandidate/*  the same on the real office map fr_079.bt
+//   BM_RealMap_RateCandidate/*  the same on the real office map fr_079.bt (50 configurations on
+//                               known-free voxels of the visual plane, seeded)
 // The lab case: deploy/scenes/lab.json (12 x 6 x 3 m) at 5 cm after a 36-view look-around from
 // the robot's start (12 azimuths x tilts -35, -10, 15 degrees, as `vsearch lookaround`), a
 // uniform probability over its unknown and free voxels (sum 1), Rmin 0.5 m, Rmax 3 m,
 // 33 x 33 degrees (37 x 37 rays), visual plane 1.4 m; 50 configurations spread over the room
 // (seeded: x, y uniform, sensor voxel not occupied, pan uniform, tilt in [-45, 45] degrees).
-// Each iteration rates all of them; ms_per_candidate is the time per configuration, one core.
-// Before timing, ours and the baseline are compared on every configuration (exactly equal terms).
+// Each iteration rates all of them; ms_per_candidate is the wall time per configuration, one
+// core. Before timing, ours and the baseline are compared on every configuration (exactly equal
+// terms). /ours uses the best kernel the CPU has (AVX2 on x86-64 with it); /ours_sse2 and
+// /ours_scalar the others. The label names the kernel.
 #include "vsearch/core/geometry.hpp"
 #include "vsearch/rating/rating.hpp"
 #include "vsearch/sim/depth_camera.hpp"
@@ -20,6 +24,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -66,8 +71,8 @@ void finish(RatingCase& c, double x0, double y0, double x1, double y1, bool free
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (int tries = 0; c.configs.size() < 50 && tries < 100000; ++tries) {
-    const core::SensorConfiguration cfg{x0 + u(rng) * (x1 - x0), y0 + u(rng) * (y1 - y0), (u(rng) * 2 - 1) * M_PI,
-                                        (u(rng) * 2 - 1) * M_PI / 4};
+    const core::SensorConfiguration cfg{x0 + u(rng) * (x1 - x0), y0 + u(rng) * (y1 - y0),
+                                        (u(rng) * 2 - 1) * M_PI, (u(rng) * 2 - 1) * M_PI / 4};
     const auto s = c.map->state_at({cfg.x, cfg.y, c.params.z_head});
     if (s == world::VoxelState::kOccupied || (free_only && s != world::VoxelState::kFree)) continue;
     c.configs.push_back(cfg);
@@ -90,7 +95,8 @@ const RatingCase& lab_case() {
         for (int a = 0; a < 12; ++a) {
           const auto pose = core::sensor_pose({s.x, s.y, s.yaw + a * M_PI / 6, tilt * M_PI / 180}, 1.4);
           const auto f = sim::render_depth(scene, pose, cam, id++);
-          rc.map->insert_cloud(pose.translation(), world::filter_cloud(f.points, {}), cam.max_range, f.free_ends);
+          rc.map->insert_cloud(pose.translation(), world::filter_cloud(f.points, {}), cam.max_range,
+                               f.free_ends);
         }
       const auto lo = scene.bounds_min(), hi = scene.bounds_max();
       finish(rc, lo.x() + 0.3, lo.y() + 0.3, hi.x() - 0.3, hi.y() - 0.3, false, 7);
@@ -124,9 +130,20 @@ bool same(const rating::Terms& a, const rating::Terms& b) {
   return a.n == b.n && a.i_min == b.i_min && a.i_max == b.i_max && a.dp == b.dp && a.ni == b.ni;
 }
 
-void rate_candidates(benchmark::State& state, const RatingCase& c, bool baseline) {
+std::string kernel_name(rating::RayKernel k) {
+  return k == rating::RayKernel::kScalar ? "scalar" : k == rating::RayKernel::kSse2 ? "sse2" : "avx2";
+}
+
+// baseline: rate_with_octomap; else Rater::rate with `kernel` (kAuto: the best this CPU has).
+void rate_candidates(benchmark::State& state, const RatingCase& c, bool baseline,
+                     rating::RayKernel kernel = rating::RayKernel::kAuto) {
   if (!c.error.empty()) return state.SkipWithError(c.error.c_str());
-  const rating::Rater rater(c.view, c.probability, c.params);
+  rating::Rater rater(c.view, c.probability, c.params);
+  try {
+    rater.use_kernel(kernel);
+  } catch (const std::exception& e) {
+    return state.SkipWithError(e.what());
+  }
   double n = 0, i_min = 0, i_max = 0, dp = 0;
   for (std::size_t k = 0; k < c.configs.size(); ++k) {  // untimed: ours == baseline, exactly
     const rating::Terms t = rater.rate(c.configs[k]);
@@ -139,20 +156,25 @@ void rate_candidates(benchmark::State& state, const RatingCase& c, bool baseline
     i_max += t.i_max;
     dp += t.dp;
   }
+  double seconds = 0.0;
   for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
     for (const auto& cfg : c.configs) {
-      const rating::Terms t = baseline ? rating::rate_with_octomap(c.map->octree(), c.view, c.probability, c.params, cfg)
-                                       : rater.rate(cfg);
+      const rating::Terms t =
+          baseline ? rating::rate_with_octomap(c.map->octree(), c.view, c.probability, c.params, cfg)
+                   : rater.rate(cfg);
       benchmark::DoNotOptimize(t);
     }
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   const double m = static_cast<double>(c.configs.size());
-  state.SetLabel(baseline ? "OcTree::computeRayKeys + search" : "dense view DDA + stamps");
+  state.SetLabel(baseline ? "OcTree::computeRayKeys + search"
+                          : "dense view DDA + stamps, " + kernel_name(rater.kernel()));
   state.counters["candidates"] = benchmark::Counter(m);
-  // (m / 1000) candidates per second, inverted: milliseconds per candidate
   state.counters["ms_per_candidate"] =
-      benchmark::Counter(m / 1000.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
-  state.counters["rays"] = benchmark::Counter(static_cast<double>(rater.params().rays_x * rater.params().rays_y));
+      benchmark::Counter(1e3 * seconds / (static_cast<double>(state.iterations()) * m));
+  state.counters["rays"] =
+      benchmark::Counter(static_cast<double>(rater.params().rays_x * rater.params().rays_y));
   state.counters["N_mean"] = benchmark::Counter(n / m);
   state.counters["Imin_mean"] = benchmark::Counter(i_min / m);
   state.counters["Imax_mean"] = benchmark::Counter(i_max / m);
@@ -160,6 +182,12 @@ void rate_candidates(benchmark::State& state, const RatingCase& c, bool baseline
 }
 
 void BM_RateCandidate_ours(benchmark::State& s) { rate_candidates(s, lab_case(), false); }
+void BM_RateCandidate_ours_sse2(benchmark::State& s) {
+  rate_candidates(s, lab_case(), false, rating::RayKernel::kSse2);
+}
+void BM_RateCandidate_ours_scalar(benchmark::State& s) {
+  rate_candidates(s, lab_case(), false, rating::RayKernel::kScalar);
+}
 void BM_RateCandidate_baseline(benchmark::State& s) { rate_candidates(s, lab_case(), true); }
 void BM_RealMap_RateCandidate_ours(benchmark::State& s) { rate_candidates(s, real_case(), false); }
 void BM_RealMap_RateCandidate_baseline(benchmark::State& s) { rate_candidates(s, real_case(), true); }
@@ -167,6 +195,12 @@ void BM_RealMap_RateCandidate_baseline(benchmark::State& s) { rate_candidates(s,
 }  // namespace
 
 BENCHMARK(BM_RateCandidate_ours)->Name("BM_RateCandidate/ours")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RateCandidate_ours_sse2)->Name("BM_RateCandidate/ours_sse2")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RateCandidate_ours_scalar)->Name("BM_RateCandidate/ours_scalar")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RateCandidate_baseline)->Name("BM_RateCandidate/baseline")->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_RealMap_RateCandidate_ours)->Name("BM_RealMap_RateCandidate/ours")->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_RealMap_RateCandidate_baseline)->Name("BM_RealMap_RateCandidate/baseline")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RealMap_RateCandidate_ours)
+    ->Name("BM_RealMap_RateCandidate/ours")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RealMap_RateCandidate_baseline)
+    ->Name("BM_RealMap_RateCandidate/baseline")
+    ->Unit(benchmark::kMillisecond);

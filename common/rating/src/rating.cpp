@@ -1,11 +1,29 @@
 // Rating a sensor configuration: the field of view by ray casting on a dense view (Rater) and the
 // same with OctoMap's own ray casting on the octree (rate_with_octomap, the baseline).
 //
-// Both cast the same rays (Frame) and count with the same rules and the same floating-point
-// expressions (centre_offset, rho_term, summation in ray order), so that their terms are equal
-// exactly: Rater's traversal is OcTreeBaseImpl::computeRayKeys (octomap 1.9, Amanatides & Woo)
-// statement for statement, on integer keys, with the dense view's and the stamp box's indices
-// carried along.
+// Both cast the same rays (Frame, optical_directions) and count with the same rules and the same
+// floating-point expressions (centre_offset, rho_term, DP's summation), so that their terms are
+// equal exactly (no fused multiply-adds: CMakeLists.txt). Rater::rate walks the DDA of
+// OcTreeBaseImpl::computeRayKeys (octomap 1.9, Amanatides & Woo) in two passes per batch of rays:
+//   1. the DDA itself, with computeRayKeys' arithmetic on its types (float origin, end, direction
+//      and length; double t_max, t_delta): several rays at once in SIMD lanes (kernels AVX2: 3 x 4
+//      rays, SSE2: 3 x 2; scalar: one) without branches: each step goes along computeRayKeys'
+//      axis (the smallest t_max, ties to the higher axis, t_a += dt_a where the mask is set, + 0.0
+//      elsewhere) and writes the voxel's walk index, (view index << 32) + stamp box index; a lane
+//      counts its steps until the exit distance passes the length; the end key, which only step
+//      |end - origin|_1 can reach, is checked afterwards;
+//   2. per ray, in ray order, the counting (voxel states, stamps, Psi's records), by segments of
+//      keys counted alike. Whether a voxel's centre is in [rmin, rmax] is decided exactly (d^2
+//      against rmin^2 and rmax^2, the baseline's expression) only where it can go either way: a
+//      voxel the ray enters at t_in and leaves at t_out has its centre within sqrt(3)/2 voxel of
+//      the ray's points in between, so voxels with t_out < rmin - 0.9 res are out, those with
+//      t_in > rmin + 0.9 res and t_out < rmax - 0.9 res in (the key counts that bound these come
+//      from t_max / t_delta, 3 keys kept in hand). A ray's keys in the view are an interval (each
+//      box coordinate is monotone along the ray).
+// DP is summed afterwards over Psi's voxels with p != 0 in the order they were counted, term i
+// into partial sum i mod 4 (AVX2: the four lanes of one register).
+// The stamp box: voxels within R = ceil(rmax / res) + 2 of the sensor's voxel on each axis
+// (every voxel a ray yields), 2^b a side, its fastest axis the one closest to the line of sight.
 #include "vsearch/rating/rating.hpp"
 
 #include <algorithm>
@@ -16,6 +34,11 @@
 #include <string>
 #include <unordered_set>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#define VSEARCH_RATING_X86 1
+#endif
+
 namespace vsearch::rating {
 
 namespace {
@@ -23,12 +46,16 @@ namespace {
 constexpr int kKeyCenter = 32768;  // OctoMap's tree_max_val at depth 16: the key of coordinate 0
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kMaxRays = 4096;  // per axis
-using Stamp = std::uint16_t;            // Rater::stamp_'s type
-constexpr unsigned kPsiBit = 1u;        // stamp flags: counted in Psi (DP, Imax) ...
-constexpr unsigned kIminBit = 2u;       // ... counted in Imin
-constexpr int kFlagBits = 2;            // the rating's generation is stamp >> kFlagBits
+using Stamp = std::uint16_t;    // Rater::stamp_: (generation << kFlagBits) | flags
+constexpr unsigned kPsiBit = 1u;
+constexpr unsigned kIminBit = 2u;
+constexpr int kFlagBits = 2;
 constexpr std::uint32_t kMaxGeneration = (1u << (16 - kFlagBits)) - 1u;  // then the box is cleared
-constexpr std::size_t kMaxStampCells = std::size_t{1} << 27;  // 512 MiB of stamps
+constexpr int kMaxBoxBits = 9;  // 512^3 stamps (256 MiB): rmax / res <= 253
+
+constexpr std::uint8_t kUnknown = static_cast<std::uint8_t>(world::VoxelState::kUnknown);
+constexpr std::uint8_t kFree = static_cast<std::uint8_t>(world::VoxelState::kFree);
+constexpr std::uint8_t kOccupied = static_cast<std::uint8_t>(world::VoxelState::kOccupied);
 
 [[noreturn]] void bad(const std::string& what, double got) {
   std::ostringstream s;
@@ -43,6 +70,13 @@ int rays_for(int given, double fov, double rmax, double resolution) {
                                 std::to_string(resolution) + ")");
   const double n = std::ceil(2.0 * rmax * std::tan(fov / 2.0) / resolution) + 1.0;
   return static_cast<int>(std::clamp(n, 1.0, static_cast<double>(kMaxRays)));
+}
+
+RatingParams effective(RatingParams p, double resolution) {
+  p.validate();
+  p.rays_x = p.rays_across(resolution);
+  p.rays_y = p.rays_down(resolution);
+  return p;
 }
 
 // OcTreeBaseImpl::coordToKeyChecked at depth 16.
@@ -62,48 +96,55 @@ inline double centre_offset(int k, double resolution, double s) {
 // `dot` with the line of sight: (rmin / d)^2 cos(theta) = rmin^2 dot / d^3, in [0, 1].
 inline double rho_term(double rmin2, double d2, double dot) {
   const double r = (rmin2 * dot) / (d2 * std::sqrt(d2));
-  return r > 0.0 ? (r < 1.0 ? r : 1.0) : 0.0;  // NaN (d = 0): 0
+  const double c = r > 0.0 ? r : 0.0;  // NaN (d = 0): 0
+  return c < 1.0 ? c : 1.0;
 }
 
-// DP = sum of p rho over Psi's voxels in the order they were counted, in 4 interleaved partial
-// sums (the one summation both implementations use, so that their DP is equal exactly).
-double dp_sum(double rmin2, const float* p, const double* d2, const double* dot, std::size_t n) {
+// DP = sum of p rho over Psi's voxels in the order they were counted, term i into partial sum
+// i mod 4, then (s0 + s1) + (s2 + s3): the summation both implementations use.
+struct DpSum {
   double lane[4] = {0.0, 0.0, 0.0, 0.0};
-  std::size_t i = 0;
-  for (; i + 4 <= n; i += 4)
-    for (std::size_t k = 0; k < 4; ++k) lane[k] += p[i + k] * rho_term(rmin2, d2[i + k], dot[i + k]);
-  for (std::size_t k = 0; i + k < n; ++k) lane[k] += p[i + k] * rho_term(rmin2, d2[i + k], dot[i + k]);
-  return (lane[0] + lane[1]) + (lane[2] + lane[3]);
+  std::size_t count = 0;
+  void add(double term) { lane[count++ & 3] += term; }
+  double total() const { return (lane[0] + lane[1]) + (lane[2] + lane[3]); }
+};
+
+// The rays' unit directions in the optical frame, in ray order (j rows down, i across): through
+// the image plane z = 1 at u in [-tan(hfov/2), tan(hfov/2)] (x right), v in [-tan(vfov/2),
+// tan(vfov/2)] (y down), evenly spaced, both ends included (one ray: the line of sight).
+std::vector<double> optical_directions(const RatingParams& p) {
+  const double tu = std::tan(p.hfov / 2.0), tv = std::tan(p.vfov / 2.0);
+  std::vector<double> out;
+  out.reserve(3 * static_cast<std::size_t>(p.rays_x) * p.rays_y);
+  for (int j = 0; j < p.rays_y; ++j)
+    for (int i = 0; i < p.rays_x; ++i) {
+      const double u = p.rays_x > 1 ? tu * (2.0 * i / (p.rays_x - 1) - 1.0) : 0.0;
+      const double v = p.rays_y > 1 ? tv * (2.0 * j / (p.rays_y - 1) - 1.0) : 0.0;
+      const Eigen::Vector3d d = Eigen::Vector3d(u, v, 1.0).normalized();
+      out.insert(out.end(), {d.x(), d.y(), d.z()});
+    }
+  return out;
 }
 
-// One rating's rays: the camera frame and the ray grid through the image plane z = 1 (optical),
-// u in [-tan(hfov/2), tan(hfov/2)] (x right), v in [-tan(vfov/2), tan(vfov/2)] (y down), evenly
-// spaced, both ends included (one ray: the line of sight). Ray (i, j) ends at distance rmax.
+// One rating's camera: the sensor (double, and float as OctoMap gets it), world from optical.
 struct Frame {
   Eigen::Vector3d sensor;
-  octomap::point3d origin;  // the sensor in float, as OctoMap gets it
-  Eigen::Matrix3d rot;      // world from optical
+  octomap::point3d origin;
+  Eigen::Matrix3d rot;
   Eigen::Vector3d los;
-  int nx = 1, ny = 1;
-  double tu = 0.0, tv = 0.0, rmax = 0.0;
+  double rmax;
 
   Frame(const RatingParams& p, const core::SensorConfiguration& c)
       : sensor(c.x, c.y, p.z_head),
         origin(static_cast<float>(c.x), static_cast<float>(c.y), static_cast<float>(p.z_head)),
+        rot(core::sensor_pose(c, p.z_head).linear()),
         los(core::line_of_sight(c.pan, c.tilt)),
-        nx(p.rays_x),
-        ny(p.rays_y),
-        tu(std::tan(p.hfov / 2.0)),
-        tv(std::tan(p.vfov / 2.0)),
-        rmax(p.rmax) {
-    rot = core::sensor_pose(c, p.z_head).linear();
-  }
+        rmax(p.rmax) {}
 
-  octomap::point3d end(int i, int j) const {
-    const double u = nx > 1 ? tu * (2.0 * i / (nx - 1) - 1.0) : 0.0;
-    const double v = ny > 1 ? tv * (2.0 * j / (ny - 1) - 1.0) : 0.0;
-    const Eigen::Vector3d d = rot * Eigen::Vector3d(u, v, 1.0).normalized();
-    const Eigen::Vector3d e = sensor + rmax * d;
+  // The end of the ray of optical direction d: the point at rmax along it.
+  octomap::point3d end(const double* d) const {
+    const Eigen::Vector3d w = rot * Eigen::Vector3d(d[0], d[1], d[2]);
+    const Eigen::Vector3d e = sensor + rmax * w;
     return octomap::point3d(static_cast<float>(e.x()), static_cast<float>(e.y()), static_cast<float>(e.z()));
   }
 };
@@ -115,16 +156,427 @@ Terms finish(const RatingParams& p, Terms t) {
   return t;
 }
 
-RatingParams effective(RatingParams p, double resolution) {
-  p.validate();
-  p.rays_x = p.rays_across(resolution);
-  p.rays_y = p.rays_down(resolution);
-  return p;
+// ---------------------------------------------------------------------------------------------
+// Pass 1: the DDA. A walk's index is (view index << 32) + stamp box index: one int64 add per step
+// moves both (the box index stays in [0, 2^27), so the low half never borrows from the high).
+
+// computeRayKeys' initial state of one ray.
+struct RaySetup {
+  double t[3], dt[3];
+  double len;             // the ray's length (float, as computeRayKeys compares it)
+  std::int64_t step[3];   // the walk index's change on a step along each axis
+  std::uint32_t box_end;  // the end key's box index
+  int n_total;            // |end key - origin key|_1: the only step that can reach the end key
+  int sign[3];            // computeRayKeys' step per axis
+  bool valid;             // false: the ray yields no key
+  enum { kInside, kPartly, kOutside } view;  // its keys' box against the view
+};
+
+// Output of pass 1 for a group of W rays: the walk index of step k of lane l at [k * W + l];
+// count[l]: steps k >= 1 with exit distance <= length (computeRayKeys' test).
+struct WalkOut {
+  std::int64_t* index;
+  int count[4];
+};
+
+// The keys k >= 0 of a ray with exit distance below x: its crossings of the voxel borders
+// before x (step k's exit is crossing k + 1), about sum_a (x - t_a) / dt_a + 1 per axis. Exact
+// to within a crossing per axis (t_a is accumulated, not multiplied): callers keep 3 in hand.
+int keys_before(const RaySetup& r, double x) {
+  double n = 0.0;
+  for (int a = 0; a < 3; ++a)
+    if (x > r.t[a]) n += std::floor((x - r.t[a]) / r.dt[a]) + 1.0;
+  return static_cast<int>(std::min(n, 1e6));
 }
 
-constexpr std::uint8_t kUnknown = static_cast<std::uint8_t>(world::VoxelState::kUnknown);
-constexpr std::uint8_t kFree = static_cast<std::uint8_t>(world::VoxelState::kFree);
-constexpr std::uint8_t kOccupied = static_cast<std::uint8_t>(world::VoxelState::kOccupied);
+void walk_scalar(const RaySetup& r, std::int64_t start, WalkOut& out, int max_steps) {
+  double t0 = r.t[0], t1 = r.t[1], t2 = r.t[2];
+  std::int64_t x = start;
+  out.index[0] = x;
+  int count = 0;
+  for (int k = 1; k < max_steps; ++k) {
+    if (t0 < t1) {
+      if (t0 < t2) {
+        t0 += r.dt[0], x += r.step[0];
+      } else {
+        t2 += r.dt[2], x += r.step[2];
+      }
+    } else if (t1 < t2) {
+      t1 += r.dt[1], x += r.step[1];
+    } else {
+      t2 += r.dt[2], x += r.step[2];
+    }
+    out.index[k] = x;
+    if (std::min(std::min(t0, t1), t2) > r.len) break;
+    ++count;
+  }
+  out.count[0] = count;
+}
+
+#ifdef VSEARCH_RATING_X86
+constexpr int kGroups = 4;  // independent groups in flight (the DDA's dependency chain)
+
+// W = 2 (SSE2), kGroups x 2 rays. The step: masks m0, m1, m2 of the axis each lane steps along,
+// t_a += m_a & dt_a (adding +0.0 leaves t_a as it is), index += the chosen step.
+void walk_sse2(const RaySetup* const* rays, std::int64_t start, WalkOut* out, int max_steps) {
+  __m128d t0[kGroups], t1[kGroups], t2[kGroups], d0[kGroups], d1[kGroups], d2[kGroups], len[kGroups];
+  __m128i x[kGroups], s0[kGroups], s1[kGroups], s2[kGroups], cnt[kGroups];
+  for (int g = 0; g < kGroups; ++g) {
+    const RaySetup& a = *rays[2 * g];
+    const RaySetup& b = *rays[2 * g + 1];
+    t0[g] = _mm_set_pd(b.t[0], a.t[0]);
+    t1[g] = _mm_set_pd(b.t[1], a.t[1]);
+    t2[g] = _mm_set_pd(b.t[2], a.t[2]);
+    d0[g] = _mm_set_pd(b.dt[0], a.dt[0]);
+    d1[g] = _mm_set_pd(b.dt[1], a.dt[1]);
+    d2[g] = _mm_set_pd(b.dt[2], a.dt[2]);
+    len[g] = _mm_set_pd(b.len, a.len);
+    s0[g] = _mm_set_epi64x(b.step[0], a.step[0]);
+    s1[g] = _mm_set_epi64x(b.step[1], a.step[1]);
+    s2[g] = _mm_set_epi64x(b.step[2], a.step[2]);
+    x[g] = _mm_set1_epi64x(start);
+    cnt[g] = _mm_setzero_si128();
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out[g].index), x[g]);
+  }
+  const __m128d ones = _mm_castsi128_pd(_mm_set1_epi32(-1));
+  for (int k = 1; k < max_steps; ++k) {
+    int alive = 0;
+    for (int g = 0; g < kGroups; ++g) {
+      const __m128d c01 = _mm_cmplt_pd(t0[g], t1[g]), c02 = _mm_cmplt_pd(t0[g], t2[g]),
+                    c12 = _mm_cmplt_pd(t1[g], t2[g]);
+      const __m128d m0 = _mm_and_pd(c01, c02), m1 = _mm_andnot_pd(c01, c12);
+      const __m128d m2 = _mm_andnot_pd(_mm_or_pd(m0, m1), ones);
+      t0[g] = _mm_add_pd(t0[g], _mm_and_pd(m0, d0[g]));
+      t1[g] = _mm_add_pd(t1[g], _mm_and_pd(m1, d1[g]));
+      t2[g] = _mm_add_pd(t2[g], _mm_and_pd(m2, d2[g]));
+      const __m128i st = _mm_or_si128(_mm_or_si128(_mm_and_si128(_mm_castpd_si128(m0), s0[g]),
+                                                   _mm_and_si128(_mm_castpd_si128(m1), s1[g])),
+                                      _mm_and_si128(_mm_castpd_si128(m2), s2[g]));
+      x[g] = _mm_add_epi64(x[g], st);
+      const __m128d dist = _mm_min_pd(_mm_min_pd(t0[g], t1[g]), t2[g]);
+      const __m128d le = _mm_cmple_pd(dist, len[g]);
+      cnt[g] = _mm_sub_epi64(cnt[g], _mm_castpd_si128(le));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(out[g].index + 2 * k), x[g]);
+      alive |= _mm_movemask_pd(le);
+    }
+    if (alive == 0) break;
+  }
+  for (int g = 0; g < kGroups; ++g) {
+    alignas(16) std::int64_t c[2];
+    _mm_store_si128(reinterpret_cast<__m128i*>(c), cnt[g]);
+    for (int l = 0; l < 2; ++l) out[g].count[l] = static_cast<int>(c[l]);
+  }
+}
+
+// W = 4 (AVX2), kGroups x 4 rays: the same step.
+__attribute__((target("avx2"))) void walk_avx2(const RaySetup* const* rays, std::int64_t start, WalkOut* out,
+                                               int max_steps) {
+  __m256d t0[kGroups], t1[kGroups], t2[kGroups], d0[kGroups], d1[kGroups], d2[kGroups], len[kGroups];
+  __m256i x[kGroups], s0[kGroups], s1[kGroups], s2[kGroups], cnt[kGroups];
+  for (int g = 0; g < kGroups; ++g) {
+    const RaySetup* const* r = rays + 4 * g;
+    t0[g] = _mm256_set_pd(r[3]->t[0], r[2]->t[0], r[1]->t[0], r[0]->t[0]);
+    t1[g] = _mm256_set_pd(r[3]->t[1], r[2]->t[1], r[1]->t[1], r[0]->t[1]);
+    t2[g] = _mm256_set_pd(r[3]->t[2], r[2]->t[2], r[1]->t[2], r[0]->t[2]);
+    d0[g] = _mm256_set_pd(r[3]->dt[0], r[2]->dt[0], r[1]->dt[0], r[0]->dt[0]);
+    d1[g] = _mm256_set_pd(r[3]->dt[1], r[2]->dt[1], r[1]->dt[1], r[0]->dt[1]);
+    d2[g] = _mm256_set_pd(r[3]->dt[2], r[2]->dt[2], r[1]->dt[2], r[0]->dt[2]);
+    len[g] = _mm256_set_pd(r[3]->len, r[2]->len, r[1]->len, r[0]->len);
+    s0[g] = _mm256_set_epi64x(r[3]->step[0], r[2]->step[0], r[1]->step[0], r[0]->step[0]);
+    s1[g] = _mm256_set_epi64x(r[3]->step[1], r[2]->step[1], r[1]->step[1], r[0]->step[1]);
+    s2[g] = _mm256_set_epi64x(r[3]->step[2], r[2]->step[2], r[1]->step[2], r[0]->step[2]);
+    x[g] = _mm256_set1_epi64x(start);
+    cnt[g] = _mm256_setzero_si256();
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out[g].index), x[g]);
+  }
+  const __m256d ones = _mm256_castsi256_pd(_mm256_set1_epi32(-1));
+  for (int k = 1; k < max_steps; ++k) {
+    int alive = 0;
+    for (int g = 0; g < kGroups; ++g) {
+      const __m256d c01 = _mm256_cmp_pd(t0[g], t1[g], _CMP_LT_OQ),
+                    c02 = _mm256_cmp_pd(t0[g], t2[g], _CMP_LT_OQ),
+                    c12 = _mm256_cmp_pd(t1[g], t2[g], _CMP_LT_OQ);
+      const __m256d m0 = _mm256_and_pd(c01, c02), m1 = _mm256_andnot_pd(c01, c12);
+      const __m256d m2 = _mm256_andnot_pd(_mm256_or_pd(m0, m1), ones);
+      t0[g] = _mm256_add_pd(t0[g], _mm256_and_pd(m0, d0[g]));
+      t1[g] = _mm256_add_pd(t1[g], _mm256_and_pd(m1, d1[g]));
+      t2[g] = _mm256_add_pd(t2[g], _mm256_and_pd(m2, d2[g]));
+      const __m256i st = _mm256_or_si256(_mm256_or_si256(_mm256_and_si256(_mm256_castpd_si256(m0), s0[g]),
+                                                         _mm256_and_si256(_mm256_castpd_si256(m1), s1[g])),
+                                         _mm256_and_si256(_mm256_castpd_si256(m2), s2[g]));
+      x[g] = _mm256_add_epi64(x[g], st);
+      const __m256d dist = _mm256_min_pd(_mm256_min_pd(t0[g], t1[g]), t2[g]);
+      const __m256d le = _mm256_cmp_pd(dist, len[g], _CMP_LE_OQ);
+      cnt[g] = _mm256_sub_epi64(cnt[g], _mm256_castpd_si256(le));
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(out[g].index + 4 * k), x[g]);
+      alive |= _mm256_movemask_pd(le);
+    }
+    if (alive == 0) break;
+  }
+  for (int g = 0; g < kGroups; ++g) {
+    alignas(32) std::int64_t c[4];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(c), cnt[g]);
+    for (int l = 0; l < 4; ++l) out[g].count[l] = static_cast<int>(c[l]);
+  }
+}
+
+// DP's terms p rho over Psi's records [0, m - m % 4), four at a time, term i into lane[i % 4]:
+// the centre offsets computed as centre_offset does (the tables' values), then rho_term's
+// expression lane by lane (max / min as its comparisons: NaN to 0).
+struct DpGeometry {
+  int base[3];  // key - kKeyCenter of box coordinate 0
+  int shift[3];
+  std::uint32_t mask;
+  double res, sensor[3], los[3], rmin2;
+};
+
+__attribute__((target("avx2"))) std::size_t dp_avx2(const std::uint32_t* box, const float* p, std::size_t m,
+                                                    const DpGeometry& g, double* lane) {
+  __m256d acc = _mm256_loadu_pd(lane);
+  const __m128i mask = _mm_set1_epi32(static_cast<int>(g.mask));
+  const __m256d half = _mm256_set1_pd(0.5), res = _mm256_set1_pd(g.res), rmin2 = _mm256_set1_pd(g.rmin2),
+                zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
+  __m128i shift[3], base[3];
+  __m256d sensor[3], los[3];
+  for (int a = 0; a < 3; ++a) {
+    shift[a] = _mm_cvtsi32_si128(g.shift[a]);
+    base[a] = _mm_set1_epi32(g.base[a]);
+    sensor[a] = _mm256_set1_pd(g.sensor[a]);
+    los[a] = _mm256_set1_pd(g.los[a]);
+  }
+  std::size_t i = 0;
+  for (; i + 4 <= m; i += 4) {
+    const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(box + i));
+    __m256d o[3];
+    for (int a = 0; a < 3; ++a) {
+      const __m128i l = _mm_add_epi32(_mm_and_si128(_mm_srl_epi32(b, shift[a]), mask), base[a]);
+      o[a] = _mm256_sub_pd(_mm256_mul_pd(_mm256_add_pd(_mm256_cvtepi32_pd(l), half), res), sensor[a]);
+    }
+    const __m256d d2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(o[0], o[0]), _mm256_mul_pd(o[1], o[1])),
+                                     _mm256_mul_pd(o[2], o[2]));
+    const __m256d dt = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(o[0], los[0]), _mm256_mul_pd(o[1], los[1])),
+                                     _mm256_mul_pd(o[2], los[2]));
+    const __m256d r = _mm256_div_pd(_mm256_mul_pd(rmin2, dt), _mm256_mul_pd(d2, _mm256_sqrt_pd(d2)));
+    const __m256d c = _mm256_min_pd(_mm256_max_pd(r, zero), one);
+    acc = _mm256_add_pd(acc, _mm256_mul_pd(_mm256_cvtps_pd(_mm_loadu_ps(p + i)), c));
+  }
+  _mm256_storeu_pd(lane, acc);
+  return i;
+}
+
+bool cpu_has_avx2() { return __builtin_cpu_supports("avx2"); }
+#endif
+
+// ---------------------------------------------------------------------------------------------
+// Pass 2: counting along one ray.
+
+struct Count {
+  Stamp* stamp;
+  unsigned gen;  // generation << kFlagBits
+  const std::uint8_t* cells;
+  unsigned dims[3];
+  int vbase[3];  // view coordinates of box coordinate 0
+  int shift[3];  // box coordinate of axis a: (box index >> shift[a]) & mask
+  std::uint32_t mask;
+  const double* sq[3];  // per axis and box coordinate: centre offset squared
+  double rmin2, rmax2;
+  std::uint32_t n = 0, i_min = 0, i_max = 0;
+  // Psi's voxels in the view in the order they were counted, their walk indices (p is looked up
+  // afterwards: most keys a ray yields were counted already).
+  std::int64_t* rec_index;
+  std::size_t records = 0;
+};
+
+// One ray's keys [0, keys), index[k * lanes] their walk indices, cut into segments where the
+// way to count is the same: the zone (centre out of range, to be decided, in range) and whether
+// the voxel is in the view (else unknown, p = 0). The phase: 0 free voxels only so far, 1 an
+// unknown one seen, 2 the first occupied one passed (N only).
+enum Zone { kOut, kExact, kIn };
+
+struct RayCount {
+  const std::int64_t* index;
+  int lanes;
+  int phase = 0;
+};
+
+// Stamps: generations only grow (the box is cleared when they wrap), so a stamp older than this
+// rating's is below gen: "not yet in N" is s < gen and counting it is s = max(s, gen).
+template <int kZone, bool kInView, int kPhase>
+int count_segment(RayCount& r, Count& w, int k, int end) {
+  if (kZone == kOut && kPhase == 2) return end;  // nothing to count
+  const int lanes = r.lanes;
+  const std::int64_t* __restrict x = r.index + static_cast<std::ptrdiff_t>(k) * lanes;
+  Stamp* __restrict const stamp = w.stamp;
+  const std::uint8_t* __restrict const cells = w.cells;
+  std::int64_t* __restrict const rec_index = w.rec_index;
+  const unsigned gen = w.gen;
+  unsigned n = 0, i_max = 0;
+  std::size_t rec = w.records;
+  for (; k < end; ++k, x += lanes) {
+    const std::int64_t xi = *x;
+    const std::uint32_t b = static_cast<std::uint32_t>(xi);
+    unsigned st = kUnknown;
+    if (kPhase < 2 && kInView) st = cells[static_cast<std::int32_t>(xi >> 32)];
+    unsigned in = 0;
+    if (kZone == kIn) {
+      in = 1;
+    } else if (kZone == kExact) {
+      const double d2 = w.sq[0][(b >> w.shift[0]) & w.mask] + w.sq[1][(b >> w.shift[1]) & w.mask] +
+                        w.sq[2][(b >> w.shift[2]) & w.mask];
+      in = (d2 >= w.rmin2) & (d2 <= w.rmax2);
+    }
+    if (kPhase == 0 && st != kFree) {
+      // The ray's first non-free voxel: N, Psi, and Imin when unknown, in range, new.
+      if (in) {
+        unsigned s = stamp[b];
+        n += s < gen;
+        s = std::max(s, gen);
+        if (!(s & kPsiBit)) {
+          s |= kPsiBit;
+          i_max += st == kUnknown;
+          if (kInView) rec_index[rec++] = xi;
+        }
+        if (st == kUnknown && !(s & kIminBit)) {
+          s |= kIminBit;
+          ++w.i_min;
+        }
+        stamp[b] = static_cast<Stamp>(s);
+      }
+      r.phase = st == kOccupied ? 2 : 1;
+      ++k;
+      break;
+    }
+    if (kZone == kIn) {
+      const unsigned s = stamp[b];
+      n += s < gen;
+      const unsigned t = std::max(s, gen);
+      if (kPhase < 2) {
+        const unsigned new_psi = ~t & kPsiBit;
+        if (kPhase == 1) i_max += new_psi & static_cast<unsigned>(st == kUnknown);
+        if (kInView) {
+          rec_index[rec] = xi;
+          rec += new_psi;
+        }
+        stamp[b] = static_cast<Stamp>(t | kPsiBit);
+      } else {
+        stamp[b] = static_cast<Stamp>(t);
+      }
+    } else if (kZone == kExact) {
+      const unsigned s = stamp[b];
+      const unsigned m = 0u - in;  // all ones when in range
+      n += in & static_cast<unsigned>(s < gen);
+      const unsigned t = std::max(s, gen & m);
+      if (kPhase < 2) {
+        const unsigned new_psi = ~t & in & kPsiBit;
+        if (kPhase == 1) i_max += new_psi & static_cast<unsigned>(st == kUnknown);
+        if (kInView) {
+          rec_index[rec] = xi;
+          rec += new_psi;
+        }
+        stamp[b] = static_cast<Stamp>(t | new_psi);
+      } else {
+        stamp[b] = static_cast<Stamp>(t);
+      }
+    }
+    if (kPhase == 1 && st == kOccupied) {
+      r.phase = 2;
+      ++k;
+      break;
+    }
+  }
+  w.n += n;
+  w.i_max += i_max;
+  w.records = rec;
+  return k;
+}
+
+template <int kZone, bool kInView>
+int count_segment_in_phase(RayCount& r, Count& w, int k, int end) {
+  switch (r.phase) {
+    case 0:
+      return count_segment<kZone, kInView, 0>(r, w, k, end);
+    case 1:
+      return count_segment<kZone, kInView, 1>(r, w, k, end);
+    default:
+      return count_segment<kZone, kInView, 2>(r, w, k, end);
+  }
+}
+
+// Keys [0, keys): centres out of range for k < out_end, in range for k in [in_begin, in_end),
+// to be decided elsewhere; in the view for k in [view_begin, view_end).
+void count_ray(const std::int64_t* index, int lanes, int keys, int out_end, int in_begin, int in_end,
+               int view_begin, int view_end, Count& w) {
+  RayCount r{index, lanes, 0};
+  // The segments' ends: the zone cuts (sorted) merged with the view's.
+  const int zc[3] = {out_end, in_begin, in_end};
+  const int vc[2] = {view_begin, view_end};
+  int k = 0, i = 0, j = 0;
+  while (k < keys) {
+    int end = keys;
+    while (i < 3 && zc[i] <= k) ++i;
+    while (j < 2 && vc[j] <= k) ++j;
+    if (i < 3) end = std::min(end, zc[i]);
+    if (j < 2) end = std::min(end, vc[j]);
+    const int zone = k < out_end ? kOut : (k >= in_begin && k < in_end) ? kIn : kExact;
+    const bool in_view = k >= view_begin && k < view_end;
+    while (k < end) {
+      if (zone == kOut)
+        k = in_view ? count_segment_in_phase<kOut, true>(r, w, k, end)
+                    : count_segment_in_phase<kOut, false>(r, w, k, end);
+      else if (zone == kExact)
+        k = in_view ? count_segment_in_phase<kExact, true>(r, w, k, end)
+                    : count_segment_in_phase<kExact, false>(r, w, k, end);
+      else
+        k = in_view ? count_segment_in_phase<kIn, true>(r, w, k, end)
+                    : count_segment_in_phase<kIn, false>(r, w, k, end);
+    }
+  }
+}
+
+// The first k in [0, n) at which pred holds, n if none; pred monotone (false ... true). Without
+// branches on pred (a bisection's branches are as good as random).
+template <typename Pred>
+int first_true(int n, Pred pred) {
+  int lo = 0, len = n;
+  while (len > 0) {
+    const int half = len >> 1;
+    const bool t = pred(lo + half);
+    lo = t ? lo : lo + half + 1;
+    len = t ? half : len - half - 1;
+  }
+  return lo;
+}
+
+// The keys [begin, end) of a ray in the view: along each axis its box coordinate is monotone,
+// so the keys inside the view's slab of that axis are an interval, found by bisection.
+void view_interval(const std::int64_t* index, int lanes, int keys, const Count& w, const int* steps,
+                   int& begin, int& end) {
+  begin = 0;
+  end = keys;
+  for (int a = 0; a < 3; ++a) {
+    auto coord = [&](int k) {
+      return static_cast<int>((static_cast<std::uint32_t>(index[k * lanes]) >> w.shift[a]) & w.mask) +
+             w.vbase[a];
+    };
+    const int lo = 0, hi = static_cast<int>(w.dims[a]) - 1;  // view coordinates inside
+    auto first = [&](auto pred) { return first_true(keys, [&](int k) { return pred(coord(k)); }); };
+    int b, e;
+    if (steps[a] > 0) {
+      b = first([&](int c) { return c >= lo; });
+      e = first([&](int c) { return c > hi; });
+    } else if (steps[a] < 0) {
+      b = first([&](int c) { return c <= hi; });
+      e = first([&](int c) { return c < lo; });
+    } else {
+      const int c = coord(0);
+      b = 0;
+      e = c >= lo && c <= hi ? keys : 0;
+    }
+    begin = std::max(begin, b);
+    end = std::min(end, e);
+  }
+  if (end < begin) end = begin;
+}
 
 }  // namespace
 
@@ -154,159 +606,32 @@ Rater::Rater(const world::DenseView& view, const std::vector<float>& probability
   if (!probability.empty() && probability.size() != cells)
     throw std::invalid_argument("Rater: probability has " + std::to_string(probability.size()) +
                                 " values, the view " + std::to_string(cells) + " voxels");
-  // Every voxel a ray can count has its centre within rmax of the sensor: a cube of
-  // 2 R + 1 voxels around the sensor's voxel holds them all (with a voxel to spare).
+  if (cells >= (std::size_t{1} << 31))  // view indices are int32 in the walk
+    throw std::invalid_argument("Rater: the view has " + std::to_string(cells) + " voxels (2^31 at most)");
+  // Every voxel a ray yields is within ceil(rmax / res) + 1 of the sensor's on each axis.
   const double r = std::ceil(params_.rmax / view.resolution()) + 2.0;
-  const double side = 2.0 * r + 1.0;
-  if (side * side * side > static_cast<double>(kMaxStampCells))
-    throw std::invalid_argument("Rater: rmax / resolution too large (" + std::to_string(params_.rmax) + " m at " +
-                                std::to_string(view.resolution()) + " m)");
+  int bits = 1;
+  while (bits <= kMaxBoxBits && static_cast<double>(1 << bits) < 2.0 * r + 1.0) ++bits;
+  if (bits > kMaxBoxBits)
+    throw std::invalid_argument("Rater: rmax / resolution too large (" + std::to_string(params_.rmax) +
+                                " m at " + std::to_string(view.resolution()) + " m)");
   box_radius_ = static_cast<int>(r);
-  box_side_ = static_cast<int>(side);
-  stamp_.assign(static_cast<std::size_t>(box_side_) * box_side_ * box_side_, Stamp{0});
+  box_bits_ = bits;
+  stamp_.assign(std::size_t{1} << (3 * bits), Stamp{0});
+  optical_ = optical_directions(params_);
+  use_kernel(RayKernel::kAuto);
 }
 
-namespace {
-
-// What a rating's rays share (Rater::rate): pointers, tables, counts.
-struct Walk {
-  Stamp* stamp;
-  Stamp gen;                 // generation << kFlagBits
-  const std::uint8_t* cells;
-  const float* prob;         // null: p = 0
-  int dims[3];
-  int vbase[3];              // view coordinates of local (0, 0, 0) of the stamp box
-  std::ptrdiff_t vstride[3];
-  std::ptrdiff_t lstride[3];
-  const double* sq[3];       // per axis and local coordinate: the centre's offset squared ...
-  const double* dot[3];      // ... and times the line of sight's component
-  double rmin2, rmax2;
-  std::uint32_t n = 0, i_min = 0, i_max = 0;
-  // Psi's voxels in the order they were first counted: p, d^2, offset . line of sight.
-  float* rec_p;
-  double* rec_d2;
-  double* rec_dot;
-  std::size_t records = 0;
-};
-
-// One ray's DDA state (computeRayKeys' step, t_max, t_delta), in local coordinates of the box.
-struct Ray {
-  int s[3];
-  double t[3], dt[3];
-  double len;
-  int l[3];
-  std::ptrdiff_t li, li_end, vi;
-};
-
-// The ray until its first occupied voxel (included): N, Psi, Imax, Imin; then the rest: N only.
-// Checked: the ray may leave the view (voxels outside are unknown, p = 0). Everything in locals
-// (the stores through the stamp and record pointers would otherwise reload Walk's fields).
-template <bool kChecked>
-void walk_ray(const Ray& ray, Walk& w) {
-  Stamp* __restrict const stamp = w.stamp;
-  const std::uint8_t* __restrict const cells = w.cells;
-  const float* __restrict const prob = w.prob;
-  float* __restrict const rec_p = w.rec_p;
-  double* __restrict const rec_d2 = w.rec_d2;
-  double* __restrict const rec_dot = w.rec_dot;
-  const double* __restrict const sq0 = w.sq[0];
-  const double* __restrict const sq1 = w.sq[1];
-  const double* __restrict const sq2 = w.sq[2];
-  const double* __restrict const dot0 = w.dot[0];
-  const double* __restrict const dot1 = w.dot[1];
-  const double* __restrict const dot2 = w.dot[2];
-  const double rmin2 = w.rmin2, rmax2 = w.rmax2;
-  const Stamp gen = w.gen;
-  const unsigned n0 = static_cast<unsigned>(w.dims[0]), n1 = static_cast<unsigned>(w.dims[1]),
-                 n2 = static_cast<unsigned>(w.dims[2]);
-  const int b0 = w.vbase[0], b1 = w.vbase[1], b2 = w.vbase[2];
-  // computeRayKeys' state: t_max, t_delta; the key as local coordinates; the indices.
-  double t0 = ray.t[0], t1 = ray.t[1], t2 = ray.t[2];
-  const double d0 = ray.dt[0], d1 = ray.dt[1], d2s = ray.dt[2];
-  const double len = ray.len;
-  int l0 = ray.l[0], l1 = ray.l[1], l2 = ray.l[2];
-  const int s0 = ray.s[0], s1 = ray.s[1], s2 = ray.s[2];
-  const std::ptrdiff_t ls0 = s0 * w.lstride[0], ls1 = s1 * w.lstride[1], ls2 = s2 * w.lstride[2];
-  const std::ptrdiff_t vs0 = s0 * w.vstride[0], vs1 = s1 * w.vstride[1], vs2 = s2 * w.vstride[2];
-  std::ptrdiff_t li = ray.li, vi = ray.vi;
-  const std::ptrdiff_t li_end = ray.li_end;
-  // One step of computeRayKeys' incremental phase; false when the ray is done (the end key, or
-  // past the ray's length: neither is yielded).
-  auto advance = [&]() -> bool {
-    if (t0 < t1) {
-      if (t0 < t2) {
-        l0 += s0, t0 += d0, li += ls0, vi += vs0;
-      } else {
-        l2 += s2, t2 += d2s, li += ls2, vi += vs2;
-      }
-    } else if (t1 < t2) {
-      l1 += s1, t1 += d1, li += ls1, vi += vs1;
-    } else {
-      l2 += s2, t2 += d2s, li += ls2, vi += vs2;
-    }
-    if (li == li_end) return false;
-    return !(std::min(std::min(t0, t1), t2) > len);
-  };
-
-  std::uint32_t n = 0, i_min = 0, i_max = 0;
-  std::size_t rec = w.records;
-  bool seen = false;  // a non-free voxel passed
-  bool more = true;
-  for (;;) {
-    const double dd = sq0[l0] + sq1[l1] + sq2[l2];
-    const bool in = (dd >= rmin2) & (dd <= rmax2);
-    std::uint8_t st;
-    float pv;
-    if (kChecked) {
-      const bool inside = (static_cast<unsigned>(l0 + b0) < n0) & (static_cast<unsigned>(l1 + b1) < n1) &
-                          (static_cast<unsigned>(l2 + b2) < n2);
-      st = inside ? cells[vi] : kUnknown;
-      pv = inside && prob != nullptr ? prob[vi] : 0.0f;
-    } else {
-      st = cells[vi];
-      pv = prob != nullptr ? prob[vi] : 0.0f;
-    }
-    Stamp s = stamp[li];
-    const bool fresh = in & (static_cast<Stamp>(s & ~Stamp{3}) != gen);
-    s = fresh ? gen : s;
-    n += fresh;
-    const bool new_psi = in & !(s & kPsiBit);
-    const bool unknown = st == kUnknown;
-    i_max += new_psi & unknown;
-    rec_p[rec] = pv;
-    rec_d2[rec] = dd;
-    rec_dot[rec] = dot0[l0] + dot1[l1] + dot2[l2];
-    rec += new_psi;
-    const bool new_imin = in & unknown & !seen & !(s & kIminBit);
-    i_min += new_imin;
-    stamp[li] = static_cast<Stamp>(s | (new_psi ? kPsiBit : 0u) | (new_imin ? kIminBit : 0u));
-    seen |= st != kFree;
-    if (st == kOccupied) {
-      more = advance();
-      break;
-    }
-    if (!advance()) {
-      more = false;
-      break;
-    }
-  }
-  w.records = rec;
-  if (more) {
-    do {
-      const double dd = sq0[l0] + sq1[l1] + sq2[l2];
-      const bool in = (dd >= rmin2) & (dd <= rmax2);
-      const Stamp s = stamp[li];
-      const bool fresh = in & (static_cast<Stamp>(s & ~Stamp{3}) != gen);
-      n += fresh;
-      stamp[li] = fresh ? gen : s;
-    } while (advance());
-  }
-  w.n += n;
-  w.i_min += i_min;
-  w.i_max += i_max;
+void Rater::use_kernel(RayKernel k) {
+#ifdef VSEARCH_RATING_X86
+  if (k == RayKernel::kAuto) k = cpu_has_avx2() ? RayKernel::kAvx2 : RayKernel::kSse2;
+  if (k == RayKernel::kAvx2 && !cpu_has_avx2()) throw std::invalid_argument("Rater: this CPU has no AVX2");
+#else
+  if (k == RayKernel::kAuto) k = RayKernel::kScalar;
+  if (k != RayKernel::kScalar) throw std::invalid_argument("Rater: SIMD kernels need x86-64");
+#endif
+  kernel_ = k;
 }
-
-}  // namespace
 
 Terms Rater::rate(const core::SensorConfiguration& c) const {
   const RatingParams& p = params_;
@@ -323,113 +648,225 @@ Terms Rater::rate(const core::SensorConfiguration& c) const {
     std::fill(stamp_.begin(), stamp_.end(), Stamp{0});
     generation_ = 1;
   }
-  const int r_box = box_radius_, side = box_side_;
-  Walk w;
+  const int rb = box_radius_, bits = box_bits_, side = 1 << bits;
+  Count w;
   w.stamp = stamp_.data();
-  w.gen = static_cast<Stamp>(generation_ << kFlagBits);
+  w.gen = generation_ << kFlagBits;
   w.cells = view_.cells().data();
-  w.prob = probability_.empty() ? nullptr : probability_.data();
+  w.mask = static_cast<std::uint32_t>(side - 1);
+  int vlo[3], vhi[3];
+  const std::int64_t vstride[3] = {1, view_.dims().x(),
+                                   static_cast<std::int64_t>(view_.dims().x()) * view_.dims().y()};
   for (int a = 0; a < 3; ++a) {
-    w.dims[a] = view_.dims()[a];
-    w.vbase[a] = ko[a] - r_box - view_.origin_key()[a];
+    w.dims[a] = static_cast<unsigned>(view_.dims()[a]);
+    vlo[a] = view_.origin_key()[a];
+    vhi[a] = vlo[a] + view_.dims()[a] - 1;
+    w.vbase[a] = ko[a] - rb - vlo[a];
   }
-  w.vstride[0] = 1;
-  w.vstride[1] = w.dims[0];
-  w.vstride[2] = static_cast<std::ptrdiff_t>(w.dims[0]) * w.dims[1];
-  {  // the stamp box's fastest axis: the one closest to the line of sight (most steps)
+  // The box's fastest axis: the one closest to the line of sight (most steps go along it).
+  std::int64_t bstride[3];
+  {
     int order[3] = {0, 1, 2};
     std::sort(order, order + 3, [&](int a, int b) { return std::abs(f.los[a]) > std::abs(f.los[b]); });
-    std::ptrdiff_t st = 1;
-    for (int a : order) {
-      w.lstride[a] = st;
-      st *= side;
+    for (int i = 0; i < 3; ++i) {
+      w.shift[order[i]] = i * bits;
+      bstride[order[i]] = std::int64_t{1} << (i * bits);
     }
   }
-  // Per axis: centre_offset of local coordinate l, squared and times the line of sight.
+  // Per axis and box coordinate: the centre's offset squared and times the line of sight.
   table_.resize(6 * static_cast<std::size_t>(side));
   const double sensor[3] = {f.sensor.x(), f.sensor.y(), f.sensor.z()};
+  const double* dot[3];
   for (int a = 0; a < 3; ++a) {
     double* sq = table_.data() + (2 * a) * side;
     double* dt = table_.data() + (2 * a + 1) * side;
     for (int l = 0; l < side; ++l) {
-      const double o = centre_offset(ko[a] - r_box + l, res, sensor[a]);
+      const double o = centre_offset(ko[a] - rb + l, res, sensor[a]);
       sq[l] = o * o;
       dt[l] = o * f.los[a];
     }
     w.sq[a] = sq;
-    w.dot[a] = dt;
+    dot[a] = dt;
   }
   w.rmin2 = p.rmin * p.rmin;
   w.rmax2 = p.rmax * p.rmax;
-  // Psi's records: each ray writes at most its number of voxels (< 3 side) past w.records.
-  const std::size_t per_ray = 3 * static_cast<std::size_t>(side) + 3;
-  auto reserve = [&](std::size_t need) {
-    if (rec_d2_.size() < need) {
-      const std::size_t sz = std::max(need, 2 * rec_d2_.size());
-      rec_p_.resize(sz);
-      rec_d2_.resize(sz);
-      rec_dot_.resize(sz);
-    }
-    w.rec_p = rec_p_.data();
-    w.rec_d2 = rec_d2_.data();
-    w.rec_dot = rec_dot_.data();
-  };
-  reserve(per_ray * 64);
-  const int vlo[3] = {view_.origin_key()[0], view_.origin_key()[1], view_.origin_key()[2]};
+  // Where a voxel is surely out of / in range (see the top of the file), as exit distances.
+  const double margin = 0.9 * res;
+  const struct { double near_out, near_in, far_in; } zones{p.rmin - margin, p.rmin + margin, p.rmax - margin};
 
-  for (int j = 0; j < f.ny; ++j) {
-    for (int i = 0; i < f.nx; ++i) {
-      const octomap::point3d end = f.end(i, j);
+  const std::uint32_t box_origin = static_cast<std::uint32_t>(rb * (bstride[0] + bstride[1] + bstride[2]));
+  const std::int64_t view_origin =
+      (ko[0] - vlo[0]) * vstride[0] + (ko[1] - vlo[1]) * vstride[1] + (ko[2] - vlo[2]) * vstride[2];
+  const std::int64_t start =
+      static_cast<std::int64_t>(static_cast<std::uint64_t>(view_origin) << 32) + box_origin;
+
+  const int lanes = kernel_ == RayKernel::kAvx2 ? 4 : kernel_ == RayKernel::kSse2 ? 2 : 1;
+#ifdef VSEARCH_RATING_X86
+  const int groups = kernel_ == RayKernel::kScalar ? 1 : kGroups;
+#else
+  const int groups = 1;
+#endif
+  const int batch = lanes * groups;
+  const int max_steps = 3 * side + 8;  // > any ray's steps (about 3 (R + 2))
+  const std::size_t group_size = static_cast<std::size_t>(max_steps) * lanes;
+  walk_index_.resize(group_size * groups);
+  const std::size_t rays = optical_.size() / 3;
+  if (rec_index_.size() < 4096) rec_index_.resize(4096);
+
+  RaySetup setups[16];
+  const RaySetup* batch_rays[16];
+  RaySetup idle{};
+  idle.t[0] = idle.t[1] = idle.t[2] = 1.0;
+  idle.dt[0] = idle.dt[1] = idle.dt[2] = 1.0;
+  idle.len = -1.0;
+  idle.valid = false;
+
+  for (std::size_t r0 = 0; r0 < rays; r0 += batch) {
+    // computeRayKeys' initialisation, on the same types.
+    for (int b = 0; b < batch; ++b) {
+      batch_rays[b] = &idle;
+      if (r0 + b >= rays) continue;
+      RaySetup& r = setups[b];
+      const octomap::point3d end = f.end(&optical_[3 * (r0 + b)]);
       int ke[3];
       if (!to_key(res_factor, end(0), ke[0]) || !to_key(res_factor, end(1), ke[1]) ||
           !to_key(res_factor, end(2), ke[2]))
         continue;
       if (ke[0] == ko[0] && ke[1] == ko[1] && ke[2] == ko[2]) continue;  // same cell: no key
-
-      // computeRayKeys' initialisation, on the same types.
       octomap::point3d direction = end - f.origin;
       const float length = static_cast<float>(direction.norm());
       direction /= length;
-      Ray r;
-      bool checked = false;
+      r.len = length;
+      r.n_total = 0;
+      r.view = RaySetup::kInside;
+      std::int64_t box_end = box_origin;
       for (int a = 0; a < 3; ++a) {
+        int s;
         if (direction(a) > 0.0)
-          r.s[a] = 1;
+          s = 1;
         else if (direction(a) < 0.0)
-          r.s[a] = -1;
+          s = -1;
         else
-          r.s[a] = 0;
-        if (r.s[a] != 0) {
+          s = 0;
+        if (s != 0) {
           double border = (static_cast<double>(ko[a] - kKeyCenter) + 0.5) * res;  // keyToCoord
-          border += static_cast<float>(r.s[a] * res * 0.5);
-          r.t[a] = (border - f.origin(a)) / direction(a);
+          border += static_cast<float>(s * res * 0.5);
+          r.t[a] = (border - f.origin(a)) / direction(a) + 0.0;  // + 0.0: no -0.0 (same order)
           r.dt[a] = res / std::fabs(direction(a));
         } else {
           r.t[a] = std::numeric_limits<double>::max();
           r.dt[a] = std::numeric_limits<double>::max();
         }
-        r.l[a] = r_box;
-        // Keys stay between the origin's and the end's, one past at most: inside the view?
+        r.sign[a] = s;
+        r.step[a] =
+            s * static_cast<std::int64_t>(static_cast<std::uint64_t>(vstride[a]) << 32) + s * bstride[a];
+        r.n_total += std::abs(ke[a] - ko[a]);
+        box_end += (ke[a] - ko[a]) * bstride[a];
+        // Keys stay between the origin's and the end's, one past at most: in the view?
         const int lo = std::min(ko[a], ke[a]) - 1, hi = std::max(ko[a], ke[a]) + 1;
-        checked = checked || lo < vlo[a] || hi >= vlo[a] + w.dims[a];
+        if (hi < vlo[a] || lo > vhi[a])
+          r.view = RaySetup::kOutside;
+        else if ((lo < vlo[a] || hi > vhi[a]) && r.view == RaySetup::kInside)
+          r.view = RaySetup::kPartly;
       }
-      r.len = length;
-      r.li = r_box * (w.lstride[0] + w.lstride[1] + w.lstride[2]);
-      r.li_end = r.li + (ke[0] - ko[0]) * w.lstride[0] + (ke[1] - ko[1]) * w.lstride[1] +
-                 (ke[2] - ko[2]) * w.lstride[2];
-      r.vi = (r_box + w.vbase[0]) * w.vstride[0] + (r_box + w.vbase[1]) * w.vstride[1] +
-             (r_box + w.vbase[2]) * w.vstride[2];
-      reserve(w.records + per_ray);
-      if (checked)
-        walk_ray<true>(r, w);
-      else
-        walk_ray<false>(r, w);
+      r.box_end = static_cast<std::uint32_t>(box_end);
+      r.valid = true;
+      batch_rays[b] = &r;
     }
+
+    WalkOut out[4];
+    for (int g = 0; g < groups; ++g) out[g].index = walk_index_.data() + g * group_size;
+#ifdef VSEARCH_RATING_X86
+    if (kernel_ == RayKernel::kAvx2)
+      walk_avx2(batch_rays, start, out, max_steps);
+    else if (kernel_ == RayKernel::kSse2)
+      walk_sse2(batch_rays, start, out, max_steps);
+    else
+#endif
+      walk_scalar(*batch_rays[0], start, out[0], max_steps);
+
+    for (int b = 0; b < batch; ++b) {
+      const RaySetup& r = *batch_rays[b];
+      if (!r.valid) continue;
+      const int g = b / lanes, l = b % lanes;
+      const std::int64_t* index = out[g].index + l;
+      int keys = 1 + out[g].count[l];
+      if (r.n_total < keys && static_cast<std::uint32_t>(index[r.n_total * lanes]) == r.box_end)
+        keys = r.n_total;
+      // Zones, 3 keys in hand: out of range below out_end, in range in [in_begin, in_end).
+      const int out_end = std::clamp(keys_before(r, zones.near_out) - 3, 0, keys);
+      const int in_begin = std::clamp(keys_before(r, zones.near_in) + 4, 0, keys);
+      const int in_end = std::clamp(keys_before(r, zones.far_in) - 3, in_begin, keys);
+      int view_begin = 0, view_end = keys;
+      if (r.view == RaySetup::kOutside)
+        view_end = 0;
+      else if (r.view == RaySetup::kPartly)
+        view_interval(index, lanes, keys, w, r.sign, view_begin, view_end);
+      if (rec_index_.size() < w.records + keys) rec_index_.resize(2 * (w.records + keys));
+      w.rec_index = rec_index_.data();
+      count_ray(index, lanes, keys, out_end, in_begin, in_end, view_begin, view_end, w);
+    }
+  }
+
+  // DP over Psi's voxels with p != 0, in the order they were counted: first their p, packed.
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  if (!probability_.empty()) {
+    const float* prob = probability_.data();
+    const std::int64_t* index = rec_index_.data();
+    if (rec_box_.size() < w.records) {
+      rec_box_.resize(rec_index_.size());
+      rec_p_.resize(rec_index_.size());
+    }
+    std::uint32_t* box = rec_box_.data();
+    float* rp = rec_p_.data();
+    std::size_t m = 0;
+    for (std::size_t i = 0; i < w.records; ++i) {
+      const float pv = prob[static_cast<std::int32_t>(index[i] >> 32)];
+      box[m] = static_cast<std::uint32_t>(index[i]);
+      rp[m] = pv;
+      m += pv != 0.0f;
+    }
+    const int sh0 = w.shift[0], sh1 = w.shift[1], sh2 = w.shift[2];
+    const std::uint32_t mask = w.mask;
+    auto term = [&](std::size_t i) {
+      const std::uint32_t b = box[i];
+      const std::uint32_t x = (b >> sh0) & mask, y = (b >> sh1) & mask, z = (b >> sh2) & mask;
+      const double d2 = w.sq[0][x] + w.sq[1][y] + w.sq[2][z];
+      const double dt = dot[0][x] + dot[1][y] + dot[2][z];
+      return rp[i] * rho_term(w.rmin2, d2, dt);
+    };
+    std::size_t i = 0;
+#ifdef VSEARCH_RATING_X86
+    if (kernel_ == RayKernel::kAvx2) {
+      DpGeometry g;
+      for (int a = 0; a < 3; ++a) {
+        g.base[a] = ko[a] - rb - kKeyCenter;
+        g.shift[a] = w.shift[a];
+        g.sensor[a] = sensor[a];
+        g.los[a] = f.los[a];
+      }
+      g.mask = w.mask;
+      g.res = res;
+      g.rmin2 = w.rmin2;
+      double lane[4] = {0.0, 0.0, 0.0, 0.0};
+      i = dp_avx2(box, rp, m, g, lane);
+      s0 = lane[0], s1 = lane[1], s2 = lane[2], s3 = lane[3];
+    }
+#endif
+    for (; i + 4 <= m; i += 4) {
+      s0 += term(i);
+      s1 += term(i + 1);
+      s2 += term(i + 2);
+      s3 += term(i + 3);
+    }
+    if (i < m) s0 += term(i);
+    if (i + 1 < m) s1 += term(i + 1);
+    if (i + 2 < m) s2 += term(i + 2);
   }
   t.n = w.n;
   t.i_min = w.i_min;
   t.i_max = w.i_max;
-  t.dp = dp_sum(w.rmin2, rec_p_.data(), rec_d2_.data(), rec_dot_.data(), w.records);
+  t.dp = (s0 + s1) + (s2 + s3);
   return finish(p, t);
 }
 
@@ -438,66 +875,64 @@ Terms rate_with_octomap(const octomap::OcTree& tree, const world::DenseView& vie
                         const core::SensorConfiguration& c) {
   const RatingParams p = effective(params, view.resolution());
   if (tree.getResolution() != view.resolution())
-    throw std::invalid_argument("rate_with_octomap: the tree's resolution " + std::to_string(tree.getResolution()) +
-                                " differs from the view's " + std::to_string(view.resolution()));
+    throw std::invalid_argument("rate_with_octomap: the tree's resolution " +
+                                std::to_string(tree.getResolution()) + " differs from the view's " +
+                                std::to_string(view.resolution()));
   if (!probability.empty() && probability.size() != view.cells().size())
     throw std::invalid_argument("rate_with_octomap: probability has " + std::to_string(probability.size()) +
                                 " values, the view " + std::to_string(view.cells().size()) + " voxels");
   Terms t;
   if (!std::isfinite(c.x) || !std::isfinite(c.y) || !std::isfinite(c.pan) || !std::isfinite(c.tilt)) return t;
   const Frame f(p, c);
+  const std::vector<double> optical = optical_directions(p);
   const double res = tree.getResolution();
   const double rmin2 = p.rmin * p.rmin, rmax2 = p.rmax * p.rmax;
   const octomap::OcTreeKey okey = view.origin_key();
   using KeySet = std::unordered_set<octomap::OcTreeKey, octomap::OcTreeKey::KeyHash>;
   KeySet in_n, in_psi, in_imin;
   octomap::KeyRay ray;
-  std::vector<float> rec_p;  // Psi's voxels in the order they were counted (as Rater's)
-  std::vector<double> rec_d2, rec_dot;
-  for (int j = 0; j < f.ny; ++j) {
-    for (int i = 0; i < f.nx; ++i) {
-      if (!tree.computeRayKeys(f.origin, f.end(i, j), ray)) continue;
-      bool seen = false;  // a non-free voxel passed
-      auto it = ray.begin();
-      for (; it != ray.end(); ++it) {  // to the first occupied voxel: N, Psi, Imax, Imin
-        const octomap::OcTreeKey& key = *it;
-        const double ox = centre_offset(key[0], res, f.sensor.x());
-        const double oy = centre_offset(key[1], res, f.sensor.y());
-        const double oz = centre_offset(key[2], res, f.sensor.z());
-        const double d2 = ox * ox + oy * oy + oz * oz;
-        const bool in_range = d2 >= rmin2 && d2 <= rmax2;
-        const octomap::OcTreeNode* node = tree.search(key);
-        const std::uint8_t st = node == nullptr ? kUnknown : tree.isNodeOccupied(node) ? kOccupied : kFree;
-        if (in_range) {
-          in_n.insert(key);
-          if (in_psi.insert(key).second) {
-            t.i_max += st == kUnknown;
-            const int vx = key[0] - okey[0], vy = key[1] - okey[1], vz = key[2] - okey[2];
-            rec_p.push_back(!probability.empty() && view.inside(vx, vy, vz) ? probability[view.index(vx, vy, vz)]
-                                                                            : 0.0f);
-            rec_d2.push_back(d2);
-            rec_dot.push_back(ox * f.los.x() + oy * f.los.y() + oz * f.los.z());
-          }
-          if (!seen && st == kUnknown && in_imin.insert(key).second) ++t.i_min;
+  DpSum dp;
+  for (std::size_t r = 0; r < optical.size() / 3; ++r) {
+    if (!tree.computeRayKeys(f.origin, f.end(&optical[3 * r]), ray)) continue;
+    bool seen = false;  // a non-free voxel passed
+    auto it = ray.begin();
+    for (; it != ray.end(); ++it) {  // to the first occupied voxel: N, Psi, Imax, Imin
+      const octomap::OcTreeKey& key = *it;
+      const double ox = centre_offset(key[0], res, f.sensor.x());
+      const double oy = centre_offset(key[1], res, f.sensor.y());
+      const double oz = centre_offset(key[2], res, f.sensor.z());
+      const double d2 = ox * ox + oy * oy + oz * oz;
+      const bool in_range = d2 >= rmin2 && d2 <= rmax2;
+      const octomap::OcTreeNode* node = tree.search(key);
+      const std::uint8_t st = node == nullptr ? kUnknown : tree.isNodeOccupied(node) ? kOccupied : kFree;
+      if (in_range) {
+        in_n.insert(key);
+        if (in_psi.insert(key).second) {
+          t.i_max += st == kUnknown;
+          const int vx = key[0] - okey[0], vy = key[1] - okey[1], vz = key[2] - okey[2];
+          const float pv =
+              !probability.empty() && view.inside(vx, vy, vz) ? probability[view.index(vx, vy, vz)] : 0.0f;
+          if (pv != 0.0f) dp.add(pv * rho_term(rmin2, d2, ox * f.los.x() + oy * f.los.y() + oz * f.los.z()));
         }
-        seen = seen || st != kFree;
-        if (st == kOccupied) {
-          ++it;
-          break;
-        }
+        if (!seen && st == kUnknown && in_imin.insert(key).second) ++t.i_min;
       }
-      for (; it != ray.end(); ++it) {  // the rest: N only
-        const octomap::OcTreeKey& key = *it;
-        const double ox = centre_offset(key[0], res, f.sensor.x());
-        const double oy = centre_offset(key[1], res, f.sensor.y());
-        const double oz = centre_offset(key[2], res, f.sensor.z());
-        const double d2 = ox * ox + oy * oy + oz * oz;
-        if (d2 >= rmin2 && d2 <= rmax2) in_n.insert(key);
+      seen = seen || st != kFree;
+      if (st == kOccupied) {
+        ++it;
+        break;
       }
+    }
+    for (; it != ray.end(); ++it) {  // the rest: N only
+      const octomap::OcTreeKey& key = *it;
+      const double ox = centre_offset(key[0], res, f.sensor.x());
+      const double oy = centre_offset(key[1], res, f.sensor.y());
+      const double oz = centre_offset(key[2], res, f.sensor.z());
+      const double d2 = ox * ox + oy * oy + oz * oz;
+      if (d2 >= rmin2 && d2 <= rmax2) in_n.insert(key);
     }
   }
   t.n = static_cast<std::uint32_t>(in_n.size());
-  t.dp = dp_sum(rmin2, rec_p.data(), rec_d2.data(), rec_dot.data(), rec_p.size());
+  t.dp = dp.total();
   return finish(p, t);
 }
 

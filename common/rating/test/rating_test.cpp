@@ -3,11 +3,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <random>
+#include <set>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace {
@@ -32,10 +35,12 @@ void set_voxels(world::OccupancyMap& map, const std::vector<Voxel>& voxels) {
   d.resolution = map.resolution();
   for (const auto& v : voxels) {
     world::VoxelUpdate u;
-    u.key = octomap::OcTreeKey(static_cast<octomap::key_type>(32768 + v.x), static_cast<octomap::key_type>(32768 + v.y),
+    u.key = octomap::OcTreeKey(static_cast<octomap::key_type>(32768 + v.x),
+                               static_cast<octomap::key_type>(32768 + v.y),
                                static_cast<octomap::key_type>(32768 + v.z));
     u.state = v.state;
-    u.log_odds = octomap::logodds(v.state == VoxelState::kOccupied ? map.params().clamp_max : map.params().clamp_min);
+    u.log_odds =
+        octomap::logodds(v.state == VoxelState::kOccupied ? map.params().clamp_max : map.params().clamp_min);
     d.voxels.push_back(u);
   }
   map.apply_delta(d);
@@ -70,8 +75,8 @@ VoxelState corridor_state(int x) {
 
 RatingParams corridor_params(int rays) {
   RatingParams p;
-  p.rmin = 0.25;  // voxels 3.. are in range (0.3 m and on)
-  p.rmax = 1.0;   // the ray ends in voxel 10 (excluded): voxels 0..9
+  p.rmin = 0.25;           // voxels 3.. are in range (0.3 m and on)
+  p.rmax = 1.0;            // the ray ends in voxel 10 (excluded): voxels 0..9
   p.hfov = p.vfov = 0.02;  // at most 1 cm off the row's axis at 1 m: every ray stays in the row
   p.rays_x = p.rays_y = rays;
   p.z_head = 0.05;
@@ -80,7 +85,8 @@ RatingParams corridor_params(int rays) {
 
 const core::SensorConfiguration kAlongX{0.05, 0.05, 0.0, 0.0};
 
-std::vector<float> probability_on(const world::DenseView& view, const std::vector<std::pair<int, float>>& xs) {
+std::vector<float> probability_on(const world::DenseView& view,
+                                  const std::vector<std::pair<int, float>>& xs) {
   std::vector<float> p(view.cells().size(), 0.0f);
   for (const auto& [x, value] : xs) {
     const int vx = x - (view.origin_key()[0] - 32768);
@@ -89,6 +95,27 @@ std::vector<float> probability_on(const world::DenseView& view, const std::vecto
     p.at(view.index(vx, vy, vz)) = value;
   }
   return p;
+}
+
+// The kernels this build and CPU have (kScalar always).
+std::vector<rating::RayKernel> kernels() {
+  std::vector<rating::RayKernel> out;
+  const auto map = world::OccupancyMap();
+  const auto view = world::DenseView::of_known(map);
+  const std::vector<float> none;
+  rating::Rater r(view, none, RatingParams{});
+  for (auto k : {rating::RayKernel::kScalar, rating::RayKernel::kSse2, rating::RayKernel::kAvx2}) {
+    try {
+      r.use_kernel(k);
+      out.push_back(k);
+    } catch (const std::invalid_argument&) {
+    }
+  }
+  return out;
+}
+
+std::string kernel_name(rating::RayKernel k) {
+  return k == rating::RayKernel::kScalar ? "scalar" : k == rating::RayKernel::kSse2 ? "sse2" : "avx2";
 }
 
 void expect_same(const Terms& a, const Terms& b, const std::string& what) {
@@ -105,21 +132,39 @@ TEST(Rating, CorridorByHand) {
   // p = 1 before range (1), on the unknown (5) and free (6) voxels in Psi, 0.5 on the wall (7),
   // 1 behind the wall (9): DP = rho(0.5) + rho(0.6) + 0.5 rho(0.7).
   const auto prob = probability_on(view, {{1, 1.0f}, {5, 1.0f}, {6, 1.0f}, {7, 0.5f}, {9, 1.0f}});
-  for (int rays : {1, 15}) {  // 15 x 15 rays cross the same voxels: each counted once
-    const RatingParams p = corridor_params(rays);
-    const rating::Rater rater(view, prob, p);
-    const Terms t = rater.rate(kAlongX);
-    EXPECT_EQ(t.n, 7u) << rays;      // voxels 3..9
-    EXPECT_EQ(t.i_max, 2u) << rays;  // 4, 5 (before the wall)
-    EXPECT_EQ(t.i_min, 1u) << rays;  // 4, the first non-free voxel
-    const double dp = rating::rho(p, 0.5, 0) + rating::rho(p, 0.6, 0) + 0.5 * rating::rho(p, 0.7, 0);
-    EXPECT_NEAR(t.dp, dp, 1e-12) << rays;
-    EXPECT_NEAR(t.dp, 0.25 * 0.25 / 0.25 + 0.0625 / 0.36 + 0.5 * 0.0625 / 0.49, 1e-12) << rays;
-    EXPECT_NEAR(t.ni, (2.0 + 1.0) / (2.0 * 7.0) + 1.0 / 2.0, 1e-12) << rays;
-    expect_same(t, rating::rate_with_octomap(map.octree(), view, prob, p, kAlongX), "corridor");
-    // The same rating again: stamps of the previous one do not leak.
-    expect_same(t, rater.rate(kAlongX), "again");
+  for (const auto kernel : kernels()) {
+    for (int rays : {1, 15}) {  // 15 x 15 rays cross the same voxels: each counted once
+      SCOPED_TRACE(kernel_name(kernel) + ", " + std::to_string(rays) + " rays a side");
+      const RatingParams p = corridor_params(rays);
+      rating::Rater rater(view, prob, p);
+      rater.use_kernel(kernel);
+      const Terms t = rater.rate(kAlongX);
+      EXPECT_EQ(t.n, 7u);      // voxels 3..9
+      EXPECT_EQ(t.i_max, 2u);  // 4, 5 (before the wall)
+      EXPECT_EQ(t.i_min, 1u);  // 4, the first non-free voxel
+      const double dp = rating::rho(p, 0.5, 0) + rating::rho(p, 0.6, 0) + 0.5 * rating::rho(p, 0.7, 0);
+      EXPECT_NEAR(t.dp, dp, 1e-12);
+      EXPECT_NEAR(t.dp, 0.25 * 0.25 / 0.25 + 0.0625 / 0.36 + 0.5 * 0.0625 / 0.49, 1e-12);
+      EXPECT_NEAR(t.ni, (2.0 + 1.0) / (2.0 * 7.0) + 1.0 / 2.0, 1e-12);
+      expect_same(t, rating::rate_with_octomap(map.octree(), view, prob, p, kAlongX), "corridor");
+      // The same rating again: stamps of the previous one do not leak.
+      expect_same(t, rater.rate(kAlongX), "again");
+    }
   }
+}
+
+TEST(Rating, StampGenerationsWrap) {
+  // 14-bit generations: the stamp box is cleared after 16383 ratings; every rating stays right.
+  const auto map = corridor(corridor_state);
+  const auto view = world::DenseView::of_known(map);
+  const std::vector<float> none;
+  const rating::Rater rater(view, none, corridor_params(1));
+  int wrong = 0;
+  for (int i = 0; i < 17000; ++i) {
+    const Terms t = rater.rate(kAlongX);
+    wrong += t.n != 7u || t.i_max != 2u || t.i_min != 1u;
+  }
+  EXPECT_EQ(wrong, 0);
 }
 
 TEST(Rating, NiIsZeroWithoutUnknownVoxels) {
@@ -137,9 +182,7 @@ TEST(Rating, NiIsZeroWithoutUnknownVoxels) {
 TEST(Rating, OccludersNearerThanRminStillOcclude) {
   const std::vector<float> none;
   {  // occupied at 0.2 m: Psi is empty, N is not
-    const auto map = corridor([](int x) {
-      return x == 2 ? VoxelState::kOccupied : corridor_state(x);
-    });
+    const auto map = corridor([](int x) { return x == 2 ? VoxelState::kOccupied : corridor_state(x); });
     const auto view = world::DenseView::of_known(map);
     const auto prob = probability_on(view, {{5, 1.0f}, {6, 1.0f}});
     const Terms t = rating::Rater(view, prob, corridor_params(1)).rate(kAlongX);
@@ -157,6 +200,69 @@ TEST(Rating, OccludersNearerThanRminStillOcclude) {
     EXPECT_EQ(t.i_max, 2u);
     EXPECT_EQ(t.i_min, 0u);
     EXPECT_NEAR(t.ni, 2.0 / 14.0, 1e-12);
+  }
+}
+
+TEST(Rating, IminCountsTheFirstNonFreeVoxelOfAnyRay) {
+  // A horizontal fan of 9 rays over a random map of free and unknown voxels: Imin is the set of
+  // the rays' first non-free voxels (in range), even where another ray crosses that voxel after
+  // its own first unknown voxel. The reference comes from OctoMap's key lists of the same rays;
+  // the map must hold such a crossing for the test to mean something.
+  RatingParams p;
+  p.rmin = 0.25;
+  p.rmax = 1.6;
+  p.hfov = 1.2;
+  p.rays_x = 9;
+  p.rays_y = 1;
+  p.z_head = 0.05;
+  const Eigen::Vector3d sensor(0.063, 0.071, p.z_head);
+  auto map = map_at(0.1);
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Voxel> v;
+  for (int y = -12; y <= 12; ++y)
+    for (int x = 0; x <= 16; ++x)
+      if (u(rng) < 0.8 || (x == 0 && y == 0)) v.push_back({x, y, 0, VoxelState::kFree});
+  set_voxels(map, v);
+  const auto view = world::DenseView::of_known(map);
+  auto state = [&](const octomap::OcTreeKey& k) { return map.state(k); };
+  // The rays' keys, their ends as the rating computes them (pan = tilt = 0: the rotation is exact).
+  std::set<std::tuple<int, int, int>> first_unknown, behind_unknown;
+  for (int i = 0; i < p.rays_x; ++i) {
+    const double uu = std::tan(p.hfov / 2.0) * (2.0 * i / (p.rays_x - 1) - 1.0);
+    const Eigen::Vector3d d = Eigen::Vector3d(uu, 0.0, 1.0).normalized();
+    const Eigen::Vector3d e = sensor + p.rmax * Eigen::Vector3d(d.z(), -d.x(), -d.y());
+    octomap::KeyRay ray;
+    map.octree().computeRayKeys(
+        octomap::point3d(static_cast<float>(sensor.x()), static_cast<float>(sensor.y()),
+                         static_cast<float>(sensor.z())),
+        octomap::point3d(static_cast<float>(e.x()), static_cast<float>(e.y()), static_cast<float>(e.z())),
+        ray);
+    bool seen = false;
+    for (const auto& k : ray) {
+      const Eigen::Vector3d c = map.center_of(k);
+      const double d2 = (c - sensor).squaredNorm();
+      const bool in = d2 >= p.rmin * p.rmin && d2 <= p.rmax * p.rmax;
+      const auto t = std::make_tuple(int{k[0]}, int{k[1]}, int{k[2]});
+      if (!seen && state(k) != VoxelState::kFree) {
+        seen = true;
+        if (in) first_unknown.insert(t);
+      } else if (seen && in) {
+        behind_unknown.insert(t);
+      }
+    }
+  }
+  std::size_t crossings = 0;
+  for (const auto& t : first_unknown) crossings += behind_unknown.count(t);
+  ASSERT_GT(crossings, 0u) << "the map holds no voxel first for one ray and behind an unknown for another";
+  const std::vector<float> none;
+  const core::SensorConfiguration c{sensor.x(), sensor.y(), 0.0, 0.0};
+  for (const auto kernel : kernels()) {
+    rating::Rater rater(view, none, p);
+    rater.use_kernel(kernel);
+    const Terms t = rater.rate(c);
+    EXPECT_EQ(t.i_min, first_unknown.size()) << kernel_name(kernel);
+    expect_same(t, rating::rate_with_octomap(map.octree(), view, none, p, c), kernel_name(kernel));
   }
 }
 
@@ -188,7 +294,7 @@ TEST(Rating, Rho) {
 }
 
 TEST(Rating, RayCounts) {
-  RatingParams p;  // 3 m, 33 x 33 degrees
+  RatingParams p;                      // 3 m, 33 x 33 degrees
   EXPECT_EQ(p.rays_across(0.05), 37);  // ceil(6 tan(16.5 deg) / 0.05) + 1 = ceil(35.5) + 1
   EXPECT_EQ(p.rays_down(0.05), 37);
   EXPECT_EQ(p.rays_across(), 37);
@@ -241,12 +347,14 @@ TEST(Rating, BadParamsThrowNamingTheParameter) {
   const auto view = world::DenseView::of_known(map);
   const std::vector<float> short_p(3, 0.0f);
   EXPECT_THROW(rating::Rater(view, short_p, RatingParams{}), std::invalid_argument);
-  EXPECT_THROW(rating::rate_with_octomap(map.octree(), view, short_p, RatingParams{}, {}), std::invalid_argument);
+  EXPECT_THROW(rating::rate_with_octomap(map.octree(), view, short_p, RatingParams{}, {}),
+               std::invalid_argument);
 }
 
 // A random map (seeded): a box of voxels half free, a tenth occupied, the rest unknown, and a
 // random probability field; Rater must give the baseline's terms exactly.
-void random_case(double resolution, int nx, int ny, int nz, bool prune, const RatingParams& p, unsigned seed) {
+void random_case(double resolution, int nx, int ny, int nz, bool prune, const RatingParams& p,
+                 unsigned seed) {
   auto map = map_at(resolution);
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -267,27 +375,46 @@ void random_case(double resolution, int nx, int ny, int nz, bool prune, const Ra
   const auto view = world::DenseView::of_known(map);
   std::vector<float> prob(view.cells().size());
   for (auto& q : prob) q = u(rng) < 0.3 ? 0.0f : static_cast<float>(u(rng));
-  const rating::Rater rater(view, prob, p);
+  std::vector<rating::Rater> raters;
+  for (const auto kernel : kernels()) {
+    raters.emplace_back(view, prob, p);
+    raters.back().use_kernel(kernel);
+  }
   const double sx = nx * resolution, sy = ny * resolution;
   std::vector<core::SensorConfiguration> cs = {
-      {sx / 2, sy / 2, 0.0, 0.0},           {sx / 2, sy / 2, kPi / 2, 0.0},         // axis-aligned: ties
-      {sx / 2, sy / 2, kPi, kPi / 3},       {sx / 2, sy / 2, -kPi, -kPi / 3},       // pan at +-180, tilt +-60
-      {sx / 3, sy / 4, kPi - 1e-9, 0.7},    {sx / 3, sy / 4, -kPi + 1e-9, -0.7},
-      {sx / 4, sy / 3, 3.1, kPi / 3},       {sx / 4, sy / 3, -3.1, -kPi / 3},
-      {0.5, 0.5, kPi / 4, kPi / 4},         {resolution * 3, resolution * 3, kPi / 4, 0.0},  // on borders
-      {-1.0, -1.0, kPi / 4, -0.2},          {sx + 0.5, sy / 2, kPi, 0.1},           // outside the view
+      {sx / 2, sy / 2, 0.0, 0.0},        {sx / 2, sy / 2, kPi / 2, 0.0},    // axis-aligned: ties
+      {sx / 2, sy / 2, kPi, kPi / 3},    {sx / 2, sy / 2, -kPi, -kPi / 3},  // pan at +-180, tilt +-60
+      {sx / 3, sy / 4, kPi - 1e-9, 0.7}, {sx / 3, sy / 4, -kPi + 1e-9, -0.7},
+      {sx / 4, sy / 3, 3.1, kPi / 3},    {sx / 4, sy / 3, -3.1, -kPi / 3},
+      {0.5, 0.5, kPi / 4, kPi / 4},      {resolution * 3, resolution * 3, kPi / 4, 0.0},  // on borders
+      {-1.0, -1.0, kPi / 4, -0.2},       {sx + 0.5, sy / 2, kPi, 0.1},                    // outside the view
   };
   for (int k = 0; k < 20; ++k)
     cs.push_back({u(rng) * sx, u(rng) * sy, (u(rng) * 2 - 1) * kPi, (u(rng) * 2 - 1) * kPi / 3});
   for (const auto& c : cs) {
-    const Terms a = rater.rate(c);
     const Terms b = rating::rate_with_octomap(map.octree(), view, prob, p, c);
-    const std::string what = "seed " + std::to_string(seed) + " at (" + std::to_string(c.x) + ", " +
-                             std::to_string(c.y) + ", " + std::to_string(c.pan) + ", " + std::to_string(c.tilt) + ")";
-    expect_same(a, b, what);
-    EXPECT_LE(a.i_min, a.i_max) << what;
-    EXPECT_LE(a.i_max, a.n) << what;
+    for (const auto& rater : raters) {
+      const Terms a = rater.rate(c);
+      const std::string what = kernel_name(rater.kernel()) + ", seed " + std::to_string(seed) + " at (" +
+                               std::to_string(c.x) + ", " + std::to_string(c.y) + ", " +
+                               std::to_string(c.pan) + ", " + std::to_string(c.tilt) + ")";
+      expect_same(a, b, what);
+      EXPECT_LE(a.i_min, a.i_max) << what;
+      EXPECT_LE(a.i_max, a.n) << what;
+    }
   }
+}
+
+TEST(Rating, Kernels) {
+  const auto ks = kernels();
+  ASSERT_FALSE(ks.empty());
+  EXPECT_EQ(ks.front(), rating::RayKernel::kScalar);
+  const auto map = map_at(0.1);
+  const auto view = world::DenseView::of_known(map);
+  const std::vector<float> none;
+  const rating::Rater r(view, none, RatingParams{});
+  EXPECT_NE(r.kernel(), rating::RayKernel::kAuto);  // the best one there is
+  EXPECT_EQ(r.kernel(), ks.back());
 }
 
 TEST(Rating, EqualsOctomapBaselineOnRandomMaps) {
@@ -304,6 +431,14 @@ TEST(Rating, EqualsOctomapBaselineOnRandomMaps) {
   RatingParams q;  // the defaults at 5 cm (37 x 37 rays)
   q.z_head = 0.8;
   random_case(0.05, 64, 60, 32, true, q, 4);
+  q.rmin = 0.0;  // every voxel from the sensor's on in range
+  q.rmax = 1.2;
+  q.z_head = 0.525;  // on a voxel border
+  random_case(0.05, 40, 40, 24, false, q, 5);
+  q.rmin = 0.3;
+  q.rmax = 0.35;  // a thin shell: every key decided exactly
+  q.rays_x = q.rays_y = 21;
+  random_case(0.05, 40, 40, 24, false, q, 6);
 }
 
 }  // namespace

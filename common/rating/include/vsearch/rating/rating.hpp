@@ -6,7 +6,9 @@
 // Definitions (every voxel counted once per rating, whatever number of rays cross it):
 // - rays: a grid of rays_x x rays_y rays through the camera's field of view (hfov x vfov around
 //   the configuration's line of sight, pinhole: rays through evenly spaced points of the image
-//   plane), from the sensor at (x, y, z_head); each ray is traversed voxel by voxel (the voxels
+//   plane z = 1 of the optical frame, u in [-tan(hfov/2), tan(hfov/2)] and v likewise, both
+//   edges included, one ray: the line of sight; rows of v outer, u inner), from the sensor at
+//   (x, y, z_head) (core::sensor_pose); each ray is traversed voxel by voxel (the voxels
 //   OctoMap's computeRayKeys yields from the sensor to the point at distance rmax) and a voxel
 //   counts when the distance from the sensor to its centre is in [rmin, rmax];
 // - N: the voxels of the unoccluded field of view (every voxel the rays cross);
@@ -59,7 +61,9 @@ struct Terms {
 
 // The resolution factor of a voxel at distance d from the sensor, seen at angle theta off the
 // line of sight: rho = (rmin / d)^2 cos(theta), clamped to [0, 1] (image resolution on the
-// object falls with the square of the distance, and towards the image's edge).
+// object falls with the square of the distance, and towards the image's edge). In the rating, d
+// and theta are those of the voxel's centre; Psi's voxels have d >= rmin, where the rating
+// computes it as rmin^2 (c - s) . los / d^3 (the same value up to rounding).
 double rho(const RatingParams& p, double d, double theta);
 
 // How Rater::rate walks its rays; every kernel gives the same terms (the tests hold each to the
@@ -70,7 +74,10 @@ enum class RayKernel { kAuto, kScalar, kSse2, kAvx2 };
 // outside the view have p = 0 and are unknown. The Rater keeps references to view and
 // probability (they must outlive it) and a stamp box of 2^(3 b) uint16 around the sensor, 2^b >=
 // 2 ceil(rmax / resolution) + 5 (128^3, 4 MiB, for the defaults at 5 cm). The constructor
-// validates params (std::invalid_argument) and checks the probability's size.
+// validates params and throws std::invalid_argument on them, on a probability of the wrong
+// size, on rmax / resolution > 253 or on a view of 2^31 voxels or more.
+// Cost (BM_RateCandidate, the lab after a look-around, defaults at 5 cm, 37 x 37 rays): about
+// 0.4 ms a configuration on one core with AVX2, 17 times less than rate_with_octomap.
 //
 // Ray traversal: the keys OcTree::computeRayKeys(origin, end) yields, with origin the sensor and
 // end the point at rmax along the ray, both in float as OctoMap takes them: the sensor's voxel
@@ -97,8 +104,8 @@ class Rater {
   const std::vector<float>& probability_;
   RatingParams params_;
   RayKernel kernel_ = RayKernel::kScalar;
-  int box_radius_ = 0;  // the stamp box: voxels within box_radius_ of the sensor's on each axis,
-  int box_bits_ = 0;    // 2^box_bits_ a side
+  int box_radius_ = 0;           // the stamp box: voxels within box_radius_ of the sensor's on each axis,
+  int box_bits_ = 0;             // 2^box_bits_ a side
   std::vector<double> optical_;  // the rays' unit directions in the optical frame (x, y, z each)
   // Per voxel of the box: (generation << 2) | flags (1: in Psi, 2: in Imin) of the rating that
   // last counted it (its generation this rating's: in N); 14-bit generations, the box is
@@ -106,11 +113,11 @@ class Rater {
   mutable std::vector<std::uint16_t> stamp_;
   mutable std::uint32_t generation_ = 0;
   // Scratch reused by every rating: per axis and box coordinate the squared centre offset and
-  // the offset times the line of sight; a batch of rays' voxel indices and exit distances; Psi's
-  // voxels (box index, p) in the order they were counted.
+  // the offset times the line of sight; a batch of rays' voxel indices; Psi's voxels in the view
+  // in the order they were counted (walk indices, then box indices and p).
   mutable std::vector<double> table_;
   mutable std::vector<std::int64_t> walk_index_;
-  mutable std::vector<float> walk_dist_;
+  mutable std::vector<std::int64_t> rec_index_;
   mutable std::vector<std::uint32_t> rec_box_;
   mutable std::vector<float> rec_p_;
 };
@@ -118,7 +125,9 @@ class Rater {
 // The baseline: the same terms with OctoMap's own ray casting on the octree (computeRayKeys and
 // a search() per voxel until the ray's first occupied voxel, hash sets of keys for "once"), as
 // OctoMap-based planners do. Same rays, same values, exactly, when view holds every known voxel
-// the rays reach (DenseView::of_known): states come from the tree, p from the view.
+// the rays reach (DenseView::of_known): states come from the tree, p from the view (DP: the
+// terms of Psi's voxels with p != 0 in the order they were first counted, term i into partial
+// sum i mod 4, then (s0 + s1) + (s2 + s3), as Rater sums them).
 // Throws std::invalid_argument on bad params, a probability of the wrong size, or a tree whose
 // resolution is not the view's.
 Terms rate_with_octomap(const octomap::OcTree& tree, const world::DenseView& view,
