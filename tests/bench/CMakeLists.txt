@@ -8,10 +8,12 @@ set(VSEARCH_BENCH_SOURCES
   map_benchmarks.cpp
   visibility_benchmarks.cpp
   decision_benchmarks.cpp
+  navigation_benchmarks.cpp
   rating_benchmarks.cpp
 )
 set(VSEARCH_BENCH_DEPS
   vsearch_visibility
+  vsearch_navigation
   vsearch_bus
   vsearch_process
   vsearch_rating

@@ -5,9 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <queue>
 #include <random>
@@ -431,43 +429,6 @@ TEST(MotionCost, WeightsAndPanWrap) {
   EXPECT_EQ(motion_cost(nf, from, to, {0.0, 1.0, 1.0}), std::numeric_limits<double>::infinity());
 }
 
-// --- Timing on the paper's 240 x 120 grid (12 x 6 m at 5 cm); printed, not asserted ---------------
-
-TEST(NavigationFunction, Timing240x120) {
-  auto g = make_grid(240, 120, 0.05, -6.0, -3.0);
-  std::mt19937 rng(3);
-  std::uniform_int_distribution<int> px(0, 239), py(0, 119), len(4, 30);
-  for (int k = 0; k < 12; ++k) {  // furniture: boxes
-    const int x0 = px(rng), y0 = py(rng), lx = len(rng), ly = len(rng) / 2;
-    for (int y = y0; y < std::min(120, y0 + ly); ++y)
-      for (int x = x0; x < std::min(240, x0 + lx); ++x) g.cells[static_cast<std::size_t>(y) * 240 + x] = 1;
-  }
-  for (int x = 0; x < 240; ++x) g.cells[x] = g.cells[119 * 240 + x] = 1;  // walls
-  for (int y = 0; y < 120; ++y)
-    g.cells[static_cast<std::size_t>(y) * 240] = g.cells[static_cast<std::size_t>(y) * 240 + 239] = 1;
-  for (int y = 40; y < 80; ++y)  // the robot's 2 x 2 m at the centre (0, 0) stays clear
-    for (int x = 100; x < 140; ++x) g.cells[static_cast<std::size_t>(y) * 240 + x] = 0;
-  using Clock = std::chrono::steady_clock;
-  auto ms = [](auto d) { return std::chrono::duration<double, std::milli>(d).count(); };
-  auto t0 = Clock::now();
-  auto blocked = inflate(g, {}, 0.0, 0.0);
-  auto t1 = Clock::now();
-  const int reps = 20;
-  for (int r = 0; r < reps; ++r) blocked = inflate(g, {}, 0.0, 0.0);
-  auto t2 = Clock::now();
-  NavigationFunction nf = navigation_function(g, blocked, 0.0, 0.0);
-  auto t3 = Clock::now();
-  for (int r = 0; r < reps; ++r) nf = navigation_function(g, blocked, 0.0, 0.0);
-  auto t4 = Clock::now();
-  int reached = 0, free_cells = 0;
-  for (float v : nf.distance) reached += std::isfinite(v);
-  for (auto b : blocked) free_cells += b == 0;
-  std::printf(
-      "240x120 grid (%d unblocked cells, %d reached): inflate %.3f ms first, %.3f ms mean of %d; "
-      "navigation_function %.3f ms first, %.3f ms mean of %d\n",
-      free_cells, reached, ms(t1 - t0), ms(t2 - t1) / reps, reps, ms(t3 - t2), ms(t4 - t3) / reps, reps);
-  EXPECT_GT(reached, 1000);
-}
 
 }  // namespace
 }  // namespace vsearch::navigation
