@@ -5,6 +5,7 @@
 find_package(benchmark REQUIRED)
 
 set(VSEARCH_BENCH_SOURCES
+  lab_look_around.cpp
   map_benchmarks.cpp
   visibility_benchmarks.cpp
   decision_benchmarks.cpp

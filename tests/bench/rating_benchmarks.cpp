@@ -22,6 +22,8 @@
 #include "vsearch/world_model/dense_view.hpp"
 #include "vsearch/world_model/occupancy_map.hpp"
 
+#include "lab_look_around.hpp"
+
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -87,17 +89,7 @@ const RatingCase& lab_case() {
     RatingCase rc;
     try {
       const auto scene = sim::Scene::load(VSEARCH_DEPLOY_DIR "/scenes/lab.json");
-      sim::DepthCameraParams cam;
-      rc.map = std::make_unique<world::OccupancyMap>();
-      const auto& s = scene.robot_start();
-      std::uint64_t id = 1;
-      for (double tilt : {-35.0, -10.0, 15.0})
-        for (int a = 0; a < 12; ++a) {
-          const auto pose = core::sensor_pose({s.x, s.y, s.yaw + a * M_PI / 6, tilt * M_PI / 180}, 1.4);
-          const auto f = sim::render_depth(scene, pose, cam, id++);
-          rc.map->insert_cloud(pose.translation(), world::filter_cloud(f.points, {}), cam.max_range,
-                               f.free_ends);
-        }
+      rc.map = std::make_unique<world::OccupancyMap>(bench::lab_look_around(scene));
       const auto lo = scene.bounds_min(), hi = scene.bounds_max();
       finish(rc, lo.x() + 0.3, lo.y() + 0.3, hi.x() - 0.3, hi.y() - 0.3, false, 7);
     } catch (const std::exception& e) {

@@ -27,6 +27,8 @@
 #include "vsearch/world_model/occupancy_map.hpp"
 #include "vsearch/world_model/projection.hpp"
 
+#include "lab_look_around.hpp"
+
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -282,22 +284,13 @@ const LookAround& look_around() {
       la.params = paper_params(1.4);
       la.grid = ConfigGrid::covering(0.05, scene.bounds_min().x(), scene.bounds_min().y(), scene.bounds_max().x(),
                                      scene.bounds_max().y());
-      sim::DepthCameraParams cam;
-      world::OccupancyMap map;
       visibility::BoundaryTracker tracker;
-      tracker.reset(map);
-      const auto& s = scene.robot_start();
-      std::uint64_t id = 1;
-      for (double tilt : {-35.0, -10.0, 15.0})
-        for (int a = 0; a < 12; ++a) {
-          const auto pose = core::sensor_pose({s.x, s.y, s.yaw + a * M_PI / 6, tilt * M_PI / 180}, 1.4);
-          const auto f = sim::render_depth(scene, pose, cam, id++);
-          const auto delta =
-              map.insert_cloud(pose.translation(), world::filter_cloud(f.points, {}), cam.max_range, f.free_ends);
-          auto change = tracker.update(map, delta);
-          la.added.push_back(std::move(change.added));
-          la.removed.push_back(std::move(change.removed));
-        }
+      tracker.reset(world::OccupancyMap());
+      bench::lab_look_around(scene, [&](const world::OccupancyMap& map, const world::MapDelta& delta) {
+        auto change = tracker.update(map, delta);
+        la.added.push_back(std::move(change.added));
+        la.removed.push_back(std::move(change.removed));
+      });
       la.last = tracker.voxels();
     } catch (const std::exception& e) {
       la.error = e.what();
