@@ -147,7 +147,9 @@ void PlannerNode::run() {
   status_.publish("running");
   core::log_info("ready on domain ", participant_.options().domain_id);
   while (!core::stop_requested()) {
-    if (auto w = queue_.pop(10ms)) {
+    // Everything queued first (heartbeats that waited behind a long step included), then the
+    // liveliness check: a busy planner must not take its workers for dead.
+    for (auto w = queue_.pop(10ms); w; w = queue_.size() ? queue_.pop(0ms) : std::nullopt) {
       try {
         std::visit([&](const auto& item) { handle(item); }, *w);
       } catch (const std::exception& e) {

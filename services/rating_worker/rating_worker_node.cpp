@@ -110,16 +110,27 @@ RatingWorkerNode::RatingWorkerNode(const RatingWorkerConfig& config)
   status_.track(*result_out_, bus::kRatingResult.name);
 }
 
-RatingWorkerNode::~RatingWorkerNode() { replica_.reset(); }  // a snapshot request in flight uses requester_
+RatingWorkerNode::~RatingWorkerNode() {
+  stopping_ = true;
+  if (heartbeat_thread_.joinable()) heartbeat_thread_.join();
+  replica_.reset();  // a snapshot request in flight uses requester_
+}
 
 void RatingWorkerNode::run() {
   status_.publish("running");
   core::log_info("worker ", id_, " ready on domain ", participant_.options().domain_id, ", jobs on ",
                  bus::kRatingJobPrefix, id_);
   const auto period = std::chrono::microseconds(static_cast<long>(config_.heartbeat_ms * 1000));
+  heartbeat_thread_ = std::thread([this, period] {
+    while (!stopping_ && !core::stop_requested()) {
+      heartbeat();
+      std::this_thread::sleep_for(period);
+    }
+  });
   while (!core::stop_requested()) {
-    if (std::chrono::steady_clock::now() - last_heartbeat_ >= period) heartbeat();
-    if (auto w = queue_.pop(std::chrono::duration_cast<std::chrono::milliseconds>(period / 4))) {
+    queued_ = static_cast<std::uint32_t>(pending_.size() + queue_.size());
+    version_ = replica_->version();
+    if (auto w = queue_.pop(20ms)) {
       try {
         std::visit([&](const auto& item) { handle(item); }, *w);
       } catch (const std::exception& e) {
@@ -136,14 +147,13 @@ void RatingWorkerNode::run() {
 }
 
 void RatingWorkerNode::heartbeat() {
-  last_heartbeat_ = std::chrono::steady_clock::now();
   msg::WorkerHeartbeat h;
   h.header().stamp(bus::now_stamp());
-  h.header().seq(++seq_);
-  h.header().map_version(replica_->version());
+  h.header().seq(++heartbeat_seq_);
+  h.header().map_version(version_);
   h.worker_id(id_);
-  h.queued_jobs(static_cast<std::uint32_t>(pending_.size() + queue_.size()));
-  h.replica_version(replica_->version());
+  h.queued_jobs(queued_);
+  h.replica_version(version_);
   heartbeat_out_->write(h);
 }
 
@@ -209,13 +219,8 @@ void RatingWorkerNode::refresh_view() {
 
 void RatingWorkerNode::rate(const msg::RatingJob& j) {
   const auto t0 = std::chrono::steady_clock::now();
-  if (config_.job_delay_ms > 0) {  // heartbeats go on meanwhile: only the work is slow
-    const auto until = t0 + std::chrono::duration<double, std::milli>(config_.job_delay_ms);
-    while (std::chrono::steady_clock::now() < until && !core::stop_requested()) {
-      heartbeat();
-      std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<long>(std::min(config_.heartbeat_ms, 50.0))));
-    }
-  }
+  if (config_.job_delay_ms > 0)  // heartbeats go on meanwhile (their own thread): only the work is slow
+    std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(config_.job_delay_ms));
   refresh_view();
   msg::RatingResult r;
   r.header().stamp(bus::now_stamp());

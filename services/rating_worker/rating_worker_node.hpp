@@ -24,9 +24,11 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <atomic>
 #include <deque>
 #include <memory>
 #include <string>
+#include <thread>
 #include <variant>
 
 namespace vsearch::rating_worker {
@@ -70,7 +72,7 @@ class RatingWorkerNode {
   void serve_pending();
   void rate(const msg::RatingJob& j);
   void refuse(const msg::RatingJob& j, int code, const std::string& why, const char* counter);
-  void heartbeat();
+  void heartbeat();  // on heartbeat_thread_
   void refresh_view();
 
   RatingWorkerConfig config_;
@@ -83,7 +85,12 @@ class RatingWorkerNode {
   std::vector<float> probability_;
   std::unique_ptr<rating::Rater> rater_;
   std::uint64_t seq_ = 0;
-  std::chrono::steady_clock::time_point last_heartbeat_{};
+  // The heartbeat has a thread of its own: a long job must not look like a dead worker.
+  std::atomic<std::uint32_t> queued_{0};
+  std::atomic<std::uint64_t> version_{0};
+  std::atomic<bool> stopping_{false};
+  std::atomic<std::uint64_t> heartbeat_seq_{0};
+  std::thread heartbeat_thread_;
 
   bus::Participant participant_;
   bus::StatusReporter status_;

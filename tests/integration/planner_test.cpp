@@ -149,8 +149,9 @@ TEST(Planner, DecidesOverWorkersAndRatesTheSameWithOneTwoThree) {
     EXPECT_TRUE(again.has_value());
     return std::make_pair(stats(h, "planner")["last_decision"], again ? again->first : msg::NextView{});
   };
+  const std::uint64_t vanished = planner_counter(h, "workers.vanished");
   h.supervisor.stop("rating_worker-w2");
-  ASSERT_TRUE(process::Supervisor::wait_until([&] { return planner_counter(h, "workers.vanished") == 1; }, 5s));
+  ASSERT_TRUE(process::Supervisor::wait_until([&] { return planner_counter(h, "workers.vanished") == vanished + 1; }, 5s));
   for (int workers : {1, 2, 3}) {
     if (workers == 2) start_worker(h, "w2");
     if (workers == 3) start_worker(h, "w3");
@@ -159,7 +160,7 @@ TEST(Planner, DecidesOverWorkersAndRatesTheSameWithOneTwoThree) {
       ASSERT_TRUE(process::Supervisor::wait_until(
           [&] {
             return planner_counter(h, "workers.joined") + planner_counter(h, "workers.returned") >=
-                   static_cast<std::uint64_t>(workers + 1);
+                   static_cast<std::uint64_t>(workers + 1) + vanished;
           },
           10s));
     }
@@ -209,8 +210,9 @@ TEST(Planner, SigkilledWorkerIsNoticedAndItsJobsGoToAnother) {
   std::this_thread::sleep_for(300ms);
   ASSERT_FALSE(views.wait_decision(decision, 0ms).has_value()) << "the decision was over before the kill";
   const auto killed_at = Clock::now();
+  const std::uint64_t vanished = planner_counter(h, "workers.vanished");
   h.supervisor.kill("rating_worker-a");
-  ASSERT_TRUE(process::Supervisor::wait_until([&] { return planner_counter(h, "workers.vanished") == 1; }, 5s));
+  ASSERT_TRUE(process::Supervisor::wait_until([&] { return planner_counter(h, "workers.vanished") == vanished + 1; }, 5s));
   const auto noticed_at = Clock::now();
   const auto nv = views.wait_decision(decision, 10s);
   ASSERT_TRUE(nv.has_value()) << h.supervisor.read_log("planner");
