@@ -42,7 +42,8 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 
 # Where the launcher and the tests find deploy/ (QoS profiles, scenes) and the shared data.
 set(VSEARCH_DEPLOY_DIR ${CMAKE_SOURCE_DIR}/deploy)
-set(VSEARCH_DATA_DIR ${CMAKE_SOURCE_DIR}/../shared/data)
+set(VSEARCH_DATA_DIR ${CMAKE_SOURCE_DIR}/../shared/data CACHE PATH
+    "the reference data (real OctoMap, object photos) that tests and benchmarks read; never copied here")
 
 if(VSEARCH_BUILD_TESTS)
   enable_testing()

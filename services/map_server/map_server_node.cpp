@@ -208,20 +208,11 @@ void MapServerNode::publish_grid() {
     world::Box box{{lo.x(), lo.y(), config_.z_floor}, {hi.x(), hi.y(), config_.z_head}};
     g = world::project_obstacles(world::DenseView::of(map_, box), config_.z_floor, config_.z_head);
   }
-  msg::Grid2D m;
+  msg::Grid2D m = bus::to_msg(g, msg::GRID_OBSTACLES);
   m.header().stamp(bus::now_stamp());
   m.header().seq(++seq_);
   m.header().frame_id("world");
   m.header().map_version(version);
-  m.kind(msg::GRID_OBSTACLES);
-  m.resolution(g.resolution);
-  m.origin_x(g.origin_x);
-  m.origin_y(g.origin_y);
-  m.width(static_cast<uint32_t>(g.width));
-  m.height(static_cast<uint32_t>(g.height));
-  m.z_min(g.z_min);
-  m.z_max(g.z_max);
-  m.cells(std::move(g.cells));
   grid_out_->write(m);
 }
 

@@ -2,6 +2,7 @@
 #include "planner_node.hpp"
 
 #include "vsearch/bus/convert.hpp"
+#include "vsearch/bus/convert_map.hpp"
 #include "vsearch/core/config.hpp"
 #include "vsearch/core/log.hpp"
 #include "vsearch/core/signals.hpp"
@@ -20,18 +21,6 @@ double ms_between(std::chrono::steady_clock::time_point a, std::chrono::steady_c
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-world::Grid2D from_msg(const msg::Grid2D& m) {
-  world::Grid2D g;
-  g.resolution = m.resolution();
-  g.origin_x = m.origin_x();
-  g.origin_y = m.origin_y();
-  g.width = static_cast<int>(m.width());
-  g.height = static_cast<int>(m.height());
-  g.z_min = m.z_min();
-  g.z_max = m.z_max();
-  g.cells = m.cells();
-  return g;
-}
 }  // namespace
 
 void PlannerConfig::validate() const {
@@ -179,7 +168,7 @@ void PlannerNode::handle(const msg::Grid2D& g) {
     return;
   }
   if (grid_ && g.header().map_version() < grid_version_) return;
-  grid_ = from_msg(g);
+  grid_ = bus::from_msg(g);
   grid_version_ = g.header().map_version();
 }
 

@@ -222,13 +222,7 @@ void RatingWorkerNode::rate(const msg::RatingJob& j) {
   if (config_.job_delay_ms > 0)  // heartbeats go on meanwhile (their own thread): only the work is slow
     std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(config_.job_delay_ms));
   refresh_view();
-  msg::RatingResult r;
-  r.header().stamp(bus::now_stamp());
-  r.header().seq(++seq_);
-  r.header().map_version(replica_->version());
-  r.job_id(j.job_id());
-  r.decision_id(j.decision_id());
-  r.worker_id(id_);
+  msg::RatingResult r = result_for(j);
   const auto& w = j.weights();
   std::vector<msg::CandidateRating> out(j.candidates().size());
   std::size_t bad = 0;
@@ -266,9 +260,8 @@ void RatingWorkerNode::rate(const msg::RatingJob& j) {
                  std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(), " ms");
 }
 
-void RatingWorkerNode::refuse(const msg::RatingJob& j, int code, const std::string& why, const char* counter) {
-  counters_.add(counter);
-  core::log_warn(why);
+// The answer to a job: its ids, this worker, the replica version the terms were computed at.
+msg::RatingResult RatingWorkerNode::result_for(const msg::RatingJob& j) {
   msg::RatingResult r;
   r.header().stamp(bus::now_stamp());
   r.header().seq(++seq_);
@@ -276,6 +269,13 @@ void RatingWorkerNode::refuse(const msg::RatingJob& j, int code, const std::stri
   r.job_id(j.job_id());
   r.decision_id(j.decision_id());
   r.worker_id(id_);
+  return r;
+}
+
+void RatingWorkerNode::refuse(const msg::RatingJob& j, int code, const std::string& why, const char* counter) {
+  counters_.add(counter);
+  core::log_warn(why);
+  msg::RatingResult r = result_for(j);
   r.error_code(code);
   r.error_message(why);
   result_out_->write(r);

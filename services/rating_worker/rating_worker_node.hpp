@@ -72,6 +72,7 @@ class RatingWorkerNode {
   void serve_pending();
   void rate(const msg::RatingJob& j);
   void refuse(const msg::RatingJob& j, int code, const std::string& why, const char* counter);
+  msg::RatingResult result_for(const msg::RatingJob& j);
   void heartbeat();  // on heartbeat_thread_
   void refresh_view();
 

@@ -222,6 +222,7 @@ void VisibilityMapNode::handle(const msg::MapDelta& d, Batch& b) {
 // The replica was replaced by a snapshot: the boundary from scratch, a full recompute.
 void VisibilityMapNode::replaced() {
   tracker_.reset(map());
+  projection_version_ = ~std::uint64_t{0};  // a snapshot may hold another map at the same version
   ++batch_->versions;
   batch_->full = true;
   core::log_info("replica at version ", map().version(), ": ", tracker_.size(), " boundary voxels");
@@ -326,13 +327,19 @@ void VisibilityMapNode::evaluate(const Batch& b) {
   Eigen::Vector3d lo, hi;
   if (!map().known_bounds(lo, hi)) return;
   auto t0 = std::chrono::steady_clock::now();
-  // The 2D projection over the configuration grid (its margin is unknown space).
+  // The 2D projection over the configuration grid (its margin is unknown space), once per map
+  // version and grid: a robot move alone reuses it.
   const visibility::ConfigGrid& cg = vm_->grid();
-  const double h = cg.resolution / 2;
-  world::Grid2D obstacles = world::project_obstacles(
-      world::DenseView::of(map(), world::Box{{cg.x_of(0) - h, cg.y_of(0) - h, config_.z_floor},
-                                                {cg.x_of(cg.nx - 1) + h, cg.y_of(cg.ny - 1) + h, config_.z_head}}),
-      config_.z_floor, config_.z_head);
+  if (projection_version_ != version || projection_grid_ != cg) {
+    const double h = cg.resolution / 2;
+    projection_ = world::project_obstacles(
+        world::DenseView::of(map(), world::Box{{cg.x_of(0) - h, cg.y_of(0) - h, config_.z_floor},
+                                                  {cg.x_of(cg.nx - 1) + h, cg.y_of(cg.ny - 1) + h, config_.z_head}}),
+        config_.z_floor, config_.z_head);
+    projection_version_ = version;
+    projection_grid_ = cg;
+  }
+  const world::Grid2D& obstacles = projection_;
   const double projection_ms = ms_since(t0);
   t0 = std::chrono::steady_clock::now();
   visibility::ReachableArea reach =
@@ -379,7 +386,7 @@ void VisibilityMapNode::evaluate(const Batch& b) {
 
   results_.reachable_error.clear();
   results_.candidates_version = version;
-  results_.obstacles = std::move(obstacles);
+  results_.obstacles = obstacles;
   results_.reachable = std::move(reach);
   results_.candidates = std::move(candidates);
   results_.have_candidates = true;

@@ -107,6 +107,9 @@ class VisibilityMapNode {
   visibility::BoundaryTracker tracker_;
   std::optional<msg::RobotState> robot_;
   std::optional<std::pair<double, double>> evaluated_at_;  // robot x, y of the last evaluation
+  world::Grid2D projection_;                               // the 2D projection of...
+  std::uint64_t projection_version_ = ~std::uint64_t{0};   // ...this map version...
+  visibility::ConfigGrid projection_grid_;                 // ...over this grid
   std::uint64_t seq_ = 0;
 
   mutable std::mutex results_mutex_;

@@ -56,4 +56,31 @@ world::OccupancyMap from_snapshot(const msg::MapSnapshot& s) {
   return m;
 }
 
+msg::Grid2D to_msg(const world::Grid2D& g, msg::Grid2DKind kind) {
+  msg::Grid2D m;
+  m.kind(kind);
+  m.resolution(g.resolution);
+  m.origin_x(g.origin_x);
+  m.origin_y(g.origin_y);
+  m.width(static_cast<std::uint32_t>(g.width));
+  m.height(static_cast<std::uint32_t>(g.height));
+  m.z_min(g.z_min);
+  m.z_max(g.z_max);
+  m.cells(g.cells);
+  return m;
+}
+
+world::Grid2D from_msg(const msg::Grid2D& m) {
+  world::Grid2D g;
+  g.resolution = m.resolution();
+  g.origin_x = m.origin_x();
+  g.origin_y = m.origin_y();
+  g.width = static_cast<int>(m.width());
+  g.height = static_cast<int>(m.height());
+  g.z_min = m.z_min();
+  g.z_max = m.z_max();
+  g.cells = m.cells();
+  return g;
+}
+
 }  // namespace vsearch::bus

@@ -60,6 +60,24 @@ bool cell_of(const world::Grid2D& g, double x, double y, int& cx, int& cy) {
 constexpr std::array<int, 8> kDx = {1, -1, 0, 0, 1, 1, -1, -1};
 constexpr std::array<int, 8> kDy = {0, 0, 1, -1, 1, -1, 1, -1};  // first 4 orthogonal, then diagonal
 
+// The move rule NF and A* share: from cell i, each of the 8 neighbours that is inside the grid and
+// unblocked, diagonals only when both orthogonal cells they pass are unblocked (no corner
+// cutting); f(j, m, nx, ny) for each, m the move's index in kDx / kDy.
+template <typename F>
+void for_each_move(const std::vector<std::uint8_t>& blocked, int w, int h, std::size_t i, F&& f) {
+  const int x = static_cast<int>(i % static_cast<std::size_t>(w));
+  const int y = static_cast<int>(i / static_cast<std::size_t>(w));
+  for (std::size_t m = 0; m < 8; ++m) {
+    const int nx = x + kDx[m], ny = y + kDy[m];
+    if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+    const std::size_t j = static_cast<std::size_t>(ny) * w + nx;
+    if (blocked[j]) continue;
+    if (m >= 4 && (blocked[static_cast<std::size_t>(y) * w + nx] || blocked[static_cast<std::size_t>(ny) * w + x]))
+      continue;
+    f(j, m, nx, ny);
+  }
+}
+
 }  // namespace
 
 std::vector<std::uint8_t> inflate(const world::Grid2D& g, const FootprintParams& fp, double robot_x,
@@ -153,23 +171,14 @@ NavigationFunction navigation_function(const world::Grid2D& g, const std::vector
       b.pop_back();
       --pending;
       if (d[i] != k) continue;  // settled earlier at a smaller distance
-      const int x = static_cast<int>(i % static_cast<std::uint32_t>(w));
-      const int y = static_cast<int>(i / static_cast<std::uint32_t>(w));
-      for (std::size_t m = 0; m < 8; ++m) {
-        const int nx = x + kDx[m], ny = y + kDy[m];
-        if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-        const std::size_t j = static_cast<std::size_t>(ny) * w + nx;
-        if (blocked[j]) continue;
-        if (m >= 4 &&
-            (blocked[static_cast<std::size_t>(y) * w + nx] || blocked[static_cast<std::size_t>(ny) * w + x]))
-          continue;  // no corner cutting
+      for_each_move(blocked, w, h, i, [&](std::size_t j, std::size_t m, int, int) {
         const std::int32_t nd = k + kW[m];
         if (nd < d[j]) {
           d[j] = nd;
           bucket[static_cast<std::size_t>(nd % 5)].push_back(static_cast<std::uint32_t>(j));
           ++pending;
         }
-      }
+      });
     }
   }
   const double unit = g.resolution / 3.0;  // one Chamfer unit: res / 3 (orthogonal 3, diagonal 4)
@@ -211,23 +220,14 @@ std::optional<Path> astar(const world::Grid2D& g, const std::vector<std::uint8_t
       found = true;
       break;
     }
-    const int x = static_cast<int>(i % static_cast<std::size_t>(w));
-    const int y = static_cast<int>(i / static_cast<std::size_t>(w));
-    for (std::size_t m = 0; m < 8; ++m) {
-      const int nx = x + kDx[m], ny = y + kDy[m];
-      if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-      const std::size_t j = static_cast<std::size_t>(ny) * w + nx;
-      if (blocked[j]) continue;
-      if (m >= 4 &&
-          (blocked[static_cast<std::size_t>(y) * w + nx] || blocked[static_cast<std::size_t>(ny) * w + x]))
-        continue;  // no corner cutting
+    for_each_move(blocked, w, h, i, [&](std::size_t j, std::size_t m, int nx, int ny) {
       const double c = gcost[i] + cost[m];
       if (c < gcost[j]) {
         gcost[j] = c;
         parent[j] = static_cast<std::int64_t>(i);
         open.emplace(c + heuristic(nx, ny), -c, j);
       }
-    }
+    });
   }
   if (!found) return std::nullopt;
   std::vector<std::size_t> cells;
