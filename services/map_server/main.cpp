@@ -7,8 +7,19 @@ int main(int argc, char** argv) {
   using namespace vsearch;
   return core::service_main<map_server::MapServerConfig, map_server::MapServerNode>(
       argc, argv, "map_server", "The map of record: integrates depth clouds, publishes versions, deltas, snapshots.",
-      [](core::Cli& cli) { cli.option("state-dir", "", "directory to persist the map in and restore it from"); },
+      [](core::Cli& cli) {
+        cli.option("state-dir", "", "directory to persist the map in and restore it from")
+            .option("bounds", "", "the environment's box xmin,ymin,zmin,xmax,ymax,zmax (unknown % on map/info)")
+            .option("coverage-mask", "", ".bt of the voxels observable from the reachable area (needs --bounds)");
+      },
       [](const core::Cli& cli, map_server::MapServerConfig& cfg) {
         if (cli.has("state-dir")) cfg.state_dir = cli.get("state-dir");
+        if (cli.has("bounds")) {
+          const std::vector<double> b = core::parse_doubles(cli.get("bounds"), "--bounds");
+          if (b.size() != 6) throw core::CliError("--bounds needs 6 numbers: xmin,ymin,zmin,xmax,ymax,zmax");
+          cfg.bounds_min.assign(b.begin(), b.begin() + 3);
+          cfg.bounds_max.assign(b.begin() + 3, b.end());
+        }
+        if (cli.has("coverage-mask")) cfg.coverage_mask = cli.get("coverage-mask");
       });
 }

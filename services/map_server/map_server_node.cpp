@@ -27,6 +27,14 @@ void MapServerConfig::validate() const {
                 "must be in [0, max_range)");
   core::require(max_points > 0, c, "max_points", static_cast<double>(max_points), "must be > 0");
   core::require(z_head > z_floor, c, "z_head", z_head, "must be above z_floor");
+  core::require(std::isfinite(walkable_known_fraction) && walkable_known_fraction > 0 && walkable_known_fraction <= 1, c,
+                "walkable_known_fraction", walkable_known_fraction, "must be in (0, 1]");
+  core::require(bounds_min.size() == bounds_max.size() && (bounds_min.empty() || bounds_min.size() == 3), c,
+                "bounds_min", static_cast<double>(bounds_min.size()), "bounds_min and bounds_max: both [x, y, z] or both empty");
+  for (std::size_t a = 0; a < bounds_min.size(); ++a)
+    core::require(std::isfinite(bounds_min[a]) && std::isfinite(bounds_max[a]) && bounds_max[a] > bounds_min[a], c,
+                  "bounds_max", bounds_max[a], "must be finite and above bounds_min");
+  core::require(coverage_mask.empty() || !bounds_min.empty(), c, "coverage_mask", 0, "needs bounds_min / bounds_max");
   core::require(snapshot_every >= 1 && snapshot_every <= bus::kDeltaHistory, c, "snapshot_every", snapshot_every,
                 "must be in 1.." + std::to_string(bus::kDeltaHistory) + " (the deltas kept for late joiners)");
 }
@@ -43,9 +51,12 @@ MapServerConfig MapServerConfig::from_json(const nlohmann::json& j) {
   r.get("outlier_radius", cfg.filter.outlier_radius);
   r.get("outlier_min_neighbors", cfg.filter.outlier_min_neighbors);
   r.get("z_floor", cfg.z_floor);
-  r.get("z_head", cfg.z_head);
+  r.get("walkable_known_fraction", cfg.walkable_known_fraction);
   r.get("snapshot_every", cfg.snapshot_every);
   r.get("state_dir", cfg.state_dir);
+  r.get("bounds_min", cfg.bounds_min);
+  r.get("bounds_max", cfg.bounds_max);
+  r.get("coverage_mask", cfg.coverage_mask);
   r.finish();
   cfg.filter.leaf_size = cfg.map.resolution;
   cfg.validate();
@@ -55,8 +66,23 @@ MapServerConfig MapServerConfig::from_json(const nlohmann::json& j) {
 nlohmann::json MapServerConfig::to_json() const {
   return {{"resolution", map.resolution}, {"prob_hit", map.prob_hit}, {"prob_miss", map.prob_miss},
           {"max_range", max_range}, {"min_range", min_range}, {"max_points", max_points}, {"outlier_radius", filter.outlier_radius},
-          {"outlier_min_neighbors", filter.outlier_min_neighbors}, {"z_floor", z_floor}, {"z_head", z_head},
-          {"snapshot_every", snapshot_every}, {"state_dir", state_dir}};
+          {"outlier_min_neighbors", filter.outlier_min_neighbors}, {"z_floor", z_floor}, {"walkable_known_fraction", walkable_known_fraction},
+          {"snapshot_every", snapshot_every}, {"state_dir", state_dir}, {"bounds_min", bounds_min},
+          {"bounds_max", bounds_max}, {"coverage_mask", coverage_mask}};
+}
+
+void MapServerConfig::apply_robot(const core::RobotDescription& robot) { z_head = robot.body_height; }
+
+void MapServerNode::reset_coverage() {
+  if (config_.bounds_min.empty()) return;
+  const world::Box box{{config_.bounds_min[0], config_.bounds_min[1], config_.bounds_min[2]},
+                       {config_.bounds_max[0], config_.bounds_max[1], config_.bounds_max[2]}};
+  coverage_ = world::Coverage(box, config_.map.resolution);
+  if (!config_.coverage_mask.empty()) {
+    const world::OccupancyMap mask = world::OccupancyMap::load_bt(config_.coverage_mask);
+    coverage_.set_mask(mask.octree());
+  }
+  coverage_.rebuild(map_);
 }
 
 MapServerNode::MapServerNode(const MapServerConfig& config)
@@ -66,6 +92,11 @@ MapServerNode::MapServerNode(const MapServerConfig& config)
       status_(participant_, "map_server", counters_) {
   config_.validate();
   restore();
+  reset_coverage();
+  if (coverage_.enabled())
+    core::log_info("environment: ", coverage_.voxels(), " voxels, ", coverage_.unknown_percent(), " % unknown",
+                   coverage_.has_mask() ? ", observable mask " + config_.coverage_mask : std::string());
+  info_out_ = participant_.writer<msg::MapInfoPubSubType>(bus::kMapInfo);
   delta_out_ = participant_.writer<msg::MapDeltaPubSubType>(bus::kMapDelta);
   snapshot_out_ = participant_.writer<msg::MapSnapshotPubSubType>(bus::kMapSnapshot);
   grid_out_ = participant_.writer<msg::Grid2DPubSubType>(bus::kMapGrid2D);
@@ -168,14 +199,14 @@ void MapServerNode::integrate(const msg::DepthCloud& c) {
   }
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   counters_.add("processed");
-  publish_version(delta, false);
+  publish_version(delta, false, c.view_id());
   core::log_info("view ", c.view_id(), " -> map version ", delta.version, ": ", fs.input, " points (", near,
                  " nearer than ", config_.min_range, " m dropped), ",
                  fs.after_voxel_grid, " after voxel grid, ", fs.after_outlier_removal, " after outlier removal, ",
                  delta.voxels.size(), " voxels changed (", delta.state_changes, " states) in ", ms, " ms");
 }
 
-void MapServerNode::publish_version(const world::MapDelta& delta, bool force_snapshot) {
+void MapServerNode::publish_version(const world::MapDelta& delta, bool force_snapshot, std::uint64_t view_id) {
   msg::MapDelta d = bus::to_msg(delta);
   d.header().stamp(bus::now_stamp());
   d.header().seq(++seq_);
@@ -183,6 +214,20 @@ void MapServerNode::publish_version(const world::MapDelta& delta, bool force_sna
   persist();
   if (force_snapshot || delta.version % static_cast<std::uint64_t>(config_.snapshot_every) == 0) publish_snapshot();
   publish_grid();
+  msg::MapInfo info;
+  info.header().stamp(bus::now_stamp());
+  info.header().seq(++seq_);
+  info.header().map_version(delta.version);
+  info.view_id(view_id);
+  {
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    info.revealed(coverage_.apply(delta));
+    info.known_in_bounds(coverage_.known());
+    info.bounds_voxels(coverage_.voxels());
+    info.unknown_percent(coverage_.unknown_percent());
+    info.observable_unknown_percent(coverage_.observable_unknown_percent());
+  }
+  info_out_->write(info);
   status_.publish("running");
 }
 
@@ -206,7 +251,8 @@ void MapServerNode::publish_grid() {
     Eigen::Vector3d lo, hi;
     if (!map_.known_bounds(lo, hi)) return;
     world::Box box{{lo.x(), lo.y(), config_.z_floor}, {hi.x(), hi.y(), config_.z_head}};
-    g = world::project_obstacles(world::DenseView::of(map_, box), config_.z_floor, config_.z_head);
+    g = world::project_obstacles(world::DenseView::of(map_, box), config_.z_floor, config_.z_head, true,
+                                 config_.walkable_known_fraction);
   }
   msg::Grid2D m = bus::to_msg(g, msg::GRID_OBSTACLES);
   m.header().stamp(bus::now_stamp());
@@ -270,6 +316,8 @@ bus::Reply MapServerNode::on_request(const std::string& op, const std::string& b
             nlohmann::json{{"version", map_.version()},
                            {"occupied", map_.count(world::VoxelState::kOccupied)},
                            {"free", map_.count(world::VoxelState::kFree)},
+                           {"unknown_percent", coverage_.unknown_percent()},
+                           {"observable_unknown_percent", coverage_.observable_unknown_percent()},
                            {"counters", counters}}.dump()};
   }
   if (op == "save") {
@@ -287,6 +335,7 @@ bus::Reply MapServerNode::on_request(const std::string& op, const std::string& b
       m.set_version(map_.version() + 1);
       map_ = std::move(m);
       none.version = none.base_version = map_.version();
+      reset_coverage();
     } catch (const std::exception& e) {
       counters_.add("rejected.bad_map_file");
       core::log_warn("load ", path, " refused: ", e.what());

@@ -1,7 +1,9 @@
 // map_server: the map of record. Takes depth clouds with their sensor pose, checks them,
 // filters them (PCL voxel grid + outlier removal), integrates them into the occupancy octree,
 // versions the map, publishes each version's delta, a full snapshot that late joiners receive,
-// and the 2D projection of obstacles; persists the map and restores it on restart.
+// and the 2D projection of obstacles; persists the map and restores it on restart. Given the
+// environment's box (bounds_min / bounds_max) it keeps how much of it is still unknown (and of a
+// mask of observable voxels, coverage_mask) and publishes it per version on map/info.
 // Requests (bus::Replier "map_server"): save {path}, load {path} (.ot: exact log-odds, else
 // .bt), stats, snapshot.
 #pragma once
@@ -10,8 +12,10 @@
 #include "vsearch/bus/request_reply.hpp"
 #include "vsearch/bus/status_reporter.hpp"
 #include "vsearch/core/counters.hpp"
+#include "vsearch/core/robot_description.hpp"
 #include "vsearch/core/work_queue.hpp"
 #include "vsearch/world_model/cloud_filter.hpp"
+#include "vsearch/world_model/coverage.hpp"
 #include "vsearch/world_model/occupancy_map.hpp"
 
 #include <vsearch/msg/sensingPubSubTypes.h>
@@ -27,11 +31,16 @@ struct MapServerConfig {
   double max_range = 6.0;               // rays cut here (the cloud's own max_range if smaller)
   double min_range = 0.6;               // points nearer the sensor are dropped: stereo mismatches crowd there
   std::size_t max_points = 1000000;     // larger clouds are refused
+  double walkable_known_fraction = 0.7; // a column this much seen free (and nothing occupied) is free
   double z_floor = 0.15;                // 2D projection from this height...
-  double z_head = 1.6;                  // ...up to the top of the robot's head
+  double z_head = 1.55;                 // ...up to the top of the robot's head (robot description: footprint.height)
   int snapshot_every = 5;               // publish a full snapshot every N versions (and on request)
   std::string state_dir;                // persistence (map + version); empty: none
+  std::vector<double> bounds_min, bounds_max;  // the environment's box [x, y, z] for unknown %; empty: none
+  std::string coverage_mask;            // .bt whose occupied voxels are the observable ones; empty: none
   int domain = -1;
+
+  void apply_robot(const core::RobotDescription& robot);
 
   void validate() const;                // throws core::ConfigError naming the field
   static MapServerConfig from_json(const nlohmann::json& j);
@@ -46,7 +55,8 @@ class MapServerNode {
  private:
   void integrate(const msg::DepthCloud& cloud);
   bool check(const msg::DepthCloud& cloud, std::string& why, std::string& counter) const;
-  void publish_version(const world::MapDelta& delta, bool force_snapshot);
+  void publish_version(const world::MapDelta& delta, bool force_snapshot, std::uint64_t view_id);
+  void reset_coverage();  // from the whole map (start, restore, load)
   void publish_snapshot();
   void publish_grid();
   void persist();
@@ -57,6 +67,7 @@ class MapServerNode {
   core::Counters counters_;
   std::mutex map_mutex_;  // the map is read by request handlers on DDS threads
   world::OccupancyMap map_;
+  world::Coverage coverage_;
   core::WorkQueue<msg::DepthCloud> queue_{64};  // clouds waiting; more are dropped and counted
   std::uint64_t seq_ = 0;
   bus::Participant participant_;
@@ -64,6 +75,7 @@ class MapServerNode {
   std::unique_ptr<bus::Writer<msg::MapDeltaPubSubType>> delta_out_;
   std::unique_ptr<bus::Writer<msg::MapSnapshotPubSubType>> snapshot_out_;
   std::unique_ptr<bus::Writer<msg::Grid2DPubSubType>> grid_out_;
+  std::unique_ptr<bus::Writer<msg::MapInfoPubSubType>> info_out_;
   std::unique_ptr<bus::Reader<msg::DepthCloudPubSubType>> cloud_in_;
   std::unique_ptr<bus::Replier> replier_;
 };

@@ -37,9 +37,18 @@ void PlannerConfig::validate() const {
                          {"alpha_avg", alpha_avg}, {"alpha_err", alpha_err}, {"alpha_nf", alpha_nf},
                          {"alpha_p", alpha_p}, {"alpha_t", alpha_t}})
     core::require(std::isfinite(v) && v >= 0, c, name, v, "must be finite and >= 0");
-  for (auto [name, v] : {std::pair{"half_length", half_length}, {"half_width", half_width},
-                         {"safety_margin", safety_margin}, {"free_radius", free_radius}})
+  for (auto [name, v] : {std::pair{"free_radius", free_radius}})
     core::require(std::isfinite(v) && v >= 0 && v <= 10, c, name, v, "must be in [0, 10] metres");
+  core::require(std::isfinite(initial_tilt_deg) && std::abs(initial_tilt_deg) <= 90, c, "initial_tilt_deg",
+                initial_tilt_deg, "must be in [-90, 90]");
+  core::require(max_nothing_new >= 1 && max_nothing_new <= 1000, c, "max_nothing_new", max_nothing_new, "must be in 1..1000");
+  core::require(std::isfinite(repeat_distance) && repeat_distance >= 0 && repeat_distance <= 10, c, "repeat_distance",
+                repeat_distance, "must be in [0, 10] metres");
+  core::require(std::isfinite(repeat_angle_deg) && repeat_angle_deg >= 0 && repeat_angle_deg <= 180, c,
+                "repeat_angle_deg", repeat_angle_deg, "must be in [0, 180]");
+  core::require(max_refusals >= 1 && max_refusals <= 10000, c, "max_refusals", max_refusals, "must be in 1..10000");
+  core::require(std::isfinite(view_timeout_s) && view_timeout_s >= 1 && view_timeout_s <= 36000, c, "view_timeout_s",
+                view_timeout_s, "must be in [1, 36000] s");
 }
 
 PlannerConfig PlannerConfig::from_json(const nlohmann::json& j) {
@@ -59,10 +68,15 @@ PlannerConfig PlannerConfig::from_json(const nlohmann::json& j) {
   r.get("alpha_nf", cfg.alpha_nf);
   r.get("alpha_p", cfg.alpha_p);
   r.get("alpha_t", cfg.alpha_t);
-  r.get("half_length", cfg.half_length);
-  r.get("half_width", cfg.half_width);
-  r.get("safety_margin", cfg.safety_margin);
   r.get("free_radius", cfg.free_radius);
+  r.get("initial_tilt_deg", cfg.initial_tilt_deg);
+  r.get("min_revealed", cfg.min_revealed);
+  r.get("max_nothing_new", cfg.max_nothing_new);
+  r.get("min_expected_voxels", cfg.min_expected_voxels);
+  r.get("repeat_distance", cfg.repeat_distance);
+  r.get("repeat_angle_deg", cfg.repeat_angle_deg);
+  r.get("max_refusals", cfg.max_refusals);
+  r.get("view_timeout_s", cfg.view_timeout_s);
   r.finish();
   cfg.validate();
   return cfg;
@@ -83,10 +97,21 @@ nlohmann::json PlannerConfig::to_json() const {
           {"alpha_nf", alpha_nf},
           {"alpha_p", alpha_p},
           {"alpha_t", alpha_t},
-          {"half_length", half_length},
-          {"half_width", half_width},
-          {"safety_margin", safety_margin},
-          {"free_radius", free_radius}};
+          {"free_radius", free_radius},
+          {"initial_tilt_deg", initial_tilt_deg},
+          {"min_revealed", min_revealed},
+          {"max_nothing_new", max_nothing_new},
+          {"min_expected_voxels", min_expected_voxels},
+          {"repeat_distance", repeat_distance},
+          {"repeat_angle_deg", repeat_angle_deg},
+          {"max_refusals", max_refusals},
+          {"view_timeout_s", view_timeout_s}};
+}
+
+void PlannerConfig::apply_robot(const core::RobotDescription& robot) {
+  half_length = robot.half_length;
+  half_width = robot.half_width;
+  safety_margin = robot.safety_margin;
 }
 
 navigation::FootprintParams PlannerConfig::footprint() const {
@@ -105,6 +130,7 @@ PlannerNode::PlannerNode(const PlannerConfig& config)
       status_(participant_, "planner", counters_) {
   config_.validate();
   next_view_out_ = participant_.writer<msg::NextViewPubSubType>(bus::kNextView);
+  progress_out_ = participant_.writer<msg::MissionProgressPubSubType>(bus::kMissionProgress);
   auto push = [this](Work w, const char* topic) {
     if (!queue_.push(std::move(w))) {
       counters_.add("rejected.queue_full");
@@ -121,6 +147,12 @@ PlannerNode::PlannerNode(const PlannerConfig& config)
       bus::kRatingHeartbeat, [push](const msg::WorkerHeartbeat& h) { push(h, bus::kRatingHeartbeat.name); });
   result_in_ = participant_.reader<msg::RatingResultPubSubType>(
       bus::kRatingResult, [push](const msg::RatingResult& r) { push(r, bus::kRatingResult.name); });
+  reached_in_ = participant_.reader<msg::ViewReachedPubSubType>(
+      bus::kViewReached, [push](const msg::ViewReached& v) { push(v, bus::kViewReached.name); });
+  info_in_ = participant_.reader<msg::MapInfoPubSubType>(bus::kMapInfo,
+                                                         [push](const msg::MapInfo& m) { push(m, bus::kMapInfo.name); });
+  status_.track(*reached_in_, bus::kViewReached.name);
+  status_.track(*info_in_, bus::kMapInfo.name);
   status_.track(*candidates_in_, bus::kCandidates.name);
   status_.track(*grid_in_, bus::kMapGrid2D.name);
   status_.track(*robot_in_, bus::kRobotState.name);
@@ -153,6 +185,7 @@ void PlannerNode::run() {
       if (Clock::now() - decision_->started > std::chrono::duration<double, std::milli>(config_.decision_deadline_ms))
         finish("decision deadline");
     }
+    check_mission_timeout();
     status_.tick("running");
   }
   status_.publish("stopping");
@@ -246,6 +279,24 @@ void PlannerNode::handle(const Redecide&) {
 
 void PlannerNode::handle(const msg::CandidateSet& c) {
   latest_ = c;
+  if (mission_.phase == Phase::kDone) {
+    counters_.add("ignored.mission_over");
+    return;
+  }
+  if (mission_active()) {
+    // One decision per view: on the first candidate set of the view's map version (or later)
+    // computed where the robot stands now.
+    if (mission_.phase != Phase::kWaitCandidates && mission_.phase != Phase::kDeciding) return;
+    if (c.header().map_version() < mission_.min_version) return;
+    if (robot_ && std::hypot(c.robot().x() - robot_->body().x(), c.robot().y() - robot_->body().y()) > 0.1) {
+      counters_.add("ignored.candidates_elsewhere");
+      return;
+    }
+    if (c.candidates().empty()) {
+      end_mission("done", "no candidate view left: nothing reachable left to see");
+      return;
+    }
+  }
   if (!robot_) {
     counters_.add("ignored.no_robot_state");
     core::log_warn("candidates of map version ", c.header().map_version(), " ignored: no robot state yet");
@@ -307,6 +358,10 @@ void PlannerNode::handle(const msg::CandidateSet& c) {
                  " beyond the distance criterion or unreachable, ", d.chosen.size(), " to rate in ", d.jobs.size(),
                  " jobs");
   counters_.add("decisions.started");
+  if (mission_active()) {
+    mission_.phase = Phase::kDeciding;
+    mission_.phase_since = Clock::now();
+  }
   decision_ = std::move(d);
   if (decision_->jobs.empty()) {
     finish("nothing to rate");
@@ -436,10 +491,6 @@ void PlannerNode::finish(const char* why) {
   mw.alpha_nf = config_.alpha_nf;
   mw.alpha_p = config_.alpha_p;
   mw.alpha_t = config_.alpha_t;
-  struct Option {
-    std::uint32_t index;
-    double rf;
-  };
   std::vector<Option> options;
   std::size_t rated = 0;
   for (std::uint32_t i : d.chosen) {
@@ -448,7 +499,7 @@ void PlannerNode::finish(const char* why) {
     ++rated;
     const auto& s = cands[i].config();
     const double mc = navigation::motion_cost(d.nf, d.current, {s.x(), s.y(), s.pan(), s.tilt()}, mw);
-    options.push_back({i, r->rf_worker - config_.lambda_mc * mc});
+    options.push_back({i, r->rf_worker - config_.lambda_mc * mc, r->i_max, true});
   }
   std::string reason = std::to_string(rated) + " of " + std::to_string(d.chosen.size()) + " rated (" + why + ")";
   // A digest of every rating (candidate, DP, Imin, Imax, N, NI): equal decisions rate equally.
@@ -464,11 +515,42 @@ void PlannerNode::finish(const char* why) {
       mix(static_cast<std::uint64_t>(std::llround(r->ni * 1e12)));
     }
   if (options.empty()) {  // nothing rated: by visibility
-    for (std::uint32_t i : d.chosen) options.push_back({i, static_cast<double>(cands[i].visibility())});
+    for (std::uint32_t i : d.chosen) options.push_back({i, static_cast<double>(cands[i].visibility()), 0, false});
     if (!d.chosen.empty()) reason += ", chosen by visibility";
     counters_.add("decisions.unrated");
   }
   std::stable_sort(options.begin(), options.end(), [](const Option& a, const Option& b) { return a.rf > b.rf; });
+  if (mission_active()) {
+    const double ms = ms_between(d.started, t_end);
+    std::uint32_t best_imax = 0;
+    for (const auto& o : options) best_imax = std::max(best_imax, o.i_max);
+    {
+      std::lock_guard<std::mutex> lock(stats_mutex_);
+      last_decision_ = {{"decision", d.id}, {"map_version", d.map_version}, {"candidates", cands.size()},
+                        {"examined", d.chosen.size()}, {"rated", rated}, {"jobs", d.jobs.size()},
+                        {"reissued", d.reissued}, {"ms", ms}, {"why", why}, {"best_i_max", best_imax}};
+    }
+    counters_.add("decisions.made");
+    mission_.decision_ms = ms;
+    mission_.options = std::move(options);
+    mission_.next_option = 0;
+    mission_.set = d.set;
+    mission_.grid = d.grid;
+    mission_.blocked = d.blocked;
+    mission_.map_version = d.map_version;
+    core::log_info("decision ", d.id, " at map version ", d.map_version, " in ", ms, " ms: ", reason, ", best Imax ",
+                   best_imax);
+    decision_.reset();
+    if (rated > 0 && best_imax < config_.min_expected_voxels) {
+      end_mission("done", "the unknown space reachable from the robot is exhausted: the best candidate would see " +
+                              std::to_string(best_imax) + " unknown voxels (< " +
+                              std::to_string(config_.min_expected_voxels) + ")");
+      return;
+    }
+    if (!send_next_option()) end_mission("done", "no candidate view left with a path (" + reason + ")");
+    status_.publish("running");
+    return;
+  }
   std::optional<navigation::Path> path;
   const Option* best = nullptr;
   std::size_t no_path = 0;
@@ -532,7 +614,280 @@ void PlannerNode::finish(const char* why) {
   decision_.reset();
 }
 
-bus::Reply PlannerNode::on_request(const std::string& op, const std::string&) {
+// ---- the mission --------------------------------------------------------------------------
+
+namespace {
+double deg(double r) { return r * 180.0 / M_PI; }
+std::string describe(const core::SensorConfiguration& c) {
+  return "(" + std::to_string(c.x) + ", " + std::to_string(c.y) + ", pan " + std::to_string(std::lround(deg(c.pan))) +
+         ", tilt " + std::to_string(std::lround(deg(c.tilt))) + ")";
+}
+}  // namespace
+
+void PlannerNode::handle(const Start& st) {
+  if (mission_active()) {
+    counters_.add("ignored.start_during_mission");
+    return;
+  }
+  mission_ = Mission{};
+  mission_.budget = st.views;
+  mission_.phase_since = Clock::now();
+  decision_.reset();
+  if (!robot_) {
+    end_mission("failed", "no robot state: the gateway's driver is not publishing robot/state");
+    return;
+  }
+  core::log_info("mission: ", st.views, " views at most");
+  // The initial view, where the robot stands: the map is empty, the visibility map has nothing yet.
+  const auto& b = robot_->body();
+  const core::SensorConfiguration c{b.x(), b.y(), core::wrap_angle(b.yaw() + robot_->head_pan()),
+                                    config_.initial_tilt_deg * M_PI / 180.0};
+  mission_.phase = Phase::kWaitView;
+  send_next_view(c, {}, 0.0, "initial view", 0);
+}
+
+void PlannerNode::handle(const Stop&) {
+  if (mission_active()) end_mission("done", "stopped on request");
+}
+
+void PlannerNode::send_next_view(const core::SensorConfiguration& c, const std::vector<Eigen::Vector2d>& path,
+                                 double rating, const std::string& reason, std::uint64_t map_version) {
+  msg::NextView nv;
+  nv.header().stamp(bus::now_stamp());
+  nv.header().seq(++seq_);
+  nv.header().frame_id("world");
+  nv.header().map_version(map_version);
+  nv.decision_id(next_decision_++);
+  msg::SensorConfiguration m;
+  m.x(c.x);
+  m.y(c.y);
+  m.pan(c.pan);
+  m.tilt(c.tilt);
+  nv.config(m);
+  std::vector<msg::Pose2D> poses;
+  for (const auto& p : path) {
+    msg::Pose2D q;
+    q.x(p.x());
+    q.y(p.y());
+    q.yaw(0);
+    poses.push_back(q);
+  }
+  nv.path(std::move(poses));
+  nv.rating(rating);
+  nv.reason(reason);
+  mission_.next_view_id = nv.decision_id();
+  mission_.pending = c;
+  mission_.phase = Phase::kWaitView;
+  mission_.phase_since = Clock::now();
+  next_view_out_->write(nv);
+  counters_.add("mission.next_views");
+}
+
+bool PlannerNode::send_next_option() {
+  Mission& m = mission_;
+  if (!robot_) return false;
+  const auto& body = robot_->body();
+  const double repeat_angle = config_.repeat_angle_deg * M_PI / 180.0;
+  auto near = [&](const core::SensorConfiguration& a, const core::SensorConfiguration& b) {
+    return std::hypot(a.x - b.x, a.y - b.y) < config_.repeat_distance;
+  };
+  auto stall = [&](const std::string& kind, const core::SensorConfiguration& c) {
+    ++m.stalls;
+    ++m.stall_reasons[kind];
+    counters_.add("mission.stall." + kind);
+    core::log_warn("mission: candidate ", describe(c), " skipped: ", kind);
+  };
+  const auto& cands = m.set.candidates();
+  const std::size_t n = m.taken.size();
+  while (m.next_option < m.options.size()) {
+    const Option o = m.options[m.next_option++];
+    const auto& s = cands[o.index].config();
+    const core::SensorConfiguration c{s.x(), s.y(), s.pan(), s.tilt()};
+    bool skip = false;
+    for (const auto& r : m.refused_goals)
+      if (near(c, r) && std::abs(core::wrap_angle(c.pan - r.pan)) < repeat_angle) skip = true;
+    if (skip) continue;  // refused once already (counted then)
+    for (const auto& t : m.taken)
+      if (near(c, t) && std::abs(core::wrap_angle(c.pan - t.pan)) < repeat_angle) skip = true;
+    if (skip) {
+      stall("repeated_goal", c);
+      continue;
+    }
+    // A -> B -> A -> B: going back to where it was two views ago, having come from there.
+    if (n >= 3 && near(c, m.taken[n - 2]) && near(m.taken[n - 1], m.taken[n - 3]) &&
+        !near(m.taken[n - 1], m.taken[n - 2])) {
+      stall("oscillation", c);
+      continue;
+    }
+    const auto path = navigation::astar(m.grid, m.blocked, body.x(), body.y(), c.x, c.y);
+    if (!path) {
+      counters_.add("mission.no_path");
+      continue;
+    }
+    send_next_view(c, path->points, o.rf,
+                   "option " + std::to_string(m.next_option) + " of " + std::to_string(m.options.size()) +
+                       (o.rated ? " by RF" : " by visibility"),
+                   m.map_version);
+    core::log_info("mission: view ", m.views + 1, " goes to ", describe(c), " RF ", o.rf, ", path ", path->length, " m");
+    return true;
+  }
+  return false;
+}
+
+void PlannerNode::handle(const msg::ViewReached& v) {
+  Mission& m = mission_;
+  if (!mission_active() || m.phase != Phase::kWaitView || v.decision_id() != m.next_view_id) {
+    counters_.add("ignored.view_reached");
+    return;
+  }
+  if (v.reached()) {
+    ++m.views;
+    const auto& c = v.config();
+    m.pending = {c.x(), c.y(), c.pan(), c.tilt()};
+    m.taken.push_back(m.pending);
+    m.awaited_view = v.view_id();
+    m.phase = Phase::kWaitMapInfo;
+    m.phase_since = Clock::now();
+    return;
+  }
+  ++m.refused;
+  if (v.collision()) ++m.collisions;
+  counters_.add("mission.refused");
+  m.refused_goals.push_back(m.pending);
+  core::log_warn("mission: the gateway did not reach ", describe(m.pending), ": ", v.refusal_reason(), " (",
+                 v.refusal_counter(), ")");
+  if (m.refused >= static_cast<std::uint32_t>(config_.max_refusals)) {
+    end_mission("failed", std::to_string(m.refused) + " next views refused by the gateway, the last: " + v.refusal_reason());
+    return;
+  }
+  if (!send_next_option())
+    end_mission("done", "every candidate view was refused or had no path (last refusal: " + v.refusal_reason() + ")");
+}
+
+void PlannerNode::handle(const msg::MapInfo& info) {
+  Mission& m = mission_;
+  if (!mission_active() || m.phase != Phase::kWaitMapInfo || info.view_id() != m.awaited_view) return;
+  m.last_unknown = info.unknown_percent();
+  m.last_observable_unknown = info.observable_unknown_percent();
+  m.last_revealed = info.revealed();
+  m.map_version = info.header().map_version();
+  if (info.revealed() < config_.min_revealed) {
+    ++m.nothing_new;
+    ++m.stalls;
+    ++m.stall_reasons["nothing_new"];
+    counters_.add("mission.stall.nothing_new");
+    core::log_warn("mission: view ", m.views, " revealed ", info.revealed(), " voxels (< ", config_.min_revealed,
+                   "): nothing new");
+  } else {
+    m.nothing_new = 0;
+  }
+  publish_progress("running", "");
+  if (m.views >= m.budget) {
+    end_mission("done", "view budget spent (" + std::to_string(m.budget) + " views)");
+    return;
+  }
+  if (m.nothing_new >= static_cast<std::uint32_t>(config_.max_nothing_new)) {
+    end_mission("done", std::to_string(m.nothing_new) + " views in a row revealed nothing new");
+    return;
+  }
+  m.phase = Phase::kWaitCandidates;
+  m.min_version = info.header().map_version();
+  m.phase_since = Clock::now();
+  // The candidates of this version may have come already.
+  if (latest_) handle(msg::CandidateSet(*latest_));
+}
+
+void PlannerNode::publish_progress(const std::string& state, const std::string& reason) {
+  const Mission& m = mission_;
+  msg::MissionProgress p;
+  p.header().stamp(bus::now_stamp());
+  p.header().seq(++seq_);
+  p.header().map_version(m.map_version);
+  p.view(m.views);
+  p.unknown_percent(m.last_unknown);
+  p.observable_unknown_percent(m.last_observable_unknown);
+  p.distance_m(robot_ ? robot_->distance_walked() : 0.0);
+  p.sim_time(robot_ ? robot_->sim_time() : 0.0);
+  p.decision_ms(m.decision_ms);
+  p.state(state);
+  p.reason(reason);
+  msg::SensorConfiguration c;
+  c.x(m.pending.x);
+  c.y(m.pending.y);
+  c.pan(m.pending.pan);
+  c.tilt(m.pending.tilt);
+  p.config(c);
+  p.revealed(m.last_revealed);
+  p.map_version(m.map_version);
+  p.refused(m.refused);
+  p.stalls(m.stalls);
+  progress_out_->write(p);
+  update_mission_json();
+}
+
+void PlannerNode::update_mission_json() {
+  const Mission& m = mission_;
+  static const char* phases[] = {"idle", "wait_view", "wait_map_info", "wait_candidates", "deciding", "done"};
+  nlohmann::json stalls = nlohmann::json::object();
+  for (const auto& [k, v] : m.stall_reasons) stalls[k] = v;
+  nlohmann::json j{{"phase", phases[static_cast<int>(m.phase)]},
+                   {"views", m.views},
+                   {"budget", m.budget},
+                   {"refused", m.refused},
+                   {"collisions_reported", m.collisions},
+                   {"stalls", m.stalls},
+                   {"stall_reasons", stalls},
+                   {"state", m.end_state.empty() ? std::string(mission_active() ? "running" : "idle") : m.end_state},
+                   {"reason", m.end_reason},
+                   {"unknown_percent", m.last_unknown},
+                   {"observable_unknown_percent", m.last_observable_unknown}};
+  std::lock_guard<std::mutex> lock(stats_mutex_);
+  mission_json_ = std::move(j);
+}
+
+void PlannerNode::end_mission(const std::string& state, const std::string& reason) {
+  mission_.phase = Phase::kDone;
+  mission_.end_state = state;
+  mission_.end_reason = reason;
+  decision_.reset();
+  counters_.add("mission." + state);
+  (state == "done" ? core::log_info("mission ", state, " after ", mission_.views, " views: ", reason)
+                   : core::log_error("mission ", state, " after ", mission_.views, " views: ", reason));
+  publish_progress(state, reason);
+  status_.publish("running", state == "done" ? "" : reason);
+}
+
+void PlannerNode::check_mission_timeout() {
+  if (!mission_active() || decision_) return;
+  if (Clock::now() - mission_.phase_since < std::chrono::duration<double>(config_.view_timeout_s)) return;
+  static const char* names[] = {"idle", "the gateway's answer", "the view's map version", "candidates of the view's map version",
+                                "deciding", "done"};
+  end_mission("failed", std::string("no progress for ") + std::to_string(config_.view_timeout_s) + " s waiting for " +
+                            names[static_cast<int>(mission_.phase)]);
+}
+
+bus::Reply PlannerNode::on_request(const std::string& op, const std::string& body) {
+  if (op == "start") {
+    std::uint32_t views = 100;
+    try {
+      const auto j = body.empty() ? nlohmann::json::object() : nlohmann::json::parse(body);
+      const auto v = j.value("views", 100.0);
+      if (!std::isfinite(v) || v < 1 || v > 100000) return {2, "views must be in 1..100000", ""};
+      views = static_cast<std::uint32_t>(v);
+    } catch (const std::exception& e) {
+      return {2, std::string("bad start request: ") + e.what(), ""};
+    }
+    if (!queue_.push(Start{views})) return {2, "the planner's queue is full", ""};
+    return {0, "queued", ""};
+  }
+  if (op == "stop") {
+    if (!queue_.push(Stop{})) return {2, "the planner's queue is full", ""};
+    return {0, "queued", ""};
+  }
+  return answer(op);
+}
+
+bus::Reply PlannerNode::answer(const std::string& op) {
   if (op == "redecide") {
     if (!queue_.push(Redecide{})) return {2, "the planner's queue is full", ""};
     return {0, "queued", ""};
@@ -545,6 +900,10 @@ bus::Reply PlannerNode::on_request(const std::string& op, const std::string&) {
     }
     j["counters"] = counters_.snapshot();
     return {0, "ok", j.dump()};
+  }
+  if (op == "mission") {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    return {0, "ok", mission_json_.dump()};
   }
   return {1, "unknown operation '" + op + "'", ""};
 }

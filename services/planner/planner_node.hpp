@@ -15,15 +15,30 @@
 // A newer candidate set supersedes a decision in progress. Requests: "stats" (the last decision:
 // timings, counts, the chosen view, a digest of all ratings), "redecide" (decide again on the
 // latest candidate set, e.g. with other workers).
+//
+// The mission (request "start" {"views": N}; "mission" reports it, "stop" ends it): the planner
+// drives the loop of Fig. 3 one view at a time. It sends the initial view (where the robot
+// stands), then for each view: waits for the gateway's view reached, for the map version that
+// integrated it (map/info: what it revealed, unknown %), publishes the view's mission/progress,
+// then decides on the first candidate set of that version computed where the robot stands. It
+// ends the mission, with the reason, when the view budget is spent, when no candidate is left or
+// the best one would see fewer than min_expected_voxels unknown voxels (the unknown space
+// reachable from the robot is exhausted), when max_nothing_new views in a row revealed fewer
+// than min_revealed voxels, or when every candidate is refused. It never stalls silently: a goal
+// near a view already taken (repeat_distance, repeat_angle_deg) or one that oscillates between
+// two places is skipped for the next candidate and counted as a stall; a goal the gateway
+// refuses is counted and the next candidate goes.
 #pragma once
 
 #include "vsearch/bus/participant.hpp"
 #include "vsearch/bus/request_reply.hpp"
 #include "vsearch/bus/status_reporter.hpp"
 #include "vsearch/core/counters.hpp"
+#include "vsearch/core/robot_description.hpp"
 #include "vsearch/core/work_queue.hpp"
 #include "vsearch/navigation/navigation.hpp"
 
+#include <vsearch/msg/missionPubSubTypes.h>
 #include <vsearch/msg/planningPubSubTypes.h>
 #include <vsearch/msg/robotPubSubTypes.h>
 #include <vsearch/msg/world_mapPubSubTypes.h>
@@ -51,12 +66,22 @@ struct PlannerConfig {
   // RF weights: the paper's exploration setting
   double lambda_dp = 0.0, lambda_ni = 1000.0, lambda_mc = 0.1;
   double alpha_avg = 1.0, alpha_err = 1.0, alpha_nf = 1.0, alpha_p = 0.0, alpha_t = 0.0;
-  // footprint for NF and A* (the HRP-2's walking bounding box)
+  // footprint for NF and A* (the walking bounding box: from the robot description, --robot)
   double half_length = 0.30, half_width = 0.25, safety_margin = 0.10;
-  double free_radius = 1.5;           // unknown floor this near the robot is walkable (as the reachable area)
+  double free_radius = 0.5;           // unknown floor this near the robot is walkable: under its body (as the reachable area)
+  // the mission
+  double initial_tilt_deg = -20;      // the initial view, where the robot stands
+  std::uint64_t min_revealed = 200;   // a view revealing fewer voxels revealed nothing new...
+  int max_nothing_new = 3;            // ...this many in a row end the mission
+  std::uint32_t min_expected_voxels = 50;  // best candidate's Imax below this: nothing left to see
+  double repeat_distance = 0.3;       // metres: a goal this near a view taken, ...
+  double repeat_angle_deg = 20;       // ...looking this near the same way, is chosen again
+  int max_refusals = 20;              // next candidates tried after refusals before the mission ends
+  double view_timeout_s = 120;        // the gateway's answer, the view's map version, its candidates
   int domain = -1;
 
   void validate() const;
+  void apply_robot(const core::RobotDescription& robot);  // the camera, visual plane, footprint
   static PlannerConfig from_json(const nlohmann::json& j);
   nlohmann::json to_json() const;
   navigation::FootprintParams footprint() const;
@@ -70,8 +95,12 @@ class PlannerNode {
  private:
   using Clock = std::chrono::steady_clock;
   struct Redecide {};  // the "redecide" request: decide again on the latest candidate set
+  struct Start {
+    std::uint32_t views;
+  };
+  struct Stop {};
   using Work = std::variant<msg::CandidateSet, msg::Grid2D, msg::RobotState, msg::WorkerHeartbeat, msg::RatingResult,
-                            Redecide>;
+                            Redecide, msg::ViewReached, msg::MapInfo, Start, Stop>;
   struct Worker {
     Clock::time_point last_heartbeat;
     std::uint32_t queued = 0;
@@ -112,11 +141,32 @@ class PlannerNode {
   void handle(const msg::WorkerHeartbeat& h);
   void handle(const msg::RatingResult& r);
   void handle(const Redecide&);
+  void handle(const Start& s);
+  void handle(const Stop&);
+  void handle(const msg::ViewReached& v);
+  void handle(const msg::MapInfo& m);
+  // The mission's options after a decision: candidate index and RF, best first.
+  struct Option {
+    std::uint32_t index;
+    double rf;
+    std::uint32_t i_max;
+    bool rated;
+  };
+  // Sends the next acceptable option of the mission's list (skipping repeats, oscillations and
+  // goals without a path); false when none is left.
+  bool send_next_option();
+  void send_next_view(const core::SensorConfiguration& c, const std::vector<Eigen::Vector2d>& path, double rating,
+                      const std::string& reason, std::uint64_t map_version);
+  void end_mission(const std::string& state, const std::string& reason);
+  void publish_progress(const std::string& state, const std::string& reason);
+  void check_mission_timeout();
   void check_workers();
   void dispatch();
   void send(std::uint64_t job_id, Job& job, const std::string& worker);
   void finish(const char* why);
   bus::Reply on_request(const std::string& op, const std::string& body);
+  bus::Reply answer(const std::string& op);  // stats, redecide, mission
+  void update_mission_json();                // the "mission" request's answer, on the planner's thread
   std::size_t outstanding(const std::string& worker) const;
 
   PlannerConfig config_;
@@ -131,10 +181,40 @@ class PlannerNode {
   std::uint64_t next_decision_ = 1, next_job_ = 1, seq_ = 0;
   mutable std::mutex stats_mutex_;
   nlohmann::json last_decision_ = nlohmann::json::object();
+  nlohmann::json mission_json_ = nlohmann::json::object();
+
+  enum class Phase { kIdle, kWaitView, kWaitMapInfo, kWaitCandidates, kDeciding, kDone };
+  struct Mission {
+    Phase phase = Phase::kIdle;
+    std::uint32_t budget = 0, views = 0, refused = 0, stalls = 0, nothing_new = 0, collisions = 0;
+    std::uint64_t next_view_id = 0;       // the NextView's decision id awaited from the gateway
+    std::uint64_t awaited_view = 0;       // the view whose map version is awaited
+    std::uint64_t min_version = 0;        // candidates of at least this version
+    std::uint64_t map_version = 0;
+    double decision_ms = 0;               // of the decision that chose the view under way
+    double last_unknown = -1, last_observable_unknown = -1;
+    std::uint64_t last_revealed = 0;
+    core::SensorConfiguration pending;    // the view under way
+    std::vector<core::SensorConfiguration> taken;   // views taken
+    std::vector<core::SensorConfiguration> refused_goals;
+    std::vector<Option> options;          // the last decision's, best first
+    std::size_t next_option = 0;
+    msg::CandidateSet set;                // the last decision's candidates
+    world::Grid2D grid;
+    std::vector<std::uint8_t> blocked;
+    std::map<std::string, std::uint64_t> stall_reasons;
+    Clock::time_point phase_since;
+    std::string end_state, end_reason;
+  };
+  Mission mission_;
+  bool mission_active() const { return mission_.phase != Phase::kIdle && mission_.phase != Phase::kDone; }
 
   bus::Participant participant_;
   bus::StatusReporter status_;
   std::unique_ptr<bus::Writer<msg::NextViewPubSubType>> next_view_out_;
+  std::unique_ptr<bus::Writer<msg::MissionProgressPubSubType>> progress_out_;
+  std::unique_ptr<bus::Reader<msg::ViewReachedPubSubType>> reached_in_;
+  std::unique_ptr<bus::Reader<msg::MapInfoPubSubType>> info_in_;
   std::unique_ptr<bus::Reader<msg::CandidateSetPubSubType>> candidates_in_;
   std::unique_ptr<bus::Reader<msg::Grid2DPubSubType>> grid_in_;
   std::unique_ptr<bus::Reader<msg::RobotStatePubSubType>> robot_in_;

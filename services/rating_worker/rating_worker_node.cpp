@@ -49,11 +49,8 @@ RatingWorkerConfig RatingWorkerConfig::from_json(const nlohmann::json& j) {
   r.get("worker_id", cfg.worker_id);
   r.get("rmin", cfg.rmin);
   r.get("rmax", cfg.rmax);
-  r.get("hfov_deg", cfg.hfov_deg);
-  r.get("vfov_deg", cfg.vfov_deg);
   r.get("rays_x", cfg.rays_x);
   r.get("rays_y", cfg.rays_y);
-  r.get("z_head", cfg.z_head);
   r.get("heartbeat_ms", cfg.heartbeat_ms);
   r.get("job_wait_s", cfg.job_wait_s);
   r.get("job_delay_ms", cfg.job_delay_ms);
@@ -64,9 +61,15 @@ RatingWorkerConfig RatingWorkerConfig::from_json(const nlohmann::json& j) {
 
 nlohmann::json RatingWorkerConfig::to_json() const {
   return {{"worker_id", worker_id}, {"rmin", rmin},         {"rmax", rmax},
-          {"hfov_deg", hfov_deg},   {"vfov_deg", vfov_deg}, {"rays_x", rays_x},
-          {"rays_y", rays_y},       {"z_head", z_head},     {"heartbeat_ms", heartbeat_ms},
+          {"rays_x", rays_x},
+          {"rays_y", rays_y},       {"heartbeat_ms", heartbeat_ms},
           {"job_wait_s", job_wait_s}, {"job_delay_ms", job_delay_ms}};
+}
+
+void RatingWorkerConfig::apply_robot(const core::RobotDescription& robot) {
+  hfov_deg = robot.hfov / kDeg;
+  vfov_deg = robot.vfov / kDeg;
+  z_head = robot.visual_plane_height;
 }
 
 rating::RatingParams RatingWorkerConfig::rating_params() const {

@@ -15,6 +15,7 @@
 #include "vsearch/bus/request_reply.hpp"
 #include "vsearch/bus/status_reporter.hpp"
 #include "vsearch/core/counters.hpp"
+#include "vsearch/core/robot_description.hpp"
 #include "vsearch/core/work_queue.hpp"
 #include "vsearch/rating/rating.hpp"
 
@@ -37,7 +38,7 @@ struct RatingWorkerConfig {
   std::string worker_id;     // "" = <hostname>-<pid>
   double rmin = 0.5;         // metres (object model)
   double rmax = 3.0;
-  double hfov_deg = 33.0;
+  double hfov_deg = 33.0;    // hfov, vfov, z_head: from the robot description (--robot)
   double vfov_deg = 33.0;
   int rays_x = 0;            // 0: neighbouring rays one voxel apart at rmax
   int rays_y = 0;
@@ -48,6 +49,7 @@ struct RatingWorkerConfig {
   int domain = -1;
 
   void validate() const;
+  void apply_robot(const core::RobotDescription& robot);  // the camera, visual plane, footprint
   static RatingWorkerConfig from_json(const nlohmann::json& j);
   nlohmann::json to_json() const;
   rating::RatingParams rating_params() const;

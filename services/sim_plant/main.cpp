@@ -10,13 +10,13 @@
 int main(int argc, char** argv) {
   using namespace vsearch;
   core::set_log_name("sim_plant");
-  core::Cli cli("sim_plant", "Simulated robot and stereo head: renders depth clouds of a scene over DDS.");
+  core::Cli cli("sim_plant",
+                "Simulated robot and stereo head: plays robot commands back against a ground-truth scene\n"
+                "(collisions stop the robot and are counted) and renders depth clouds, over DDS.");
   cli.option("scene", VSEARCH_DEPLOY_DIR "/scenes/lab.json", "scene file (JSON) or OctoMap .bt used as truth")
+      .option("robot", VSEARCH_DEPLOY_DIR "/robots/hrp2.json", "robot description (JSON): camera, head, footprint, speeds")
       .option("domain", "-1", "DDS domain id (-1: $VSEARCH_DOMAIN_ID or 0)")
-      .option("head-height", "1.4", "height of the visual plane, metres")
-      .option("width", "320", "depth image width").option("height", "240", "depth image height")
-      .option("fov", "33", "horizontal field of view, degrees")
-      .option("max-range", "6", "sensor range, metres")
+      .flag("realtime", "pace motions in real time (default: as fast as the computation allows)")
       .option("noise-k", "0.001", "depth noise sigma = k d^2")
       .option("seed", "1", "noise seed");
   try {
@@ -27,12 +27,9 @@ int main(int argc, char** argv) {
     }
     sim_plant::SimPlantConfig cfg;
     cfg.scene_path = cli.get("scene");
+    cfg.robot = core::RobotDescription::load(cli.get("robot"));
     cfg.domain = cli.get_int("domain");
-    cfg.head_height = cli.get_double("head-height");
-    cfg.camera.width = cli.get_int("width");
-    cfg.camera.height = cli.get_int("height");
-    cfg.camera.h_fov_deg = cli.get_double("fov");
-    cfg.camera.max_range = cli.get_double("max-range");
+    cfg.realtime = cli.has("realtime");
     cfg.camera.noise_k = cli.get_double("noise-k");
     cfg.camera.seed = static_cast<std::uint64_t>(cli.get_int("seed"));
     core::install_stop_handler();

@@ -1,25 +1,37 @@
-// sim_plant node: DDS wiring around common/sim (see sim_plant_node.hpp).
+// sim_plant node: DDS wiring around common/sim and common/robot (see sim_plant_node.hpp).
 #include "sim_plant_node.hpp"
 
 #include "vsearch/bus/convert.hpp"
+#include "vsearch/bus/convert_robot.hpp"
 #include "vsearch/core/geometry.hpp"
 #include "vsearch/core/log.hpp"
 #include "vsearch/core/signals.hpp"
+#include "vsearch/sim/collision.hpp"
 
 #include <cmath>
+#include <thread>
 
 namespace vsearch::sim_plant {
 
 using namespace std::chrono_literals;
 
+namespace {
+constexpr double kStep = 0.05;                // metres between checked poses
+constexpr double kAngleStep = 5 * M_PI / 180;  // radians of body turn between checked poses
+}  // namespace
+
 SimPlantNode::SimPlantNode(const SimPlantConfig& config)
     : config_(config),
       scene_(sim::Scene::load(config.scene_path)),
-      x_(scene_.robot_start().x),
-      y_(scene_.robot_start().y),
-      yaw_(scene_.robot_start().yaw),
       participant_(bus::BusOptions::from(config.domain, "sim_plant")),
       status_(participant_, "sim_plant", counters_) {
+  config_.robot.validate();
+  config_.camera.width = config_.robot.image_width;
+  config_.camera.height = config_.robot.image_height;
+  config_.camera.h_fov_deg = config_.robot.hfov * 180 / M_PI;
+  config_.camera.v_fov_deg = config_.robot.vfov * 180 / M_PI;
+  config_.camera.max_range = config_.robot.max_range;
+  pose_.body = {scene_.robot_start().x, scene_.robot_start().y, core::wrap_angle(scene_.robot_start().yaw)};
   state_out_ = participant_.writer<msg::RobotStatePubSubType>(bus::kRobotState);
   cloud_out_ = participant_.writer<msg::DepthCloudPubSubType>(bus::kSensorCloud);
   result_out_ = participant_.writer<msg::CommandResultPubSubType>(bus::kCommandResult);
@@ -32,8 +44,12 @@ SimPlantNode::SimPlantNode(const SimPlantConfig& config)
   status_.track(*command_in_, bus::kRobotCommand.name);
   status_.track(*capture_in_, bus::kCaptureRequest.name);
   status_.track(*cloud_out_, bus::kSensorCloud.name);  // its writer: a map server reads the views
+  if (auto c = sim::body_collision(scene_, pose_.body.x, pose_.body.y, pose_.body.yaw, config_.robot.half_length,
+                                   config_.robot.half_width, config_.body_z_min, config_.robot.body_height))
+    core::log_warn("the robot starts in contact with '", c->solid, "' at (", c->point.x(), ", ", c->point.y(), ")");
   core::log_info("scene '", scene_.name(), "' from ", config.scene_path, ", ", scene_.solids().size(),
-                 " solids; robot at (", x_, ", ", y_, ", yaw ", yaw_, ")");
+                 " solids; robot '", config_.robot.name, "' at (", pose_.body.x, ", ", pose_.body.y, ", yaw ",
+                 pose_.body.yaw, ")", config_.realtime ? ", real-time pacing" : "");
 }
 
 void SimPlantNode::run() {
@@ -51,60 +67,160 @@ void SimPlantNode::run() {
   status_.publish("stopping");
 }
 
+void SimPlantNode::advance_idle() {
+  const auto now = Clock::now();
+  sim_time_ += std::chrono::duration<double>(now - idle_since_).count();
+  idle_since_ = now;
+}
+
+bool SimPlantNode::trajectory_of(const msg::RobotCommand& c, robot::Trajectory& t, std::string& counter,
+                                 std::string& why) const {
+  const auto& r = config_.robot;
+  if (!c.trajectory().empty()) {
+    try {
+      t = bus::from_msg(c.trajectory());
+    } catch (const std::invalid_argument& e) {
+      counter = "rejected.bad_trajectory";
+      why = e.what();
+      return false;
+    }
+    const auto& s = t.points.front().pose;
+    if (std::hypot(s.body.x - pose_.body.x, s.body.y - pose_.body.y) > 0.05 ||
+        std::abs(core::wrap_angle(s.body.yaw - pose_.body.yaw)) > 0.1) {
+      counter = "rejected.trajectory_start";
+      why = "the trajectory starts at (" + std::to_string(s.body.x) + ", " + std::to_string(s.body.y) +
+            "), the robot is at (" + std::to_string(pose_.body.x) + ", " + std::to_string(pose_.body.y) + ")";
+      return false;
+    }
+    for (const auto& w : t.points)
+      if (!r.head_within_limits(w.pose.head_pan, w.pose.head_tilt)) {
+        counter = "rejected.head_limits";
+        why = "head at pan " + std::to_string(w.pose.head_pan * 180 / M_PI) + ", tilt " +
+              std::to_string(w.pose.head_tilt * 180 / M_PI) + " deg is outside the head's limits (" + r.head_limits_text() + ")";
+        return false;
+      }
+    // Feet on the ground: a trajectory may not jump faster than the robot walks or turns.
+    for (std::size_t i = 1; i < t.points.size(); ++i) {
+      const auto &a = t.points[i - 1], &b = t.points[i];
+      const double dt = b.t - a.t, d = std::hypot(b.pose.body.x - a.pose.body.x, b.pose.body.y - a.pose.body.y);
+      const double turn = std::abs(core::wrap_angle(b.pose.body.yaw - a.pose.body.yaw));
+      const double head = std::max(std::abs(b.pose.head_pan - a.pose.head_pan), std::abs(b.pose.head_tilt - a.pose.head_tilt));
+      if (d > r.walking_speed * dt * 1.01 + 1e-6 || turn > r.turning_speed * dt * 1.01 + 1e-6 ||
+          head > r.head_speed * dt * 1.01 + 1e-6) {
+        counter = "rejected.too_fast";
+        why = "trajectory point " + std::to_string(i) + " moves faster than the robot's walking, turning or head speed";
+        return false;
+      }
+    }
+    return true;
+  }
+  for (const auto& p : c.body_path())
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.yaw())) {
+      counter = "rejected.nonfinite_pose";
+      why = "body_path has a non-finite pose";
+      return false;
+    }
+  if (!std::isfinite(c.head_pan()) || !std::isfinite(c.head_tilt())) {
+    counter = "rejected.nonfinite_head";
+    why = "head_pan/head_tilt not finite";
+    return false;
+  }
+  if (!r.head_within_limits(c.head_pan(), c.head_tilt())) {
+    counter = "rejected.head_limits";
+    why = "head target pan " + std::to_string(c.head_pan() * 180 / M_PI) + ", tilt " +
+          std::to_string(c.head_tilt() * 180 / M_PI) + " deg is outside the head's limits (" + r.head_limits_text() + ")";
+    return false;
+  }
+  std::vector<Eigen::Vector2d> path;
+  for (const auto& p : c.body_path()) path.emplace_back(p.x(), p.y());
+  const double yaw = c.body_path().empty() ? pose_.body.yaw : c.body_path().back().yaw();
+  t = robot::time_parametrise(pose_, path, core::wrap_angle(yaw), c.head_pan(), c.head_tilt(), r);
+  return true;
+}
+
 void SimPlantNode::handle(const msg::RobotCommand& c) {
   counters_.add("commands");
-  auto refuse = [&](const std::string& counter, const std::string& why) {
+  msg::CommandResult result;
+  result.command_id(c.command_id());
+  auto answer = [&]() {
+    result.header().stamp(bus::now_stamp());
+    result.stopped_at(bus::to_msg(pose_.body));
+    result_out_->write(result);
+  };
+  robot::Trajectory t;
+  std::string counter, why;
+  if (!trajectory_of(c, t, counter, why)) {
     counters_.add(counter);
     core::log_warn("robot/command ", c.command_id(), " refused: ", why);
-    msg::CommandResult r;
-    r.header().stamp(bus::now_stamp());
-    r.command_id(c.command_id());
-    r.reached(false);
-    r.reason(why);
-    result_out_->write(r);
-  };
-  for (const auto& p : c.body_path()) {
-    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.yaw()))
-      return refuse("rejected.nonfinite_pose", "body_path has a non-finite pose");
+    result.reached(false);
+    result.reason(why);
+    return answer();
   }
-  if (!std::isfinite(c.head_pan()) || !std::isfinite(c.head_tilt()))
-    return refuse("rejected.nonfinite_head", "head_pan/head_tilt not finite");
-  if (std::abs(c.head_tilt()) > M_PI / 2 || std::abs(c.head_pan()) > M_PI / 2)
-    return refuse("rejected.head_limits", "head target outside +-90 deg");
-  for (const auto& p : c.body_path()) {
-    const Eigen::Vector3d head(p.x(), p.y(), config_.head_height);
-    const Eigen::Vector3d waist(p.x(), p.y(), config_.head_height / 2);
-    if (scene_.occupied(head) || scene_.occupied(waist)) {
-      counters_.add("collisions");
-      return refuse("rejected.collision", "body path collides with the scene at (" + std::to_string(p.x()) +
-                                              ", " + std::to_string(p.y()) + ")");
+  // Play the motion back, every pose checked against the ground truth.
+  advance_idle();
+  const auto& r = config_.robot;
+  const double duration = t.duration();
+  const double dt = std::min(kStep / r.walking_speed, kAngleStep / r.turning_speed);
+  const int steps = std::max(1, static_cast<int>(std::ceil(duration / dt)));
+  const auto wall_start = Clock::now();
+  robot::RobotPose last = pose_;
+  double t_stop = duration;
+  double walked = 0;
+  std::optional<sim::Contact> contact;
+  auto last_state = Clock::now();
+  for (int k = 1; k <= steps && duration > 0; ++k) {
+    const double tk = std::min(duration, k * duration / steps);
+    const robot::RobotPose p = t.at(tk);
+    contact = sim::body_collision(scene_, p.body.x, p.body.y, p.body.yaw, r.half_length, r.half_width,
+                                  config_.body_z_min, r.body_height);
+    if (contact) {
+      t_stop = (k - 1) * duration / steps;
+      break;
+    }
+    walked += std::hypot(p.body.x - last.body.x, p.body.y - last.body.y);
+    head_rotation_ += std::abs(p.head_pan - last.head_pan) + std::abs(p.head_tilt - last.head_tilt);
+    last = p;
+    pose_ = p;
+    if (config_.realtime) {
+      std::this_thread::sleep_until(wall_start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(tk)));
+      if (Clock::now() - last_state > 100ms) {
+        publish_state(true);
+        last_state = Clock::now();
+      }
     }
   }
-  if (!c.body_path().empty()) {
-    x_ = c.body_path().back().x();
-    y_ = c.body_path().back().y();
-    yaw_ = c.body_path().back().yaw();
+  pose_.body.yaw = core::wrap_angle(pose_.body.yaw);
+  distance_ += walked;
+  sim_time_ += t_stop;
+  motion_time_ += t_stop;
+  idle_since_ = Clock::now();  // real-time pacing: the wall time of the motion is its own time
+  result.duration(t_stop);
+  result.distance(walked);
+  if (contact) {
+    counters_.add("collisions");
+    result.collision(true);
+    result.reached(false);
+    result.reason("collision with '" + contact->solid + "' at (" + std::to_string(contact->point.x()) + ", " +
+                  std::to_string(contact->point.y()) + ", " + std::to_string(contact->point.z()) +
+                  "): stopped at (" + std::to_string(pose_.body.x) + ", " + std::to_string(pose_.body.y) + ")");
+    core::log_error("robot/command ", c.command_id(), ": ", result.reason());
+    publish_state();
+    return answer();
   }
-  pan_ = c.head_pan();
-  tilt_ = c.head_tilt();
   publish_state();
-  std::uint64_t view = 0;
   if (c.capture_on_arrival()) {
     capture(c.command_id());
-    view = view_id_;
+    result.view_id(view_id_);
   }
-  msg::CommandResult r;
-  r.header().stamp(bus::now_stamp());
-  r.command_id(c.command_id());
-  r.reached(true);
-  r.view_id(view);
-  result_out_->write(r);
+  result.reached(true);
+  answer();
 }
 
 void SimPlantNode::capture(std::uint64_t command_id) {
   ++view_id_;
-  const core::SensorConfiguration sc{x_, y_, core::wrap_angle(yaw_ + pan_), tilt_};
-  const Eigen::Isometry3d pose = core::sensor_pose(sc, config_.head_height);
+  const core::SensorConfiguration sc{pose_.body.x, pose_.body.y, core::wrap_angle(pose_.body.yaw + pose_.head_pan),
+                                     pose_.head_tilt};
+  const Eigen::Isometry3d pose = core::sensor_pose(sc, config_.robot.visual_plane_height);
   const sim::DepthFrame f = sim::render_depth(scene_, pose, config_.camera, view_id_);
   msg::DepthCloud cloud;
   cloud.header().stamp(bus::now_stamp());
@@ -123,24 +239,26 @@ void SimPlantNode::capture(std::uint64_t command_id) {
   cloud.free_xyz(std::move(free_xyz));
   cloud_out_->write(cloud);
   counters_.add("processed");
-  core::log_info("view ", view_id_, " (command ", command_id, "): ", f.points.size(), " points at pan ",
-                 sc.pan, " tilt ", sc.tilt);
+  core::log_info("view ", view_id_, " (command ", command_id, "): ", f.points.size(), " points at (", sc.x, ", ", sc.y,
+                 ") pan ", sc.pan, " tilt ", sc.tilt);
 }
 
-void SimPlantNode::publish_state() {
+void SimPlantNode::publish_state(bool moving) {
+  if (!moving) advance_idle();
   msg::RobotState s;
   s.header().stamp(bus::now_stamp());
   s.header().seq(++seq_);
   s.header().frame_id("world");
-  msg::Pose2D body;
-  body.x(x_);
-  body.y(y_);
-  body.yaw(yaw_);
-  s.body(body);
-  s.head_pan(pan_);
-  s.head_tilt(tilt_);
-  s.head_height(config_.head_height);
+  s.body(bus::to_msg(pose_.body));
+  s.head_pan(pose_.head_pan);
+  s.head_tilt(pose_.head_tilt);
+  s.head_height(config_.robot.visual_plane_height);
+  s.moving(moving);
+  s.distance_walked(distance_);
+  s.head_rotation(head_rotation_);
   s.collisions(static_cast<uint32_t>(counters_.get("collisions")));
+  s.sim_time(sim_time_);
+  s.motion_time(motion_time_);
   state_out_->write(s);
 }
 

@@ -1,27 +1,39 @@
-// sim_plant: the simulated robot and its stereo head over DDS. Holds the robot's pose and head
-// angles, takes robot commands (moves there, refusing poses that collide with the ground
-// truth) and capture requests, and publishes the view's depth cloud with its sensor pose and
-// the robot state. Algorithms (scene, depth rendering) live in common/sim.
+// sim_plant: the simulated robot and its stereo head over DDS, one implementation of the HRP-2
+// gateway's driver. Holds the robot's pose and head angles and takes robot commands: a
+// time-parametrised trajectory (the gateway's) or a body path and head target that it times
+// itself from the robot description's speeds. It plays the motion back, checking every pose
+// (no more than 5 cm or 5 degrees apart) against the ground truth with the body's box: a
+// collision stops the robot at the last free pose, is reported in the command's result and
+// counted. It accounts distance walked, head rotation and the robot's clock: a motion takes its
+// planned time, waiting for the computation takes its wall time; motions run as fast as the
+// computation allows, or paced in real time (--realtime). On arrival it takes a view (the
+// depth cloud with its sensor pose) if asked, and publishes the robot state. Algorithms (scene,
+// depth rendering, collision, motion timing) live in common/sim and common/robot.
 #pragma once
 
 #include "vsearch/bus/participant.hpp"
 #include "vsearch/bus/status_reporter.hpp"
 #include "vsearch/core/counters.hpp"
+#include "vsearch/core/robot_description.hpp"
 #include "vsearch/core/work_queue.hpp"
+#include "vsearch/robot/motion.hpp"
 #include "vsearch/sim/depth_camera.hpp"
 #include "vsearch/sim/scene.hpp"
 
 #include <vsearch/msg/robotPubSubTypes.h>
 #include <vsearch/msg/sensingPubSubTypes.h>
 
+#include <chrono>
 #include <variant>
 
 namespace vsearch::sim_plant {
 
 struct SimPlantConfig {
   std::string scene_path;              // JSON scene or .bt truth
-  double head_height = 1.4;            // visual plane z, metres (HRP-2's eyes)
-  sim::DepthCameraParams camera;       // 320 x 240, 33 deg, noise sigma = k d^2
+  core::RobotDescription robot;        // visual plane, camera, footprint, limits, speeds
+  sim::DepthCameraParams camera;       // noise and seed; size, fov and range from robot
+  bool realtime = false;               // pace motions in real time (demonstrations)
+  double body_z_min = 0.05;            // the body's box starts this high (the floor is no collision)
   int domain = -1;                     // DDS domain (-1: $VSEARCH_DOMAIN_ID or 0)
 };
 
@@ -31,16 +43,22 @@ class SimPlantNode {
   void run();  // until core::stop_requested()
 
  private:
+  using Clock = std::chrono::steady_clock;
   using Work = std::variant<msg::RobotCommand, msg::CaptureRequest>;
   void handle(const msg::RobotCommand& c);
+  // The command's motion from the current pose, or a reason why it is refused (counter, why).
+  bool trajectory_of(const msg::RobotCommand& c, robot::Trajectory& t, std::string& counter, std::string& why) const;
   void capture(std::uint64_t command_id);
-  void publish_state();
+  void publish_state(bool moving = false);
+  void advance_idle();  // the robot's clock runs at wall speed while it stands
 
   SimPlantConfig config_;
   sim::Scene scene_;
   core::Counters counters_;
   core::WorkQueue<Work> queue_;
-  double x_, y_, yaw_, pan_ = 0.0, tilt_ = 0.0;
+  robot::RobotPose pose_;
+  double distance_ = 0, head_rotation_ = 0, sim_time_ = 0, motion_time_ = 0;
+  Clock::time_point idle_since_ = Clock::now();
   std::uint64_t view_id_ = 0, seq_ = 0;
   bus::Participant participant_;
   bus::StatusReporter status_;

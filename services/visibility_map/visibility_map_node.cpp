@@ -57,6 +57,9 @@ void VisibilityMapConfig::validate() const {
                 "must be in [0, 100] metres");
   core::require(std::isfinite(robot_move_threshold) && robot_move_threshold >= 0, c, "robot_move_threshold",
                 robot_move_threshold, "must be >= 0 metres");
+  core::require(std::isfinite(walkable_known_fraction) && walkable_known_fraction > 0 && walkable_known_fraction <= 1, c,
+                "walkable_known_fraction", walkable_known_fraction, "must be in (0, 1]");
+  core::require(std::isfinite(body_top) && body_top > z_floor, c, "body_top", body_top, "must be above z_floor");
 }
 
 VisibilityMapConfig VisibilityMapConfig::from_json(const nlohmann::json& j) {
@@ -64,14 +67,9 @@ VisibilityMapConfig VisibilityMapConfig::from_json(const nlohmann::json& j) {
   core::ConfigReader r(j, "visibility_map");
   r.get("rmin", cfg.rmin);
   r.get("rmax", cfg.rmax);
-  r.get("hfov_deg", cfg.hfov_deg);
-  r.get("vfov_deg", cfg.vfov_deg);
   r.get("n_pan", cfg.n_pan);
   r.get("n_tilt", cfg.n_tilt);
-  r.get("z_head", cfg.z_head);
   r.get("z_floor", cfg.z_floor);
-  r.get("footprint_radius", cfg.footprint_radius);
-  r.get("safety_margin", cfg.safety_margin);
   r.get("blind_radius", cfg.blind_radius);
   r.get("unknown_walkable", cfg.unknown_walkable);
   r.get("window_xy", cfg.window_xy);
@@ -79,6 +77,7 @@ VisibilityMapConfig VisibilityMapConfig::from_json(const nlohmann::json& j) {
   r.get("max_candidates", cfg.max_candidates);
   r.get("grid_margin", cfg.grid_margin);
   r.get("robot_move_threshold", cfg.robot_move_threshold);
+  r.get("walkable_known_fraction", cfg.walkable_known_fraction);
   r.finish();
   cfg.validate();
   return cfg;
@@ -87,21 +86,26 @@ VisibilityMapConfig VisibilityMapConfig::from_json(const nlohmann::json& j) {
 nlohmann::json VisibilityMapConfig::to_json() const {
   return {{"rmin", rmin},
           {"rmax", rmax},
-          {"hfov_deg", hfov_deg},
-          {"vfov_deg", vfov_deg},
           {"n_pan", n_pan},
           {"n_tilt", n_tilt},
-          {"z_head", z_head},
           {"z_floor", z_floor},
-          {"footprint_radius", footprint_radius},
-          {"safety_margin", safety_margin},
           {"blind_radius", blind_radius},
           {"unknown_walkable", unknown_walkable},
           {"window_xy", window_xy},
           {"window_orientation", window_orientation},
           {"max_candidates", max_candidates},
           {"grid_margin", grid_margin},
-          {"robot_move_threshold", robot_move_threshold}};
+          {"robot_move_threshold", robot_move_threshold},
+          {"walkable_known_fraction", walkable_known_fraction}};
+}
+
+void VisibilityMapConfig::apply_robot(const core::RobotDescription& robot) {
+  hfov_deg = robot.hfov * 180.0 / kPi;
+  vfov_deg = robot.vfov * 180.0 / kPi;
+  z_head = robot.visual_plane_height;
+  body_top = robot.body_height;
+  footprint_radius = robot.footprint_radius();
+  safety_margin = robot.safety_margin;
 }
 
 visibility::VisibilityParams VisibilityMapConfig::visibility_params() const {
@@ -334,8 +338,8 @@ void VisibilityMapNode::evaluate(const Batch& b) {
     const double h = cg.resolution / 2;
     projection_ = world::project_obstacles(
         world::DenseView::of(map(), world::Box{{cg.x_of(0) - h, cg.y_of(0) - h, config_.z_floor},
-                                                  {cg.x_of(cg.nx - 1) + h, cg.y_of(cg.ny - 1) + h, config_.z_head}}),
-        config_.z_floor, config_.z_head);
+                                                  {cg.x_of(cg.nx - 1) + h, cg.y_of(cg.ny - 1) + h, config_.body_top}}),
+        config_.z_floor, config_.body_top, true, config_.walkable_known_fraction);
     projection_version_ = version;
     projection_grid_ = cg;
   }

@@ -14,6 +14,7 @@
 #include "vsearch/bus/request_reply.hpp"
 #include "vsearch/bus/status_reporter.hpp"
 #include "vsearch/core/counters.hpp"
+#include "vsearch/core/robot_description.hpp"
 #include "vsearch/core/work_queue.hpp"
 #include "vsearch/visibility/boundary_tracker.hpp"
 #include "vsearch/visibility/local_maxima.hpp"
@@ -41,15 +42,19 @@ namespace vsearch::visibility_map {
 struct VisibilityMapConfig {
   double rmin = 0.5;                   // metres: recognition range of the object (paper §II-B)
   double rmax = 3.0;
-  double hfov_deg = 33.0;              // the camera's field of view
+  double hfov_deg = 33.0;              // the camera's field of view (this and z_head, footprint_radius,
+                                       // safety_margin: from the robot description, --robot)
   double vfov_deg = 33.0;
   int n_pan = 0;                       // pan bins (0: from hfov, bins of half the field of view)
   int n_tilt = 0;                      // tilt bins (0: from vfov)
-  double z_head = 1.4;                 // the visual plane; the 2D projection goes up to here...
-  double z_floor = 0.05;               // ...from here
+  double z_head = 1.4;                 // the visual plane
+  double z_floor = 0.15;               // the 2D projection from here (as the map server's)...
+  double body_top = 1.55;              // ...up to the top of the robot (robot description)
+  double walkable_known_fraction = 0.7;  // a column this much seen free (and nothing occupied) is free
   double footprint_radius = 0.39;      // reachable area: obstacles inflated by these two (hypot(0.30, 0.25): as the planner)
   double safety_margin = 0.10;
-  double blind_radius = 1.5;           // unknown floor walkable this near the robot
+  double blind_radius = 0.5;           // unknown floor walkable this near the robot: under its body (the
+                                       // camera sees the floor from 0.3 m when it looks down)
   bool unknown_walkable = false;       // every unknown cell walkable (candidates may lie behind unseen walls)
   int window_xy = 9;                   // local maxima window: cells (odd)...
   int window_orientation = 3;          // ...and pan / tilt bins (odd)
@@ -59,6 +64,7 @@ struct VisibilityMapConfig {
   int domain = -1;
 
   void validate() const;               // throws core::ConfigError naming the key
+  void apply_robot(const core::RobotDescription& robot);  // the camera, visual plane, footprint
   static VisibilityMapConfig from_json(const nlohmann::json& j);
   nlohmann::json to_json() const;
   visibility::VisibilityParams visibility_params() const;

@@ -91,7 +91,7 @@ nlohmann::json stats(ServiceHarness& h, const std::string& service) {
 void start_mapping(ServiceHarness& h) {
   const std::string scene = std::string(VSEARCH_DEPLOY_DIR) + "/scenes/lab.json";
   h.start("map_server", {});
-  h.start("sim_plant", {"--scene", scene, "--head-height", "1.4"});
+  h.start("sim_plant", {"--scene", scene});
   h.start("visibility_map", {});
   wait_matched(h, "map_server", bus::kSensorCloud.name);
   wait_matched(h, "sim_plant", bus::kSensorCloud.name);

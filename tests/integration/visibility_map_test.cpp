@@ -88,7 +88,7 @@ TEST(VisibilityMap, LookAroundGivesCandidatesOfTheCurrentMapAndPictures) {
   ServiceHarness h(45, tmp.path / "logs");
   CandidateWatch watch(h.participant);
   h.start("map_server", {});
-  h.start("sim_plant", {"--scene", scene_path, "--head-height", "1.4"});
+  h.start("sim_plant", {"--scene", scene_path});
   h.start("visibility_map", {});
   wait_matched(h, "map_server", bus::kSensorCloud.name);
   wait_matched(h, "sim_plant", bus::kSensorCloud.name);

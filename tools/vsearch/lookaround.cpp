@@ -29,16 +29,6 @@ namespace vsearch::launcher {
 
 using namespace std::chrono_literals;
 
-namespace {
-std::vector<double> parse_list(const std::string& s) {
-  std::vector<double> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) out.push_back(std::stod(item));
-  return out;
-}
-}  // namespace
-
 int lookaround_main(int argc, char** argv) {
   core::Cli cli("vsearch lookaround",
                 "Start sim_plant, map_server and visibility_map as processes, look around from the robot's\n"
@@ -61,7 +51,7 @@ int lookaround_main(int argc, char** argv) {
   const int domain = cli.get_int("domain") >= 0 ? cli.get_int("domain") : private_domain();
   const std::chrono::milliseconds timeout(static_cast<long>(cli.get_double("timeout") * 1000));
   const int azimuths = cli.get_int("azimuths");
-  const std::vector<double> tilts = parse_list(cli.get("tilts"));
+  const std::vector<double> tilts = core::parse_doubles(cli.get("tilts"), "--tilts");
   if (azimuths < 1 || tilts.empty()) throw core::CliError("need at least one azimuth and one tilt");
   std::filesystem::remove_all(out / "state");
 

@@ -2,8 +2,10 @@
 // drives a run, and writes everything it produces under --out.
 //
 //   vsearch lookaround [--scene FILE] [--out DIR] [--domain N] ...
+//   vsearch explore [--scene FILE] [--views N] [--out DIR] ...
 //
-// Later subcommands (explore, search, record, replay) join here.
+// Later subcommands (search, record, replay) join here.
+#include "explore.hpp"
 #include "lookaround.hpp"
 
 #include "vsearch/core/cli.hpp"
@@ -36,6 +38,7 @@ int main(int argc, char** argv) {
   const std::string sub = argv[1];
   try {
     if (sub == "lookaround") return launcher::lookaround_main(argc, argv);
+    if (sub == "explore") return launcher::explore_main(argc, argv);
   } catch (const std::exception& e) {
     core::log_error(e.what());
     return 1;

@@ -25,7 +25,7 @@ void start_services(process::Supervisor& sup, bus::StatusMonitor& monitor, int d
   for (const auto& s : services) {
     process::ProcessSpec spec;
     spec.name = s.name;
-    spec.executable = bin_dir() + "/" + s.name;
+    spec.executable = bin_dir() + "/" + (s.executable.empty() ? s.name : s.executable);
     spec.args = s.args;
     spec.args.push_back("--domain");
     spec.args.push_back(std::to_string(domain));

@@ -16,8 +16,9 @@ std::string bin_dir();
 int private_domain();
 
 struct ServiceLaunch {
-  std::string name;
+  std::string name;                 // its process and status name (e.g. "rating_worker-w1")
   std::vector<std::string> args;
+  std::string executable = "";      // "" = name
 };
 
 // Starts each service with --domain, waits until all report "running"; throws naming the

@@ -104,4 +104,25 @@ bool Cli::has(const std::string& name) const {
   return it != opts_.end() && (it->second.set || (!it->second.is_flag && !it->second.value.empty()));
 }
 
+std::vector<double> parse_doubles(const std::string& list, const std::string& what) {
+  std::vector<double> out;
+  std::size_t start = 0;
+  while (start <= list.size()) {
+    const std::size_t comma = std::min(list.find(',', start), list.size());
+    const std::string item = list.substr(start, comma - start);
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (item.empty() || used != item.size() || !std::isfinite(v))
+      throw CliError(what + ": '" + item + "' is not a number (in '" + list + "')");
+    out.push_back(v);
+    start = comma + 1;
+  }
+  return out;
+}
+
 }  // namespace vsearch::core

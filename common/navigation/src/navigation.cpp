@@ -98,34 +98,47 @@ std::vector<std::uint8_t> inflate(const world::Grid2D& g, const FootprintParams&
       cell_of(g, robot_x, robot_y, rx, ry) &&
       g.cells[static_cast<std::size_t>(ry) * w + rx] != static_cast<std::uint8_t>(world::Cell2D::kOccupied) &&
       fp.free_radius >= 0.0;
-  const double fr = disc ? fp.free_radius / res : -1.0;
-  const double fr2 = fr * fr;
-  auto in_disc = [&](int x, int y) {
-    return disc && static_cast<double>(x - rx) * (x - rx) + static_cast<double>(y - ry) * (y - ry) <= fr2;
+  auto within = [&](int x, int y, double radius) {
+    return disc && static_cast<double>(x - rx) * (x - rx) + static_cast<double>(y - ry) * (y - ry) <=
+                       (radius / res) * (radius / res);
   };
+  // Occupied cells nearer than the footprint's circumscribed radius are the robot itself or sensor
+  // artefacts: a real obstacle there would already touch it.
+  const double under = std::hypot(fp.half_length, fp.half_width);
   // Obstacle cells = 0, others 255 (cv::distanceTransform measures to the nearest zero).
   cv::Mat src(h, w, CV_8U);
   bool any = false;
   for (int y = 0; y < h; ++y) {
     auto* row = src.ptr<std::uint8_t>(y);
     for (int x = 0; x < w; ++x) {
-      const bool o = obstacle(g.cells[static_cast<std::size_t>(y) * w + x]) && !in_disc(x, y);
+      const std::uint8_t c = g.cells[static_cast<std::size_t>(y) * w + x];
+      const bool o = c == static_cast<std::uint8_t>(world::Cell2D::kOccupied) && !within(x, y, under);
       row[x] = o ? 0 : 255;
       any = any || o;
     }
   }
+  // Unknown cells are not walkable with unknown_blocked, except in the free disc.
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::uint8_t c = g.cells[static_cast<std::size_t>(y) * w + x];
+      if (obstacle(c) && c != static_cast<std::uint8_t>(world::Cell2D::kOccupied) && !within(x, y, fp.free_radius) &&
+          !(disc && x == rx && y == ry))
+        blocked[static_cast<std::size_t>(y) * w + x] = 1;
+    }
   if (!any) return blocked;
   cv::Mat dist;
   cv::distanceTransform(src, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);  // exact Euclidean, cells
   const double r = std::max(0.0, std::hypot(fp.half_length, fp.half_width) + fp.safety_margin) / res;
+  const float own = disc ? dist.at<float>(ry, rx) : 0.0f;  // the robot's clearance where it stands
   for (int y = 0; y < h; ++y) {
     const auto* s = src.ptr<std::uint8_t>(y);
     const auto* d = dist.ptr<float>(y);
     for (int x = 0; x < w; ++x) {
-      if (in_disc(x, y)) continue;
+      if (disc && x == rx && y == ry) continue;
       // Obstacle, or centre nearer than r to the nearest obstacle cell's edge (half a cell
-      // nearer than its centre).
-      if (s[x] == 0 || static_cast<double>(d[x]) - 0.5 < r) blocked[static_cast<std::size_t>(y) * w + x] = 1;
+      // nearer than its centre); in the free disc a cell no nearer than the robot's own is open.
+      if (s[x] == 0 || (static_cast<double>(d[x]) - 0.5 < r && !(within(x, y, fp.free_radius) && d[x] >= own)))
+        blocked[static_cast<std::size_t>(y) * w + x] = 1;
     }
   }
   return blocked;

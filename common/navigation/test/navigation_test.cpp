@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <queue>
 #include <random>
 
@@ -374,12 +375,19 @@ TEST(Inflate, RadiusUnknownAndFreeDisc) {
   for (auto v : b) count += v;
   EXPECT_GT(count, 300);
   EXPECT_LT(count, 400);  // about pi (10.31)^2 = 334 cells
-  // Unknown cells: walkable by default, obstacles with unknown_blocked.
+  // Unknown cells: walkable by default; with unknown_blocked not walkable, but not inflated.
   auto u = make_grid(61, 61, 0.05);
   u.cells[30 * 61 + 30] = 2;
   EXPECT_EQ(inflate(u, fp, far, far)[30 * 61 + 30], 0);
   fp.unknown_blocked = true;
-  EXPECT_EQ(inflate(u, fp, far, far), b);
+  const auto ub = inflate(u, fp, far, far);
+  EXPECT_EQ(ub[30 * 61 + 30], 1);
+  EXPECT_EQ(ub[30 * 61 + 31], 0);
+  EXPECT_EQ(std::accumulate(ub.begin(), ub.end(), 0), 1);
+  // ... except within free_radius of the robot: it cannot see under its own body.
+  fp.free_radius = 0.5;
+  EXPECT_EQ(inflate(u, fp, cx(u, 34), cy(u, 30))[30 * 61 + 30], 0);
+  fp.free_radius = FootprintParams{}.free_radius;
   fp.unknown_blocked = false;
   // Free disc: the occupied cell 0.2 m from the robot is under it: ignored, nothing blocked.
   b = inflate(g, fp, cx(g, 34), cy(g, 30));
@@ -395,6 +403,8 @@ TEST(Inflate, RadiusUnknownAndFreeDisc) {
   b = inflate(w, fp, rx, ry);
   EXPECT_EQ(b[24 * 61 + 30], 0);
   EXPECT_EQ(b[24 * 61 + 40], 1);  // same distance to the wall, outside the disc
+  EXPECT_EQ(b[26 * 61 + 30], 1);  // in the disc but nearer the wall than the robot: never nearer
+  EXPECT_EQ(b[22 * 61 + 30], 0);  // in the disc and farther: the way out
   const auto nf = navigation_function(w, b, rx, ry);
   EXPECT_TRUE(std::isfinite(nf.at(cx(w, 30), cy(w, 5))));
   EXPECT_EQ(nf.at(cx(w, 30), cy(w, 50)), kInfF);  // the far side of the wall

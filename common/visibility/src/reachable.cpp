@@ -47,7 +47,7 @@ ReachableArea reachable_area(const world::Grid2D& g, const ConfigGrid& grid, dou
   if (g.at(rx, ry) == world::Cell2D::kOccupied) return fail(ReachableArea::Error::kInObstacle, where() + " is inside an obstacle");
   const cv::Mat cells(g.height, g.width, CV_8U, const_cast<std::uint8_t*>(g.cells.data()));
   const double own2 = std::pow(params.footprint_radius / res, 2);
-  auto own = [&](int x, int y) { return (x - rx) * (x - rx) + (y - ry) * (y - ry) <= own2; };  // where the robot stands
+  auto own = [&](int x, int y) { return (x - rx) * (x - rx) + (y - ry) * (y - ry) <= own2; };  // nearer than the footprint: the robot or artefacts
   // Distance (cells) from each cell to the nearest obstacle cell (those under the robot ignored).
   cv::Mat not_obstacle = cells != static_cast<int>(world::Cell2D::kOccupied);
   for (int y = std::max(0, ry - static_cast<int>(params.footprint_radius / res) - 1);
@@ -61,14 +61,17 @@ ReachableArea reachable_area(const world::Grid2D& g, const ConfigGrid& grid, dou
   // cell's edge (half a cell nearer than its centre).
   const float inflate = static_cast<float>((params.footprint_radius + params.safety_margin) / res + 0.5);
   const double blind2 = std::pow(params.blind_radius / res, 2);
+  const float clearance = dist.at<float>(ry, rx);  // the robot's own: it may step away, never nearer
   cv::Mat walkable(g.height, g.width, CV_8U);
   for (int y = 0; y < g.height; ++y)
     for (int x = 0; x < g.width; ++x) {
       const auto c = static_cast<world::Cell2D>(cells.at<std::uint8_t>(y, x));
       const bool blind = (x - rx) * (x - rx) + (y - ry) * (y - ry) <= blind2;
-      const bool open = c == world::Cell2D::kFree || (c == world::Cell2D::kUnknown && (params.unknown_walkable || blind));
-      walkable.at<std::uint8_t>(y, x) =
-          own(x, y) || (c != world::Cell2D::kOccupied && open && dist.at<float>(y, x) >= inflate);
+      const bool open = c == world::Cell2D::kFree || (c == world::Cell2D::kUnknown && (params.unknown_walkable || blind)) ||
+                        (c == world::Cell2D::kOccupied && own(x, y));
+      const float d = dist.at<float>(y, x);
+      walkable.at<std::uint8_t>(y, x) = (x == rx && y == ry) ||
+                                        (open && (d >= inflate || (blind && d >= clearance)));
     }
   cv::Mat labels;
   cv::connectedComponents(walkable, labels, 4, CV_32S);

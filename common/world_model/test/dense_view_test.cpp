@@ -197,5 +197,19 @@ TEST(Projection, IsolatedVoxelsAreNotObstacles) {
   EXPECT_EQ(project_obstacles(view, 0.0, 1.8, false).at(1, 0), Cell2D::kOccupied);
 }
 
+// A column seen in part: unknown by default, free from min_known_free of it seen free, and
+// occupied whatever the share when a voxel of it is.
+TEST(Projection, PartlySeenColumns) {
+  OccupancyMap map;
+  set_voxels(map, box(0, 2, 0, 0, 0, 24, kF));  // voxels 0..24 of 0..35 (0.0..1.8 m): 25 of 36 free
+  set_voxels(map, {{2, 0, 5, kO}, {2, 0, 6, kO}});
+  const DenseView view = view_of(map, 0, 2, 0, 0, 0, 39);
+  EXPECT_EQ(project_obstacles(view, 0.0, 1.8).at(0, 0), Cell2D::kUnknown);
+  EXPECT_EQ(project_obstacles(view, 0.0, 1.8, true, 0.69).at(0, 0), Cell2D::kFree);
+  EXPECT_EQ(project_obstacles(view, 0.0, 1.8, true, 0.70).at(0, 0), Cell2D::kUnknown);
+  EXPECT_EQ(project_obstacles(view, 0.0, 1.8, true, 0.5).at(2, 0), Cell2D::kOccupied);
+  EXPECT_EQ(project_obstacles(view, 0.0, 1.8, true, 0.5).at(1, 0), Cell2D::kFree);
+}
+
 }  // namespace
 }  // namespace vsearch::world

@@ -24,6 +24,7 @@ inline constexpr TopicSpec kMapDelta{"map/delta", "delta"};
 inline constexpr int kDeltaHistory = 32;
 inline constexpr TopicSpec kMapSnapshot{"map/snapshot", "large_state"};
 inline constexpr TopicSpec kMapGrid2D{"map/grid2d", "state"};
+inline constexpr TopicSpec kMapInfo{"map/info", "stream"};
 inline constexpr TopicSpec kCandidates{"vismap/candidates", "state"};
 inline constexpr TopicSpec kRatingResult{"rating/result", "stream"};
 inline constexpr TopicSpec kRatingHeartbeat{"rating/heartbeat", "stream"};

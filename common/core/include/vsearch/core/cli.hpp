@@ -45,4 +45,7 @@ class Cli {
   bool help_ = false;
 };
 
+// "1,2.5,-3" -> {1, 2.5, -3}; throws CliError naming `what` on an entry that is not a finite number.
+std::vector<double> parse_doubles(const std::string& list, const std::string& what);
+
 }  // namespace vsearch::core

@@ -31,22 +31,27 @@ struct FootprintParams {
   double half_length = 0.30;  // metres: half the walking bounding box along the body's x
   double half_width = 0.25;   // ... and y
   double safety_margin = 0.10;
-  bool unknown_blocked = false;  // unknown cells are obstacles too (else only occupied ones)
+  bool unknown_blocked = false;  // unknown cells are not walkable (else only occupied ones block)
   double free_radius = 0.35;     // cells this near the robot are free (it stands there)
 };
 
 // Cells the robot's centre may not enter: within the footprint's circumscribed radius + margin
 // of an obstacle cell (the bounding box turns while walking). 1 = blocked, per cell of the grid.
 // Exactly: r = hypot(half_length, half_width) + safety_margin; obstacle cells are the occupied
-// ones (and the unknown ones when unknown_blocked); a cell is blocked when it is an obstacle or
-// its centre is nearer than r to the nearest obstacle cell's edge, taken as the Euclidean
+// ones; a cell is blocked when it is an obstacle, or unknown with unknown_blocked (not walkable,
+// but not inflated either: the reachable area's rule), or its centre is nearer than r to the
+// nearest obstacle cell's edge, taken as the Euclidean
 // centre-to-centre distance (OpenCV's exact distance transform) minus half a cell (exact along
 // rows and columns; along a diagonal it overstates the clearance by at most 0.21 cell).
-// Free disc: the cells whose centre is within free_radius of the robot's cell's centre are
-// never blocked and are no obstacles for the inflation (the robot stands there: what the map
-// shows there is the robot or a sensor artefact), as the reachable area ignores obstacles under
-// the robot. Unless the robot's own cell is occupied (the robot is in an obstacle, as
-// reachable_area's kInObstacle), or the robot is outside the grid: then there is no free disc.
+// Free disc (the robot stands there; its camera cannot see under its own body): unknown cells
+// whose centre is within free_radius of the robot's cell's centre are walkable, occupied
+// cells within hypot(half_length, half_width) are no obstacles (the robot itself or sensor
+// artefacts: a real obstacle there would touch the robot already, which the driver reports as a
+// collision); the robot's own cell is never blocked; and a cell of the disc is
+// open when it is no nearer to the nearest obstacle than the robot's own cell, so a robot that
+// stands too near an obstacle may step away (or along), never nearer. Unless the robot's own cell
+// is occupied (the robot is in an obstacle, as reachable_area's kInObstacle), or the robot is
+// outside the grid: then there is no free disc.
 std::vector<std::uint8_t> inflate(const world::Grid2D& grid, const FootprintParams& fp, double robot_x,
                                   double robot_y);
 

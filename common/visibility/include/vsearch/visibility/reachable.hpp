@@ -6,8 +6,11 @@
 //   z_head / tan(lowest tilt + vfov / 2): 1.1 m for a head at 1.4 m tilted 35 degrees down, more where the look-around left gaps).
 //   unknown_walkable = true makes every unknown cell walkable (only obstacles block): candidates
 //   may then lie behind walls not seen yet.
-// - Obstacle cells within the footprint around the robot are ignored (the robot stands there:
-//   they are sensor artefacts), unless the robot's own cell is one.
+// - Obstacle cells within footprint_radius of the robot are ignored (the robot itself or sensor
+//   artefacts: a real obstacle there would touch it already), unless the robot's own cell is one. The robot's own cell is reachable,
+//   and within blind_radius so is a cell no nearer to an obstacle than the robot's own (a robot
+//   standing too near an obstacle may step away, never nearer): the gateway's A* and the
+//   planner's navigation function follow the same rule (navigation::inflate's free disc).
 #pragma once
 
 #include "vsearch/visibility/visibility_map.hpp"

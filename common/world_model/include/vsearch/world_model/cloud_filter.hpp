@@ -13,7 +13,9 @@ namespace vsearch::world {
 struct CloudFilterParams {
   double leaf_size = 0.05;        // voxel-grid leaf, metres (the map resolution)
   double outlier_radius = 0.15;   // neighbourhood searched around each downsampled point
-  int outlier_min_neighbors = 2;  // fewer neighbours than this: an outlier (0 disables)
+  int outlier_min_neighbors = 4;  // fewer neighbours than this: an outlier (0 disables); a surface at
+                                  // the map resolution has about 28 within 0.15 m, 0.05 % uniform
+                                  // mismatches in a view looking down about 1.6
 };
 
 struct CloudFilterStats {

@@ -33,6 +33,10 @@ struct Grid2D {
 // range: of_known covers all known space). A column without any such voxel is unknown.
 // ignore_isolated: an occupied voxel with no occupied 26-neighbour (a lone stereo mismatch; real
 // surfaces are never one voxel alone) counts as unknown, not as an obstacle.
-Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool ignore_isolated = true);
+// min_known_free < 1: a column with no occupied voxel is free when at least that share of its
+// voxels in [z_min, z_max] is known free (a column is rarely seen whole: near the robot its top is
+// above the camera's view and its foot below it), else unknown.
+Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool ignore_isolated = true,
+                         double min_known_free = 1.0);
 
 }  // namespace vsearch::world

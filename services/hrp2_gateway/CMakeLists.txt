@@ -1,0 +1,3 @@
+add_executable(hrp2_gateway main.cpp hrp2_gateway_node.cpp sim_driver.cpp)
+target_link_libraries(hrp2_gateway PRIVATE vsearch_robot vsearch_navigation vsearch_world_model vsearch_bus vsearch_core)
+vsearch_warnings(hrp2_gateway)

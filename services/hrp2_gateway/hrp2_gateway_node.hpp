@@ -1,0 +1,80 @@
+// hrp2_gateway: the only service that knows it drives an HRP-2 (paper Fig. 3, "next view" ->
+// walk + head motion). For each next view of the planner it:
+// 1. checks the goal: finite, on the current 2D map (map/grid2d), tilt within the head's limits;
+// 2. plans the body path with A* on that map, obstacles inflated for the walking footprint and
+//    safety margin (unknown floor counts as walkable only within free_radius of the robot, as
+//    the planner's navigation function);
+// 3. chooses the body's final yaw and the head pan so that the body turns least and the head
+//    stays within its limits, and time-parametrises the motion (turn, walk, turn, then head) from
+//    the robot description's speeds;
+// 4. has the driver execute it and take a view on arrival, then publishes gateway/view_reached:
+//    reached with the view id, or refused / stopped with the reason and the counter it counts.
+// It accounts views reached and refused (by reason), collisions, distance walked, body turning,
+// head rotation and motion time (request "stats"). The driver is an interface (robot_driver.hpp);
+// SimDriver drives sim_plant over DDS.
+#pragma once
+
+#include "robot_driver.hpp"
+
+#include "vsearch/bus/participant.hpp"
+#include "vsearch/bus/request_reply.hpp"
+#include "vsearch/bus/status_reporter.hpp"
+#include "vsearch/core/counters.hpp"
+#include "vsearch/core/robot_description.hpp"
+#include "vsearch/core/work_queue.hpp"
+#include "vsearch/world_model/projection.hpp"
+
+#include <vsearch/msg/planningPubSubTypes.h>
+#include <vsearch/msg/world_mapPubSubTypes.h>
+
+#include <nlohmann/json.hpp>
+
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <variant>
+
+namespace vsearch::hrp2_gateway {
+
+struct GatewayConfig {
+  core::RobotDescription robot;   // from --robot
+  double free_radius = 0.5;       // unknown floor this near the robot is walkable: under its body (as the planner's)
+  double motion_timeout_s = 30;   // the driver's answer may take the motion's duration plus this
+  double realtime_factor = 0;     // > 0: the driver paces motions (timeout grows with the duration)
+  int domain = -1;
+
+  void apply_robot(const core::RobotDescription& r) { robot = r; }
+  void validate() const;
+  static GatewayConfig from_json(const nlohmann::json& j);
+  nlohmann::json to_json() const;
+};
+
+class GatewayNode {
+ public:
+  GatewayNode(const GatewayConfig& config);
+  void run();  // until core::stop_requested()
+
+ private:
+  using Work = std::variant<msg::NextView, msg::Grid2D>;
+  void handle(const msg::NextView& nv);
+  void handle(const msg::Grid2D& g);
+  void refuse(const msg::NextView& nv, const std::string& counter, const std::string& why);
+  bus::Reply on_request(const std::string& op, const std::string& body);
+
+  GatewayConfig config_;
+  core::Counters counters_;
+  core::WorkQueue<Work> queue_{256};
+  std::optional<world::Grid2D> grid_;
+  std::uint64_t grid_version_ = 0, seq_ = 0;
+  mutable std::mutex stats_mutex_;
+  double distance_ = 0, turning_ = 0, head_rotation_ = 0, motion_time_ = 0;
+  bus::Participant participant_;
+  bus::StatusReporter status_;
+  std::unique_ptr<RobotDriver> driver_;
+  std::unique_ptr<bus::Writer<msg::ViewReachedPubSubType>> reached_out_;
+  std::unique_ptr<bus::Reader<msg::NextViewPubSubType>> next_view_in_;
+  std::unique_ptr<bus::Reader<msg::Grid2DPubSubType>> grid_in_;
+  std::unique_ptr<bus::Replier> replier_;
+};
+
+}  // namespace vsearch::hrp2_gateway

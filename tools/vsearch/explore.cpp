@@ -1,0 +1,317 @@
+// vsearch explore: the exploration mission (paper §IV-A, the loop of Fig. 3) across all services
+// as processes: sim_plant, map_server, visibility_map, rating_worker x N, planner, hrp2_gateway.
+// Before the mission it computes, from the ground truth, the voxels observable from the robot's
+// reachable area (sim::observable_voxels) and gives them to the map server with the scene's
+// bounding box, so every map version reports both unknown percentages. The planner drives the
+// views (request "start"); the launcher prints one progress line per view and, at the end, writes
+// the report in DIR:
+//   metrics.json         views, unknown_percent per view, distance_m, collisions, wall_s, sim_s, ...
+//   final_map.bt         the final map (OctoMap binary, opens in octovis)
+//   pictures/            top_view.png (map, path, frustums), progress.png (unknown %, distance
+//                        against views), the visibility map's clusters.png and candidates.png
+//   progress.csv         one line per view
+//   logs/<service>.log   each service's log
+#include "explore.hpp"
+
+#include "services.hpp"
+
+#include "vsearch/bus/convert_map.hpp"
+#include "vsearch/bus/participant.hpp"
+#include "vsearch/bus/request_reply.hpp"
+#include "vsearch/core/cli.hpp"
+#include "vsearch/core/config.hpp"
+#include "vsearch/core/log.hpp"
+#include "vsearch/core/robot_description.hpp"
+#include "vsearch/core/signals.hpp"
+#include "vsearch/report/pictures.hpp"
+#include "vsearch/sim/observable.hpp"
+#include "vsearch/sim/scene.hpp"
+
+#include <vsearch/msg/missionPubSubTypes.h>
+#include <vsearch/msg/robotPubSubTypes.h>
+#include <vsearch/msg/world_mapPubSubTypes.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+namespace vsearch::launcher {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+nlohmann::json reply_json(bus::Requester& r, const std::string& service, const std::string& op,
+                          std::chrono::milliseconds timeout, const std::string& body = "") {
+  const auto rep = r.call(service, op, body, timeout);
+  if (!rep || rep->error_code != 0)
+    throw std::runtime_error(service + " did not answer '" + op + "': " + (rep ? rep->message : std::string("no reply")));
+  return rep->body_json.empty() ? nlohmann::json::object() : nlohmann::json::parse(rep->body_json);
+}
+
+// The observable mask of a scene: computed once and kept beside the run (or given).
+std::string observable_mask(const sim::Scene& scene, const core::RobotDescription& robot, const fs::path& path,
+                            nlohmann::json& info) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const sim::Observable obs = sim::observable_voxels(scene, robot);
+  obs.voxels->writeBinary(path.string());
+  info = {{"voxels", obs.voxel_count}, {"positions", obs.positions}, {"reachable_cells", obs.reachable_cells},
+          {"seconds", seconds_since(t0)}, {"file", path.string()}};
+  core::log_info("observable from the reachable area: ", obs.voxel_count, " voxels from ", obs.positions,
+                 " positions in ", seconds_since(t0), " s -> ", path.string());
+  return path.string();
+}
+
+}  // namespace
+
+int explore_main(int argc, char** argv) {
+  core::Cli cli("vsearch explore",
+                "Explore a scene with every service as its own process: the planner chooses each next view\n"
+                "with the visibility map and the rating workers, the HRP-2 gateway walks the simulated robot\n"
+                "there, until the view budget is spent or nothing reachable is left to see. Writes the report\n"
+                "in DIR: metrics.json, final_map.bt, pictures/, progress.csv, logs/.");
+  cli.option("scene", VSEARCH_DEPLOY_DIR "/scenes/lab.json", "scene file (JSON) or OctoMap .bt used as truth")
+      .option("views", "100", "view budget (the initial view included)")
+      .option("out", "out/explore", "directory for the report")
+      .option("robot", VSEARCH_DEPLOY_DIR "/robots/hrp2.json", "robot description (JSON)")
+      .option("workers", "2", "rating workers")
+      .option("lambda-mc", "", "motion cost weight (default: the planner's, 0.1 as the paper's exploration)")
+      .option("lambda-ni", "", "new information weight (default: the planner's, 1000)")
+      .option("planner-config", "", "planner config file (JSON; --lambda-* override its weights)")
+      .option("observable", "", "a .bt of the voxels observable from the reachable area (default: computed)")
+      .flag("no-observable", "do not compute the observable voxels (observable unknown % is then -1)")
+      .flag("realtime", "pace the robot's motions in real time (demonstrations)")
+      .option("domain", "-1", "DDS domain id (-1: a private one for this run)")
+      .option("timeout", "60", "seconds allowed for each start-up step and each view");
+  cli.parse(argc, argv, 2);
+  if (cli.help_requested()) {
+    std::cout << cli.help();
+    return 0;
+  }
+  const auto t_start = std::chrono::steady_clock::now();
+  const fs::path out = fs::absolute(cli.get("out"));
+  const int views = cli.get_int("views");
+  const int workers = cli.get_int("workers");
+  if (views < 1) throw core::CliError("--views must be >= 1");
+  if (workers < 0 || workers > 64) throw core::CliError("--workers must be in 0..64");
+  const std::chrono::milliseconds timeout(static_cast<long>(cli.get_double("timeout") * 1000));
+  fs::create_directories(out / "logs");
+  fs::create_directories(out / "pictures");
+  fs::remove_all(out / "state");
+  fs::create_directories(out / "state");
+  const int domain = cli.get_int("domain") >= 0 ? cli.get_int("domain") : private_domain();
+
+  const core::RobotDescription robot = core::RobotDescription::load(cli.get("robot"));
+  const sim::Scene scene = sim::Scene::load(cli.get("scene"));
+  nlohmann::json observable = nullptr;
+  std::string mask;
+  if (cli.has("observable")) {
+    mask = cli.get("observable");
+    observable = {{"file", mask}};
+  } else if (!cli.has("no-observable")) {
+    mask = observable_mask(scene, robot, out / "state" / "observable.bt", observable);
+  }
+  const auto& lo = scene.bounds_min();
+  const auto& hi = scene.bounds_max();
+  char bounds[256];
+  std::snprintf(bounds, sizeof bounds, "%.6f,%.6f,%.6f,%.6f,%.6f,%.6f", lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z());
+
+  // The planner's config: its file, then the weights given here.
+  nlohmann::json planner_cfg =
+      cli.has("planner-config") ? core::read_json_file(cli.get("planner-config")) : nlohmann::json::object();
+  if (cli.has("lambda-mc")) planner_cfg["lambda_mc"] = cli.get_double("lambda-mc");
+  if (cli.has("lambda-ni")) planner_cfg["lambda_ni"] = cli.get_double("lambda-ni");
+  const fs::path planner_file = out / "state" / "planner.json";
+  std::ofstream(planner_file) << planner_cfg.dump(2) << "\n";
+
+  process::Supervisor sup((out / "logs").string());
+  bus::Participant participant(bus::BusOptions::from(domain, "vsearch"));
+  bus::StatusMonitor monitor(participant);
+  core::log_info("DDS domain ", domain, ", report in ", out.string());
+
+  // What the launcher watches: the mission's progress, the robot's path, the latest 2D map.
+  std::mutex mutex;
+  std::vector<msg::MissionProgress> progress;
+  std::optional<msg::MissionProgress> final_progress;
+  std::vector<Eigen::Vector2d> path;
+  std::optional<msg::RobotState> robot_state;
+  std::optional<msg::Grid2D> grid;
+  auto progress_in = participant.reader<msg::MissionProgressPubSubType>(bus::kMissionProgress, [&](const msg::MissionProgress& p) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (p.state() == "running") {
+      progress.push_back(p);
+      std::printf("view %3u/%d: unknown %5.1f %% (observable %5.1f %%), walked %6.1f m, decision %4.0f ms, revealed %6llu\n",
+                  p.view(), views, p.unknown_percent(), p.observable_unknown_percent(), p.distance_m(), p.decision_ms(),
+                  static_cast<unsigned long long>(p.revealed()));
+      std::fflush(stdout);
+    } else {
+      final_progress = p;
+    }
+  });
+  auto state_in = participant.reader<msg::RobotStatePubSubType>(bus::kRobotState, [&](const msg::RobotState& s) {
+    std::lock_guard<std::mutex> lock(mutex);
+    const Eigen::Vector2d p(s.body().x(), s.body().y());
+    if (path.empty() || (path.back() - p).norm() > 1e-3) path.push_back(p);
+    robot_state = s;
+  });
+  auto grid_in = participant.reader<msg::Grid2DPubSubType>(bus::kMapGrid2D, [&](const msg::Grid2D& g) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (g.kind() == msg::GRID_OBSTACLES) grid = g;
+  });
+
+  std::vector<ServiceLaunch> services = {
+      {"sim_plant", {"--scene", cli.get("scene"), "--robot", cli.get("robot")}},
+      {"map_server", {"--state-dir", (out / "state" / "map").string(), "--robot", cli.get("robot"), "--bounds", bounds}},
+      {"visibility_map", {"--robot", cli.get("robot")}},
+      {"planner", {"--config", planner_file.string(), "--robot", cli.get("robot")}},
+      {"hrp2_gateway", {"--robot", cli.get("robot")}}};
+  if (cli.has("realtime")) services[0].args.push_back("--realtime");
+  if (!mask.empty()) {
+    services[1].args.push_back("--coverage-mask");
+    services[1].args.push_back(mask);
+  }
+  for (int w = 1; w <= workers; ++w)
+    services.push_back({"rating_worker-w" + std::to_string(w), {"--id", "w" + std::to_string(w), "--robot", cli.get("robot")},
+                        "rating_worker"});
+  start_services(sup, monitor, domain, services, timeout);
+
+  // Volatile topics lose what is written before both ends match: start once everyone sees everyone.
+  struct Match {
+    const char* service;
+    const char* topic;
+    int n;
+  };
+  const std::vector<Match> matches = {{"map_server", bus::kSensorCloud.name, 1},      {"sim_plant", bus::kSensorCloud.name, 1},
+                                      {"sim_plant", bus::kRobotCommand.name, 1},      {"hrp2_gateway", bus::kNextView.name, 1},
+                                      {"hrp2_gateway", bus::kViewReached.name, 1},    {"planner", bus::kViewReached.name, 1},
+                                      {"planner", bus::kMapInfo.name, 1},             {"planner", bus::kCandidates.name, 1},
+                                      {"planner", bus::kNextView.name, 1}};
+  for (const auto& m : matches)
+    if (!monitor.wait_for_matched(m.service, m.topic, m.n, timeout))
+      throw std::runtime_error(std::string(m.service) + " did not match " + m.topic);
+  if (!progress_in->wait_for_matched(1, timeout)) throw std::runtime_error("the planner's mission/progress did not match");
+  if (workers > 0 && !process::Supervisor::wait_until(
+                         [&] { return monitor.counter("planner", "workers.joined") >= static_cast<std::uint64_t>(workers); },
+                         timeout))
+    throw std::runtime_error("the planner did not see the rating workers' heartbeats");
+
+  bus::Requester requester(participant, "vsearch");
+  const auto t_mission = std::chrono::steady_clock::now();
+  reply_json(requester, "planner", "start", timeout, nlohmann::json{{"views", views}}.dump());
+  std::cout << "exploring " << scene.name() << " (" << cli.get("scene") << ") with " << workers
+            << " rating workers, " << views << " views at most" << std::endl;
+  // Until the planner ends the mission; a view that takes longer than the timeout is a failure.
+  std::size_t seen = 0;
+  auto last_change = std::chrono::steady_clock::now();
+  while (!core::stop_requested()) {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (final_progress) break;
+      if (progress.size() != seen) {
+        seen = progress.size();
+        last_change = std::chrono::steady_clock::now();
+      }
+    }
+    for (const auto& s : services)
+      if (!sup.running(s.name)) throw std::runtime_error(s.name + " exited during the mission; see its log in " + (out / "logs").string());
+    if (std::chrono::steady_clock::now() - last_change > timeout * 2)
+      throw std::runtime_error("no view for " + std::to_string(2 * timeout.count() / 1000) + " s; the planner says: " +
+                               reply_json(requester, "planner", "mission", timeout).dump());
+    std::this_thread::sleep_for(20ms);
+  }
+  const double mission_s = seconds_since(t_mission);
+
+  // The report.
+  reply_json(requester, "map_server", "save", timeout, nlohmann::json{{"path", (out / "final_map.bt").string()}}.dump());
+  const auto map_stats = reply_json(requester, "map_server", "stats", timeout);
+  const auto gateway = reply_json(requester, "hrp2_gateway", "stats", timeout);
+  const auto mission = reply_json(requester, "planner", "mission", timeout);
+  const auto planner = reply_json(requester, "planner", "stats", timeout);
+  nlohmann::json vis_pictures = nullptr;
+  try {
+    vis_pictures = reply_json(requester, "visibility_map", "pictures", timeout,
+                              nlohmann::json{{"dir", (out / "pictures").string()}}.dump())
+                       .value("files", nlohmann::json::array());
+  } catch (const std::exception& e) {
+    core::log_warn("visibility map pictures: ", e.what());
+  }
+  std::lock_guard<std::mutex> lock(mutex);
+  std::vector<report::ViewRecord> records;
+  nlohmann::json unknown = nlohmann::json::array(), observable_unknown = nlohmann::json::array(),
+                 distance = nlohmann::json::array(), decision_ms = nlohmann::json::array(),
+                 revealed = nlohmann::json::array(), configs = nlohmann::json::array();
+  for (const auto& p : progress) {
+    const auto& c = p.config();
+    records.push_back({static_cast<int>(p.view()), c.x(), c.y(), c.pan(), c.tilt(), p.unknown_percent(),
+                       p.observable_unknown_percent(), p.distance_m()});
+    unknown.push_back(p.unknown_percent());
+    observable_unknown.push_back(p.observable_unknown_percent());
+    distance.push_back(p.distance_m());
+    decision_ms.push_back(p.decision_ms());
+    revealed.push_back(p.revealed());
+    configs.push_back({{"x", c.x()}, {"y", c.y()}, {"pan_deg", c.pan() * 180 / M_PI}, {"tilt_deg", c.tilt() * 180 / M_PI}});
+  }
+  const double wall_s = seconds_since(t_start);
+  nlohmann::json metrics = {
+      {"views", progress.size()},
+      {"view_budget", views},
+      {"unknown_percent", unknown},
+      {"observable_unknown_percent", observable_unknown},
+      {"distance_per_view_m", distance},
+      {"decision_ms", decision_ms},
+      {"revealed_voxels", revealed},
+      {"view_configurations", configs},
+      {"distance_m", robot_state ? robot_state->distance_walked() : 0.0},
+      {"head_rotation_rad", robot_state ? robot_state->head_rotation() : 0.0},
+      {"collisions", robot_state ? robot_state->collisions() : 0u},
+      {"sim_s", robot_state ? robot_state->sim_time() : 0.0},
+      {"motion_s", robot_state ? robot_state->motion_time() : 0.0},
+      {"wall_s", wall_s},
+      {"mission_wall_s", mission_s},
+      {"end_state", final_progress ? final_progress->state() : "interrupted"},
+      {"end_reason", final_progress ? final_progress->reason() : "interrupted"},
+      {"refused", mission.value("refused", 0)},
+      {"stalls", mission.value("stalls", 0)},
+      {"stall_reasons", mission.value("stall_reasons", nlohmann::json::object())},
+      {"weights", {{"lambda_ni", planner_cfg.value("lambda_ni", 1000.0)}, {"lambda_mc", planner_cfg.value("lambda_mc", 0.1)}}},
+      {"workers", workers},
+      {"scene", cli.get("scene")},
+      {"robot", robot.to_json()},
+      {"domain", domain},
+      {"observable", observable},
+      {"map", map_stats},
+      {"gateway", gateway},
+      {"planner", planner},
+      {"files",
+       {{"final_map", "final_map.bt"}, {"top_view", "pictures/top_view.png"}, {"progress", "pictures/progress.png"},
+        {"progress_csv", "progress.csv"}, {"visibility_map", vis_pictures}}}};
+  std::ofstream(out / "metrics.json") << metrics.dump(2) << "\n";
+  report::TopViewStyle style;
+  style.hfov = robot.hfov;
+  report::write_top_view((out / "pictures" / "top_view.png").string(), grid ? bus::from_msg(*grid) : world::Grid2D{},
+                         records, path, style);
+  report::write_progress_plot((out / "pictures" / "progress.png").string(), records);
+  report::write_progress_csv((out / "progress.csv").string(), records);
+  std::cout << metrics["end_state"].get<std::string>() << " after " << progress.size()
+            << " views: " << metrics["end_reason"].get<std::string>() << "\n"
+            << "unknown " << (records.empty() ? 100.0 : records.back().unknown_percent) << " % of the environment ("
+            << (records.empty() ? -1.0 : records.back().observable_unknown_percent) << " % of the observable), walked "
+            << metrics["distance_m"].get<double>() << " m, " << metrics["collisions"] << " collisions, "
+            << metrics["sim_s"].get<double>() << " s robot time, " << wall_s << " s wall -> " << out.string() << std::endl;
+  sup.stop_all();
+  return 0;
+}
+
+}  // namespace vsearch::launcher
