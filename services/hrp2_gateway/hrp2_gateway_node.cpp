@@ -25,8 +25,6 @@ void GatewayConfig::validate() const {
                 "must be in [0, 10] metres");
   core::require(std::isfinite(motion_timeout_s) && motion_timeout_s >= 1 && motion_timeout_s <= 3600, c,
                 "motion_timeout_s", motion_timeout_s, "must be in [1, 3600] s");
-  core::require(std::isfinite(realtime_factor) && realtime_factor >= 0 && realtime_factor <= 100, c,
-                "realtime_factor", realtime_factor, "must be in [0, 100]");
 }
 
 GatewayConfig GatewayConfig::from_json(const nlohmann::json& j) {
@@ -34,13 +32,12 @@ GatewayConfig GatewayConfig::from_json(const nlohmann::json& j) {
   core::ConfigReader r(j, "hrp2_gateway");
   r.get("free_radius", cfg.free_radius);
   r.get("motion_timeout_s", cfg.motion_timeout_s);
-  r.get("realtime_factor", cfg.realtime_factor);
   r.finish();
   return cfg;
 }
 
 nlohmann::json GatewayConfig::to_json() const {
-  return {{"free_radius", free_radius}, {"motion_timeout_s", motion_timeout_s}, {"realtime_factor", realtime_factor}};
+  return {{"free_radius", free_radius}, {"motion_timeout_s", motion_timeout_s}};
 }
 
 GatewayNode::GatewayNode(const GatewayConfig& config)
@@ -172,8 +169,8 @@ void GatewayNode::handle(const msg::NextView& nv) {
   const robot::ViewGoal vg = robot::view_goal(goal, heading, config_.robot);
   if (!vg.ok) return refuse(nv, vg.counter, vg.reason);
   const robot::Trajectory t = robot::time_parametrise(st->pose, pts, vg.body_yaw, vg.head_pan, vg.head_tilt, config_.robot);
-  const double expected = config_.realtime_factor > 0 ? t.duration() / config_.realtime_factor : 0.0;
-  const auto timeout = std::chrono::milliseconds(static_cast<long>((expected + config_.motion_timeout_s) * 1000));
+  // A driver that paces the motion in real time takes its duration; one in simulated time less.
+  const auto timeout = std::chrono::milliseconds(static_cast<long>((t.duration() + config_.motion_timeout_s) * 1000));
   const DriverResult r = driver_->execute(t, true, timeout);
   msg::ViewReached out;
   out.header().stamp(bus::now_stamp());

@@ -40,7 +40,6 @@ struct GatewayConfig {
   core::RobotDescription robot;   // from --robot
   double free_radius = 0.5;       // unknown floor this near the robot is walkable: under its body (as the planner's)
   double motion_timeout_s = 30;   // the driver's answer may take the motion's duration plus this
-  double realtime_factor = 0;     // > 0: the driver paces motions (timeout grows with the duration)
   int domain = -1;
 
   void apply_robot(const core::RobotDescription& r) { robot = r; }

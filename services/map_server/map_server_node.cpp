@@ -221,7 +221,9 @@ void MapServerNode::publish_version(const world::MapDelta& delta, bool force_sna
   info.view_id(view_id);
   {
     std::lock_guard<std::mutex> lock(map_mutex_);
-    info.revealed(coverage_.apply(delta));
+    // Revealed: in the environment's box when it is known, else anywhere.
+    const std::uint64_t in_box = coverage_.apply(delta);
+    info.revealed(coverage_.enabled() ? in_box : delta.newly_known);
     info.known_in_bounds(coverage_.known());
     info.bounds_voxels(coverage_.voxels());
     info.unknown_percent(coverage_.unknown_percent());

@@ -173,6 +173,7 @@ void PlannerNode::run() {
     for (auto w = queue_.pop(10ms); w; w = queue_.size() ? queue_.pop(0ms) : std::nullopt) {
       try {
         std::visit([&](const auto& item) { handle(item); }, *w);
+        if (mission_.phase != Phase::kIdle) update_mission_json();
       } catch (const std::exception& e) {
         counters_.add("errors");
         core::log_error(e.what());
@@ -703,6 +704,12 @@ bool PlannerNode::send_next_option() {
     const Option o = m.options[m.next_option++];
     const auto& s = cands[o.index].config();
     const core::SensorConfiguration c{s.x(), s.y(), s.pan(), s.tilt()};
+    // NI's Imin / Imax term rates a view with a handful of unknown voxels, all in sight, as high
+    // as one that reveals a room: a view must be able to reveal min_expected_voxels to be worth it.
+    if (o.rated && o.i_max < config_.min_expected_voxels) {
+      counters_.add("mission.low_information");
+      continue;
+    }
     bool skip = false;
     for (const auto& r : m.refused_goals)
       if (near(c, r) && std::abs(core::wrap_angle(c.pan - r.pan)) < repeat_angle) skip = true;

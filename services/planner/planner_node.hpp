@@ -22,7 +22,8 @@
 // integrated it (map/info: what it revealed, unknown %), publishes the view's mission/progress,
 // then decides on the first candidate set of that version computed where the robot stands. It
 // ends the mission, with the reason, when the view budget is spent, when no candidate is left or
-// the best one would see fewer than min_expected_voxels unknown voxels (the unknown space
+// the best one would see fewer than min_expected_voxels unknown voxels (candidates below that are
+// skipped: NI's Imin / Imax term alone rates a nearly known view highly; the unknown space
 // reachable from the robot is exhausted), when max_nothing_new views in a row revealed fewer
 // than min_revealed voxels, or when every candidate is refused. It never stalls silently: a goal
 // near a view already taken (repeat_distance, repeat_angle_deg) or one that oscillates between
@@ -73,7 +74,8 @@ struct PlannerConfig {
   double initial_tilt_deg = -20;      // the initial view, where the robot stands
   std::uint64_t min_revealed = 200;   // a view revealing fewer voxels revealed nothing new...
   int max_nothing_new = 3;            // ...this many in a row end the mission
-  std::uint32_t min_expected_voxels = 50;  // best candidate's Imax below this: nothing left to see
+  std::uint32_t min_expected_voxels = 200;  // a candidate whose Imax is below this is not worth a view;
+                                            // the best one's below it: nothing left to see
   double repeat_distance = 0.3;       // metres: a goal this near a view taken, ...
   double repeat_angle_deg = 20;       // ...looking this near the same way, is chosen again
   int max_refusals = 20;              // next candidates tried after refusals before the mission ends

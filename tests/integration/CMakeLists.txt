@@ -1,5 +1,6 @@
 # Multi-process tests: real services as processes, real DDS, on private domains
-# (bus_test 41, perception loop 42, bad input 43/44, visibility map 45/46, planner 47/48/49).
+# (bus_test 41, perception loop 42, bad input 43/44, visibility map 45/46, planner 47/48/49,
+# explore 50, gateway 51/52).
 add_library(vsearch_test_harness STATIC harness.cpp)
 target_link_libraries(vsearch_test_harness PUBLIC vsearch_process vsearch_bus GTest::gtest)
 target_compile_definitions(vsearch_test_harness PRIVATE VSEARCH_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
@@ -18,5 +19,11 @@ add_dependencies(visibility_map_test sim_plant map_server visibility_map)
 vsearch_test(planner_test LABEL integration TIMEOUT 300
   SOURCES planner_test.cpp DEPS vsearch_test_harness)
 add_dependencies(planner_test sim_plant map_server visibility_map planner rating_worker)
+vsearch_test(explore_test LABEL integration TIMEOUT 240
+  SOURCES explore_test.cpp DEPS vsearch_test_harness vsearch_sim vsearch_core)
+add_dependencies(explore_test vsearch)
+vsearch_test(gateway_test LABEL integration TIMEOUT 240
+  SOURCES gateway_test.cpp DEPS vsearch_test_harness)
+add_dependencies(gateway_test sim_plant map_server visibility_map planner rating_worker hrp2_gateway)
 # All use DDS domains of their own, but the loops are the heavier: run them alone.
-set_tests_properties(perception_loop_test visibility_map_test planner_test PROPERTIES RUN_SERIAL TRUE)
+set_tests_properties(perception_loop_test visibility_map_test planner_test explore_test PROPERTIES RUN_SERIAL TRUE)

@@ -144,6 +144,7 @@ int explore_main(int argc, char** argv) {
   // What the launcher watches: the mission's progress, the robot's path, the latest 2D map.
   std::mutex mutex;
   std::vector<msg::MissionProgress> progress;
+  std::vector<std::optional<msg::RobotState>> state_at_view;  // the robot when each view's progress came
   std::optional<msg::MissionProgress> final_progress;
   std::vector<Eigen::Vector2d> path;
   std::optional<msg::RobotState> robot_state;
@@ -152,6 +153,7 @@ int explore_main(int argc, char** argv) {
     std::lock_guard<std::mutex> lock(mutex);
     if (p.state() == "running") {
       progress.push_back(p);
+      state_at_view.push_back(robot_state);
       std::printf("view %3u/%d: unknown %5.1f %% (observable %5.1f %%), walked %6.1f m, decision %4.0f ms, revealed %6llu\n",
                   p.view(), views, p.unknown_percent(), p.observable_unknown_percent(), p.distance_m(), p.decision_ms(),
                   static_cast<unsigned long long>(p.revealed()));
@@ -252,7 +254,8 @@ int explore_main(int argc, char** argv) {
   nlohmann::json unknown = nlohmann::json::array(), observable_unknown = nlohmann::json::array(),
                  distance = nlohmann::json::array(), decision_ms = nlohmann::json::array(),
                  revealed = nlohmann::json::array(), configs = nlohmann::json::array();
-  for (const auto& p : progress) {
+  for (std::size_t k = 0; k < progress.size(); ++k) {
+    const auto& p = progress[k];
     const auto& c = p.config();
     records.push_back({static_cast<int>(p.view()), c.x(), c.y(), c.pan(), c.tilt(), p.unknown_percent(),
                        p.observable_unknown_percent(), p.distance_m()});
@@ -261,7 +264,13 @@ int explore_main(int argc, char** argv) {
     distance.push_back(p.distance_m());
     decision_ms.push_back(p.decision_ms());
     revealed.push_back(p.revealed());
-    configs.push_back({{"x", c.x()}, {"y", c.y()}, {"pan_deg", c.pan() * 180 / M_PI}, {"tilt_deg", c.tilt() * 180 / M_PI}});
+    nlohmann::json v{{"x", c.x()}, {"y", c.y()}, {"pan_deg", c.pan() * 180 / M_PI}, {"tilt_deg", c.tilt() * 180 / M_PI}};
+    if (const auto& st = state_at_view[k]) {  // the body and the head (relative to it) when the view was taken
+      v["body_yaw_deg"] = st->body().yaw() * 180 / M_PI;
+      v["head_pan_deg"] = st->head_pan() * 180 / M_PI;
+      v["head_tilt_deg"] = st->head_tilt() * 180 / M_PI;
+    }
+    configs.push_back(v);
   }
   const double wall_s = seconds_since(t_start);
   nlohmann::json metrics = {

@@ -438,6 +438,7 @@ MapDelta OccupancyMap::insert_cloud(const Eigen::Vector3d& origin_d,
     const VoxelState ns = v >= occ ? VoxelState::kOccupied : VoxelState::kFree;
     delta.voxels.push_back({key, v, ns});
     if (!known || (old >= occ) != (v >= occ)) ++delta.state_changes;
+    delta.newly_known += !known;
     return true;
   };
   detail::walk_sorted(tree, s.items, decide);

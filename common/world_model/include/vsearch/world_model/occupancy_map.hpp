@@ -47,6 +47,7 @@ struct MapDelta {
   double resolution = 0.0;
   std::vector<VoxelUpdate> voxels;
   std::size_t state_changes = 0;  // how many of them changed state (unknown -> free, ...)
+  std::size_t newly_known = 0;    // how many of them were unknown before (insert_cloud)
 };
 
 class OccupancyMap {
