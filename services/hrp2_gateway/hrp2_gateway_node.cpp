@@ -25,6 +25,8 @@ void GatewayConfig::validate() const {
                 "must be in [0, 10] metres");
   core::require(std::isfinite(motion_timeout_s) && motion_timeout_s >= 1 && motion_timeout_s <= 3600, c,
                 "motion_timeout_s", motion_timeout_s, "must be in [1, 3600] s");
+  core::require(std::isfinite(backoff_s) && backoff_s >= 0 && backoff_s <= 60, c, "backoff_s", backoff_s,
+                "must be in [0, 60] s");
 }
 
 GatewayConfig GatewayConfig::from_json(const nlohmann::json& j) {
@@ -32,12 +34,13 @@ GatewayConfig GatewayConfig::from_json(const nlohmann::json& j) {
   core::ConfigReader r(j, "hrp2_gateway");
   r.get("free_radius", cfg.free_radius);
   r.get("motion_timeout_s", cfg.motion_timeout_s);
+  r.get("backoff_s", cfg.backoff_s);
   r.finish();
   return cfg;
 }
 
 nlohmann::json GatewayConfig::to_json() const {
-  return {{"free_radius", free_radius}, {"motion_timeout_s", motion_timeout_s}};
+  return {{"free_radius", free_radius}, {"motion_timeout_s", motion_timeout_s}, {"backoff_s", backoff_s}};
 }
 
 GatewayNode::GatewayNode(const GatewayConfig& config)
@@ -193,6 +196,7 @@ void GatewayNode::handle(const msg::NextView& nv) {
   if (!r.reached) {
     counters_.add(r.collision ? "driver.collision" : "driver.stopped");
     core::log_error("decision ", nv.decision_id(), ": the driver stopped: ", r.reason);
+    if (r.collision) back_off(t, r.duration);
     out.reached(false);
     msg::SensorConfiguration at;
     at.x(r.stopped_at.x);
@@ -220,6 +224,31 @@ void GatewayNode::handle(const msg::NextView& nv) {
   core::log_info("decision ", nv.decision_id(), ": view ", r.view_id, " at (", at.x(), ", ", at.y(), ", pan ", at.pan(),
                  ", tilt ", at.tilt(), "): walked ", r.distance, " m, turned ", t.turning(), " rad, head ",
                  t.head_rotation(), " rad in ", r.duration, " s");
+}
+
+// After a contact the robot retraces the last backoff_s of its motion: a turn on the spot there
+// would sweep the body into what it touched, the way it came is free.
+void GatewayNode::back_off(const robot::Trajectory& t, double stopped_at) {
+  const double t0 = std::max(0.0, stopped_at - config_.backoff_s);
+  if (!(stopped_at > t0)) return;
+  robot::Trajectory back;
+  const int n = std::max(1, static_cast<int>(std::ceil((stopped_at - t0) / 0.1)));
+  for (int k = 0; k <= n; ++k) {
+    const double tk = stopped_at - (stopped_at - t0) * k / n;
+    back.points.push_back({stopped_at - tk, t.at(tk)});
+  }
+  const auto timeout = std::chrono::milliseconds(static_cast<long>((back.duration() + config_.motion_timeout_s) * 1000));
+  const DriverResult r = driver_->execute(back, false, timeout);
+  counters_.add(r.answered && r.reached ? "backed_off" : "back_off_failed");
+  {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    distance_ += r.distance;
+    motion_time_ += r.duration;
+  }
+  if (!r.answered || !r.reached)
+    core::log_error("backing off after the contact failed: ", r.answered ? r.reason : std::string("no answer"));
+  else
+    core::log_warn("backed off ", r.distance, " m the way it came, to (", r.stopped_at.x, ", ", r.stopped_at.y, ")");
 }
 
 bus::Reply GatewayNode::on_request(const std::string& op, const std::string&) {

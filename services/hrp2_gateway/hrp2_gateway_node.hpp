@@ -9,6 +9,7 @@
 //    the robot description's speeds;
 // 4. has the driver execute it and take a view on arrival, then publishes gateway/view_reached:
 //    reached with the view id, or refused / stopped with the reason and the counter it counts.
+// After a contact it retraces the last backoff_s of the motion (the way it came is free).
 // It accounts views reached and refused (by reason), collisions, distance walked, body turning,
 // head rotation and motion time (request "stats"). The driver is an interface (robot_driver.hpp);
 // SimDriver drives sim_plant over DDS.
@@ -22,6 +23,7 @@
 #include "vsearch/core/counters.hpp"
 #include "vsearch/core/robot_description.hpp"
 #include "vsearch/core/work_queue.hpp"
+#include "vsearch/robot/motion.hpp"
 #include "vsearch/world_model/projection.hpp"
 
 #include <vsearch/msg/planningPubSubTypes.h>
@@ -40,6 +42,7 @@ struct GatewayConfig {
   core::RobotDescription robot;   // from --robot
   double free_radius = 0.5;       // unknown floor this near the robot is walkable: under its body (as the planner's)
   double motion_timeout_s = 30;   // the driver's answer may take the motion's duration plus this
+  double backoff_s = 2;           // after a contact, retrace this much of the motion (0: stay)
   int domain = -1;
 
   void apply_robot(const core::RobotDescription& r) { robot = r; }
@@ -58,6 +61,7 @@ class GatewayNode {
   void handle(const msg::NextView& nv);
   void handle(const msg::Grid2D& g);
   void refuse(const msg::NextView& nv, const std::string& counter, const std::string& why);
+  void back_off(const robot::Trajectory& t, double stopped_at);
   bus::Reply on_request(const std::string& op, const std::string& body);
 
   GatewayConfig config_;

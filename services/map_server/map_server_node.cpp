@@ -254,7 +254,7 @@ void MapServerNode::publish_grid() {
     if (!map_.known_bounds(lo, hi)) return;
     world::Box box{{lo.x(), lo.y(), config_.z_floor}, {hi.x(), hi.y(), config_.z_head}};
     g = world::project_obstacles(world::DenseView::of(map_, box), config_.z_floor, config_.z_head, true,
-                                 config_.walkable_known_fraction);
+                                 world::PartlySeen{config_.walkable_known_fraction});
   }
   msg::Grid2D m = bus::to_msg(g, msg::GRID_OBSTACLES);
   m.header().stamp(bus::now_stamp());

@@ -31,7 +31,8 @@ struct MapServerConfig {
   double max_range = 6.0;               // rays cut here (the cloud's own max_range if smaller)
   double min_range = 0.6;               // points nearer the sensor are dropped: stereo mismatches crowd there
   std::size_t max_points = 1000000;     // larger clouds are refused
-  double walkable_known_fraction = 0.7; // a column this much seen free (and nothing occupied) is free
+  double walkable_known_fraction = 0.7; // a column this much seen free (its low band 90 %, nothing
+                                        // occupied) is free: world::PartlySeen
   double z_floor = 0.15;                // 2D projection from this height...
   double z_head = 1.55;                 // ...up to the top of the robot's head (robot description: footprint.height)
   int snapshot_every = 5;               // publish a full snapshot every N versions (and on request)

@@ -69,6 +69,7 @@ PlannerConfig PlannerConfig::from_json(const nlohmann::json& j) {
   r.get("alpha_p", cfg.alpha_p);
   r.get("alpha_t", cfg.alpha_t);
   r.get("free_radius", cfg.free_radius);
+  r.get("mc_in_cells", cfg.mc_in_cells);
   r.get("initial_tilt_deg", cfg.initial_tilt_deg);
   r.get("min_revealed", cfg.min_revealed);
   r.get("max_nothing_new", cfg.max_nothing_new);
@@ -98,6 +99,7 @@ nlohmann::json PlannerConfig::to_json() const {
           {"alpha_p", alpha_p},
           {"alpha_t", alpha_t},
           {"free_radius", free_radius},
+          {"mc_in_cells", mc_in_cells},
           {"initial_tilt_deg", initial_tilt_deg},
           {"min_revealed", min_revealed},
           {"max_nothing_new", max_nothing_new},
@@ -492,6 +494,7 @@ void PlannerNode::finish(const char* why) {
   mw.alpha_nf = config_.alpha_nf;
   mw.alpha_p = config_.alpha_p;
   mw.alpha_t = config_.alpha_t;
+  mw.nf_unit = config_.mc_in_cells ? d.grid.resolution : 1.0;
   std::vector<Option> options;
   std::size_t rated = 0;
   for (std::uint32_t i : d.chosen) {

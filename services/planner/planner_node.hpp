@@ -8,7 +8,8 @@
 //    the decision, a job id and the map version;
 // 3. results are gathered: a duplicate is discarded, a result for a job the worker was not given
 //    is refused; a job whose worker vanished or that missed job_deadline_ms goes to another worker;
-// 4. RF = lambda_dp DP + lambda_ni NI - lambda_mc MC (MC from NF here), the best with an A* path
+// 4. RF = lambda_dp DP + lambda_ni NI - lambda_mc MC (MC from NF here, in grid cells as the
+//    paper's wavefront counts them, so its lambda_MC values mean what they meant), the best with an A* path
 //    for the footprint wins (else the next best); at decision_deadline_ms the decision is taken
 //    with what was rated (by visibility if nothing was), so it never waits forever;
 // 5. the next view goes out on planner/next_view with its path.
@@ -67,6 +68,7 @@ struct PlannerConfig {
   // RF weights: the paper's exploration setting
   double lambda_dp = 0.0, lambda_ni = 1000.0, lambda_mc = 0.1;
   double alpha_avg = 1.0, alpha_err = 1.0, alpha_nf = 1.0, alpha_p = 0.0, alpha_t = 0.0;
+  bool mc_in_cells = true;            // MC's NF in grid cells, the paper's wavefront steps (else metres)
   // footprint for NF and A* (the walking bounding box: from the robot description, --robot)
   double half_length = 0.30, half_width = 0.25, safety_margin = 0.10;
   double free_radius = 0.5;           // unknown floor this near the robot is walkable: under its body (as the reachable area)

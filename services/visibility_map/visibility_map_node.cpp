@@ -339,7 +339,7 @@ void VisibilityMapNode::evaluate(const Batch& b) {
     projection_ = world::project_obstacles(
         world::DenseView::of(map(), world::Box{{cg.x_of(0) - h, cg.y_of(0) - h, config_.z_floor},
                                                   {cg.x_of(cg.nx - 1) + h, cg.y_of(cg.ny - 1) + h, config_.body_top}}),
-        config_.z_floor, config_.body_top, true, config_.walkable_known_fraction);
+        config_.z_floor, config_.body_top, true, world::PartlySeen{config_.walkable_known_fraction});
     projection_version_ = version;
     projection_grid_ = cg;
   }

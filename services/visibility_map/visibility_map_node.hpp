@@ -50,7 +50,8 @@ struct VisibilityMapConfig {
   double z_head = 1.4;                 // the visual plane
   double z_floor = 0.15;               // the 2D projection from here (as the map server's)...
   double body_top = 1.55;              // ...up to the top of the robot (robot description)
-  double walkable_known_fraction = 0.7;  // a column this much seen free (and nothing occupied) is free
+  double walkable_known_fraction = 0.7;  // a column this much seen free (its low band 90 %, nothing
+                                         // occupied) is free: world::PartlySeen
   double footprint_radius = 0.39;      // reachable area: obstacles inflated by these two (hypot(0.30, 0.25): as the planner)
   double safety_margin = 0.10;
   double blind_radius = 0.5;           // unknown floor walkable this near the robot: under its body (the

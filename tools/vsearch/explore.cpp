@@ -282,6 +282,8 @@ int explore_main(int argc, char** argv) {
       {"decision_ms", decision_ms},
       {"revealed_voxels", revealed},
       {"view_configurations", configs},
+      {"final_unknown_percent", records.empty() ? 100.0 : records.back().unknown_percent},
+      {"final_observable_unknown_percent", records.empty() ? -1.0 : records.back().observable_unknown_percent},
       {"distance_m", robot_state ? robot_state->distance_walked() : 0.0},
       {"head_rotation_rad", robot_state ? robot_state->head_rotation() : 0.0},
       {"collisions", robot_state ? robot_state->collisions() : 0u},

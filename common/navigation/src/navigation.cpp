@@ -268,7 +268,8 @@ double motion_cost(const NavigationFunction& nf, const core::SensorConfiguration
   if (!std::isfinite(d)) return kInf;  // unreachable stays unreachable, even with alpha_nf = 0
   const double dpan = core::wrap_angle(to.pan - from.pan);
   const double dtilt = to.tilt - from.tilt;
-  return w.alpha_nf * static_cast<double>(d) + std::sqrt(w.alpha_p * dpan * dpan + w.alpha_t * dtilt * dtilt);
+  return w.alpha_nf * static_cast<double>(d) / w.nf_unit +
+         std::sqrt(w.alpha_p * dpan * dpan + w.alpha_t * dtilt * dtilt);
 }
 
 }  // namespace vsearch::navigation

@@ -18,7 +18,7 @@ bool isolated(const DenseView& v, int x, int y, int z) {
 }  // namespace
 
 Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool ignore_isolated,
-                         double min_known_free) {
+                         const PartlySeen& partly) {
   Grid2D g;
   g.resolution = view.resolution();
   const Eigen::Vector3d o = view.origin();
@@ -42,8 +42,10 @@ Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool
       static constexpr std::uint8_t kRank[3] = {1, 0, 2};  // by VoxelState: unknown, free, occupied
       const std::uint8_t* cells = view.cells().data();
       std::fill(rank.begin(), rank.end(), 0);
-      const bool partial = min_known_free < 1.0;
-      std::vector<std::uint16_t> known_free(partial ? plane : 0, 0);
+      const bool partial = partly.min_known_free < 1.0;
+      std::vector<std::uint16_t> known_free(partial ? plane : 0, 0), low_free(partial ? plane : 0, 0);
+      // The low band: voxels whose centre is below z_min + low_band.
+      const int zlow = std::min(zhi, static_cast<int>(std::floor((z_min + partly.low_band - o.z()) / g.resolution - 0.5 + eps)));
       for (int z = zlo; z <= zhi; ++z) {
         const std::uint8_t* slice = cells + static_cast<std::size_t>(z) * plane;
         for (std::size_t i = 0; i < plane; ++i) {
@@ -52,14 +54,18 @@ Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool
               isolated(view, static_cast<int>(i % g.width), static_cast<int>(i / g.width), z))
             r = 1;  // unknown: what is behind the mismatch was not seen either
           rank[i] = std::max(rank[i], r);
-          if (partial && r == 0) ++known_free[i];
+          if (partial && r == 0) {
+            ++known_free[i];
+            if (z <= zlow) ++low_free[i];
+          }
         }
       }
       // Partly seen columns: free when enough of them was seen free and nothing occupied.
       if (partial) {
-        const double need = min_known_free * (zhi - zlo + 1) - 1e-9;
+        const double need = partly.min_known_free * (zhi - zlo + 1) - 1e-9;
+        const double need_low = partly.low_min_known_free * std::max(0, zlow - zlo + 1) - 1e-9;
         for (std::size_t i = 0; i < plane; ++i)
-          if (rank[i] == 1 && known_free[i] >= need) rank[i] = 0;
+          if (rank[i] == 1 && known_free[i] >= need && low_free[i] >= need_low) rank[i] = 0;
       }
     }
   }

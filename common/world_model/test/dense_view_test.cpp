@@ -204,11 +204,18 @@ TEST(Projection, PartlySeenColumns) {
   set_voxels(map, box(0, 2, 0, 0, 0, 24, kF));  // voxels 0..24 of 0..35 (0.0..1.8 m): 25 of 36 free
   set_voxels(map, {{2, 0, 5, kO}, {2, 0, 6, kO}});
   const DenseView view = view_of(map, 0, 2, 0, 0, 0, 39);
+  auto rule = [](double share) { return PartlySeen{share, 0.6, 0.9}; };
   EXPECT_EQ(project_obstacles(view, 0.0, 1.8).at(0, 0), Cell2D::kUnknown);
-  EXPECT_EQ(project_obstacles(view, 0.0, 1.8, true, 0.69).at(0, 0), Cell2D::kFree);
-  EXPECT_EQ(project_obstacles(view, 0.0, 1.8, true, 0.70).at(0, 0), Cell2D::kUnknown);
-  EXPECT_EQ(project_obstacles(view, 0.0, 1.8, true, 0.5).at(2, 0), Cell2D::kOccupied);
-  EXPECT_EQ(project_obstacles(view, 0.0, 1.8, true, 0.5).at(1, 0), Cell2D::kFree);
+  EXPECT_EQ(project_obstacles(view, 0.0, 1.8, true, rule(0.69)).at(0, 0), Cell2D::kFree);
+  EXPECT_EQ(project_obstacles(view, 0.0, 1.8, true, rule(0.70)).at(0, 0), Cell2D::kUnknown);
+  EXPECT_EQ(project_obstacles(view, 0.0, 1.8, true, rule(0.5)).at(2, 0), Cell2D::kOccupied);
+  EXPECT_EQ(project_obstacles(view, 0.0, 1.8, true, rule(0.5)).at(1, 0), Cell2D::kFree);
+  // Seen from afar: the top known free, the low band not: unknown (a crate may hide there).
+  OccupancyMap far;
+  set_voxels(far, box(0, 0, 0, 0, 10, 35, kF));  // 0.5..1.8 m free, 0..0.5 m unseen: 26 of 36
+  const DenseView fv = view_of(far, 0, 0, 0, 0, 0, 39);
+  EXPECT_EQ(project_obstacles(fv, 0.0, 1.8, true, PartlySeen{0.7, 0.0, 0.9}).at(0, 0), Cell2D::kFree);
+  EXPECT_EQ(project_obstacles(fv, 0.0, 1.8, true, PartlySeen{0.7, 0.6, 0.9}).at(0, 0), Cell2D::kUnknown);
 }
 
 }  // namespace

@@ -83,8 +83,10 @@ struct MotionWeights {
   double alpha_nf = 1.0;  // all >= 0
   double alpha_p = 0.0;
   double alpha_t = 0.0;
+  double nf_unit = 1.0;   // metres per unit of NF in MC: 1 = metres; the map resolution = grid
+                          // cells, the paper's wavefront steps (its lambda_MC values assume them)
 };
-// MC = alpha_nf NF(x, y) + sqrt(alpha_p dpan^2 + alpha_t dtilt^2) (paper eq. 5), with NF taken
+// MC = alpha_nf NF(x, y) / nf_unit + sqrt(alpha_p dpan^2 + alpha_t dtilt^2) (paper eq. 5), with NF taken
 // at (to.x, to.y) (nf was computed from `from`'s position), dpan = wrap_angle(to.pan - from.pan)
 // (radians, in (-pi, pi]) and dtilt = to.tilt - from.tilt. NF = +inf (unreachable) gives +inf,
 // whatever alpha_nf.

@@ -33,10 +33,17 @@ struct Grid2D {
 // range: of_known covers all known space). A column without any such voxel is unknown.
 // ignore_isolated: an occupied voxel with no occupied 26-neighbour (a lone stereo mismatch; real
 // surfaces are never one voxel alone) counts as unknown, not as an obstacle.
-// min_known_free < 1: a column with no occupied voxel is free when at least that share of its
-// voxels in [z_min, z_max] is known free (a column is rarely seen whole: near the robot its top is
-// above the camera's view and its foot below it), else unknown.
+// Partly seen columns. A column is rarely seen whole (near the robot its top is above the
+// camera's view and its foot below it). With min_known_free < 1 a column with no occupied voxel
+// is free when at least min_known_free of its voxels in [z_min, z_max] are known free and at
+// least low_min_known_free of those in its low band [z_min, z_min + low_band] (where low
+// obstacles, crates, seats, hide below what a distant view sees), else unknown.
+struct PartlySeen {
+  double min_known_free = 1.0;  // 1: every voxel must be known free (the strict rule)
+  double low_band = 0.6;        // metres above z_min
+  double low_min_known_free = 0.9;
+};
 Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool ignore_isolated = true,
-                         double min_known_free = 1.0);
+                         const PartlySeen& partly = {});
 
 }  // namespace vsearch::world
