@@ -216,6 +216,7 @@ void PlannerNode::handle(const msg::RobotState& r) {
     return;
   }
   robot_ = r;
+  if (mission_.initial_pending && mission_active()) send_initial_view();
 }
 
 void PlannerNode::handle(const msg::WorkerHeartbeat& h) {
@@ -637,16 +638,18 @@ void PlannerNode::handle(const Start& st) {
   mission_.budget = st.views;
   mission_.phase_since = Clock::now();
   decision_.reset();
-  if (!robot_) {
-    end_mission("failed", "no robot state: the gateway's driver is not publishing robot/state");
-    return;
-  }
   core::log_info("mission: ", st.views, " views at most");
-  // The initial view, where the robot stands: the map is empty, the visibility map has nothing yet.
+  mission_.phase = Phase::kWaitView;
+  mission_.initial_pending = true;
+  if (robot_) send_initial_view();  // else when the robot's state comes (view_timeout_s bounds it)
+}
+
+// The initial view, where the robot stands: the map is empty, the visibility map has nothing yet.
+void PlannerNode::send_initial_view() {
+  mission_.initial_pending = false;
   const auto& b = robot_->body();
   const core::SensorConfiguration c{b.x(), b.y(), core::wrap_angle(b.yaw() + robot_->head_pan()),
                                     config_.initial_tilt_deg * M_PI / 180.0};
-  mission_.phase = Phase::kWaitView;
   send_next_view(c, {}, 0.0, "initial view", 0);
 }
 

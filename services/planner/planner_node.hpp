@@ -161,6 +161,7 @@ class PlannerNode {
   bool send_next_option();
   void send_next_view(const core::SensorConfiguration& c, const std::vector<Eigen::Vector2d>& path, double rating,
                       const std::string& reason, std::uint64_t map_version);
+  void send_initial_view();
   void end_mission(const std::string& state, const std::string& reason);
   void publish_progress(const std::string& state, const std::string& reason);
   void check_mission_timeout();
@@ -190,6 +191,7 @@ class PlannerNode {
   enum class Phase { kIdle, kWaitView, kWaitMapInfo, kWaitCandidates, kDeciding, kDone };
   struct Mission {
     Phase phase = Phase::kIdle;
+    bool initial_pending = false;         // started before the robot's state came
     std::uint32_t budget = 0, views = 0, refused = 0, stalls = 0, nothing_new = 0, collisions = 0;
     std::uint64_t next_view_id = 0;       // the NextView's decision id awaited from the gateway
     std::uint64_t awaited_view = 0;       // the view whose map version is awaited
