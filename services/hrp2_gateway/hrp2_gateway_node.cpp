@@ -87,19 +87,7 @@ void GatewayNode::run() {
   status_.publish("stopping");
 }
 
-void GatewayNode::handle(const msg::Grid2D& g) {
-  if (g.kind() != msg::GRID_OBSTACLES) return;
-  if (g.width() == 0 || g.height() == 0 || g.cells().size() != static_cast<std::size_t>(g.width()) * g.height() ||
-      !(g.resolution() > 0) || !std::isfinite(g.origin_x()) || !std::isfinite(g.origin_y())) {
-    counters_.add("rejected.bad_grid");
-    core::log_warn("map/grid2d version ", g.header().map_version(), " rejected: ", g.width(), " x ", g.height(),
-                   " cells, ", g.cells().size(), " values, resolution ", g.resolution());
-    return;
-  }
-  if (grid_ && g.header().map_version() < grid_version_) return;
-  grid_ = bus::from_msg(g);
-  grid_version_ = g.header().map_version();
-}
+void GatewayNode::handle(const msg::Grid2D& g) { bus::update_obstacle_grid(g, grid_, grid_version_, counters_); }
 
 void GatewayNode::refuse(const msg::NextView& nv, const std::string& counter, const std::string& why) {
   counters_.add(counter);
@@ -198,12 +186,8 @@ void GatewayNode::handle(const msg::NextView& nv) {
     core::log_error("decision ", nv.decision_id(), ": the driver stopped: ", r.reason);
     if (r.collision) back_off(t, r.duration);
     out.reached(false);
-    msg::SensorConfiguration at;
-    at.x(r.stopped_at.x);
-    at.y(r.stopped_at.y);
-    at.pan(core::wrap_angle(r.stopped_at.yaw));
-    at.tilt(st->pose.head_tilt);
-    out.config(at);
+    out.config(bus::to_msg(core::SensorConfiguration{r.stopped_at.x, r.stopped_at.y,
+                                                     core::wrap_angle(r.stopped_at.yaw), st->pose.head_tilt}));
     out.refusal_reason(r.reason);
     out.refusal_counter(r.collision ? "driver.collision" : "driver.stopped");
     reached_out_->write(out);
@@ -212,17 +196,13 @@ void GatewayNode::handle(const msg::NextView& nv) {
   }
   counters_.add("views.reached");
   const auto& end = t.points.back().pose;
-  msg::SensorConfiguration at;
-  at.x(end.body.x);
-  at.y(end.body.y);
-  at.pan(core::wrap_angle(end.body.yaw + end.head_pan));
-  at.tilt(end.head_tilt);
+  const core::SensorConfiguration at{end.body.x, end.body.y, core::wrap_angle(end.body.yaw + end.head_pan), end.head_tilt};
   out.reached(true);
-  out.config(at);
+  out.config(bus::to_msg(at));
   out.view_id(r.view_id);
   reached_out_->write(out);
-  core::log_info("decision ", nv.decision_id(), ": view ", r.view_id, " at (", at.x(), ", ", at.y(), ", pan ", at.pan(),
-                 ", tilt ", at.tilt(), "): walked ", r.distance, " m, turned ", t.turning(), " rad, head ",
+  core::log_info("decision ", nv.decision_id(), ": view ", r.view_id, " at (", at.x, ", ", at.y, ", pan ", at.pan,
+                 ", tilt ", at.tilt, "): walked ", r.distance, " m, turned ", t.turning(), " rad, head ",
                  t.head_rotation(), " rad in ", r.duration, " s");
 }
 

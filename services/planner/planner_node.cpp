@@ -194,19 +194,7 @@ void PlannerNode::run() {
   status_.publish("stopping");
 }
 
-void PlannerNode::handle(const msg::Grid2D& g) {
-  if (g.kind() != msg::GRID_OBSTACLES) return;
-  if (g.width() == 0 || g.height() == 0 || g.cells().size() != static_cast<std::size_t>(g.width()) * g.height() ||
-      !(g.resolution() > 0) || !std::isfinite(g.origin_x()) || !std::isfinite(g.origin_y())) {
-    counters_.add("rejected.bad_grid");
-    core::log_warn("map/grid2d version ", g.header().map_version(), " rejected: ", g.width(), " x ", g.height(),
-                   " cells, ", g.cells().size(), " values, resolution ", g.resolution());
-    return;
-  }
-  if (grid_ && g.header().map_version() < grid_version_) return;
-  grid_ = bus::from_msg(g);
-  grid_version_ = g.header().map_version();
-}
+void PlannerNode::handle(const msg::Grid2D& g) { bus::update_obstacle_grid(g, grid_, grid_version_, counters_); }
 
 void PlannerNode::handle(const msg::RobotState& r) {
   const auto& p = r.body();
@@ -393,12 +381,7 @@ void PlannerNode::send(std::uint64_t job_id, Job& job, const std::string& worker
   w.alpha_p(config_.alpha_p);
   w.alpha_t(config_.alpha_t);
   m.weights(w);
-  msg::SensorConfiguration cur;
-  cur.x(d.current.x);
-  cur.y(d.current.y);
-  cur.pan(d.current.pan);
-  cur.tilt(d.current.tilt);
-  m.current(cur);
+  m.current(bus::to_msg(d.current));
   std::vector<msg::SensorConfiguration> cs;
   cs.reserve(job.indices.size());
   for (std::uint32_t i : job.indices) cs.push_back(d.set.candidates()[i].config());
@@ -665,12 +648,7 @@ void PlannerNode::send_next_view(const core::SensorConfiguration& c, const std::
   nv.header().frame_id("world");
   nv.header().map_version(map_version);
   nv.decision_id(next_decision_++);
-  msg::SensorConfiguration m;
-  m.x(c.x);
-  m.y(c.y);
-  m.pan(c.pan);
-  m.tilt(c.tilt);
-  nv.config(m);
+  nv.config(bus::to_msg(c));
   std::vector<msg::Pose2D> poses;
   for (const auto& p : path) {
     msg::Pose2D q;
@@ -824,12 +802,7 @@ void PlannerNode::publish_progress(const std::string& state, const std::string& 
   p.decision_ms(m.decision_ms);
   p.state(state);
   p.reason(reason);
-  msg::SensorConfiguration c;
-  c.x(m.pending.x);
-  c.y(m.pending.y);
-  c.pan(m.pending.pan);
-  c.tilt(m.pending.tilt);
-  p.config(c);
+  p.config(bus::to_msg(m.pending));
   p.revealed(m.last_revealed);
   p.map_version(m.map_version);
   p.refused(m.refused);

@@ -19,6 +19,15 @@ msg::Pose3D to_msg(const Eigen::Isometry3d& t) {
   return p;
 }
 
+msg::SensorConfiguration to_msg(const core::SensorConfiguration& c) {
+  msg::SensorConfiguration m;
+  m.x(c.x);
+  m.y(c.y);
+  m.pan(c.pan);
+  m.tilt(c.tilt);
+  return m;
+}
+
 Eigen::Isometry3d from_msg(const msg::Pose3D& p) {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   t.linear() = Eigen::Quaterniond(p.qw(), p.qx(), p.qy(), p.qz()).normalized().toRotationMatrix();

@@ -1,6 +1,10 @@
 // Map message adapters (see convert_map.hpp).
 #include "vsearch/bus/convert_map.hpp"
 
+#include "vsearch/core/log.hpp"
+
+#include <cmath>
+
 namespace vsearch::bus {
 
 msg::MapDelta to_msg(const world::MapDelta& delta) {
@@ -81,6 +85,22 @@ world::Grid2D from_msg(const msg::Grid2D& m) {
   g.z_max = m.z_max();
   g.cells = m.cells();
   return g;
+}
+
+bool update_obstacle_grid(const msg::Grid2D& g, std::optional<world::Grid2D>& grid, std::uint64_t& version,
+                          core::Counters& counters) {
+  if (g.kind() != msg::GRID_OBSTACLES) return false;
+  if (g.width() == 0 || g.height() == 0 || g.cells().size() != static_cast<std::size_t>(g.width()) * g.height() ||
+      !(g.resolution() > 0) || !std::isfinite(g.origin_x()) || !std::isfinite(g.origin_y())) {
+    counters.add("rejected.bad_grid");
+    core::log_warn("map/grid2d version ", g.header().map_version(), " rejected: ", g.width(), " x ", g.height(),
+                   " cells, ", g.cells().size(), " values, resolution ", g.resolution());
+    return false;
+  }
+  if (grid && g.header().map_version() < version) return false;
+  grid = from_msg(g);
+  version = g.header().map_version();
+  return true;
 }
 
 }  // namespace vsearch::bus
