@@ -243,9 +243,11 @@ void RatingWorkerNode::rate(const msg::RatingJob& j) {
     out[i].i_min(t.i_min);
     out[i].i_max(t.i_max);
     out[i].n(t.n);
-    out[i].ni(t.ni);
+    // The job's weights rule: the planner chooses them for its strategy.
+    const double ni = rating::new_information(t, w.alpha_avg(), w.alpha_err());
+    out[i].ni(ni);
     out[i].mc(0.0);  // the planner adds the motion cost (it holds the navigation function)
-    out[i].rf(w.lambda_dp() * t.dp + w.lambda_ni() * t.ni);
+    out[i].rf(w.lambda_dp() * t.dp + w.lambda_ni() * ni);
     out[i].error(0);
   }
   if (bad) {

@@ -150,9 +150,7 @@ struct Frame {
 };
 
 Terms finish(const RatingParams& p, Terms t) {
-  t.ni = t.i_max == 0 ? 0.0
-                      : p.alpha_avg * (static_cast<double>(t.i_max) + t.i_min) / (2.0 * t.n) +
-                            p.alpha_err * static_cast<double>(t.i_min) / t.i_max;
+  t.ni = new_information(t, p.alpha_avg, p.alpha_err);
   return t;
 }
 
@@ -594,6 +592,12 @@ void RatingParams::validate() const {
 
 int RatingParams::rays_across(double resolution) const { return rays_for(rays_x, hfov, rmax, resolution); }
 int RatingParams::rays_down(double resolution) const { return rays_for(rays_y, vfov, rmax, resolution); }
+
+double new_information(const Terms& t, double alpha_avg, double alpha_err) {
+  return t.i_max == 0 ? 0.0
+                      : alpha_avg * (static_cast<double>(t.i_max) + t.i_min) / (2.0 * t.n) +
+                            alpha_err * static_cast<double>(t.i_min) / t.i_max;
+}
 
 double rho(const RatingParams& p, double d, double theta) {
   const double f = d > p.rmin ? (p.rmin / d) * (p.rmin / d) : 1.0;

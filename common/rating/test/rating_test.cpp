@@ -441,4 +441,18 @@ TEST(Rating, EqualsOctomapBaselineOnRandomMaps) {
   random_case(0.05, 40, 40, 24, false, q, 6);
 }
 
+// NI with other weights than the Rater's (a rating job carries the planner's): eq. 4 on the counts.
+TEST(NewInformation, WeightsOfTheJob) {
+  Terms t;
+  t.i_min = 1;
+  t.i_max = 2;
+  t.n = 4;
+  EXPECT_DOUBLE_EQ(new_information(t, 1.0, 1.0), 3.0 / 8.0 + 0.5);
+  EXPECT_DOUBLE_EQ(new_information(t, 1.0, 0.0), 3.0 / 8.0);
+  EXPECT_DOUBLE_EQ(new_information(t, 0.0, 2.0), 1.0);
+  t.i_max = 0;
+  t.i_min = 0;
+  EXPECT_DOUBLE_EQ(new_information(t, 1.0, 1.0), 0.0);
+}
+
 }  // namespace

@@ -59,6 +59,10 @@ struct Terms {
   double ni = 0.0;
 };
 
+// NI from the counts (paper eq. 4): alpha_avg (Imax + Imin) / (2 N) + alpha_err Imin / Imax,
+// 0 when Imax = 0. Terms::ni is this with the RatingParams' alphas.
+double new_information(const Terms& t, double alpha_avg, double alpha_err);
+
 // The resolution factor of a voxel at distance d from the sensor, seen at angle theta off the
 // line of sight: rho = (rmin / d)^2 cos(theta), clamped to [0, 1] (image resolution on the
 // object falls with the square of the distance, and towards the image's edge). In the rating, d
