@@ -24,6 +24,9 @@ const char* kUsage =
     "  lookaround   start sim_plant, map_server and visibility_map, turn the robot's head\n"
     "               around from its start pose, build the map and write it (map.bt), the\n"
     "               visibility map's candidate views (pictures/) and a summary\n"
+    "  explore      the exploration mission: every service as a process, the planner chooses each\n"
+    "               next view, the HRP-2 gateway walks there, until the room is explored or the\n"
+    "               view budget is spent; writes the report (metrics.json, final_map.bt, pictures/)\n"
     "\n"
     "Run 'vsearch <subcommand> --help' for its options.\n";
 }
