@@ -9,8 +9,9 @@
 #   robot        the robot's motion: view goals within limits, time-parametrised walk + head motion
 #   report       the mission report's pictures (map top view with path and frustums, progress plots)
 #   recognition  object models (SIFT features, Rmin / Rmax) and their detection with RANSAC
+#   probability  the target probability p(v, t) and its Bayesian update after a view (§III-H)
 #   bus          DDS plumbing: participants, QoS profiles, typed endpoints, request/reply
-foreach(lib core world_model sim visibility navigation rating robot report recognition process bus)
+foreach(lib core world_model sim visibility navigation rating robot report recognition probability process bus)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
     add_subdirectory(${lib})
   endif()

@@ -1,0 +1,92 @@
+// The target presence probability p(v, t) over the voxels of a box-shaped grid and its Bayesian
+// update after a view (paper §III-H, after Ye & Tsotsos' sensor planning for object search):
+// a view without detection lowers p where the detector would have seen the target, a detection
+// raises p around the detected position in proportion to its likelihood; after each update
+// sum p = 1. Plain data, no DDS.
+//
+// Grid: voxel i = ix + nx (iy + ny iz) (x fastest), centre origin + (ix + 0.5, iy + 0.5,
+// iz + 0.5) resolution. A grid is consistent when origin is finite, resolution finite > 0,
+// nx, ny, nz >= 1, p.size() == nx ny nz and every p finite >= 0; the updates throw
+// std::invalid_argument (naming what) on an inconsistent grid, leaving it unchanged.
+// Every throwing function leaves its grid unchanged when it throws.
+#pragma once
+
+#include "vsearch/core/geometry.hpp"
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <functional>
+#include <vector>
+
+namespace vsearch::probability {
+
+// p(v, t), one value per voxel; sum 1 over all voxels (those that cannot hold the target hold 0).
+struct ProbabilityGrid {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // min corner (metres)
+  double resolution = 0.05;                          // voxel edge (metres)
+  int nx = 0, ny = 0, nz = 0;
+  std::vector<double> p;
+
+  // The centre of voxel i (see the top of this file); std::out_of_range if i >= size().
+  Eigen::Vector3d centre(std::size_t i) const;
+  // nx ny nz (0 if any is <= 0); not p.size().
+  std::size_t size() const;
+  // Sum of p, in index order.
+  double sum() const;
+};
+
+// Uniform over the voxels for which can_hold(i) is true (e.g. unknown or free where the object
+// fits): those hold 1 / count, the others 0. can_hold is called once per voxel, in index order.
+// Throws std::invalid_argument on a non-finite origin, a resolution not finite > 0, a size not
+// >= 1, or when no voxel can hold the target.
+ProbabilityGrid uniform(Eigen::Vector3d origin, double resolution, int nx, int ny, int nz,
+                        const std::function<bool(std::size_t)>& can_hold);
+
+// The detector (paper §III-H): it sees a target within [rmin, rmax] of the camera, inside the
+// hfov x vfov field of view, with probability p_max scaled by the resolution factor rho.
+struct DetectorModel {
+  double rmin = 0.5;                                     // metres, > 0
+  double rmax = 3.0;                                     // metres, > rmin, finite
+  double hfov = 33.0 * 3.14159265358979323846 / 180.0;   // radians, in (0, pi)
+  double vfov = 25.1 * 3.14159265358979323846 / 180.0;   // radians, in (0, pi)
+  double p_max = 0.9;                                    // in [0, 1]
+  double z_head = 1.4;                                   // camera height (metres), finite
+};
+
+// b(v): the probability that the detector detects the target if it is at voxel_centre, seen
+// from c (camera core::sensor_pose(c, m.z_head)). With q the centre in the optical frame
+// (z forward, x right, y down), d = |q| and cos(theta) = q.z / d (theta: angle off the line of
+// sight): b = p_max * min(1, (rmin / d)^2 cos(theta)) when rmin <= d <= rmax and q is in the
+// frustum, q.z > 0, |q.x| <= q.z tan(hfov / 2), |q.y| <= q.z tan(vfov / 2) (bounds included);
+// else 0. Occlusion is not modelled here (see update_miss's visible).
+// Throws std::invalid_argument naming the parameter on a bad model (ranges above), a non-finite
+// configuration or a non-finite voxel_centre.
+double detection_probability(const DetectorModel& m, const core::SensorConfiguration& c,
+                             const Eigen::Vector3d& voxel_centre);
+
+// A view without detection with detection probabilities b (one per voxel, each in [0, 1]):
+// p'(v) = p(v) (1 - b(v)) / N, N = sum_u p(u) (1 - b(u)) (= 1 - sum_u p(u) b(u) when sum p = 1;
+// dividing by the actual sum keeps sum p' = 1 to rounding). Returns the prior probability of
+// detection P = sum_u p(u) b(u). Throws std::invalid_argument if b.size() != g.size() or a b is
+// not in [0, 1] (or the grid is inconsistent), std::domain_error if P >= 1 - 1e-12 or N <= 0
+// (the view was certain to see the target: a miss is impossible).
+double update_miss_with(ProbabilityGrid& g, const std::vector<double>& b);
+
+// A view from c without detection: update_miss_with with b(v) = detection_probability(m, c,
+// centre(v)) where visible(v) (e.g. not occluded, from a ray cast), else 0. visible is called
+// only for voxels with p(v) > 0 and a geometric b(v) > 0 (others do not change the result),
+// at most once each, in index order. Returns P and throws as update_miss_with and
+// detection_probability.
+double update_miss(ProbabilityGrid& g, const DetectorModel& m, const core::SensorConfiguration& c,
+                   const std::function<bool(std::size_t)>& visible);
+
+// A detection at position x with likelihood L in [0, 1] (from recognition):
+// p'(v) = p(v) (1 - L + L k(v)) / N, k(v) = exp(-|centre(v) - x|^2 / (2 sigma^2)),
+// N the sum of the numerators. L = 0 changes nothing but renormalising; L = 1 gives the prior
+// times the kernel, normalised. Throws std::invalid_argument (naming what) on a non-finite x,
+// L not in [0, 1] (or NaN), sigma not finite > 0, or an inconsistent grid; std::domain_error
+// when N is not > 0 (e.g. L = 1 and the kernel underflows to 0 wherever p > 0).
+void update_detection(ProbabilityGrid& g, const Eigen::Vector3d& x, double likelihood, double sigma = 0.1);
+
+}  // namespace vsearch::probability

@@ -1,0 +1,185 @@
+// The target presence probability grid and its Bayesian updates (contracts in
+// target_probability.hpp).
+#include "vsearch/probability/target_probability.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace vsearch::probability {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+[[noreturn]] void bad(const std::string& what, double value) {
+  std::ostringstream s;
+  s << what << ", got " << value;
+  throw std::invalid_argument(s.str());
+}
+
+bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
+
+void check_geometry(const Eigen::Vector3d& origin, double resolution, int nx, int ny, int nz, const char* fn) {
+  const std::string f(fn);
+  if (!finite(origin)) throw std::invalid_argument(f + ": origin must be finite");
+  if (!std::isfinite(resolution) || resolution <= 0.0) bad(f + ": resolution must be finite and > 0", resolution);
+  if (nx < 1) bad(f + ": nx must be >= 1", nx);
+  if (ny < 1) bad(f + ": ny must be >= 1", ny);
+  if (nz < 1) bad(f + ": nz must be >= 1", nz);
+}
+
+void check_grid(const ProbabilityGrid& g, const char* fn) {
+  check_geometry(g.origin, g.resolution, g.nx, g.ny, g.nz, fn);
+  if (g.p.size() != g.size())
+    bad(std::string(fn) + ": p.size() must be nx * ny * nz = " + std::to_string(g.size()),
+        static_cast<double>(g.p.size()));
+  for (double v : g.p)
+    if (!std::isfinite(v) || v < 0.0) bad(std::string(fn) + ": every p must be finite and >= 0", v);
+}
+
+void check_model(const DetectorModel& m) {
+  if (!std::isfinite(m.rmin) || m.rmin <= 0.0) bad("DetectorModel: rmin must be finite and > 0", m.rmin);
+  if (!std::isfinite(m.rmax) || m.rmax <= m.rmin) bad("DetectorModel: rmax must be finite and > rmin", m.rmax);
+  if (!std::isfinite(m.hfov) || m.hfov <= 0.0 || m.hfov >= kPi) bad("DetectorModel: hfov must be in (0, pi)", m.hfov);
+  if (!std::isfinite(m.vfov) || m.vfov <= 0.0 || m.vfov >= kPi) bad("DetectorModel: vfov must be in (0, pi)", m.vfov);
+  if (!(m.p_max >= 0.0 && m.p_max <= 1.0)) bad("DetectorModel: p_max must be in [0, 1]", m.p_max);
+  if (!std::isfinite(m.z_head)) bad("DetectorModel: z_head must be finite", m.z_head);
+}
+
+void check_config(const core::SensorConfiguration& c) {
+  if (!std::isfinite(c.x) || !std::isfinite(c.y) || !std::isfinite(c.pan) || !std::isfinite(c.tilt))
+    throw std::invalid_argument("sensor configuration (x, y, pan, tilt) must be finite");
+}
+
+// The camera, precomputed once per view: world-from-optical rotation and position.
+struct Camera {
+  Eigen::Matrix3d r_t;  // optical-from-world rotation
+  Eigen::Vector3d t;
+  double tan_h, tan_v;
+};
+
+Camera make_camera(const DetectorModel& m, const core::SensorConfiguration& c) {
+  const Eigen::Isometry3d pose = core::sensor_pose(c, m.z_head);
+  return {pose.linear().transpose(), pose.translation(), std::tan(m.hfov / 2.0), std::tan(m.vfov / 2.0)};
+}
+
+double detect(const DetectorModel& m, const Camera& cam, const Eigen::Vector3d& v) {
+  const Eigen::Vector3d q = cam.r_t * (v - cam.t);
+  const double d2 = q.squaredNorm();
+  const double d = std::sqrt(d2);
+  if (!(d >= m.rmin && d <= m.rmax)) return 0.0;
+  if (!(q.z() > 0.0) || std::abs(q.x()) > q.z() * cam.tan_h || std::abs(q.y()) > q.z() * cam.tan_v) return 0.0;
+  const double rho = (m.rmin * m.rmin * q.z()) / (d2 * d);  // (rmin / d)^2 cos(theta)
+  return m.p_max * (rho < 1.0 ? rho : 1.0);
+}
+
+}  // namespace
+
+std::size_t ProbabilityGrid::size() const {
+  if (nx <= 0 || ny <= 0 || nz <= 0) return 0;
+  return static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) * static_cast<std::size_t>(nz);
+}
+
+Eigen::Vector3d ProbabilityGrid::centre(std::size_t i) const {
+  if (i >= size()) throw std::out_of_range("ProbabilityGrid::centre: voxel index out of range");
+  const auto sx = static_cast<std::size_t>(nx), sy = static_cast<std::size_t>(ny);
+  const std::size_t ix = i % sx, iy = (i / sx) % sy, iz = i / (sx * sy);
+  return origin + resolution * Eigen::Vector3d(static_cast<double>(ix) + 0.5, static_cast<double>(iy) + 0.5,
+                                               static_cast<double>(iz) + 0.5);
+}
+
+double ProbabilityGrid::sum() const {
+  double s = 0.0;
+  for (double v : p) s += v;
+  return s;
+}
+
+ProbabilityGrid uniform(Eigen::Vector3d origin, double resolution, int nx, int ny, int nz,
+                        const std::function<bool(std::size_t)>& can_hold) {
+  check_geometry(origin, resolution, nx, ny, nz, "uniform");
+  ProbabilityGrid g;
+  g.origin = origin;
+  g.resolution = resolution;
+  g.nx = nx;
+  g.ny = ny;
+  g.nz = nz;
+  g.p.assign(g.size(), 0.0);
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < g.p.size(); ++i)
+    if (can_hold(i)) {
+      g.p[i] = 1.0;
+      ++count;
+    }
+  if (count == 0) throw std::invalid_argument("uniform: no voxel can hold the target");
+  const double each = 1.0 / static_cast<double>(count);
+  for (double& v : g.p)
+    if (v != 0.0) v = each;
+  return g;
+}
+
+double detection_probability(const DetectorModel& m, const core::SensorConfiguration& c,
+                             const Eigen::Vector3d& voxel_centre) {
+  check_model(m);
+  check_config(c);
+  if (!finite(voxel_centre)) throw std::invalid_argument("detection_probability: voxel_centre must be finite");
+  return detect(m, make_camera(m, c), voxel_centre);
+}
+
+double update_miss_with(ProbabilityGrid& g, const std::vector<double>& b) {
+  check_grid(g, "update_miss_with");
+  if (b.size() != g.p.size())
+    bad("update_miss_with: b.size() must be the grid's size " + std::to_string(g.p.size()),
+        static_cast<double>(b.size()));
+  double detect_sum = 0.0, keep_sum = 0.0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    if (!(b[i] >= 0.0 && b[i] <= 1.0)) bad("update_miss_with: b[" + std::to_string(i) + "] must be in [0, 1]", b[i]);
+    detect_sum += g.p[i] * b[i];
+    keep_sum += g.p[i] * (1.0 - b[i]);
+  }
+  if (!(detect_sum < 1.0 - 1e-12) || !(keep_sum > 0.0)) {
+    std::ostringstream s;
+    s << "update_miss: the view was certain to detect the target (P = " << detect_sum
+      << "), a miss is impossible";
+    throw std::domain_error(s.str());
+  }
+  for (std::size_t i = 0; i < b.size(); ++i) g.p[i] = g.p[i] * (1.0 - b[i]) / keep_sum;
+  return detect_sum;
+}
+
+double update_miss(ProbabilityGrid& g, const DetectorModel& m, const core::SensorConfiguration& c,
+                   const std::function<bool(std::size_t)>& visible) {
+  check_grid(g, "update_miss");
+  check_model(m);
+  check_config(c);
+  const Camera cam = make_camera(m, c);
+  std::vector<double> b(g.p.size(), 0.0);
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    if (!(g.p[i] > 0.0)) continue;
+    const double bi = detect(m, cam, g.centre(i));
+    if (bi > 0.0 && visible(i)) b[i] = bi;
+  }
+  return update_miss_with(g, b);
+}
+
+void update_detection(ProbabilityGrid& g, const Eigen::Vector3d& x, double likelihood, double sigma) {
+  check_grid(g, "update_detection");
+  if (!finite(x)) throw std::invalid_argument("update_detection: detected position x must be finite");
+  if (!(likelihood >= 0.0 && likelihood <= 1.0)) bad("update_detection: likelihood must be in [0, 1]", likelihood);
+  if (!std::isfinite(sigma) || sigma <= 0.0) bad("update_detection: sigma must be finite and > 0", sigma);
+  const double inv_two_s2 = 1.0 / (2.0 * sigma * sigma);
+  std::vector<double> next(g.p.size(), 0.0);
+  double n = 0.0;
+  for (std::size_t i = 0; i < next.size(); ++i) {
+    if (!(g.p[i] > 0.0)) continue;
+    const double k = std::exp(-(g.centre(i) - x).squaredNorm() * inv_two_s2);
+    next[i] = g.p[i] * (1.0 - likelihood + likelihood * k);
+    n += next[i];
+  }
+  if (!(n > 0.0))
+    throw std::domain_error("update_detection: the posterior is 0 everywhere (no voxel with p > 0 near x)");
+  for (double& v : next) v /= n;
+  g.p.swap(next);
+}
+
+}  // namespace vsearch::probability
