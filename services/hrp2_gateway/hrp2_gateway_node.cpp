@@ -133,13 +133,8 @@ void GatewayNode::handle(const msg::NextView& nv) {
     // A tilt beyond the head's limits can never be reached: refuse before planning.
     const robot::ViewGoal early = robot::view_goal(goal, body.yaw, config_.robot);
     if (!early.ok) return refuse(nv, early.counter, early.reason);
-    navigation::FootprintParams fp;
-    fp.half_length = config_.robot.half_length;
-    fp.half_width = config_.robot.half_width;
-    fp.safety_margin = config_.robot.safety_margin;
-    fp.unknown_blocked = true;
-    fp.free_radius = config_.free_radius;
-    const auto blocked = navigation::inflate(grid, fp, body.x, body.y);
+    const auto blocked =
+        navigation::inflate(grid, navigation::walking_footprint(config_.robot, config_.free_radius), body.x, body.y);
     const auto path = navigation::astar(grid, blocked, body.x, body.y, goal.x, goal.y);
     if (!path)
       return refuse(nv, "rejected.unreachable",

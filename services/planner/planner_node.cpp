@@ -110,20 +110,10 @@ nlohmann::json PlannerConfig::to_json() const {
           {"view_timeout_s", view_timeout_s}};
 }
 
-void PlannerConfig::apply_robot(const core::RobotDescription& robot) {
-  half_length = robot.half_length;
-  half_width = robot.half_width;
-  safety_margin = robot.safety_margin;
-}
+void PlannerConfig::apply_robot(const core::RobotDescription& r) { robot = r; }
 
 navigation::FootprintParams PlannerConfig::footprint() const {
-  navigation::FootprintParams f;
-  f.half_length = half_length;
-  f.half_width = half_width;
-  f.safety_margin = safety_margin;
-  f.unknown_blocked = true;  // walk on known floor, and on the unseen floor around the robot:
-  f.free_radius = free_radius;
-  return f;
+  return navigation::walking_footprint(robot, free_radius);
 }
 
 PlannerNode::PlannerNode(const PlannerConfig& config)

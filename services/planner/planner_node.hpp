@@ -70,7 +70,7 @@ struct PlannerConfig {
   double alpha_avg = 1.0, alpha_err = 1.0, alpha_nf = 1.0, alpha_p = 0.0, alpha_t = 0.0;
   bool mc_in_cells = true;            // MC's NF in grid cells, the paper's wavefront steps (else metres)
   // footprint for NF and A* (the walking bounding box: from the robot description, --robot)
-  double half_length = 0.30, half_width = 0.25, safety_margin = 0.10;
+  core::RobotDescription robot;
   double free_radius = 0.5;           // unknown floor this near the robot is walkable: under its body (as the reachable area)
   // the mission
   double initial_tilt_deg = -20;      // the initial view, where the robot stands

@@ -53,14 +53,6 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
-nlohmann::json reply_json(bus::Requester& r, const std::string& service, const std::string& op,
-                          std::chrono::milliseconds timeout, const std::string& body = "") {
-  const auto rep = r.call(service, op, body, timeout);
-  if (!rep || rep->error_code != 0)
-    throw std::runtime_error(service + " did not answer '" + op + "': " + (rep ? rep->message : std::string("no reply")));
-  return rep->body_json.empty() ? nlohmann::json::object() : nlohmann::json::parse(rep->body_json);
-}
-
 // The observable mask of a scene: computed once and kept beside the run (or given).
 std::string observable_mask(const sim::Scene& scene, const core::RobotDescription& robot, const fs::path& path,
                             nlohmann::json& info) {
@@ -211,7 +203,7 @@ int explore_main(int argc, char** argv) {
 
   bus::Requester requester(participant, "vsearch");
   const auto t_mission = std::chrono::steady_clock::now();
-  reply_json(requester, "planner", "start", timeout, nlohmann::json{{"views", views}}.dump());
+  call_json(requester, "planner", "start", timeout, nlohmann::json{{"views", views}}.dump());
   std::cout << "exploring " << scene.name() << " (" << cli.get("scene") << ") with " << workers
             << " rating workers, " << views << " views at most" << std::endl;
   // Until the planner ends the mission; a view that takes longer than the timeout is a failure.
@@ -230,20 +222,20 @@ int explore_main(int argc, char** argv) {
       if (!sup.running(s.name)) throw std::runtime_error(s.name + " exited during the mission; see its log in " + (out / "logs").string());
     if (std::chrono::steady_clock::now() - last_change > timeout * 2)
       throw std::runtime_error("no view for " + std::to_string(2 * timeout.count() / 1000) + " s; the planner says: " +
-                               reply_json(requester, "planner", "mission", timeout).dump());
+                               call_json(requester, "planner", "mission", timeout).dump());
     std::this_thread::sleep_for(20ms);
   }
   const double mission_s = seconds_since(t_mission);
 
   // The report.
-  reply_json(requester, "map_server", "save", timeout, nlohmann::json{{"path", (out / "final_map.bt").string()}}.dump());
-  const auto map_stats = reply_json(requester, "map_server", "stats", timeout);
-  const auto gateway = reply_json(requester, "hrp2_gateway", "stats", timeout);
-  const auto mission = reply_json(requester, "planner", "mission", timeout);
-  const auto planner = reply_json(requester, "planner", "stats", timeout);
+  call_json(requester, "map_server", "save", timeout, nlohmann::json{{"path", (out / "final_map.bt").string()}}.dump());
+  const auto map_stats = call_json(requester, "map_server", "stats", timeout);
+  const auto gateway = call_json(requester, "hrp2_gateway", "stats", timeout);
+  const auto mission = call_json(requester, "planner", "mission", timeout);
+  const auto planner = call_json(requester, "planner", "stats", timeout);
   nlohmann::json vis_pictures = nullptr;
   try {
-    vis_pictures = reply_json(requester, "visibility_map", "pictures", timeout,
+    vis_pictures = call_json(requester, "visibility_map", "pictures", timeout,
                               nlohmann::json{{"dir", (out / "pictures").string()}}.dump())
                        .value("files", nlohmann::json::array());
   } catch (const std::exception& e) {

@@ -97,12 +97,9 @@ int lookaround_main(int argc, char** argv) {
               << " deg, tilt " << std::lround(c.head_tilt() * 180 / M_PI) << " deg" << std::endl;
   }
   bus::Requester requester(participant, "vsearch");
-  auto saved = requester.call("map_server", "save", nlohmann::json{{"path", (out / "map.bt").string()}}.dump(), timeout);
-  if (!saved || saved->error_code != 0)
-    throw std::runtime_error("map_server did not save the map: " + (saved ? saved->message : std::string("no reply")));
-  auto stats = requester.call("map_server", "stats", "", timeout);
-  if (!stats || stats->error_code != 0) throw std::runtime_error("map_server did not answer stats");
-  const std::uint64_t version = nlohmann::json::parse(stats->body_json).value("version", std::uint64_t{0});
+  call_json(requester, "map_server", "save", timeout, nlohmann::json{{"path", (out / "map.bt").string()}}.dump());
+  const nlohmann::json map_stats = call_json(requester, "map_server", "stats", timeout);
+  const std::uint64_t version = map_stats.value("version", std::uint64_t{0});
 
   // The visibility map of the final map version: its candidates, their pictures, its stats.
   std::size_t n_candidates = 0;
@@ -119,25 +116,20 @@ int lookaround_main(int argc, char** argv) {
     throw std::runtime_error("visibility_map published no candidates for map version " + std::to_string(version) +
                              (st && !st->last_error().empty() ? ": " + st->last_error() : std::string()));
   }
-  auto pictures = requester.call("visibility_map", "pictures",
-                                 nlohmann::json{{"dir", (out / "pictures").string()}}.dump(), timeout);
-  if (!pictures || pictures->error_code != 0)
-    throw std::runtime_error("visibility_map did not write its pictures: " +
-                             (pictures ? pictures->message : std::string("no reply")));
-  auto vis_stats = requester.call("visibility_map", "stats", "", timeout);
-  if (!vis_stats || vis_stats->error_code != 0) throw std::runtime_error("visibility_map did not answer stats");
-  const nlohmann::json vis = nlohmann::json::parse(vis_stats->body_json);
+  const nlohmann::json pictures = call_json(requester, "visibility_map", "pictures", timeout,
+                                            nlohmann::json{{"dir", (out / "pictures").string()}}.dump());
+  const nlohmann::json vis = call_json(requester, "visibility_map", "stats", timeout);
 
   nlohmann::json summary = {
       {"views", views},
       {"domain", domain},
       {"scene", cli.get("scene")},
       {"map", (out / "map.bt").string()},
-      {"map_server", nlohmann::json::parse(stats->body_json)},
+      {"map_server", map_stats},
       {"candidates", n_candidates},
       {"configurations", vis.value("configurations", std::uint64_t{0})},
       {"boundary_voxels", vis.value("boundary_voxels", std::uint64_t{0})},
-      {"pictures", nlohmann::json::parse(pictures->body_json).value("files", nlohmann::json::array())},
+      {"pictures", pictures.value("files", nlohmann::json::array())},
       {"visibility_map", vis},
       {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count()}};
   std::ofstream(out / "lookaround.json") << summary.dump(2) << "\n";

@@ -49,4 +49,12 @@ void start_services(process::Supervisor& sup, bus::StatusMonitor& monitor, int d
   }
 }
 
+nlohmann::json call_json(bus::Requester& r, const std::string& service, const std::string& op,
+                         std::chrono::milliseconds timeout, const std::string& body) {
+  const auto rep = r.call(service, op, body, timeout);
+  if (!rep || rep->error_code != 0)
+    throw std::runtime_error(service + " did not answer '" + op + "': " + (rep ? rep->message : std::string("no reply")));
+  return rep->body_json.empty() ? nlohmann::json::object() : nlohmann::json::parse(rep->body_json);
+}
+
 }  // namespace vsearch::launcher

@@ -2,8 +2,11 @@
 // executables are, a private DDS domain per run, and waiting until each reports "running".
 #pragma once
 
+#include "vsearch/bus/request_reply.hpp"
 #include "vsearch/bus/status_reporter.hpp"
 #include "vsearch/process/supervisor.hpp"
+
+#include <nlohmann/json.hpp>
 
 #include <string>
 #include <vector>
@@ -25,5 +28,10 @@ struct ServiceLaunch {
 // service that did not, with the tail of its log.
 void start_services(process::Supervisor& sup, bus::StatusMonitor& monitor, int domain,
                     const std::vector<ServiceLaunch>& services, std::chrono::milliseconds timeout);
+
+// A request to a service and its reply's JSON body ({} when empty); throws std::runtime_error
+// naming the service and the operation when no reply comes or it reports an error.
+nlohmann::json call_json(bus::Requester& r, const std::string& service, const std::string& op,
+                         std::chrono::milliseconds timeout, const std::string& body = "");
 
 }  // namespace vsearch::launcher

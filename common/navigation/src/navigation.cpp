@@ -144,6 +144,16 @@ std::vector<std::uint8_t> inflate(const world::Grid2D& g, const FootprintParams&
   return blocked;
 }
 
+FootprintParams walking_footprint(const core::RobotDescription& robot, double free_radius) {
+  FootprintParams f;
+  f.half_length = robot.half_length;
+  f.half_width = robot.half_width;
+  f.safety_margin = robot.safety_margin;
+  f.unknown_blocked = true;
+  f.free_radius = free_radius;
+  return f;
+}
+
 float NavigationFunction::at(double x, double y) const {
   int cx = 0, cy = 0;
   if (distance.size() != cell_count(width, height) ||

@@ -5,9 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <string>
 
 namespace vsearch::sim {
@@ -128,27 +126,6 @@ TEST(Observable, RejectsBadParams) {
   ObservableParams p;
   p.angle_step_deg = 0.0;
   EXPECT_THROW(observable_voxels(s, core::RobotDescription{}, p), std::invalid_argument);
-}
-
-// Timing and counts on the lab: default parameters and finer ones.
-TEST(Observable, DISABLED_LabTiming) {
-  const Scene s = Scene::load(std::string(VSEARCH_DEPLOY_DIR) + "/scenes/lab.json");
-  const core::RobotDescription robot;
-  auto run = [&](const ObservableParams& p) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const Observable o = observable_voxels(s, robot, p);
-    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf(
-        "position_step %.2f angle_step %.2f: %zu voxels, %zu positions, %zu reachable cells, %.2f s\n",
-        p.position_step, p.angle_step_deg, o.voxel_count, o.positions, o.reachable_cells, dt);
-  };
-  run(ObservableParams{});
-  for (const auto& [pos, ang] : {std::pair{0.5, 1.0}, std::pair{0.25, 2.0}, std::pair{0.25, 1.0}}) {
-    ObservableParams p;
-    p.position_step = pos;
-    p.angle_step_deg = ang;
-    run(p);
-  }
 }
 
 }  // namespace

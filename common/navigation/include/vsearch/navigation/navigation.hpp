@@ -18,6 +18,7 @@
 #pragma once
 
 #include "vsearch/core/geometry.hpp"
+#include "vsearch/core/robot_description.hpp"
 #include "vsearch/world_model/projection.hpp"
 
 #include <cstdint>
@@ -34,6 +35,11 @@ struct FootprintParams {
   bool unknown_blocked = false;  // unknown cells are not walkable (else only occupied ones block)
   double free_radius = 0.35;     // cells this near the robot are free (it stands there)
 };
+
+// The robot's walking footprint and margin from its description, walking on known floor and on
+// the unknown floor within free_radius (unknown_blocked): what the planner's NF and the
+// gateway's A* plan with.
+FootprintParams walking_footprint(const core::RobotDescription& robot, double free_radius);
 
 // Cells the robot's centre may not enter: within the footprint's circumscribed radius + margin
 // of an obstacle cell (the bounding box turns while walking). 1 = blocked, per cell of the grid.
