@@ -121,6 +121,13 @@ vr::Image synthetic_clutter(unsigned seed) {
 
 }  // namespace
 
+// A model of synthetic clutter: the file-format tests need a model with features, not the real
+// box, so they run without the shared data too.
+const vr::ObjectModel& clutter_model() {
+  static const vr::ObjectModel m = vr::build_planar_model(synthetic_clutter(7), 0.30, "clutter", kFocalPx, kImagePx);
+  return m;
+}
+
 TEST(Recognition, PlanarModelFromRealImage) {
   REQUIRE_DATA();
   const vr::ObjectModel& m = box_model();
@@ -162,8 +169,7 @@ TEST(Recognition, PlanarModelFromRealImage) {
 }
 
 TEST(Recognition, SaveLoadRoundTrip) {
-  REQUIRE_DATA();
-  const vr::ObjectModel& m = box_model();
+  const vr::ObjectModel& m = clutter_model();
   const fs::path p = temp_file("roundtrip.vsobj");
   vr::save_model(m, p.string());
   const vr::ObjectModel l = vr::load_model(p.string());
@@ -184,9 +190,8 @@ TEST(Recognition, SaveLoadRoundTrip) {
 }
 
 TEST(Recognition, CorruptModelFilesThrow) {
-  REQUIRE_DATA();
   const fs::path good = temp_file("good.vsobj");
-  vr::save_model(box_model(), good.string());
+  vr::save_model(clutter_model(), good.string());
   const std::vector<char> bytes = read_bytes(good);
   fs::remove(good);
   ASSERT_GT(bytes.size(), 200u);
@@ -219,7 +224,7 @@ TEST(Recognition, CorruptModelFilesThrow) {
     expect_load_fails(p, {"version"});
   }
   const std::size_t name_at = 12;
-  const std::size_t after_name = name_at + 4 + box_model().name.size();
+  const std::size_t after_name = name_at + 4 + clutter_model().name.size();
   const std::size_t count_at = after_name + 3 * 4 + 3 * 8 + 2 * 4;
   {  // huge name length
     std::vector<char> b = bytes;
@@ -232,7 +237,7 @@ TEST(Recognition, CorruptModelFilesThrow) {
     std::vector<char> b = bytes;
     std::uint32_t count = 0;
     std::memcpy(&count, b.data() + count_at, 4);
-    ASSERT_EQ(count, box_model().features.size());  // the offset is right
+    ASSERT_EQ(count, clutter_model().features.size());  // the offset is right
     const std::uint32_t huge = 0x7FFFFFFFu;
     std::memcpy(b.data() + count_at, &huge, 4);
     write_bytes(p, b);
