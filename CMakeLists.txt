@@ -37,7 +37,7 @@ find_package(octomap REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
-find_package(PCL 1.13 REQUIRED COMPONENTS common filters kdtree)
+find_package(PCL 1.13 REQUIRED COMPONENTS common filters kdtree sample_consensus)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
 
 # Where the launcher and the tests find deploy/ (QoS profiles, scenes) and the shared data.

@@ -2,3 +2,10 @@
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/vsearch/CMakeLists.txt)
   add_subdirectory(vsearch)
 endif()
+add_subdirectory(object_model)
+# The measurement of the recognizer's range on rendered views (tools/experiments/detector_range.cpp).
+add_executable(detector_range experiments/detector_range.cpp)
+target_link_libraries(detector_range PRIVATE vsearch_sim vsearch_recognition vsearch_core nlohmann_json::nlohmann_json)
+target_compile_definitions(detector_range PRIVATE VSEARCH_DATA_DIR="${VSEARCH_DATA_DIR}")
+set_target_properties(detector_range PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+vsearch_warnings(detector_range)

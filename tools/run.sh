@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The README's two commands:
-#   tools/run.sh main [vsearch explore options]      set up, build, run the main job (an exploration
-#                                                     mission, report in out/explore)
+#   tools/run.sh main [vsearch search options]       set up, build, run the main job (a search
+#                                                     mission, report in out/search)
 #   tools/run.sh test                                 set up, build, run the whole test suite
 # Each installs what is missing (apt) and builds build/ first (tools/setup.sh).
 set -euo pipefail
@@ -11,7 +11,7 @@ shift || true
 case "$what" in
   main)
     tools/setup.sh
-    exec build/bin/vsearch explore --out "${VSEARCH_OUT:-out/explore}" "$@"
+    exec build/bin/vsearch search --out "${VSEARCH_OUT:-out/search}" "$@"
     ;;
   test)
     tools/setup.sh

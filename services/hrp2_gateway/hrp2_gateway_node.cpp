@@ -224,6 +224,42 @@ void GatewayNode::back_off(const robot::Trajectory& t, double stopped_at) {
     core::log_error("backing off after the contact failed: ", r.answered ? r.reason : std::string("no answer"));
   else
     core::log_warn("backed off ", r.distance, " m the way it came, to (", r.stopped_at.x, ", ", r.stopped_at.y, ")");
+  if (r.answered && r.distance < 0.01) escape();
+}
+
+// The contact came at the motion's very start (a turn on the spot sweeps a corner into a table):
+// there is no way back to retrace. The robot side-steps, keeping its heading, 15 cm in the first
+// of 8 directions that is free (HRP-2 walks sideways and backwards too).
+void GatewayNode::escape() {
+  const auto st = driver_->state();
+  if (!st) return;
+  const robot::RobotPose start = st->pose;
+  for (int k = 0; k < 8; ++k) {
+    const double a = start.body.yaw + M_PI + k * M_PI / 4;  // backwards first
+    robot::Trajectory step;
+    const int n = 6;
+    for (int i = 0; i <= n; ++i) {
+      robot::RobotPose p = start;
+      p.body.x += 0.15 * i / n * std::cos(a);
+      p.body.y += 0.15 * i / n * std::sin(a);
+      step.points.push_back({0.6 * i / n, p});
+    }
+    const auto timeout = std::chrono::milliseconds(static_cast<long>((step.duration() + config_.motion_timeout_s) * 1000));
+    const DriverResult r = driver_->execute(step, false, timeout);
+    {
+      std::lock_guard<std::mutex> lock(stats_mutex_);
+      distance_ += r.distance;
+      motion_time_ += r.duration;
+    }
+    if (r.answered && r.reached) {
+      counters_.add("escaped");
+      core::log_warn("escaped the contact: side-stepped 0.15 m towards ", std::lround((a - start.body.yaw) * 180 / M_PI),
+                     " degrees off the heading, to (", r.stopped_at.x, ", ", r.stopped_at.y, ")");
+      return;
+    }
+  }
+  counters_.add("escape_failed");
+  core::log_error("no side-step frees the robot from its contact");
 }
 
 bus::Reply GatewayNode::on_request(const std::string& op, const std::string&) {

@@ -62,6 +62,7 @@ class GatewayNode {
   void handle(const msg::Grid2D& g);
   void refuse(const msg::NextView& nv, const std::string& counter, const std::string& why);
   void back_off(const robot::Trajectory& t, double stopped_at);
+  void escape();  // a side-step when there is nothing to retrace
   bus::Reply on_request(const std::string& op, const std::string& body);
 
   GatewayConfig config_;

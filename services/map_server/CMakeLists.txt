@@ -1,3 +1,3 @@
 add_executable(map_server main.cpp map_server_node.cpp)
-target_link_libraries(map_server PRIVATE vsearch_world_model vsearch_bus vsearch_core)
+target_link_libraries(map_server PRIVATE vsearch_world_model vsearch_probability vsearch_bus vsearch_core)
 vsearch_warnings(map_server)

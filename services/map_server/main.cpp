@@ -10,7 +10,12 @@ int main(int argc, char** argv) {
       [](core::Cli& cli) {
         cli.option("state-dir", "", "directory to persist the map in and restore it from")
             .option("bounds", "", "the environment's box xmin,ymin,zmin,xmax,ymax,zmax (unknown % on map/info)")
-            .option("coverage-mask", "", ".bt of the voxels observable from the reachable area (needs --bounds)");
+            .option("coverage-mask", "", ".bt of the voxels observable from the reachable area (needs --bounds)")
+            .flag("target-search", "keep the target probability p(v, t), updated with recognizer/detections (needs --bounds)")
+            .option("support-depth", "", "metres below a voxel within which the map must hold a non-free voxel for it to\n"
+                    "hold the target (default 0: off)")
+            .option("detector-range", "", "the recognizer's range rmin,rmax[,r0] in metres (the detector model of p's\n"
+                    "update; r0: full resolution up to there, default rmin)");
       },
       [](const core::Cli& cli, map_server::MapServerConfig& cfg) {
         if (cli.has("state-dir")) cfg.state_dir = cli.get("state-dir");
@@ -21,5 +26,14 @@ int main(int argc, char** argv) {
           cfg.bounds_max.assign(b.begin() + 3, b.end());
         }
         if (cli.has("coverage-mask")) cfg.coverage_mask = cli.get("coverage-mask");
+        if (cli.has("target-search")) cfg.target_search = true;
+        if (cli.has("support-depth")) cfg.target.support_depth = cli.get_double("support-depth");
+        if (cli.has("detector-range")) {
+          const std::vector<double> r = core::parse_doubles(cli.get("detector-range"), "--detector-range");
+          if (r.size() != 2 && r.size() != 3) throw core::CliError("--detector-range needs 2 or 3 numbers: rmin,rmax[,r0]");
+          cfg.target.detector.rmin = r[0];
+          cfg.target.detector.rmax = r[1];
+          if (r.size() == 3) cfg.target.detector.rho_range = r[2];
+        }
       });
 }

@@ -37,6 +37,17 @@ void MapServerConfig::validate() const {
   core::require(coverage_mask.empty() || !bounds_min.empty(), c, "coverage_mask", 0, "needs bounds_min / bounds_max");
   core::require(snapshot_every >= 1 && snapshot_every <= bus::kDeltaHistory, c, "snapshot_every", snapshot_every,
                 "must be in 1.." + std::to_string(bus::kDeltaHistory) + " (the deltas kept for late joiners)");
+  core::require(!target_search || !bounds_min.empty(), c, "target_search", 1, "needs bounds_min / bounds_max");
+  core::require(std::isfinite(target.resolution) && target.resolution >= 0.02 && target.resolution <= 1, c,
+                "target_resolution", target.resolution, "must be in [0.02, 1] metres");
+  core::require(std::isfinite(target.detector.rmin) && target.detector.rmin > 0, c, "detector_rmin",
+                target.detector.rmin, "must be > 0");
+  core::require(std::isfinite(target.detector.rmax) && target.detector.rmax > target.detector.rmin, c, "detector_rmax",
+                target.detector.rmax, "must be finite and > detector_rmin");
+  core::require(std::isfinite(target.support_depth) && target.support_depth >= 0 && target.support_depth <= 3, c,
+                "support_depth", target.support_depth, "must be in [0, 3] metres");
+  core::require(target.detector.p_max >= 0 && target.detector.p_max < 1, c, "detector_p_max", target.detector.p_max,
+                "must be in [0, 1)");
 }
 
 MapServerConfig MapServerConfig::from_json(const nlohmann::json& j) {
@@ -57,6 +68,16 @@ MapServerConfig MapServerConfig::from_json(const nlohmann::json& j) {
   r.get("bounds_min", cfg.bounds_min);
   r.get("bounds_max", cfg.bounds_max);
   r.get("coverage_mask", cfg.coverage_mask);
+  r.get("target_search", cfg.target_search);
+  r.get("target_resolution", cfg.target.resolution);
+  r.get("target_z_max", cfg.target.z_max);
+  r.get("detector_rmin", cfg.target.detector.rmin);
+  r.get("detector_rmax", cfg.target.detector.rmax);
+  r.get("detector_p_max", cfg.target.detector.p_max);
+  r.get("detector_rho_range", cfg.target.detector.rho_range);
+  r.get("kernel_sigma", cfg.target.kernel_sigma);
+  r.get("confidence_radius", cfg.target.confidence_radius);
+  r.get("support_depth", cfg.target.support_depth);
   r.finish();
   cfg.filter.leaf_size = cfg.map.resolution;
   cfg.validate();
@@ -68,10 +89,20 @@ nlohmann::json MapServerConfig::to_json() const {
           {"max_range", max_range}, {"min_range", min_range}, {"max_points", max_points}, {"outlier_radius", filter.outlier_radius},
           {"outlier_min_neighbors", filter.outlier_min_neighbors}, {"z_floor", z_floor}, {"walkable_known_fraction", walkable_known_fraction},
           {"snapshot_every", snapshot_every}, {"state_dir", state_dir}, {"bounds_min", bounds_min},
-          {"bounds_max", bounds_max}, {"coverage_mask", coverage_mask}};
+          {"bounds_max", bounds_max}, {"coverage_mask", coverage_mask}, {"target_search", target_search},
+          {"target_resolution", target.resolution}, {"target_z_max", target.z_max}, {"detector_rmin", target.detector.rmin},
+          {"detector_rmax", target.detector.rmax}, {"detector_p_max", target.detector.p_max},
+          {"detector_rho_range", target.detector.rho_range},
+          {"kernel_sigma", target.kernel_sigma}, {"confidence_radius", target.confidence_radius},
+          {"support_depth", target.support_depth}};
 }
 
-void MapServerConfig::apply_robot(const core::RobotDescription& robot) { z_head = robot.body_height; }
+void MapServerConfig::apply_robot(const core::RobotDescription& robot) {
+  z_head = robot.body_height;
+  target.detector.hfov = robot.hfov;
+  target.detector.vfov = robot.vfov;
+  target.detector.z_head = robot.visual_plane_height;
+}
 
 void MapServerNode::reset_coverage() {
   if (config_.bounds_min.empty()) return;
@@ -107,6 +138,24 @@ MapServerNode::MapServerNode(const MapServerConfig& config)
     }
   });
   status_.track(*cloud_in_, bus::kSensorCloud.name);
+  if (config_.target_search) {
+    target_.emplace(Eigen::Vector3d(config_.bounds_min[0], config_.bounds_min[1], config_.bounds_min[2]),
+                    Eigen::Vector3d(config_.bounds_max[0], config_.bounds_max[1], config_.bounds_max[2]), config_.target);
+    core::log_info("target probability: ", target_->grid().nx, " x ", target_->grid().ny, " x ", target_->grid().nz,
+                   " voxels of ", config_.target.resolution, " m, detector range [", config_.target.detector.rmin, ", ",
+                   config_.target.detector.rmax, "] m");
+    probability_out_ = participant_.writer<msg::TargetProbabilityPubSubType>(bus::kTargetProbability);
+    belief_out_ = participant_.writer<msg::TargetBeliefPubSubType>(bus::kTargetBelief);
+    detections_in_ = participant_.reader<msg::DetectionsPubSubType>(bus::kDetections, [this](const msg::Detections& d) {
+      std::lock_guard<std::mutex> lock(detections_mutex_);
+      if (detections_.size() >= 64) {
+        counters_.add("rejected.detections_queue_full");
+        return;
+      }
+      detections_.push_back(d);
+    });
+    status_.track(*detections_in_, bus::kDetections.name);
+  }
   replier_ = std::make_unique<bus::Replier>(participant_, "map_server",
                                             [this](const std::string& op, const std::string& body) {
                                               return on_request(op, body);
@@ -116,10 +165,27 @@ MapServerNode::MapServerNode(const MapServerConfig& config)
 void MapServerNode::run() {
   publish_snapshot();
   publish_grid();
+  if (target_) publish_target();
   status_.publish("running");
   core::log_info("ready on domain ", participant_.options().domain_id, " at map version ", map_.version());
   while (!core::stop_requested()) {
-    if (auto c = queue_.pop(50ms)) integrate(*c);
+    if (auto c = queue_.pop(20ms)) integrate(*c);
+    if (target_) {
+      // A view's detections wait for its cloud: occlusion comes from the map that integrated it.
+      std::vector<msg::Detections> ready;
+      {
+        std::lock_guard<std::mutex> lock(detections_mutex_);
+        for (auto it = detections_.begin(); it != detections_.end();) {
+          if (it->view_id() <= last_view_) {
+            ready.push_back(std::move(*it));
+            it = detections_.erase(it);
+          } else {
+            ++it;
+          }
+        }
+      }
+      for (const auto& d : ready) update_target(d);
+    }
     status_.tick("running");
   }
   status_.publish("stopping");
@@ -200,6 +266,7 @@ void MapServerNode::integrate(const msg::DepthCloud& c) {
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   counters_.add("processed");
   publish_version(delta, false, c.view_id());
+  last_view_ = std::max(last_view_, c.view_id());
   core::log_info("view ", c.view_id(), " -> map version ", delta.version, ": ", fs.input, " points (", near,
                  " nearer than ", config_.min_range, " m dropped), ",
                  fs.after_voxel_grid, " after voxel grid, ", fs.after_outlier_removal, " after outlier removal, ",
@@ -231,6 +298,89 @@ void MapServerNode::publish_version(const world::MapDelta& delta, bool force_sna
   }
   info_out_->write(info);
   status_.publish("running");
+}
+
+// One view's detections into p(v, t); a detection that is not finite or a likelihood out of
+// [0, 1] refuses the whole sample (counted, named), the probability unchanged.
+void MapServerNode::update_target(const msg::Detections& d) {
+  const auto t0 = std::chrono::steady_clock::now();
+  probability::ViewDetections v;
+  v.view_id = d.view_id();
+  std::string why;
+  if (!bus::valid_pose(d.seen().sensor_pose())) {
+    why = "its frustum's sensor_pose is not finite or its quaternion is not unit";
+  } else {
+    const Eigen::Isometry3d cam = bus::from_msg(d.seen().sensor_pose());
+    const Eigen::Vector3d axis = cam.linear().col(2);  // the optical axis
+    v.camera = {cam.translation().x(), cam.translation().y(), std::atan2(axis.y(), axis.x()),
+                std::asin(std::clamp(axis.z(), -1.0, 1.0))};
+    for (const auto& p : d.poses()) {
+      const auto& q = p.pose();
+      v.poses.push_back({Eigen::Vector3d(q.x(), q.y(), q.z()), p.likelihood(), p.inliers()});
+    }
+  }
+  probability::BeliefSummary s;
+  if (why.empty()) {
+    try {
+      std::lock_guard<std::mutex> lock(map_mutex_);
+      s = target_->update(v, map_);
+    } catch (const std::invalid_argument& e) {
+      why = e.what();
+    }
+  }
+  if (!why.empty()) {
+    counters_.add("rejected.bad_detections");
+    core::log_warn("recognizer/detections of view ", d.view_id(), " rejected: ", why);
+    status_.publish("running", "recognizer/detections view " + std::to_string(d.view_id()) + ": " + why);
+    return;
+  }
+  counters_.add(s.detected ? "target.detections" : "target.misses");
+  publish_target();
+  core::log_info("target probability version ", s.version, " after view ", d.view_id(), ": ",
+                 s.detected ? "detected (likelihood " + std::to_string(s.likelihood) + ", " + std::to_string(s.inliers) + " inliers)"
+                            : "miss (P = " + std::to_string(s.detection_prior) + ")",
+                 ", confidence ", s.confidence, " at (", s.best.x(), ", ", s.best.y(), ", ", s.best.z(), "), ",
+                 target_->unsupported(), " voxels without support so far, in ",
+                 std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(), " ms");
+}
+
+void MapServerNode::publish_target() {
+  const auto& g = target_->grid();
+  const probability::BeliefSummary& s = target_->summary();
+  msg::TargetProbability m;
+  m.header().stamp(bus::now_stamp());
+  m.header().seq(++seq_);
+  m.header().frame_id("world");
+  m.header().map_version(map_.version());
+  m.version(s.version);
+  m.view_id(s.view_id);
+  m.origin_x(g.origin.x());
+  m.origin_y(g.origin.y());
+  m.origin_z(g.origin.z());
+  m.resolution(g.resolution);
+  m.nx(static_cast<std::uint32_t>(g.nx));
+  m.ny(static_cast<std::uint32_t>(g.ny));
+  m.nz(static_cast<std::uint32_t>(g.nz));
+  std::vector<float> p(g.p.begin(), g.p.end());
+  m.p(std::move(p));
+  probability_out_->write(m);
+  msg::TargetBelief b;
+  b.header() = m.header();
+  b.version(s.version);
+  b.view_id(s.view_id);
+  b.detected(s.detected);
+  b.detections(s.detections);
+  b.has_position(s.has_position);
+  b.best_x(s.best.x());
+  b.best_y(s.best.y());
+  b.best_z(s.best.z());
+  b.confidence(s.confidence);
+  b.confidence_radius(target_->params().confidence_radius);
+  b.max_voxel_p(s.max_voxel_p);
+  b.detection_prior(s.detection_prior);
+  b.likelihood(s.likelihood);
+  b.inliers(s.inliers);
+  belief_out_->write(b);
 }
 
 void MapServerNode::publish_snapshot() {

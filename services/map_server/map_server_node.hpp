@@ -4,6 +4,10 @@
 // and the 2D projection of obstacles; persists the map and restores it on restart. Given the
 // environment's box (bounds_min / bounds_max) it keeps how much of it is still unknown (and of a
 // mask of observable voxels, coverage_mask) and publishes it per version on map/info.
+// With target_search (and the box), it also keeps the target presence probability p(v, t)
+// (vsearch/probability/target_belief.hpp): updated with each view's recognizer/detections once that view's cloud is
+// integrated (occlusion comes from the map), published whole on map/target_probability (the
+// workers' DP) and summarised on map/target_belief (the planner's search strategy).
 // Requests (bus::Replier "map_server"): save {path}, load {path} (.ot: exact log-odds, else
 // .bt), stats, snapshot.
 #pragma once
@@ -18,6 +22,9 @@
 #include "vsearch/world_model/coverage.hpp"
 #include "vsearch/world_model/occupancy_map.hpp"
 
+#include "vsearch/probability/target_belief.hpp"
+
+#include <vsearch/msg/recognitionPubSubTypes.h>
 #include <vsearch/msg/sensingPubSubTypes.h>
 #include <vsearch/msg/world_mapPubSubTypes.h>
 
@@ -39,6 +46,8 @@ struct MapServerConfig {
   std::string state_dir;                // persistence (map + version); empty: none
   std::vector<double> bounds_min, bounds_max;  // the environment's box [x, y, z] for unknown %; empty: none
   std::string coverage_mask;            // .bt whose occupied voxels are the observable ones; empty: none
+  bool target_search = false;           // keep p(v, t) (needs the box)
+  probability::TargetBeliefParams target;            // its grid, the detector model (rmin / rmax: the recognizer's range)
   int domain = -1;
 
   void apply_robot(const core::RobotDescription& robot);
@@ -61,6 +70,8 @@ class MapServerNode {
   void publish_snapshot();
   void publish_grid();
   void persist();
+  void update_target(const msg::Detections& d);
+  void publish_target();
   void restore();
   bus::Reply on_request(const std::string& op, const std::string& body);
 
@@ -70,6 +81,10 @@ class MapServerNode {
   world::OccupancyMap map_;
   world::Coverage coverage_;
   core::WorkQueue<msg::DepthCloud> queue_{64};  // clouds waiting; more are dropped and counted
+  std::optional<probability::TargetBelief> target_;
+  std::mutex detections_mutex_;
+  std::vector<msg::Detections> detections_;     // waiting for their view's cloud
+  std::uint64_t last_view_ = 0;                 // the latest view integrated
   std::uint64_t seq_ = 0;
   bus::Participant participant_;
   bus::StatusReporter status_;
@@ -77,7 +92,10 @@ class MapServerNode {
   std::unique_ptr<bus::Writer<msg::MapSnapshotPubSubType>> snapshot_out_;
   std::unique_ptr<bus::Writer<msg::Grid2DPubSubType>> grid_out_;
   std::unique_ptr<bus::Writer<msg::MapInfoPubSubType>> info_out_;
+  std::unique_ptr<bus::Writer<msg::TargetProbabilityPubSubType>> probability_out_;
+  std::unique_ptr<bus::Writer<msg::TargetBeliefPubSubType>> belief_out_;
   std::unique_ptr<bus::Reader<msg::DepthCloudPubSubType>> cloud_in_;
+  std::unique_ptr<bus::Reader<msg::DetectionsPubSubType>> detections_in_;
   std::unique_ptr<bus::Replier> replier_;
 };
 

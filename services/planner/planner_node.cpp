@@ -46,6 +46,12 @@ void PlannerConfig::validate() const {
                 repeat_distance, "must be in [0, 10] metres");
   core::require(std::isfinite(repeat_angle_deg) && repeat_angle_deg >= 0 && repeat_angle_deg <= 180, c,
                 "repeat_angle_deg", repeat_angle_deg, "must be in [0, 180]");
+  core::require(strategy == "visibility" || strategy == "random" || strategy == "nearest_frontier" || strategy == "imax", c,
+                "strategy", 0, "'" + strategy + "' is not one of visibility, random, nearest_frontier, imax");
+  for (auto [name, v] : {std::pair{"lambda_dp_wide", lambda_dp_wide}, {"lambda_ni_deep", lambda_ni_deep},
+                         {"lambda_dp_deep", lambda_dp_deep}})
+    core::require(std::isfinite(v) && v >= 0, c, name, v, "must be finite and >= 0");
+  core::require(found_confidence > 0 && found_confidence <= 1, c, "found_confidence", found_confidence, "must be in (0, 1]");
   core::require(max_refusals >= 1 && max_refusals <= 10000, c, "max_refusals", max_refusals, "must be in 1..10000");
   core::require(std::isfinite(view_timeout_s) && view_timeout_s >= 1 && view_timeout_s <= 36000, c, "view_timeout_s",
                 view_timeout_s, "must be in [1, 36000] s");
@@ -78,6 +84,12 @@ PlannerConfig PlannerConfig::from_json(const nlohmann::json& j) {
   r.get("repeat_angle_deg", cfg.repeat_angle_deg);
   r.get("max_refusals", cfg.max_refusals);
   r.get("view_timeout_s", cfg.view_timeout_s);
+  r.get("strategy", cfg.strategy);
+  r.get("seed", cfg.seed);
+  r.get("lambda_dp_wide", cfg.lambda_dp_wide);
+  r.get("lambda_ni_deep", cfg.lambda_ni_deep);
+  r.get("lambda_dp_deep", cfg.lambda_dp_deep);
+  r.get("found_confidence", cfg.found_confidence);
   r.finish();
   cfg.validate();
   return cfg;
@@ -107,7 +119,13 @@ nlohmann::json PlannerConfig::to_json() const {
           {"repeat_distance", repeat_distance},
           {"repeat_angle_deg", repeat_angle_deg},
           {"max_refusals", max_refusals},
-          {"view_timeout_s", view_timeout_s}};
+          {"view_timeout_s", view_timeout_s},
+          {"strategy", strategy},
+          {"seed", seed},
+          {"lambda_dp_wide", lambda_dp_wide},
+          {"lambda_ni_deep", lambda_ni_deep},
+          {"lambda_dp_deep", lambda_dp_deep},
+          {"found_confidence", found_confidence}};
 }
 
 void PlannerConfig::apply_robot(const core::RobotDescription& r) { robot = r; }
@@ -143,7 +161,10 @@ PlannerNode::PlannerNode(const PlannerConfig& config)
       bus::kViewReached, [push](const msg::ViewReached& v) { push(v, bus::kViewReached.name); });
   info_in_ = participant_.reader<msg::MapInfoPubSubType>(bus::kMapInfo,
                                                          [push](const msg::MapInfo& m) { push(m, bus::kMapInfo.name); });
+  belief_in_ = participant_.reader<msg::TargetBeliefPubSubType>(
+      bus::kTargetBelief, [push](const msg::TargetBelief& b) { push(b, bus::kTargetBelief.name); });
   status_.track(*reached_in_, bus::kViewReached.name);
+  status_.track(*belief_in_, bus::kTargetBelief.name);
   status_.track(*info_in_, bus::kMapInfo.name);
   status_.track(*candidates_in_, bus::kCandidates.name);
   status_.track(*grid_in_, bus::kMapGrid2D.name);
@@ -362,8 +383,9 @@ void PlannerNode::send(std::uint64_t job_id, Job& job, const std::string& worker
   m.decision_id(d.id);
   m.worker_id(worker);
   msg::RatingWeights w;
-  w.lambda_dp(config_.lambda_dp);
-  w.lambda_ni(config_.lambda_ni);
+  const bool search = mission_active() && mission_.search;
+  w.lambda_dp(search ? mission_.lambda_dp : config_.lambda_dp);
+  w.lambda_ni(search ? mission_.lambda_ni : config_.lambda_ni);
   w.lambda_mc(config_.lambda_mc);
   w.alpha_avg(config_.alpha_avg);
   w.alpha_err(config_.alpha_err);
@@ -377,6 +399,7 @@ void PlannerNode::send(std::uint64_t job_id, Job& job, const std::string& worker
   for (std::uint32_t i : job.indices) cs.push_back(d.set.candidates()[i].config());
   m.candidates(std::move(cs));
   m.candidate_index(job.indices);
+  m.probability_version(search && mission_.belief ? mission_.belief->version() : 0);
   if (!job.given_to.empty()) {
     ++d.reissued;
     counters_.add("jobs.reissued");
@@ -477,7 +500,19 @@ void PlannerNode::finish(const char* why) {
     ++rated;
     const auto& s = cands[i].config();
     const double mc = navigation::motion_cost(d.nf, d.current, {s.x(), s.y(), s.pan(), s.tilt()}, mw);
-    options.push_back({i, r->rf_worker - config_.lambda_mc * mc, r->i_max, true});
+    const bool search = mission_active() && mission_.search;
+    const double l_dp = search ? mission_.lambda_dp : config_.lambda_dp;
+    const double l_ni = search ? mission_.lambda_ni : config_.lambda_ni;
+    double rf = l_dp * r->dp + l_ni * r->ni - config_.lambda_mc * mc;  // ours (eq. 2)
+    if (config_.strategy == "imax") {
+      rf = config_.lambda_ni * r->i_max - config_.lambda_mc * mc;
+    } else if (config_.strategy == "nearest_frontier") {
+      rf = -static_cast<double>(d.nf.at(s.x(), s.y()));
+    } else if (config_.strategy == "random") {
+      mission_.random_state = mission_.random_state * 6364136223846793005ull + 1442695040888963407ull;
+      rf = static_cast<double>(mission_.random_state >> 11) * 0x1.0p-53;
+    }
+    options.push_back({i, rf, r->i_max, true});
   }
   std::string reason = std::to_string(rated) + " of " + std::to_string(d.chosen.size()) + " rated (" + why + ")";
   // A digest of every rating (candidate, DP, Imin, Imax, N, NI): equal decisions rate equally.
@@ -519,7 +554,13 @@ void PlannerNode::finish(const char* why) {
     core::log_info("decision ", d.id, " at map version ", d.map_version, " in ", ms, " ms: ", reason, ", best Imax ",
                    best_imax);
     decision_.reset();
-    if (rated > 0 && best_imax < config_.min_expected_voxels) {
+    if (mission_.search && rated > 0 && best_imax < config_.min_expected_voxels && !mission_.exhausted) {
+      // Searching, nothing unknown is left in reach: the search goes on over what is known, by DP.
+      mission_.exhausted = true;
+      core::log_info("mission: the unknown space in reach is exhausted (best Imax ", best_imax,
+                     "); the search goes on by DP");
+    }
+    if (!mission_.search && rated > 0 && best_imax < config_.min_expected_voxels) {
       end_mission("done", "the unknown space reachable from the robot is exhausted: the best candidate would see " +
                               std::to_string(best_imax) + " unknown voxels (< " +
                               std::to_string(config_.min_expected_voxels) + ")");
@@ -609,9 +650,14 @@ void PlannerNode::handle(const Start& st) {
   }
   mission_ = Mission{};
   mission_.budget = st.views;
+  mission_.search = st.search;
+  mission_.random_state = config_.seed * 0x9E3779B97F4A7C15ull + 1;
+  mission_.lambda_dp = config_.lambda_dp_wide;
+  mission_.lambda_ni = config_.lambda_ni;
   mission_.phase_since = Clock::now();
   decision_.reset();
-  core::log_info("mission: ", st.views, " views at most");
+  core::log_info(st.search ? "search" : "mission", ": ", st.views, " views at most",
+                 st.search ? ", strategy " + config_.strategy : std::string());
   mission_.phase = Phase::kWaitView;
   mission_.initial_pending = true;
   if (robot_) send_initial_view();  // else when the robot's state comes (view_timeout_s bounds it)
@@ -680,7 +726,7 @@ bool PlannerNode::send_next_option() {
     const core::SensorConfiguration c{s.x(), s.y(), s.pan(), s.tilt()};
     // NI's Imin / Imax term rates a view with a handful of unknown voxels, all in sight, as high
     // as one that reveals a room: a view must be able to reveal min_expected_voxels to be worth it.
-    if (o.rated && o.i_max < config_.min_expected_voxels) {
+    if (o.rated && o.i_max < config_.min_expected_voxels && !(m.search && (m.mode != "wide" || m.exhausted))) {
       counters_.add("mission.low_information");
       continue;
     }
@@ -690,12 +736,12 @@ bool PlannerNode::send_next_option() {
     if (skip) continue;  // refused once already (counted then)
     for (const auto& t : m.taken)
       if (near(c, t) && std::abs(core::wrap_angle(c.pan - t.pan)) < repeat_angle) skip = true;
-    if (skip) {
+    if (skip && !m.allow_repeats) {
       stall("repeated_goal", c);
       continue;
     }
     // A -> B -> A -> B: going back to where it was two views ago, having come from there.
-    if (n >= 3 && near(c, m.taken[n - 2]) && near(m.taken[n - 1], m.taken[n - 3]) &&
+    if (!m.allow_repeats && n >= 3 && near(c, m.taken[n - 2]) && near(m.taken[n - 1], m.taken[n - 3]) &&
         !near(m.taken[n - 1], m.taken[n - 2])) {
       stall("oscillation", c);
       continue;
@@ -711,6 +757,15 @@ bool PlannerNode::send_next_option() {
                    m.map_version);
     core::log_info("mission: view ", m.views + 1, " goes to ", describe(c), " RF ", o.rf, ", path ", path->length, " m");
     return true;
+  }
+  // Searching, a view from where it looked before is still a view (p changed since): with every
+  // option skipped as a repeat, the list goes again with repeats allowed, rather than giving up.
+  if (m.search && !m.allow_repeats) {
+    m.allow_repeats = true;
+    m.next_option = 0;
+    const bool sent = send_next_option();
+    m.allow_repeats = false;
+    return sent;
   }
   return false;
 }
@@ -729,6 +784,13 @@ void PlannerNode::handle(const msg::ViewReached& v) {
     m.awaited_view = v.view_id();
     m.phase = Phase::kWaitMapInfo;
     m.phase_since = Clock::now();
+    // The map server may have integrated the view before the gateway's answer came.
+    for (const auto& info : early_info_)
+      if (info.view_id() == m.awaited_view) {
+        const msg::MapInfo copy = info;
+        handle(copy);
+        break;
+      }
     return;
   }
   ++m.refused;
@@ -747,7 +809,13 @@ void PlannerNode::handle(const msg::ViewReached& v) {
 
 void PlannerNode::handle(const msg::MapInfo& info) {
   Mission& m = mission_;
-  if (!mission_active() || m.phase != Phase::kWaitMapInfo || info.view_id() != m.awaited_view) return;
+  if (!mission_active() || m.phase != Phase::kWaitMapInfo || info.view_id() != m.awaited_view) {
+    if (mission_active() && info.view_id() > m.awaited_view) {  // its view's answer may still come
+      early_info_.push_back(info);
+      if (early_info_.size() > 8) early_info_.pop_front();
+    }
+    return;
+  }
   m.last_unknown = info.unknown_percent();
   m.last_observable_unknown = info.observable_unknown_percent();
   m.last_revealed = info.revealed();
@@ -762,17 +830,64 @@ void PlannerNode::handle(const msg::MapInfo& info) {
   } else {
     m.nothing_new = 0;
   }
-  publish_progress("running", "");
-  if (m.views >= m.budget) {
-    end_mission("done", "view budget spent (" + std::to_string(m.budget) + " views)");
+  if (m.search) {
+    // The belief of this view may have come already.
+    if (m.belief && m.belief->view_id() >= m.awaited_view) {
+      after_view();
+      return;
+    }
+    m.phase = Phase::kWaitBelief;
+    m.phase_since = Clock::now();
     return;
   }
-  if (m.nothing_new >= static_cast<std::uint32_t>(config_.max_nothing_new)) {
+  after_view();
+}
+
+void PlannerNode::handle(const msg::TargetBelief& b) {
+  Mission& m = mission_;
+  if (!std::isfinite(b.confidence()) || !std::isfinite(b.best_x()) || !std::isfinite(b.best_y()) ||
+      !std::isfinite(b.best_z())) {
+    counters_.add("rejected.bad_belief");
+    core::log_warn("map/target_belief version ", b.version(), " rejected: not finite");
+    return;
+  }
+  if (m.belief && b.version() <= m.belief->version()) return;
+  m.belief = b;
+  if (!mission_active() || !m.search) return;
+  if (b.detected() && m.first_detection_view < 0) m.first_detection_view = static_cast<std::int64_t>(m.views);
+  if (m.phase == Phase::kWaitBelief && b.view_id() >= m.awaited_view) after_view();
+}
+
+void PlannerNode::after_view() {
+  Mission& m = mission_;
+  if (m.search && m.belief) {
+    const auto& b = *m.belief;
+    m.beliefs.push_back(b);
+    if (b.has_position() && b.confidence() >= config_.found_confidence) {
+      m.found = true;
+      publish_progress("running", "");
+      end_mission("done", "found: confidence " + std::to_string(b.confidence()) + " at (" + std::to_string(b.best_x()) +
+                              ", " + std::to_string(b.best_y()) + ", " + std::to_string(b.best_z()) + ")");
+      return;
+    }
+    const std::string mode = b.has_position() ? "deep" : (m.exhausted ? "sweep" : "wide");
+    if (mode != m.mode) core::log_info("mission: ", m.mode, " -> ", mode, " search at view ", m.views);
+    m.mode = mode;
+    m.lambda_dp = mode == "wide" ? config_.lambda_dp_wide : config_.lambda_dp_deep;
+    m.lambda_ni = mode == "wide" ? config_.lambda_ni : config_.lambda_ni_deep;
+  }
+  publish_progress("running", "");
+  if (m.views >= m.budget) {
+    end_mission("done", std::string(m.search ? "not found: " : "") + "view budget spent (" + std::to_string(m.budget) +
+                            " views)");
+    return;
+  }
+  if (!m.search && m.nothing_new >= static_cast<std::uint32_t>(config_.max_nothing_new)) {
     end_mission("done", std::to_string(m.nothing_new) + " views in a row revealed nothing new");
     return;
   }
   m.phase = Phase::kWaitCandidates;
-  m.min_version = info.header().map_version();
+  m.min_version = m.map_version;
   m.phase_since = Clock::now();
   // The candidates of this version may have come already.
   if (latest_) handle(msg::CandidateSet(*latest_));
@@ -803,7 +918,7 @@ void PlannerNode::publish_progress(const std::string& state, const std::string& 
 
 void PlannerNode::update_mission_json() {
   const Mission& m = mission_;
-  static const char* phases[] = {"idle", "wait_view", "wait_map_info", "wait_candidates", "deciding", "done"};
+  static const char* phases[] = {"idle", "wait_view", "wait_map_info", "wait_belief", "wait_candidates", "deciding", "done"};
   nlohmann::json stalls = nlohmann::json::object();
   for (const auto& [k, v] : m.stall_reasons) stalls[k] = v;
   nlohmann::json j{{"phase", phases[static_cast<int>(m.phase)]},
@@ -817,6 +932,20 @@ void PlannerNode::update_mission_json() {
                    {"reason", m.end_reason},
                    {"unknown_percent", m.last_unknown},
                    {"observable_unknown_percent", m.last_observable_unknown}};
+  if (m.search) {
+    nlohmann::json per_view = nlohmann::json::array();
+    for (const auto& b : m.beliefs)
+      per_view.push_back({{"view_id", b.view_id()}, {"detected", b.detected()}, {"confidence", b.confidence()},
+                          {"likelihood", b.likelihood()}, {"inliers", b.inliers()}, {"detection_prior", b.detection_prior()},
+                          {"max_voxel_p", b.max_voxel_p()}});
+    j["search"] = {{"strategy", config_.strategy}, {"found", m.found}, {"mode", m.mode},
+                   {"first_detection_view", m.first_detection_view}, {"beliefs", per_view}};
+    if (m.belief) {
+      j["search"]["best_position"] = {m.belief->best_x(), m.belief->best_y(), m.belief->best_z()};
+      j["search"]["confidence"] = m.belief->confidence();
+      j["search"]["detections"] = m.belief->detections();
+    }
+  }
   std::lock_guard<std::mutex> lock(stats_mutex_);
   mission_json_ = std::move(j);
 }
@@ -836,8 +965,8 @@ void PlannerNode::end_mission(const std::string& state, const std::string& reaso
 void PlannerNode::check_mission_timeout() {
   if (!mission_active() || decision_) return;
   if (Clock::now() - mission_.phase_since < std::chrono::duration<double>(config_.view_timeout_s)) return;
-  static const char* names[] = {"idle", "the gateway's answer", "the view's map version", "candidates of the view's map version",
-                                "deciding", "done"};
+  static const char* names[] = {"idle", "the gateway's answer", "the view's map version", "the view's target belief",
+                                "candidates of the view's map version", "deciding", "done"};
   end_mission("failed", std::string("no progress for ") + std::to_string(config_.view_timeout_s) + " s waiting for " +
                             names[static_cast<int>(mission_.phase)]);
 }
@@ -845,15 +974,17 @@ void PlannerNode::check_mission_timeout() {
 bus::Reply PlannerNode::on_request(const std::string& op, const std::string& body) {
   if (op == "start") {
     std::uint32_t views = 100;
+    bool search = false;
     try {
       const auto j = body.empty() ? nlohmann::json::object() : nlohmann::json::parse(body);
       const auto v = j.value("views", 100.0);
       if (!std::isfinite(v) || v < 1 || v > 100000) return {2, "views must be in 1..100000", ""};
       views = static_cast<std::uint32_t>(v);
+      search = j.value("search", false);
     } catch (const std::exception& e) {
       return {2, std::string("bad start request: ") + e.what(), ""};
     }
-    if (!queue_.push(Start{views})) return {2, "the planner's queue is full", ""};
+    if (!queue_.push(Start{views, search})) return {2, "the planner's queue is full", ""};
     return {0, "queued", ""};
   }
   if (op == "stop") {

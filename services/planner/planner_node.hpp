@@ -30,6 +30,27 @@
 // near a view already taken (repeat_distance, repeat_angle_deg) or one that oscillates between
 // two places is skipped for the next candidate and counted as a stall; a goal the gateway
 // refuses is counted and the next candidate goes.
+//
+// The search (request "start" {"views": N, "search": true}; paper §III-B, §III-H): after each
+// view's map version the planner also waits for the map server's target belief of that view
+// (map/target_belief: detected or not, the best position and its confidence, the probability
+// mass within confidence_radius of it). The mission ends "found" when the confidence reaches
+// found_confidence. Otherwise the weights follow one rule:
+// - wide search (no detection yet): lambda_ni, lambda_dp_wide: explore, DP as a tie-breaker
+//   towards where p is still high;
+// - deep search (a detection whose confidence is below found_confidence): lambda_ni_deep,
+//   lambda_dp_deep: DP rules, the robot goes to look at the likely place again from within the
+//   detector's range, to confirm or refute it;
+// - when the reachable unknown space is exhausted (the best Imax below min_expected_voxels) a
+//   wide search goes on with the deep weights over what is known (p is still high where views
+//   saw it badly), instead of ending.
+// The jobs name the target probability version they must rate DP with. The strategy
+// ("visibility", ours) can be replaced by the baselines of the experiments, with the same
+// recognizer, probability and stop rule: "random" (a random candidate, seeded),
+// "nearest_frontier" (the nearest candidate by NF that can reveal min_expected_voxels, as
+// explore_lite), "imax" (RF = lambda_ni Imax - lambda_mc MC: optimistic gain as nbvplanner).
+// Searching, when every option is skipped as a repeated goal or an oscillation, the options go
+// again with repeats allowed: the budget, not the stall rules, ends a search.
 #pragma once
 
 #include "vsearch/bus/participant.hpp"
@@ -48,6 +69,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -82,6 +104,14 @@ struct PlannerConfig {
   double repeat_angle_deg = 20;       // ...looking this near the same way, is chosen again
   int max_refusals = 20;              // next candidates tried after refusals before the mission ends
   double view_timeout_s = 120;        // the gateway's answer, the view's map version, its candidates
+  // the search
+  std::string strategy = "visibility";  // "visibility" (ours), "random", "nearest_frontier", "imax"
+  std::uint64_t seed = 1;             // the random strategy's
+  double lambda_dp_wide = 1e6;        // DP weight in the wide search: DP ~ 1e-3 for a view of unseen space
+                                      // under the uniform prior, NI ~ 1 (lambda_ni 1000): comparable terms
+  double lambda_ni_deep = 10;         // the deep search's weights: DP ~ 0.01..0.1 for a view of a detection's
+  double lambda_dp_deep = 1e6;        // neighbourhood, it rules
+  double found_confidence = 0.9;      // the mass near the best detection that ends the search
   int domain = -1;
 
   void validate() const;
@@ -101,10 +131,11 @@ class PlannerNode {
   struct Redecide {};  // the "redecide" request: decide again on the latest candidate set
   struct Start {
     std::uint32_t views;
+    bool search = false;
   };
   struct Stop {};
   using Work = std::variant<msg::CandidateSet, msg::Grid2D, msg::RobotState, msg::WorkerHeartbeat, msg::RatingResult,
-                            Redecide, msg::ViewReached, msg::MapInfo, Start, Stop>;
+                            Redecide, msg::ViewReached, msg::MapInfo, Start, Stop, msg::TargetBelief>;
   struct Worker {
     Clock::time_point last_heartbeat;
     std::uint32_t queued = 0;
@@ -149,6 +180,8 @@ class PlannerNode {
   void handle(const Stop&);
   void handle(const msg::ViewReached& v);
   void handle(const msg::MapInfo& m);
+  void handle(const msg::TargetBelief& b);
+  void after_view();  // the view's map version (and belief, searching) came: end or decide
   // The mission's options after a decision: candidate index and RF, best first.
   struct Option {
     std::uint32_t index;
@@ -183,12 +216,13 @@ class PlannerNode {
   std::optional<msg::RobotState> robot_;
   std::optional<Decision> decision_;
   std::optional<msg::CandidateSet> latest_;  // the latest candidate set
+  std::deque<msg::MapInfo> early_info_;      // map/info that came before its view's gateway answer
   std::uint64_t next_decision_ = 1, next_job_ = 1, seq_ = 0;
   mutable std::mutex stats_mutex_;
   nlohmann::json last_decision_ = nlohmann::json::object();
   nlohmann::json mission_json_ = nlohmann::json::object();
 
-  enum class Phase { kIdle, kWaitView, kWaitMapInfo, kWaitCandidates, kDeciding, kDone };
+  enum class Phase { kIdle, kWaitView, kWaitMapInfo, kWaitBelief, kWaitCandidates, kDeciding, kDone };
   struct Mission {
     Phase phase = Phase::kIdle;
     bool initial_pending = false;         // started before the robot's state came
@@ -211,6 +245,17 @@ class PlannerNode {
     std::map<std::string, std::uint64_t> stall_reasons;
     Clock::time_point phase_since;
     std::string end_state, end_reason;
+    // the search
+    bool search = false;
+    std::string mode = "wide";            // "wide", "deep", "sweep" (wide, unknown exhausted)
+    bool exhausted = false;
+    double lambda_dp = 0, lambda_ni = 0;  // the weights of the decision under way
+    std::optional<msg::TargetBelief> belief;  // the latest, of the last view
+    std::vector<msg::TargetBelief> beliefs;   // one per view
+    std::int64_t first_detection_view = -1;
+    bool found = false;
+    std::uint64_t random_state = 0;
+    bool allow_repeats = false;           // a second pass over the options (searching)
   };
   Mission mission_;
   bool mission_active() const { return mission_.phase != Phase::kIdle && mission_.phase != Phase::kDone; }
@@ -221,6 +266,7 @@ class PlannerNode {
   std::unique_ptr<bus::Writer<msg::MissionProgressPubSubType>> progress_out_;
   std::unique_ptr<bus::Reader<msg::ViewReachedPubSubType>> reached_in_;
   std::unique_ptr<bus::Reader<msg::MapInfoPubSubType>> info_in_;
+  std::unique_ptr<bus::Reader<msg::TargetBeliefPubSubType>> belief_in_;
   std::unique_ptr<bus::Reader<msg::CandidateSetPubSubType>> candidates_in_;
   std::unique_ptr<bus::Reader<msg::Grid2DPubSubType>> grid_in_;
   std::unique_ptr<bus::Reader<msg::RobotStatePubSubType>> robot_in_;

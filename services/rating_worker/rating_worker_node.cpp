@@ -107,6 +107,10 @@ RatingWorkerNode::RatingWorkerNode(const RatingWorkerConfig& config)
           core::log_warn("job ", j.job_id(), " dropped: the queue is full");
         }
       });
+  target_in_ = participant_.reader<msg::TargetProbabilityPubSubType>(bus::kTargetProbability,
+                                                                     [this](const msg::TargetProbability& t) {
+                                                                       if (!queue_.push(t)) counters_.add("rejected.queue_full");
+                                                                     });
   status_.track(*snapshot_in_, bus::kMapSnapshot.name);
   status_.track(*delta_in_, bus::kMapDelta.name);
   status_.track(*job_in_, std::string(bus::kRatingJobPrefix) + id_);
@@ -177,12 +181,37 @@ void RatingWorkerNode::handle(const msg::RatingJob& j) {
   serve_pending();
 }
 
+// A target probability is kept when it is consistent (size, finite, >= 0) and newer.
+void RatingWorkerNode::handle(const msg::TargetProbability& t) {
+  std::string why;
+  const std::uint64_t n = static_cast<std::uint64_t>(t.nx()) * t.ny() * t.nz();
+  if (!std::isfinite(t.origin_x()) || !std::isfinite(t.origin_y()) || !std::isfinite(t.origin_z()) ||
+      !(t.resolution() > 0) || !std::isfinite(t.resolution())) {
+    why = "origin or resolution not finite (> 0)";
+  } else if (n == 0 || n != t.p().size()) {
+    why = std::to_string(t.p().size()) + " probabilities for a grid of " + std::to_string(t.nx()) + " x " +
+          std::to_string(t.ny()) + " x " + std::to_string(t.nz());
+  } else {
+    for (std::size_t i = 0; i < t.p().size() && why.empty(); ++i)
+      if (!(t.p()[i] >= 0) || !std::isfinite(t.p()[i])) why = "p[" + std::to_string(i) + "] is not finite >= 0";
+  }
+  if (!why.empty()) {
+    counters_.add("rejected.bad_target_probability");
+    core::log_warn("map/target_probability version ", t.version(), " rejected: ", why);
+    status_.publish("running", "map/target_probability: " + why);
+    return;
+  }
+  if (target_ && target_->version() >= t.version()) return;
+  target_ = t;
+}
+
 // Jobs whose version the replica has are rated; those that waited too long are refused.
 void RatingWorkerNode::serve_pending() {
   const auto now = std::chrono::steady_clock::now();
   for (auto it = pending_.begin(); it != pending_.end();) {
     const std::uint64_t want = it->job.header().map_version();
-    if (replica_->fed() && replica_->version() >= want) {
+    const std::uint64_t want_p = it->job.probability_version();
+    if (replica_->fed() && replica_->version() >= want && (want_p == 0 || (target_ && target_->version() >= want_p))) {
       const msg::RatingJob job = std::move(it->job);
       it = pending_.erase(it);
       rate(job);
@@ -202,13 +231,36 @@ void RatingWorkerNode::serve_pending() {
   }
 }
 
-void RatingWorkerNode::refresh_view() {
-  if (view_ && view_version_ == replica_->version()) return;
+void RatingWorkerNode::refresh_view(std::uint64_t probability_version) {
+  const std::uint64_t pv = probability_version == 0 || !target_ ? 0 : target_->version();
+  if (view_ && view_version_ == replica_->version() && probability_version_ == pv) return;
   rater_.reset();
-  view_ = std::make_unique<world::DenseView>(world::DenseView::of_known(replica_->map()));
+  if (!view_ || view_version_ != replica_->version())
+    view_ = std::make_unique<world::DenseView>(world::DenseView::of_known(replica_->map()));
   view_version_ = replica_->version();
-  // Uniform target probability over the voxels that can hold it (not occupied).
+  probability_version_ = pv;
   const auto& cells = view_->cells();
+  if (pv > 0) {
+    // The map server's p, each of its voxels shared evenly by the view's voxels inside it.
+    const auto& t = *target_;
+    const double res = t.resolution(), share = std::pow(view_->resolution() / res, 3);
+    const auto& d = view_->dims();
+    probability_.assign(cells.size(), 0.0f);
+    for (int z = 0; z < d.z(); ++z)
+      for (int y = 0; y < d.y(); ++y)
+        for (int x = 0; x < d.x(); ++x) {
+          const Eigen::Vector3d c = view_->center(x, y, z);
+          const long ix = static_cast<long>(std::floor((c.x() - t.origin_x()) / res));
+          const long iy = static_cast<long>(std::floor((c.y() - t.origin_y()) / res));
+          const long iz = static_cast<long>(std::floor((c.z() - t.origin_z()) / res));
+          if (ix < 0 || iy < 0 || iz < 0 || ix >= t.nx() || iy >= t.ny() || iz >= t.nz()) continue;
+          probability_[view_->index(x, y, z)] =
+              static_cast<float>(t.p()[static_cast<std::size_t>(ix + t.nx() * (iy + static_cast<long>(t.ny()) * iz))] * share);
+        }
+    rater_ = std::make_unique<rating::Rater>(*view_, probability_, config_.rating_params());
+    return;
+  }
+  // Uniform target probability over the voxels that can hold it (not occupied).
   std::size_t open = 0;
   for (auto c : cells) open += static_cast<world::VoxelState>(c) != world::VoxelState::kOccupied;
   probability_.assign(cells.size(), 0.0f);
@@ -224,7 +276,7 @@ void RatingWorkerNode::rate(const msg::RatingJob& j) {
   const auto t0 = std::chrono::steady_clock::now();
   if (config_.job_delay_ms > 0)  // heartbeats go on meanwhile (their own thread): only the work is slow
     std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(config_.job_delay_ms));
-  refresh_view();
+  refresh_view(j.probability_version());
   msg::RatingResult r = result_for(j);
   const auto& w = j.weights();
   std::vector<msg::CandidateRating> out(j.candidates().size());
@@ -255,13 +307,19 @@ void RatingWorkerNode::rate(const msg::RatingJob& j) {
     core::log_warn("job ", j.job_id(), ": ", bad, " of ", out.size(),
                    " configurations are not finite or tilt beyond +-90 degrees: error 1");
   }
+  double best_dp = 0, best_ni = 0;
+  for (const auto& o : out) {
+    best_dp = std::max(best_dp, o.dp());
+    best_ni = std::max(best_ni, o.ni());
+  }
   r.ratings(std::move(out));
   r.error_code(0);
   result_out_->write(r);
   counters_.add("jobs");
   counters_.add("candidates", j.candidates().size());
   core::log_info("job ", j.job_id(), " (decision ", j.decision_id(), "): ", j.candidates().size(),
-                 " candidates at map version ", replica_->version(), " in ",
+                 " candidates at map version ", replica_->version(), ", p version ", probability_version_,
+                 " (best DP ", best_dp, ", best NI ", best_ni, ") in ",
                  std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(), " ms");
 }
 

@@ -6,8 +6,10 @@
 // rating/heartbeat tells the planner it is alive and how many jobs wait. Any number of workers,
 // started in any order, on any host: the planner finds them by their heartbeats. Its status
 // (vsearch/status) is reported as rating_worker-<worker id>.
-// Until target probabilities come with the map (issue 6), p(v, t) is uniform over the voxels
-// that are not occupied.
+// DP's p(v, t): the map server's map/target_probability of the version a job names
+// (probability_version; the job waits for it as for its map version), spread evenly over the
+// dense view's voxels inside each of its voxels; a job naming version 0 rates with p uniform over
+// the voxels that are not occupied (exploration).
 #pragma once
 
 #include "vsearch/bus/map_replica.hpp"
@@ -28,6 +30,7 @@
 #include <atomic>
 #include <deque>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <variant>
@@ -63,7 +66,7 @@ class RatingWorkerNode {
   const std::string& id() const { return id_; }
 
  private:
-  using Work = std::variant<msg::MapSnapshot, msg::MapDelta, msg::RatingJob>;
+  using Work = std::variant<msg::MapSnapshot, msg::MapDelta, msg::RatingJob, msg::TargetProbability>;
   struct Pending {
     msg::RatingJob job;
     std::chrono::steady_clock::time_point since;
@@ -71,12 +74,13 @@ class RatingWorkerNode {
   void handle(const msg::RatingJob& j);
   void handle(const msg::MapSnapshot& s) { replica_->handle(s); }
   void handle(const msg::MapDelta& d) { replica_->handle(d); }
+  void handle(const msg::TargetProbability& t);
   void serve_pending();
   void rate(const msg::RatingJob& j);
   void refuse(const msg::RatingJob& j, int code, const std::string& why, const char* counter);
   msg::RatingResult result_for(const msg::RatingJob& j);
   void heartbeat();  // on heartbeat_thread_
-  void refresh_view();
+  void refresh_view(std::uint64_t probability_version);
 
   RatingWorkerConfig config_;
   std::string id_;
@@ -86,6 +90,8 @@ class RatingWorkerNode {
   std::unique_ptr<world::DenseView> view_;  // of the replica at view_version_
   std::uint64_t view_version_ = 0;
   std::vector<float> probability_;
+  std::uint64_t probability_version_ = 0;            // of probability_ (0: uniform)
+  std::optional<msg::TargetProbability> target_;     // the latest map/target_probability
   std::unique_ptr<rating::Rater> rater_;
   std::uint64_t seq_ = 0;
   // The heartbeat has a thread of its own: a long job must not look like a dead worker.
@@ -104,6 +110,7 @@ class RatingWorkerNode {
   std::unique_ptr<bus::Reader<msg::MapSnapshotPubSubType>> snapshot_in_;
   std::unique_ptr<bus::Reader<msg::MapDeltaPubSubType>> delta_in_;
   std::unique_ptr<bus::Reader<msg::RatingJobPubSubType>> job_in_;
+  std::unique_ptr<bus::Reader<msg::TargetProbabilityPubSubType>> target_in_;
 };
 
 }  // namespace vsearch::rating_worker

@@ -18,7 +18,11 @@ int main(int argc, char** argv) {
       .option("domain", "-1", "DDS domain id (-1: $VSEARCH_DOMAIN_ID or 0)")
       .flag("realtime", "pace motions in real time (default: as fast as the computation allows)")
       .option("noise-k", "0.001", "depth noise sigma = k d^2")
-      .option("seed", "1", "noise seed");
+      .option("seed", "1", "noise seed")
+      .option("target", "", "the search's target x,y,z,yaw: its centre and yaw (with --target-size)")
+      .option("target-size", "0.2,0.2,0.138", "the target box's size sx,sy,sz (metres)")
+      .option("target-texture", "", "image file shown on the target's four vertical faces")
+      .flag("images", "publish the left camera image with each view (sensor/image), for the recognizer");
   try {
     cli.parse(argc, argv);
     if (cli.help_requested()) {
@@ -32,6 +36,21 @@ int main(int argc, char** argv) {
     cfg.realtime = cli.has("realtime");
     cfg.camera.noise_k = cli.get_double("noise-k");
     cfg.camera.seed = static_cast<std::uint64_t>(cli.get_int("seed"));
+    cfg.images = cli.has("images");
+    if (cli.has("target")) {
+      const std::vector<double> t = core::parse_doubles(cli.get("target"), "--target");
+      const std::vector<double> sz = core::parse_doubles(cli.get("target-size"), "--target-size");
+      if (t.size() != 4) throw core::CliError("--target needs 4 numbers: x,y,z,yaw");
+      if (sz.size() != 3 || !(sz[0] > 0 && sz[1] > 0 && sz[2] > 0))
+        throw core::CliError("--target-size needs 3 positive numbers: sx,sy,sz");
+      sim::TargetPlacement p;
+      p.center = {t[0], t[1], t[2]};
+      p.half_size = {sz[0] / 2, sz[1] / 2, sz[2] / 2};
+      p.yaw = t[3];
+      p.support = "given";
+      cfg.target = p;
+      cfg.target_texture = cli.get("target-texture");
+    }
     core::install_stop_handler();
     sim_plant::SimPlantNode node(cfg);
     node.run();

@@ -1,6 +1,8 @@
 // sim_plant node: DDS wiring around common/sim and common/robot (see sim_plant_node.hpp).
 #include "sim_plant_node.hpp"
 
+#include "vsearch/recognition/object_model.hpp"
+
 #include "vsearch/bus/convert.hpp"
 #include "vsearch/bus/convert_robot.hpp"
 #include "vsearch/core/geometry.hpp"
@@ -31,9 +33,32 @@ SimPlantNode::SimPlantNode(const SimPlantConfig& config)
   config_.camera.h_fov_deg = config_.robot.hfov * 180 / M_PI;
   config_.camera.v_fov_deg = config_.robot.vfov * 180 / M_PI;
   config_.camera.max_range = config_.robot.max_range;
+  if (config_.target) {
+    target_solid_ = sim::add_target(scene_, *config_.target);
+    if (!config_.target_texture.empty()) {
+      const recognition::Image img = recognition::load_image(config_.target_texture);
+      texture_.width = img.width;
+      texture_.height = img.height;
+      texture_.grey = img.data;
+    }
+    const auto& t = *config_.target;
+    core::log_info("target at (", t.center.x(), ", ", t.center.y(), ", ", t.center.z(), ") yaw ", t.yaw, " on '",
+                   t.support, "', textured with ", config_.target_texture.empty() ? "(none)" : config_.target_texture);
+  }
+  if (config_.images && target_solid_ && texture_.grey.empty())
+    throw std::invalid_argument("sim_plant: a target needs its texture for camera images (--target-texture)");
+  image_params_.width = config_.camera.width * config_.image_scale;
+  image_params_.height = config_.camera.height * config_.image_scale;
+  image_params_.h_fov_deg = config_.camera.h_fov_deg;
+  image_params_.v_fov_deg = config_.camera.v_fov_deg;
+  image_params_.max_range = config_.camera.max_range;
+  image_params_.min_range = config_.camera.min_range;
+  image_params_.depth_noise_k = config_.camera.noise_k;
+  image_params_.seed = config_.camera.seed;
   pose_.body = {scene_.robot_start().x, scene_.robot_start().y, core::wrap_angle(scene_.robot_start().yaw)};
   state_out_ = participant_.writer<msg::RobotStatePubSubType>(bus::kRobotState);
   cloud_out_ = participant_.writer<msg::DepthCloudPubSubType>(bus::kSensorCloud);
+  if (config_.images) image_out_ = participant_.writer<msg::CameraImagePubSubType>(bus::kSensorImage);
   result_out_ = participant_.writer<msg::CommandResultPubSubType>(bus::kCommandResult);
   command_in_ = participant_.reader<msg::RobotCommandPubSubType>(bus::kRobotCommand, [this](const msg::RobotCommand& c) {
     if (!queue_.push(c)) counters_.add("rejected.queue_full");
@@ -238,6 +263,32 @@ void SimPlantNode::capture(std::uint64_t command_id) {
   for (const auto& p : f.free_ends) free_xyz.insert(free_xyz.end(), {p.x(), p.y(), p.z()});
   cloud.free_xyz(std::move(free_xyz));
   cloud_out_->write(cloud);
+  if (image_out_) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const sim::ImageFrame im =
+        sim::render_image(scene_, pose, image_params_, target_solid_, target_solid_ ? &texture_ : nullptr, view_id_);
+    msg::CameraImage m;
+    m.header() = cloud.header();
+    m.header().seq(++seq_);
+    m.view_id(view_id_);
+    m.sensor_pose(cloud.sensor_pose());
+    msg::CameraIntrinsics k;
+    k.fx(im.camera.fx);
+    k.fy(im.camera.fy);
+    k.cx(im.camera.cx);
+    k.cy(im.camera.cy);
+    k.baseline(0);
+    m.intrinsics(k);
+    m.width(static_cast<std::uint32_t>(im.camera.width));
+    m.height(static_cast<std::uint32_t>(im.camera.height));
+    m.encoding("mono8");
+    m.left(im.grey);
+    m.depth(im.depth);
+    image_out_->write(m);
+    counters_.add("images");
+    core::log_info("view ", view_id_, ": image ", im.camera.width, " x ", im.camera.height, " in ",
+                   std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(), " ms");
+  }
   counters_.add("processed");
   core::log_info("view ", view_id_, " (command ", command_id, "): ", f.points.size(), " points at (", sc.x, ", ", sc.y,
                  ") pan ", sc.pan, " tilt ", sc.tilt);

@@ -7,7 +7,11 @@
 // counted. It accounts distance walked, head rotation and the robot's clock: a motion takes its
 // planned time, waiting for the computation takes its wall time; motions run as fast as the
 // computation allows, or paced in real time (--realtime). On arrival it takes a view (the
-// depth cloud with its sensor pose) if asked, and publishes the robot state. Algorithms (scene,
+// depth cloud with its sensor pose) if asked, and publishes the robot state. For a search it
+// holds the target (a textured box added to the scene at a given placement: depth, collisions
+// and images see it) and with each view publishes the left camera image (sensor/image: grey,
+// twice the depth camera's resolution, the head's 640 x 480 cameras, with per-pixel depth) that
+// the recognizer looks for it in. Algorithms (scene,
 // depth rendering, collision, motion timing) live in common/sim and common/robot.
 #pragma once
 
@@ -18,7 +22,11 @@
 #include "vsearch/core/work_queue.hpp"
 #include "vsearch/robot/motion.hpp"
 #include "vsearch/sim/depth_camera.hpp"
+#include "vsearch/sim/image_camera.hpp"
 #include "vsearch/sim/scene.hpp"
+#include "vsearch/sim/target.hpp"
+
+#include <optional>
 
 #include <vsearch/msg/robotPubSubTypes.h>
 #include <vsearch/msg/sensingPubSubTypes.h>
@@ -34,6 +42,10 @@ struct SimPlantConfig {
   sim::DepthCameraParams camera;       // noise and seed; size, fov and range from robot
   bool realtime = false;               // pace motions in real time (demonstrations)
   double body_z_min = 0.05;            // the body's box starts this high (the floor is no collision)
+  std::optional<sim::TargetPlacement> target;  // the search's target
+  std::string target_texture;          // the image on its four vertical faces (any image file)
+  bool images = false;                 // publish camera images (sensor/image) with each view
+  int image_scale = 2;                 // camera image size = the depth camera's times this
   int domain = -1;                     // DDS domain (-1: $VSEARCH_DOMAIN_ID or 0)
 };
 
@@ -54,6 +66,9 @@ class SimPlantNode {
 
   SimPlantConfig config_;
   sim::Scene scene_;
+  std::optional<std::uint32_t> target_solid_;
+  sim::GreyTexture texture_;
+  sim::ImageCameraParams image_params_;
   core::Counters counters_;
   core::WorkQueue<Work> queue_;
   robot::RobotPose pose_;
@@ -64,6 +79,7 @@ class SimPlantNode {
   bus::StatusReporter status_;
   std::unique_ptr<bus::Writer<msg::RobotStatePubSubType>> state_out_;
   std::unique_ptr<bus::Writer<msg::DepthCloudPubSubType>> cloud_out_;
+  std::unique_ptr<bus::Writer<msg::CameraImagePubSubType>> image_out_;
   std::unique_ptr<bus::Writer<msg::CommandResultPubSubType>> result_out_;
   std::unique_ptr<bus::Reader<msg::RobotCommandPubSubType>> command_in_;
   std::unique_ptr<bus::Reader<msg::CaptureRequestPubSubType>> capture_in_;

@@ -351,9 +351,7 @@ void VisibilityMapNode::evaluate(const Batch& b) {
   const double reachable_ms = ms_since(t0);
   if (!reach.ok()) {
     using Error = visibility::ReachableArea::Error;
-    const std::string counter = reach.kind == Error::kInObstacle   ? "rejected.robot_in_obstacle"
-                                : reach.kind == Error::kOutsideMap ? "rejected.robot_outside_map"
-                                                                   : "rejected.reachable_error";
+    const std::string counter = reach.kind == Error::kOutsideMap ? "rejected.robot_outside_map" : "rejected.reachable_error";
     counters_.add(counter);
     results_.reachable_error = reach.error;
     core::log_warn(vis_line.empty() ? "" : vis_line + "; ", "no candidates at map version ", version, ": ",

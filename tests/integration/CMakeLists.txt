@@ -1,6 +1,6 @@
 # Multi-process tests: real services as processes, real DDS, on private domains
 # (bus_test 41, perception loop 42, bad input 43/44, visibility map 45/46, planner 47/48/49,
-# explore 50, gateway 51/52).
+# explore 50, gateway 51/52, search 53-55).
 add_library(vsearch_test_harness STATIC harness.cpp)
 target_link_libraries(vsearch_test_harness PUBLIC vsearch_process vsearch_bus GTest::gtest)
 target_compile_definitions(vsearch_test_harness PRIVATE VSEARCH_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
@@ -27,3 +27,13 @@ vsearch_test(gateway_test LABEL integration TIMEOUT 240
 add_dependencies(gateway_test sim_plant map_server visibility_map planner rating_worker hrp2_gateway)
 # All use DDS domains of their own, but the loops are the heavier: run them alone.
 set_tests_properties(perception_loop_test visibility_map_test planner_test explore_test PROPERTIES RUN_SERIAL TRUE)
+# The search: its services' bad input (recognizer 53, map server's target probability 54) and a
+# whole `vsearch search` mission (55).
+vsearch_test(search_bad_input_test LABEL component TIMEOUT 120
+  SOURCES search_bad_input_test.cpp DEPS vsearch_test_harness vsearch_recognition)
+add_dependencies(search_bad_input_test recognizer map_server)
+vsearch_test(search_test LABEL integration TIMEOUT 240
+  SOURCES search_test.cpp DEPS vsearch_test_harness vsearch_sim vsearch_core)
+target_compile_definitions(search_test PRIVATE VSEARCH_DATA_DIR="${VSEARCH_DATA_DIR}")
+add_dependencies(search_test vsearch)
+set_tests_properties(search_test PROPERTIES RUN_SERIAL TRUE)

@@ -3,7 +3,8 @@
 //   of the map server's current version (local maxima of the visibility map over the reachable
 //   area, sorted by visibility) and writes its pictures as PNG; killed and restarted, it joins
 //   late and publishes the same candidates again.
-//   Bad input (domain 46): a robot outside the map or inside an obstacle gets no candidates, only
+//   Bad input (domain 46): a robot outside the map gets no candidates (one on an occupied cell
+//   does: it stands there, the cell is an artefact), only
 //   a counter and a status detail; a forged delta that skips versions is counted, and the service
 //   resynchronises from a snapshot and keeps publishing for the next real version.
 #include "harness.hpp"
@@ -232,23 +233,31 @@ TEST(VisibilityMap, BadRobotPositionsAndVersionGapsAreCountedAndItKeepsServing) 
   robot->write(robot_at(50.0, 50.0, 1));
   ASSERT_TRUE(process::Supervisor::wait_until([&] { return counter(h, "rejected.robot_outside_map") >= 1; }, 20s))
       << h.supervisor.read_log("visibility_map");
-  // Inside the wall's columns.
-  robot->write(robot_at(2.025, 0.0, 2));
-  ASSERT_TRUE(process::Supervisor::wait_until([&] { return counter(h, "rejected.robot_in_obstacle") >= 1; }, 20s))
-      << h.supervisor.read_log("visibility_map");
   std::this_thread::sleep_for(300ms);
-  EXPECT_EQ(watch.count(), 0u) << "candidates published for a robot outside the map or in an obstacle";
+  EXPECT_EQ(watch.count(), 0u) << "candidates published for a robot outside the map";
   {
     auto st = h.monitor.latest("visibility_map");
     ASSERT_TRUE(st.has_value());
-    EXPECT_NE(st->last_error().find("inside an obstacle"), std::string::npos) << st->last_error();
+    EXPECT_NE(st->last_error().find("outside the map"), std::string::npos) << st->last_error();
   }
   const std::string log1 = h.supervisor.read_log("visibility_map");
   EXPECT_NE(log1.find("is outside the map"), std::string::npos) << log1;
+  // On the wall's columns: the robot stands there, so the occupied cell under it is an artefact
+  // (reachable_area): candidates from there, not a refusal (a mission must not hang on it).
+  robot->write(robot_at(2.025, 0.0, 2));
+  auto on_wall = watch.wait_for_version(1, 30s);
+  ASSERT_TRUE(on_wall.has_value()) << h.supervisor.read_log("visibility_map");
+  EXPECT_NEAR(on_wall->robot().x(), 2.025, 1e-12);
 
   // A valid position: candidates of version 1.
   robot->write(robot_at(0.0, 0.0, 3));
-  auto set = watch.wait_for_version(1, 30s);
+  std::optional<msg::CandidateSet> set;
+  process::Supervisor::wait_until(
+      [&] {
+        set = watch.latest();
+        return set && set->header().map_version() == 1 && std::abs(set->robot().x()) < 1e-9;
+      },
+      30s);
   ASSERT_TRUE(set.has_value()) << h.supervisor.read_log("visibility_map");
   EXPECT_FALSE(set->candidates().empty());
   EXPECT_NEAR(set->robot().x(), 0.0, 1e-12);

@@ -1,7 +1,7 @@
 # build/bin/vsearch: the launcher and its subcommands.
-add_executable(vsearch main.cpp services.cpp lookaround.cpp explore.cpp)
-target_link_libraries(vsearch PRIVATE vsearch_process vsearch_report vsearch_sim vsearch_bus vsearch_core)
-target_compile_definitions(vsearch PRIVATE VSEARCH_DEPLOY_DIR="${VSEARCH_DEPLOY_DIR}")
+add_executable(vsearch main.cpp services.cpp lookaround.cpp mission.cpp)
+target_link_libraries(vsearch PRIVATE vsearch_process vsearch_report vsearch_recognition vsearch_sim vsearch_bus vsearch_core)
+target_compile_definitions(vsearch PRIVATE VSEARCH_DEPLOY_DIR="${VSEARCH_DEPLOY_DIR}" VSEARCH_DATA_DIR="${VSEARCH_DATA_DIR}")
 vsearch_warnings(vsearch)
 # The launcher starts the services: build them with it.
-add_dependencies(vsearch sim_plant map_server visibility_map planner rating_worker hrp2_gateway)
+add_dependencies(vsearch sim_plant map_server visibility_map planner rating_worker hrp2_gateway recognizer)

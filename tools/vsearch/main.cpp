@@ -3,9 +3,10 @@
 //
 //   vsearch lookaround [--scene FILE] [--out DIR] [--domain N] ...
 //   vsearch explore [--scene FILE] [--views N] [--out DIR] ...
+//   vsearch search [--scene FILE] [--object MODEL] [--seed N] [--views N] [--out DIR] ...
 //
-// Later subcommands (search, record, replay) join here.
-#include "explore.hpp"
+// Later subcommands (record, replay) join here.
+#include "mission.hpp"
 #include "lookaround.hpp"
 
 #include "vsearch/core/cli.hpp"
@@ -27,6 +28,10 @@ const char* kUsage =
     "  explore      the exploration mission: every service as a process, the planner chooses each\n"
     "               next view, the HRP-2 gateway walks there, until the room is explored or the\n"
     "               view budget is spent; writes the report (metrics.json, final_map.bt, pictures/)\n"
+    "  search       the search mission: the same loop looking for an object (a textured box the seed\n"
+    "               places), with the recognizer and the target probability, until it is found with\n"
+    "               confidence or the view budget is spent; writes the report (found, views_to_detection,\n"
+    "               found_position, true_position in metrics.json)\n"
     "\n"
     "Run 'vsearch <subcommand> --help' for its options.\n";
 }
@@ -42,6 +47,7 @@ int main(int argc, char** argv) {
   try {
     if (sub == "lookaround") return launcher::lookaround_main(argc, argv);
     if (sub == "explore") return launcher::explore_main(argc, argv);
+    if (sub == "search") return launcher::search_main(argc, argv);
   } catch (const std::exception& e) {
     core::log_error(e.what());
     return 1;

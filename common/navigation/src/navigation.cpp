@@ -94,10 +94,7 @@ std::vector<std::uint8_t> inflate(const world::Grid2D& g, const FootprintParams&
   };
   // The free disc around the robot (see the header).
   int rx = 0, ry = 0;
-  const bool disc =
-      cell_of(g, robot_x, robot_y, rx, ry) &&
-      g.cells[static_cast<std::size_t>(ry) * w + rx] != static_cast<std::uint8_t>(world::Cell2D::kOccupied) &&
-      fp.free_radius >= 0.0;
+  const bool disc = cell_of(g, robot_x, robot_y, rx, ry) && fp.free_radius >= 0.0;
   auto within = [&](int x, int y, double radius) {
     return disc && static_cast<double>(x - rx) * (x - rx) + static_cast<double>(y - ry) * (y - ry) <=
                        (radius / res) * (radius / res);

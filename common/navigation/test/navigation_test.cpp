@@ -392,10 +392,11 @@ TEST(Inflate, RadiusUnknownAndFreeDisc) {
   // Free disc: the occupied cell 0.2 m from the robot is under it: ignored, nothing blocked.
   b = inflate(g, fp, cx(g, 34), cy(g, 30));
   for (auto v : b) EXPECT_EQ(v, 0);
-  // ... but the robot standing on it: no free disc, as the reachable area's kInObstacle.
+  // ... and the robot standing on it: its own cell is an artefact too (it stands there), free,
+  // with its disc: nothing blocked, as the reachable area takes it.
   b = inflate(g, fp, cx(g, 30), cy(g, 30));
-  EXPECT_EQ(b[30 * 61 + 30], 1);
-  EXPECT_EQ(b[30 * 61 + 34], 1);
+  EXPECT_EQ(b[30 * 61 + 30], 0);
+  for (auto v : b) EXPECT_EQ(v, 0);
   // Robot near a wall (0.3 m): its disc stays free, so the NF lets it step away from the wall.
   auto w = make_grid(61, 61, 0.05);
   for (int x = 0; x < 61; ++x) w.cells[30 * 61 + x] = 1;

@@ -41,6 +41,7 @@ void check_grid(const ProbabilityGrid& g, const char* fn) {
 void check_model(const DetectorModel& m) {
   if (!std::isfinite(m.rmin) || m.rmin <= 0.0) bad("DetectorModel: rmin must be finite and > 0", m.rmin);
   if (!std::isfinite(m.rmax) || m.rmax <= m.rmin) bad("DetectorModel: rmax must be finite and > rmin", m.rmax);
+  if (!std::isfinite(m.rho_range) || m.rho_range < 0) bad("DetectorModel: rho_range must be finite and >= 0", m.rho_range);
   if (!std::isfinite(m.hfov) || m.hfov <= 0.0 || m.hfov >= kPi) bad("DetectorModel: hfov must be in (0, pi)", m.hfov);
   if (!std::isfinite(m.vfov) || m.vfov <= 0.0 || m.vfov >= kPi) bad("DetectorModel: vfov must be in (0, pi)", m.vfov);
   if (!(m.p_max >= 0.0 && m.p_max <= 1.0)) bad("DetectorModel: p_max must be in [0, 1]", m.p_max);
@@ -70,7 +71,8 @@ double detect(const DetectorModel& m, const Camera& cam, const Eigen::Vector3d& 
   const double d = std::sqrt(d2);
   if (!(d >= m.rmin && d <= m.rmax)) return 0.0;
   if (!(q.z() > 0.0) || std::abs(q.x()) > q.z() * cam.tan_h || std::abs(q.y()) > q.z() * cam.tan_v) return 0.0;
-  const double rho = (m.rmin * m.rmin * q.z()) / (d2 * d);  // (rmin / d)^2 cos(theta)
+  const double r0 = m.rho_range > 0 ? m.rho_range : m.rmin;
+  const double rho = (r0 * r0 * q.z()) / (d2 * d);  // (r0 / d)^2 cos(theta)
   return m.p_max * (rho < 1.0 ? rho : 1.0);
 }
 

@@ -2,6 +2,8 @@
 // RANSAC homography, and the convexity / area check of the projected model outline.
 #include "vsearch/recognition/detect.hpp"
 
+#include "match.hpp"
+
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
@@ -11,9 +13,32 @@
 
 namespace vsearch::recognition {
 
-namespace detail {  // defined in object_model.cpp
-cv::Mat to_gray(const Image& img);
-void sift(const cv::Mat& gray, std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors);
+namespace detail {
+
+std::vector<FeatureMatch> match_model(const ObjectModel& model, const Image& image, double ratio) {
+  std::vector<FeatureMatch> out;
+  if (model.features.size() < 2) return out;
+  const cv::Mat gray = to_gray(image);
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat desc;
+  sift(gray, kps, desc);
+  if (kps.size() < 2) return out;
+
+  cv::Mat model_desc(static_cast<int>(model.features.size()), 128, CV_32F);
+  for (std::size_t i = 0; i < model.features.size(); ++i) {
+    std::copy(model.features[i].descriptor.begin(), model.features[i].descriptor.end(),
+              model_desc.ptr<float>(static_cast<int>(i)));
+  }
+  std::vector<std::vector<cv::DMatch>> knn;
+  cv::BFMatcher(cv::NORM_L2).knnMatch(model_desc, desc, knn, 2);
+  for (const auto& k : knn) {
+    if (k.size() < 2 || !(k[0].distance < ratio * k[1].distance)) continue;
+    const cv::Point2f& pt = kps[static_cast<std::size_t>(k[0].trainIdx)].pt;
+    out.push_back({k[0].queryIdx, Eigen::Vector2d(pt.x, pt.y)});
+  }
+  return out;
+}
+
 }  // namespace detail
 
 namespace {
@@ -47,29 +72,15 @@ PlanarDetection detect_planar(const ObjectModel& model, const Image& image, cons
     throw std::invalid_argument("detect_planar: bad params (ratio in (0,1], min_inliers >= 4, ransac_px > 0)");
   }
   PlanarDetection det;
-  if (model.features.size() < 2) return det;
-
-  const cv::Mat gray = detail::to_gray(image);
-  std::vector<cv::KeyPoint> kps;
-  cv::Mat desc;
-  detail::sift(gray, kps, desc);
-  if (kps.size() < 2) return det;
-
-  cv::Mat model_desc(static_cast<int>(model.features.size()), 128, CV_32F);
-  for (std::size_t i = 0; i < model.features.size(); ++i) {
-    std::copy(model.features[i].descriptor.begin(), model.features[i].descriptor.end(),
-              model_desc.ptr<float>(static_cast<int>(i)));
-  }
-  std::vector<std::vector<cv::DMatch>> knn;
-  cv::BFMatcher(cv::NORM_L2).knnMatch(model_desc, desc, knn, 2);
-
+  const std::vector<detail::FeatureMatch> matches = detail::match_model(model, image, p.ratio);
   const double s = static_cast<double>(model.size.x()) / model.model_width_px;  // metres per model pixel
   std::vector<cv::Point2f> src, dst;
-  for (const auto& k : knn) {
-    if (k.size() < 2 || !(k[0].distance < p.ratio * k[1].distance)) continue;
-    const Feature& f = model.features[static_cast<std::size_t>(k[0].queryIdx)];
+  src.reserve(matches.size());
+  dst.reserve(matches.size());
+  for (const detail::FeatureMatch& m : matches) {
+    const Feature& f = model.features[static_cast<std::size_t>(m.feature)];
     src.emplace_back(static_cast<float>(f.position.x() / s), static_cast<float>(f.position.y() / s));
-    dst.push_back(kps[static_cast<std::size_t>(k[0].trainIdx)].pt);
+    dst.emplace_back(static_cast<float>(m.pixel.x()), static_cast<float>(m.pixel.y()));
   }
   det.matches = static_cast<int>(src.size());
   if (src.size() < 4) return det;

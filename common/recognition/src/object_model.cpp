@@ -3,6 +3,8 @@
 // (image -> grey cv::Mat, SIFT extraction) that detect.cpp shares, in namespace detail.
 #include "vsearch/recognition/object_model.hpp"
 
+#include "match.hpp"
+
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>

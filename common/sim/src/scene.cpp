@@ -232,8 +232,11 @@ void read_object(const json& j, std::size_t index, const Room& room, std::vector
 }
 
 // Slab test of the ray p + t q against the box |x_i| <= h_i; returns the entry t (0 if inside).
-inline bool slab(const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& h,
-                 double& t_hit) {
+// With kAxis, axis is the axis whose slab the ray entered last (the face it came in through),
+// -1 when p is inside the box.
+template <bool kAxis>
+inline bool slab_impl(const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& h,
+                      double& t_hit, int& axis) {
   double tn = -kInf, tf = kInf;
   for (int i = 0; i < 3; ++i) {
     if (std::abs(q[i]) < kParallelEps) {
@@ -243,31 +246,61 @@ inline bool slab(const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen
     const double inv = 1.0 / q[i];
     double t0 = (-h[i] - p[i]) * inv, t1 = (h[i] - p[i]) * inv;
     if (t0 > t1) std::swap(t0, t1);
-    tn = std::max(tn, t0);
+    if constexpr (kAxis) {
+      if (t0 > tn) {
+        tn = t0;
+        axis = i;
+      }
+    } else {
+      tn = std::max(tn, t0);
+    }
     tf = std::min(tf, t1);
     if (tn > tf) return false;
   }
   if (tf < 0.0) return false;
+  if constexpr (kAxis) {
+    if (tn < 0.0) axis = -1;
+  }
   t_hit = std::max(tn, 0.0);
   return true;
 }
 
+inline bool slab(const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& h,
+                 double& t_hit) {
+  int unused = 0;
+  return slab_impl<false>(p, q, h, t_hit, unused);
+}
+
 // Ray against one solid, in world coordinates; t_hit is the entry distance (0 from inside).
-inline bool intersect(const detail::SolidGeom& g, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                      double& t_hit) {
+// With kFace, face is the RayHit::Face entered (box: in its own frame), -1 from inside.
+template <bool kFace>
+inline bool intersect_impl(const detail::SolidGeom& g, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                           double& t_hit, int& face) {
   const Eigen::Vector3d rel = o - g.center;
   if (!g.cylinder) {
-    if (!g.rotated) return slab(rel, d, g.half, t_hit);
-    // Into the box frame: rotate by -yaw about z.
-    const Eigen::Vector3d p(g.cos_yaw * rel.x() + g.sin_yaw * rel.y(),
-                            -g.sin_yaw * rel.x() + g.cos_yaw * rel.y(), rel.z());
-    const Eigen::Vector3d q(g.cos_yaw * d.x() + g.sin_yaw * d.y(),
-                            -g.sin_yaw * d.x() + g.cos_yaw * d.y(), d.z());
-    return slab(p, q, g.half, t_hit);
+    int axis = -1;
+    bool hit;
+    Eigen::Vector3d q = d;
+    if (!g.rotated) {
+      hit = slab_impl<kFace>(rel, d, g.half, t_hit, axis);
+    } else {
+      // Into the box frame: rotate by -yaw about z.
+      const Eigen::Vector3d p(g.cos_yaw * rel.x() + g.sin_yaw * rel.y(),
+                              -g.sin_yaw * rel.x() + g.cos_yaw * rel.y(), rel.z());
+      q = Eigen::Vector3d(g.cos_yaw * d.x() + g.sin_yaw * d.y(), -g.sin_yaw * d.x() + g.cos_yaw * d.y(),
+                          d.z());
+      hit = slab_impl<kFace>(p, q, g.half, t_hit, axis);
+    }
+    if constexpr (kFace) {
+      // Entering the slab of axis i moving along +i is coming in through its -i face.
+      if (hit) face = axis < 0 ? -1 : 2 * axis + (q[axis] > 0.0 ? 1 : 0);
+    }
+    return hit;
   }
   // Vertical cylinder: the side's interval meets the caps' slab.
   const double r = g.half.x(), hz = g.half.z();
   double tn = -kInf, tf = kInf;
+  int entered = RayHit::kSide;
   const double a = d.x() * d.x() + d.y() * d.y();
   const double c = rel.x() * rel.x() + rel.y() * rel.y() - r * r;
   if (a < kParallelEps) {
@@ -285,11 +318,106 @@ inline bool intersect(const detail::SolidGeom& g, const Eigen::Vector3d& o, cons
   } else {
     double t0 = (-hz - rel.z()) / d.z(), t1 = (hz - rel.z()) / d.z();
     if (t0 > t1) std::swap(t0, t1);
+    if constexpr (kFace) {
+      if (t0 > tn) entered = d.z() > 0.0 ? RayHit::kNegZ : RayHit::kPosZ;
+    }
     tn = std::max(tn, t0);
     tf = std::min(tf, t1);
   }
   if (tn > tf || tf < 0.0) return false;
+  if constexpr (kFace) face = tn < 0.0 ? -1 : entered;
   t_hit = std::max(tn, 0.0);
+  return true;
+}
+
+inline bool intersect(const detail::SolidGeom& g, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                      double& t_hit) {
+  int unused = 0;
+  return intersect_impl<false>(g, o, d, t_hit, unused);
+}
+
+// Unit vector along local axis i (0..2) of g in the world frame, sign s.
+Eigen::Vector3d world_axis(const detail::SolidGeom& g, int i, double s) {
+  if (i == 0) return s * Eigen::Vector3d(g.cos_yaw, g.sin_yaw, 0.0);
+  if (i == 1) return s * Eigen::Vector3d(-g.sin_yaw, g.cos_yaw, 0.0);
+  return s * Eigen::Vector3d::UnitZ();
+}
+
+// Fills face, normal and local of hit for the ray o + t d known to meet g first at hit.distance.
+void describe(const detail::SolidGeom& g, const Eigen::Vector3d& o, const Eigen::Vector3d& d, RayHit& hit) {
+  double t = 0.0;
+  int face = -1;
+  intersect_impl<true>(g, o, d, t, face);
+  const Eigen::Vector3d rel = o + hit.distance * d - g.center;
+  if (g.cylinder) {
+    hit.local = rel;
+    if (face < 0) {  // from inside: the nearest of side and caps
+      const double side = g.half.x() - std::hypot(rel.x(), rel.y()), cap = g.half.z() - std::abs(rel.z());
+      face = side < cap ? RayHit::kSide : (rel.z() >= 0.0 ? RayHit::kPosZ : RayHit::kNegZ);
+      hit.normal = -d;
+    } else if (face == RayHit::kSide) {
+      const double rr = std::hypot(rel.x(), rel.y());
+      hit.normal = rr > 0.0 ? Eigen::Vector3d(rel.x() / rr, rel.y() / rr, 0.0) : Eigen::Vector3d(-d);
+    } else {
+      hit.normal = Eigen::Vector3d(0.0, 0.0, face == RayHit::kPosZ ? 1.0 : -1.0);
+    }
+    hit.face = face;
+    return;
+  }
+  hit.local = Eigen::Vector3d(g.cos_yaw * rel.x() + g.sin_yaw * rel.y(),
+                              -g.sin_yaw * rel.x() + g.cos_yaw * rel.y(), rel.z());
+  if (face < 0) {  // from inside: the nearest face
+    int best = 0;
+    double gap = kInf;
+    for (int i = 0; i < 3; ++i) {
+      const double gi = g.half[i] - std::abs(hit.local[i]);
+      if (gi < gap) {
+        gap = gi;
+        best = i;
+      }
+    }
+    hit.face = 2 * best + (hit.local[best] < 0.0 ? 1 : 0);
+    hit.normal = -d;
+    return;
+  }
+  hit.face = face;
+  hit.normal = world_axis(g, face / 2, face % 2 == 0 ? 1.0 : -1.0);
+}
+
+// castRay into the .bt truth; t as raycast() documents, axis the hit voxel's face (RayHit::Face
+// along the world axes), normal its outward normal (-dir from inside).
+bool octree_cast(const octomap::OcTree& tree, const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                 double max_range, double& t, int& face, Eigen::Vector3d& normal) {
+  // castRay returns the centre of the first occupied voxel; the distance is the ray's entry
+  // into that voxel's cube (exact for the voxel, 0 when the origin is inside it).
+  octomap::point3d end;
+  const octomap::point3d o(static_cast<float>(origin.x()), static_cast<float>(origin.y()),
+                           static_cast<float>(origin.z()));
+  const octomap::point3d d(static_cast<float>(dir.x()), static_cast<float>(dir.y()),
+                           static_cast<float>(dir.z()));
+  if (!tree.castRay(o, d, end, /*ignoreUnknownCells=*/true, max_range)) return false;
+  const double h = 0.5 * tree.getResolution();
+  const Eigen::Vector3d c(end.x(), end.y(), end.z());
+  int axis = -1;
+  t = 0.0;
+  if (!slab_impl<true>(origin - c, dir, Eigen::Vector3d::Constant(h * (1.0 + 1e-6)), t, axis)) {
+    t = std::max(0.0, (c - origin).norm() - h);  // grazing numerical miss: approximate
+    const Eigen::Vector3d p = origin + t * dir - c;
+    p.cwiseAbs().maxCoeff(&axis);
+    if (t == 0.0) axis = -1;
+  }
+  if (t > max_range) return false;
+  if (axis < 0) {
+    const Eigen::Vector3d p = origin - c;
+    p.cwiseAbs().maxCoeff(&axis);
+    face = 2 * axis + (p[axis] < 0.0 ? 1 : 0);
+    normal = -dir;
+  } else {
+    const bool positive = dir[axis] < 0.0;  // moving along -axis: entered through the + face
+    face = 2 * axis + (positive ? 0 : 1);
+    normal = Eigen::Vector3d::Zero();
+    normal[axis] = positive ? 1.0 : -1.0;
+  }
   return true;
 }
 
@@ -484,23 +612,30 @@ void Scene::solids_in_cone(const Eigen::Vector3d& apex, const Eigen::Vector3d& a
 }
 
 namespace {
-// The nearest hit among the solids for_each visits (for_each(visit) calls visit(geom) for each),
-// within max_range.
+struct Nearest {
+  double t;
+  std::uint32_t index;
+};
+
+// The nearest hit among the solids for_each visits (for_each(visit) calls visit(index, geom) for
+// each), within max_range.
 template <typename ForEach>
-std::optional<double> nearest_hit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double max_range,
-                                  ForEach for_each) {
+std::optional<Nearest> nearest_hit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                                   double max_range, ForEach for_each) {
   double best = max_range;
+  std::uint32_t best_index = 0;
   bool hit = false;
-  for_each([&](const detail::SolidGeom& g) {
+  for_each([&](std::uint32_t index, const detail::SolidGeom& g) {
     if (sphere_rejects(g, origin, dir, best)) return;
     double t;
     if (intersect(g, origin, dir, t) && t <= best) {
       best = t;
+      best_index = index;
       hit = true;
     }
   });
   if (!hit) return std::nullopt;
-  return best;
+  return Nearest{best, best_index};
 }
 }  // namespace
 
@@ -509,35 +644,83 @@ std::optional<double> Scene::raycast_among(const Eigen::Vector3d& origin, const 
                                            const std::vector<std::uint32_t>& candidates) const {
   if (truth_) return raycast(origin, dir, max_range);
   if (!(max_range > 0.0)) return std::nullopt;
-  return nearest_hit(origin, dir, max_range, [&](auto&& visit) {
-    for (const std::uint32_t i : candidates) visit(geom_[i]);
+  const auto n = nearest_hit(origin, dir, max_range, [&](auto&& visit) {
+    for (const std::uint32_t i : candidates) visit(i, geom_[i]);
   });
+  if (!n) return std::nullopt;
+  return n->t;
 }
 
 std::optional<double> Scene::raycast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
                                      double max_range) const {
   if (!(max_range > 0.0)) return std::nullopt;
   if (truth_) {
-    // castRay returns the centre of the first occupied voxel; the distance is the ray's entry
-    // into that voxel's cube (exact for the voxel, 0 when the origin is inside it).
-    octomap::point3d end;
-    const octomap::point3d o(static_cast<float>(origin.x()), static_cast<float>(origin.y()),
-                             static_cast<float>(origin.z()));
-    const octomap::point3d d(static_cast<float>(dir.x()), static_cast<float>(dir.y()),
-                             static_cast<float>(dir.z()));
-    if (!truth_->castRay(o, d, end, /*ignoreUnknownCells=*/true, max_range)) return std::nullopt;
-    const double h = 0.5 * truth_->getResolution();
-    const Eigen::Vector3d c(end.x(), end.y(), end.z());
     double t = 0.0;
-    if (!slab(origin - c, dir, Eigen::Vector3d::Constant(h * (1.0 + 1e-6)), t)) {
-      t = std::max(0.0, (c - origin).norm() - h);  // grazing numerical miss: approximate
-    }
-    if (t > max_range) return std::nullopt;
+    int face = 0;
+    Eigen::Vector3d normal;
+    if (!octree_cast(*truth_, origin, dir, max_range, t, face, normal)) return std::nullopt;
     return t;
   }
-  return nearest_hit(origin, dir, max_range, [&](auto&& visit) {
-    for (const detail::SolidGeom& g : geom_) visit(g);
+  const auto n = nearest_hit(origin, dir, max_range, [&](auto&& visit) {
+    for (std::size_t i = 0; i < geom_.size(); ++i) visit(static_cast<std::uint32_t>(i), geom_[i]);
   });
+  if (!n) return std::nullopt;
+  return n->t;
+}
+
+std::optional<RayHit> Scene::raycast_hit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                                         double max_range,
+                                         const std::vector<std::uint32_t>& candidates) const {
+  if (!(max_range > 0.0)) return std::nullopt;
+  RayHit hit;
+  if (truth_) {
+    if (!octree_cast(*truth_, origin, dir, max_range, hit.distance, hit.face, hit.normal)) {
+      return std::nullopt;
+    }
+    hit.solid = RayHit::kNoSolid;
+    hit.local = origin + hit.distance * dir;
+    return hit;
+  }
+  const auto n = nearest_hit(origin, dir, max_range, [&](auto&& visit) {
+    for (const std::uint32_t i : candidates) visit(i, geom_[i]);
+  });
+  if (!n) return std::nullopt;
+  hit.distance = n->t;
+  hit.solid = n->index;
+  describe(geom_[n->index], origin, dir, hit);
+  return hit;
+}
+
+std::optional<RayHit> Scene::raycast_hit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                                         double max_range) const {
+  std::vector<std::uint32_t> all;
+  if (!truth_) {
+    all.resize(geom_.size());
+    for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<std::uint32_t>(i);
+  }
+  return raycast_hit(origin, dir, max_range, all);
+}
+
+std::uint32_t Scene::add_solid(const Solid& solid) {
+  if (truth_) throw std::logic_error("Scene::add_solid: a .bt scene's truth is its tree; it takes no solids");
+  auto finite_positive = [](double x) { return std::isfinite(x) && x > 0.0; };
+  if (!solid.center.allFinite() || !std::isfinite(solid.yaw)) {
+    throw std::invalid_argument("Scene::add_solid: '" + solid.name + "': centre and yaw must be finite");
+  }
+  for (int i = 0; i < 3; ++i) {
+    if (!finite_positive(solid.half_size[i])) {
+      throw std::invalid_argument("Scene::add_solid: '" + solid.name +
+                                  "': half sizes must be finite and > 0");
+    }
+  }
+  if (solid.kind == Solid::Kind::kCylinder && solid.half_size.x() != solid.half_size.y()) {
+    throw std::invalid_argument("Scene::add_solid: '" + solid.name +
+                                "': a cylinder needs half_size.x == half_size.y");
+  }
+  if (solids_.size() >= RayHit::kNoSolid) throw std::length_error("Scene::add_solid: too many solids");
+  solids_.push_back(solid);
+  prepare();
+  return static_cast<std::uint32_t>(solids_.size() - 1);
 }
 
 bool Scene::occupied(const Eigen::Vector3d& p) const {

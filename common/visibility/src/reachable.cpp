@@ -44,7 +44,7 @@ ReachableArea reachable_area(const world::Grid2D& g, const ConfigGrid& grid, dou
       << g.origin_y << ", " << g.origin_y + g.height * res << "])";
     return fail(ReachableArea::Error::kOutsideMap, s.str());
   }
-  if (g.at(rx, ry) == world::Cell2D::kOccupied) return fail(ReachableArea::Error::kInObstacle, where() + " is inside an obstacle");
+  // The robot's own cell is walkable whatever the map says: it stands there (own() below).
   const cv::Mat cells(g.height, g.width, CV_8U, const_cast<std::uint8_t*>(g.cells.data()));
   const double own2 = std::pow(params.footprint_radius / res, 2);
   auto own = [&](int x, int y) { return (x - rx) * (x - rx) + (y - ry) * (y - ry) <= own2; };  // nearer than the footprint: the robot or artefacts

@@ -163,7 +163,7 @@ TEST(Reachable, InflationClosesNarrowDoors) {
   EXPECT_LT(narrow.cells, wide.cells);
 }
 
-TEST(Reachable, RobotOutsideTheMapOrInAnObstacleIsAnError) {
+TEST(Reachable, RobotOutsideTheMapIsAnErrorOnAnOccupiedCellItIsNot) {
   const ConfigGrid cg = ConfigGrid::covering(0.05, 0.025, 0.025, 1.975, 0.975);
   const auto out = reachable_area(room(10), cg, 5.0, 0.5);
   EXPECT_FALSE(out.ok());
@@ -172,9 +172,11 @@ TEST(Reachable, RobotOutsideTheMapOrInAnObstacleIsAnError) {
   EXPECT_EQ(out.cells, 0u);
   const auto nan = reachable_area(room(10), cg, std::nan(""), 0.5);
   EXPECT_NE(nan.error.find("outside the map"), std::string::npos) << nan.error;
+  // Standing on a cell the map says occupied (the wall's row): the robot is there, so the cell is
+  // an artefact: reachable, with the cells it can step to.
   const auto wall = reachable_area(room(10), cg, 1.025, 0.1);
-  EXPECT_EQ(wall.kind, ReachableArea::Error::kInObstacle);
-  EXPECT_NE(wall.error.find("inside an obstacle"), std::string::npos) << wall.error;
+  ASSERT_TRUE(wall.ok()) << wall.error;
+  EXPECT_GE(wall.cells, 1u);
 }
 
 // Unknown cells are walkable within the blind radius around the robot only (or everywhere
@@ -208,7 +210,7 @@ TEST(Reachable, UnknownIsWalkableOnlyWhereTheRobotCannotSee) {
   EXPECT_FALSE(c.mask[1 * 40 + 12]) << "the strip beyond the blind radius";
 }
 
-// Obstacle cells under the robot's footprint are sensor artefacts: ignored (not its own cell).
+// Obstacle cells under the robot's footprint are sensor artefacts: ignored (its own cell too).
 TEST(Reachable, ObstaclesUnderTheRobotAreIgnored) {
   world::Grid2D g = room(10);
   g.cells[10 * 40 + 8] = 1;  // 0.1 m from the robot at cell (6, 10)
@@ -220,9 +222,10 @@ TEST(Reachable, ObstaclesUnderTheRobotAreIgnored) {
   ASSERT_TRUE(a.ok()) << a.error;
   EXPECT_TRUE(a.mask[10 * 40 + 8]);
   EXPECT_TRUE(a.mask[10 * 40 + 16]) << "not inflated either";
-  g.cells[10 * 40 + 6] = 1;
+  g.cells[10 * 40 + 6] = 1;  // its own cell
   const auto b = reachable_area(g, cg, 0.325, 0.525, p);
-  EXPECT_EQ(b.kind, ReachableArea::Error::kInObstacle);
+  ASSERT_TRUE(b.ok()) << b.error;
+  EXPECT_EQ(b.mask, a.mask) << "the robot's own cell is an artefact like the others under it";
 }
 
 // A robot in the first column of the 2D map whose origin's metres round above its position

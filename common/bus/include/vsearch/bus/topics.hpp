@@ -25,6 +25,8 @@ inline constexpr int kDeltaHistory = 32;
 inline constexpr TopicSpec kMapSnapshot{"map/snapshot", "large_state"};
 inline constexpr TopicSpec kMapGrid2D{"map/grid2d", "state"};
 inline constexpr TopicSpec kMapInfo{"map/info", "stream"};
+inline constexpr TopicSpec kTargetProbability{"map/target_probability", "large_state"};
+inline constexpr TopicSpec kTargetBelief{"map/target_belief", "stream"};
 inline constexpr TopicSpec kCandidates{"vismap/candidates", "state"};
 inline constexpr TopicSpec kRatingResult{"rating/result", "stream"};
 inline constexpr TopicSpec kRatingHeartbeat{"rating/heartbeat", "stream"};

@@ -55,16 +55,17 @@ FootprintParams walking_footprint(const core::RobotDescription& robot, double fr
 // artefacts: a real obstacle there would touch the robot already, which the driver reports as a
 // collision); the robot's own cell is never blocked; and a cell of the disc is
 // open when it is no nearer to the nearest obstacle than the robot's own cell, so a robot that
-// stands too near an obstacle may step away (or along), never nearer. Unless the robot's own cell
-// is occupied (the robot is in an obstacle, as reachable_area's kInObstacle), or the robot is
-// outside the grid: then there is no free disc.
+// stands too near an obstacle may step away (or along), never nearer. The robot's own cell is
+// free even when the map says occupied: the robot stands there, so it is an artefact (a view
+// straight down, a stereo mismatch), as reachable_area takes it. Outside the grid there is no
+// free disc.
 std::vector<std::uint8_t> inflate(const world::Grid2D& grid, const FootprintParams& fp, double robot_x,
                                   double robot_y);
 
 // NF: the 3-4 Chamfer distance (metres; orthogonal step res, diagonal step res * 4/3, see the
 // top of this file) from the robot's cell through unblocked cells; +inf where unreachable.
 // The robot outside the grid (or at a non-finite position) or on a blocked cell: +inf
-// everywhere (inflate() keeps the robot's cell free unless it is occupied).
+// everywhere (inflate() keeps the robot's cell free).
 struct NavigationFunction {
   int width = 0, height = 0;
   double resolution = 0.0, origin_x = 0.0, origin_y = 0.0;  // as the Grid2D

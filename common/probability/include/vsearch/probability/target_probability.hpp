@@ -52,12 +52,14 @@ struct DetectorModel {
   double vfov = 25.1 * 3.14159265358979323846 / 180.0;   // radians, in (0, pi)
   double p_max = 0.9;                                    // in [0, 1]
   double z_head = 1.4;                                   // camera height (metres), finite
+  double rho_range = 0;  // r0 of rho below (metres, finite >= 0; 0: rmin): the distance up to which
+                         // the image resolves the object fully (the measured detection rate is ~1)
 };
 
 // b(v): the probability that the detector detects the target if it is at voxel_centre, seen
 // from c (camera core::sensor_pose(c, m.z_head)). With q the centre in the optical frame
 // (z forward, x right, y down), d = |q| and cos(theta) = q.z / d (theta: angle off the line of
-// sight): b = p_max * min(1, (rmin / d)^2 cos(theta)) when rmin <= d <= rmax and q is in the
+// sight): b = p_max * min(1, (r0 / d)^2 cos(theta)), r0 = rho_range or rmin, when rmin <= d <= rmax and q is in the
 // frustum, q.z > 0, |q.x| <= q.z tan(hfov / 2), |q.y| <= q.z tan(vfov / 2) (bounds included);
 // else 0. Occlusion is not modelled here (see update_miss's visible).
 // Throws std::invalid_argument naming the parameter on a bad model (ranges above), a non-finite

@@ -26,6 +26,22 @@ struct Solid {
   std::string name;                                       // from the scene file ("table1/leg2")
 };
 
+// What a ray met first (Scene::raycast_hit), for renderers that shade and texture surfaces.
+struct RayHit {
+  static constexpr std::uint32_t kNoSolid = 0xFFFFFFFFu;  // .bt truth: an occupied voxel
+  // The face the ray entered: box faces in the box's own frame (x, y turned by the box's yaw),
+  // cylinder caps kPosZ / kNegZ and its side kSide, a voxel's faces along the world axes.
+  enum Face : int { kPosX = 0, kNegX = 1, kPosY = 2, kNegY = 3, kPosZ = 4, kNegZ = 5, kSide = 6 };
+  double distance = 0.0;           // along the unit ray, as raycast() returns it
+  std::uint32_t solid = kNoSolid;  // index into solids(), kNoSolid for .bt scenes
+  int face = kPosX;
+  // Unit outward normal of the surface hit, world frame; -dir when the ray starts inside.
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+  // The hit point in the solid's own frame: relative to its centre, turned by -yaw about z (a
+  // box face's point has |local[axis]| == half_size[axis]); for .bt scenes the world point.
+  Eigen::Vector3d local = Eigen::Vector3d::Zero();
+};
+
 struct RobotStart {
   double x = 0.0;
   double y = 0.0;
@@ -33,7 +49,7 @@ struct RobotStart {
 };
 
 namespace detail {
-// Per-solid data precomputed for ray casting (filled by Scene::from_json).
+// Per-solid data precomputed for ray casting (filled by Scene::from_json and add_solid).
 struct SolidGeom {
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
   Eigen::Vector3d half = Eigen::Vector3d::Zero();  // box half extents; cylinder (r, r, h/2)
@@ -65,6 +81,24 @@ class Scene {
                                 double max_range) const;
   // True when p is inside a solid (collision checks, ground truth occupancy).
   bool occupied(const Eigen::Vector3d& p) const;
+
+  // raycast_among() that also says what was hit: the same distance (the same nearest solid
+  // among the candidates), the solid's index, the face, its normal and the local hit point.
+  // .bt scenes ignore the list and give solid = RayHit::kNoSolid with the hit voxel's face.
+  std::optional<RayHit> raycast_hit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                                    double max_range, const std::vector<std::uint32_t>& candidates) const;
+  // The same against every solid (as raycast()); builds the index list per call: for tests and
+  // one-off rays, renderers cull with solids_in_cone() and call the one above.
+  std::optional<RayHit> raycast_hit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                                    double max_range) const;
+
+  // Appends a solid (the simulator's target, see target.hpp) after the scene's own and returns
+  // its index in solids(); ray casts, occupied() and solids_in_cone() include it from then on.
+  // Indices do not move: candidate lists taken before stay valid (without the new solid).
+  // Throws std::invalid_argument for a solid with a non-finite centre or yaw or half sizes not
+  // finite > 0 (a cylinder needs half_size.x == half_size.y), std::logic_error for .bt scenes
+  // (their truth is the tree alone).
+  std::uint32_t add_solid(const Solid& solid);
 
   // The .bt truth, null for JSON scenes.
   const std::shared_ptr<const octomap::OcTree>& octree() const { return truth_; }

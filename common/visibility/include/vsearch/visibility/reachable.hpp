@@ -7,7 +7,9 @@
 //   unknown_walkable = true makes every unknown cell walkable (only obstacles block): candidates
 //   may then lie behind walls not seen yet.
 // - Obstacle cells within footprint_radius of the robot are ignored (the robot itself or sensor
-//   artefacts: a real obstacle there would touch it already), unless the robot's own cell is one. The robot's own cell is reachable,
+//   artefacts: a real obstacle there would touch it already), the robot's own cell included (it
+//   stands there: the map's occupied voxels there come from a view straight down or a stereo
+//   mismatch). The robot's own cell is reachable,
 //   and within blind_radius so is a cell no nearer to an obstacle than the robot's own (a robot
 //   standing too near an obstacle may step away, never nearer): the gateway's A* and the
 //   planner's navigation function follow the same rule (navigation::inflate's free disc).
@@ -30,7 +32,7 @@ struct ReachableParams {
 };
 
 struct ReachableArea {
-  enum class Error { kNone, kOutsideMap, kInObstacle, kBadMap };
+  enum class Error { kNone, kOutsideMap, kBadMap };
   std::vector<std::uint8_t> mask;  // over the ConfigGrid, iy * nx + ix, 1 = reachable
   std::size_t cells = 0;           // reachable cells
   Error kind = Error::kNone;

@@ -1,5 +1,11 @@
 // vsearch explore: the exploration mission (paper §IV-A, the loop of Fig. 3) across all services
 // as processes: sim_plant, map_server, visibility_map, rating_worker x N, planner, hrp2_gateway.
+// vsearch search: the same loop looking for an object (paper §III-B, §III-H): the target, a box
+// showing the object's texture, stands where the seed places it (sim::place_target), sim_plant
+// renders camera images, the recognizer looks for the object model in them, the map server keeps
+// the target probability, the planner's search strategy rates DP; the mission ends when the
+// object is found with the planner's confidence, or the budget is spent. metrics.json adds found,
+// views_to_detection, found_position, true_position (and more, see the README).
 // Before the mission it computes, from the ground truth, the voxels observable from the robot's
 // reachable area (sim::observable_voxels) and gives them to the map server with the scene's
 // bounding box, so every map version reports both unknown percentages. The planner drives the
@@ -11,7 +17,7 @@
 //                        against views), the visibility map's clusters.png and candidates.png
 //   progress.csv         one line per view
 //   logs/<service>.log   each service's log
-#include "explore.hpp"
+#include "mission.hpp"
 
 #include "services.hpp"
 
@@ -23,9 +29,11 @@
 #include "vsearch/core/log.hpp"
 #include "vsearch/core/robot_description.hpp"
 #include "vsearch/core/signals.hpp"
+#include "vsearch/recognition/object_model.hpp"
 #include "vsearch/report/pictures.hpp"
 #include "vsearch/sim/observable.hpp"
 #include "vsearch/sim/scene.hpp"
+#include "vsearch/sim/target.hpp"
 
 #include <vsearch/msg/missionPubSubTypes.h>
 #include <vsearch/msg/robotPubSubTypes.h>
@@ -66,17 +74,30 @@ std::string observable_mask(const sim::Scene& scene, const core::RobotDescriptio
   return path.string();
 }
 
-}  // namespace
+// The search's object: the model the recognizer loads (given, or built from the image the
+// target shows) and the target's placement from the seed.
+struct SearchSetup {
+  std::string model_path, texture;
+  recognition::ObjectModel model;
+  sim::TargetPlacement target;
+  double rmin = 0, rmax = 0, r0 = 0;
+};
 
-int explore_main(int argc, char** argv) {
-  core::Cli cli("vsearch explore",
-                "Explore a scene with every service as its own process: the planner chooses each next view\n"
-                "with the visibility map and the rating workers, the HRP-2 gateway walks the simulated robot\n"
-                "there, until the view budget is spent or nothing reachable is left to see. Writes the report\n"
-                "in DIR: metrics.json, final_map.bt, pictures/, progress.csv, logs/.");
+int mission_main(int argc, char** argv, bool search) {
+  core::Cli cli(search ? "vsearch search" : "vsearch explore",
+                search ? "Search a scene for an object with every service as its own process: the target (a box showing\n"
+                         "the object's texture) stands where --seed places it; each view's camera image goes to the\n"
+                         "recognizer, the map server updates the target probability, the planner rates DP and NI and\n"
+                         "switches between wide and deep search, until the object is found with confidence or the\n"
+                         "view budget is spent. Writes the report in DIR: metrics.json (found, views_to_detection,\n"
+                         "found_position, true_position, ...), final_map.bt, pictures/, progress.csv, logs/."
+                       : "Explore a scene with every service as its own process: the planner chooses each next view\n"
+                         "with the visibility map and the rating workers, the HRP-2 gateway walks the simulated robot\n"
+                         "there, until the view budget is spent or nothing reachable is left to see. Writes the report\n"
+                         "in DIR: metrics.json, final_map.bt, pictures/, progress.csv, logs/.");
   cli.option("scene", VSEARCH_DEPLOY_DIR "/scenes/lab.json", "scene file (JSON) or OctoMap .bt used as truth")
-      .option("views", "100", "view budget (the initial view included)")
-      .option("out", "out/explore", "directory for the report")
+      .option("views", search ? "50" : "100", "view budget (the initial view included)")
+      .option("out", search ? "out/search" : "out/explore", "directory for the report")
       .option("robot", VSEARCH_DEPLOY_DIR "/robots/hrp2.json", "robot description (JSON)")
       .option("workers", "2", "rating workers")
       .option("lambda-mc", "", "motion cost weight (default: the planner's, 0.1 as the paper's exploration)")
@@ -87,6 +108,16 @@ int explore_main(int argc, char** argv) {
       .flag("realtime", "pace the robot's motions in real time (demonstrations)")
       .option("domain", "-1", "DDS domain id (-1: a private one for this run)")
       .option("timeout", "60", "seconds allowed for each start-up step and each view");
+  if (search)
+    cli.option("object", "", "object model file (vsearch_model build; default: built from --object-image)")
+        .option("object-image", VSEARCH_DATA_DIR "/images/box.png", "the image on the target's faces (and the default model's)")
+        .option("object-size", "0.2,0.2,0.138", "the target box sx,sy,sz (metres); sx: the model image's width")
+        .option("seed", "0", "the target's placement (sim::place_target)")
+        .option("support-depth", "0", "the target stands on something: voxels with only known free space this far\n"
+                "below them cannot hold it (0: off)")
+        .option("strategy", "visibility", "next-view strategy: visibility (ours), random, nearest_frontier, imax")
+        .option("range", "0.6,2.5,2.5", "the detector's range rmin,rmax,r0 (metres): visibility sphere, DP, misses\n"
+                "(r0: full resolution up to there); measured by tools/experiments/detector_range");
   cli.parse(argc, argv, 2);
   if (cli.help_requested()) {
     std::cout << cli.help();
@@ -106,7 +137,38 @@ int explore_main(int argc, char** argv) {
   const int domain = cli.get_int("domain") >= 0 ? cli.get_int("domain") : private_domain();
 
   const core::RobotDescription robot = core::RobotDescription::load(cli.get("robot"));
-  const sim::Scene scene = sim::Scene::load(cli.get("scene"));
+  sim::Scene scene = sim::Scene::load(cli.get("scene"));
+  SearchSetup ss;
+  if (search) {
+    const std::vector<double> size = core::parse_doubles(cli.get("object-size"), "--object-size");
+    if (size.size() != 3 || !(size[0] > 0 && size[1] > 0 && size[2] > 0))
+      throw core::CliError("--object-size needs 3 positive numbers: sx,sy,sz");
+    const std::vector<double> range = core::parse_doubles(cli.get("range"), "--range");
+    if ((range.size() != 2 && range.size() != 3) || !(range[0] > 0 && range[1] > range[0]))
+      throw core::CliError("--range needs rmin,rmax[,r0] with 0 < rmin < rmax");
+    ss.rmin = range[0];
+    ss.rmax = range[1];
+    ss.r0 = range.size() == 3 ? range[2] : range[0];
+    ss.texture = cli.get("object-image");
+    if (cli.has("object")) {
+      ss.model_path = cli.get("object");
+      ss.model = recognition::load_model(ss.model_path);
+    } else {
+      const double focal = robot.image_width / std::tan(robot.hfov / 2);  // the 2x camera image's: (2 w / 2) / tan
+      ss.model = recognition::build_planar_model(recognition::load_image(ss.texture), size[0], "object", focal,
+                                                 2 * robot.image_height);
+      ss.model.size.z() = static_cast<float>(size[1]);
+      ss.model_path = (out / "state" / "object.vsmodel").string();
+      recognition::save_model(ss.model, ss.model_path);
+    }
+    const auto seed = static_cast<std::uint64_t>(cli.get_int("seed"));
+    const auto placed = sim::place_target(scene, Eigen::Vector3d(size[0], size[1], size[2]), seed);
+    if (!placed) throw std::runtime_error("no place for the target in " + cli.get("scene") + " (seed " + std::to_string(seed) + ")");
+    ss.target = *placed;
+    sim::add_target(scene, ss.target);  // the ground truth the observable voxels come from
+    core::log_info("target (seed ", seed, ") at (", ss.target.center.x(), ", ", ss.target.center.y(), ", ",
+                   ss.target.center.z(), ") on '", ss.target.support, "'");
+  }
   nlohmann::json observable = nullptr;
   std::string mask;
   if (cli.has("observable")) {
@@ -125,6 +187,10 @@ int explore_main(int argc, char** argv) {
       cli.has("planner-config") ? core::read_json_file(cli.get("planner-config")) : nlohmann::json::object();
   if (cli.has("lambda-mc")) planner_cfg["lambda_mc"] = cli.get_double("lambda-mc");
   if (cli.has("lambda-ni")) planner_cfg["lambda_ni"] = cli.get_double("lambda-ni");
+  if (search) {
+    planner_cfg["strategy"] = cli.get("strategy");
+    planner_cfg["seed"] = cli.get_int("seed");
+  }
   const fs::path planner_file = out / "state" / "planner.json";
   std::ofstream(planner_file) << planner_cfg.dump(2) << "\n";
 
@@ -160,6 +226,17 @@ int explore_main(int argc, char** argv) {
     if (path.empty() || (path.back() - p).norm() > 1e-3) path.push_back(p);
     robot_state = s;
   });
+  std::vector<msg::TargetBelief> beliefs;
+  std::unique_ptr<bus::Reader<msg::TargetBeliefPubSubType>> belief_in;
+  if (search)
+    belief_in = participant.reader<msg::TargetBeliefPubSubType>(bus::kTargetBelief, [&](const msg::TargetBelief& b) {
+      std::lock_guard<std::mutex> lock(mutex);
+      beliefs.push_back(b);
+      if (b.detected())
+        std::printf("view %3llu: detected (likelihood %.4f, %u inliers), confidence %.3f at (%.2f, %.2f, %.2f)\n",
+                    static_cast<unsigned long long>(b.view_id()), b.likelihood(), b.inliers(), b.confidence(), b.best_x(),
+                    b.best_y(), b.best_z());
+    });
   auto grid_in = participant.reader<msg::Grid2DPubSubType>(bus::kMapGrid2D, [&](const msg::Grid2D& g) {
     std::lock_guard<std::mutex> lock(mutex);
     if (g.kind() == msg::GRID_OBSTACLES) grid = g;
@@ -172,13 +249,34 @@ int explore_main(int argc, char** argv) {
       {"planner", {"--config", planner_file.string(), "--robot", cli.get("robot")}},
       {"hrp2_gateway", {"--robot", cli.get("robot")}}};
   if (cli.has("realtime")) services[0].args.push_back("--realtime");
+  if (search) {
+    char target[256], size[128], range[64], detector[96];
+    std::snprintf(target, sizeof target, "%.9g,%.9g,%.9g,%.9g", ss.target.center.x(), ss.target.center.y(),
+                  ss.target.center.z(), ss.target.yaw);
+    std::snprintf(size, sizeof size, "%.9g,%.9g,%.9g", 2 * ss.target.half_size.x(), 2 * ss.target.half_size.y(),
+                  2 * ss.target.half_size.z());
+    std::snprintf(range, sizeof range, "%.9g,%.9g", ss.rmin, ss.rmax);
+    std::snprintf(detector, sizeof detector, "%.9g,%.9g,%.9g", ss.rmin, ss.rmax, ss.r0);
+    services[0].args.insert(services[0].args.end(), {"--images", "--target", target, "--target-size", size,
+                                                     "--target-texture", ss.texture});
+    services[1].args.insert(services[1].args.end(),
+                            {"--target-search", "--detector-range", detector, "--support-depth", cli.get("support-depth")});
+    // The recognizer's range is the visibility sphere's and DP's (paper §II-B, §II-C).
+    const fs::path range_file = out / "state" / "range.json";
+    std::ofstream(range_file) << nlohmann::json{{"rmin", ss.rmin}, {"rmax", ss.rmax}}.dump() << "\n";
+    services[2].args.insert(services[2].args.end(), {"--config", range_file.string()});
+    services.push_back({"recognizer", {"--object", ss.model_path, "--range", range, "--robot", cli.get("robot")}});
+  }
   if (!mask.empty()) {
     services[1].args.push_back("--coverage-mask");
     services[1].args.push_back(mask);
   }
-  for (int w = 1; w <= workers; ++w)
-    services.push_back({"rating_worker-w" + std::to_string(w), {"--id", "w" + std::to_string(w), "--robot", cli.get("robot")},
-                        "rating_worker"});
+  for (int w = 1; w <= workers; ++w) {
+    ServiceLaunch l{"rating_worker-w" + std::to_string(w), {"--id", "w" + std::to_string(w), "--robot", cli.get("robot")},
+                    "rating_worker"};
+    if (search) l.args.insert(l.args.end(), {"--config", (out / "state" / "range.json").string()});
+    services.push_back(l);
+  }
   start_services(sup, monitor, domain, services, timeout);
 
   // Volatile topics lose what is written before both ends match: start once everyone sees everyone.
@@ -187,11 +285,15 @@ int explore_main(int argc, char** argv) {
     const char* topic;
     int n;
   };
-  const std::vector<Match> matches = {{"map_server", bus::kSensorCloud.name, 1},      {"sim_plant", bus::kSensorCloud.name, 1},
+  std::vector<Match> matches = {{"map_server", bus::kSensorCloud.name, 1},      {"sim_plant", bus::kSensorCloud.name, 1},
                                       {"sim_plant", bus::kRobotCommand.name, 1},      {"hrp2_gateway", bus::kNextView.name, 1},
                                       {"hrp2_gateway", bus::kViewReached.name, 1},    {"planner", bus::kViewReached.name, 1},
                                       {"planner", bus::kMapInfo.name, 1},             {"planner", bus::kCandidates.name, 1},
                                       {"planner", bus::kNextView.name, 1}};
+  if (search)
+    matches.insert(matches.end(), {{"recognizer", bus::kSensorImage.name, 1},
+                                   {"map_server", bus::kDetections.name, 1},
+                                   {"planner", bus::kTargetBelief.name, 1}});
   for (const auto& m : matches)
     if (!monitor.wait_for_matched(m.service, m.topic, m.n, timeout))
       throw std::runtime_error(std::string(m.service) + " did not match " + m.topic);
@@ -203,8 +305,8 @@ int explore_main(int argc, char** argv) {
 
   bus::Requester requester(participant, "vsearch");
   const auto t_mission = std::chrono::steady_clock::now();
-  call_json(requester, "planner", "start", timeout, nlohmann::json{{"views", views}}.dump());
-  std::cout << "exploring " << scene.name() << " (" << cli.get("scene") << ") with " << workers
+  call_json(requester, "planner", "start", timeout, nlohmann::json{{"views", views}, {"search", search}}.dump());
+  std::cout << (search ? "searching " : "exploring ") << scene.name() << " (" << cli.get("scene") << ") with " << workers
             << " rating workers, " << views << " views at most" << std::endl;
   // Until the planner ends the mission; a view that takes longer than the timeout is a failure.
   std::size_t seen = 0;
@@ -233,6 +335,7 @@ int explore_main(int argc, char** argv) {
   const auto gateway = call_json(requester, "hrp2_gateway", "stats", timeout);
   const auto mission = call_json(requester, "planner", "mission", timeout);
   const auto planner = call_json(requester, "planner", "stats", timeout);
+  const auto recognizer = search ? call_json(requester, "recognizer", "stats", timeout) : nlohmann::json(nullptr);
   nlohmann::json vis_pictures = nullptr;
   try {
     vis_pictures = call_json(requester, "visibility_map", "pictures", timeout,
@@ -300,6 +403,35 @@ int explore_main(int argc, char** argv) {
       {"files",
        {{"final_map", "final_map.bt"}, {"top_view", "pictures/top_view.png"}, {"progress", "pictures/progress.png"},
         {"progress_csv", "progress.csv"}, {"visibility_map", vis_pictures}}}};
+  if (search) {
+    const nlohmann::json sj = mission.value("search", nlohmann::json::object());
+    const bool found = sj.value("found", false);
+    const auto& t = ss.target;
+    metrics["found"] = found;
+    metrics["views_to_detection"] = found ? nlohmann::json(progress.size()) : nlohmann::json(nullptr);
+    metrics["first_detection_view"] = sj.value("first_detection_view", -1) >= 0 ? sj["first_detection_view"] : nlohmann::json(nullptr);
+    metrics["distance_to_detection_m"] = found ? metrics["distance_m"] : nlohmann::json(nullptr);
+    metrics["true_position"] = {t.center.x(), t.center.y(), t.center.z()};
+    metrics["true_yaw"] = t.yaw;
+    metrics["true_support"] = t.support;
+    metrics["found_position"] = found ? sj["best_position"] : nlohmann::json(nullptr);
+    if (found) {
+      const auto& f = sj["best_position"];
+      metrics["position_error_m"] = std::hypot(f[0].get<double>() - t.center.x(), f[1].get<double>() - t.center.y(),
+                                               f[2].get<double>() - t.center.z());
+    }
+    metrics["confidence"] = sj.value("confidence", 0.0);
+    metrics["detections"] = sj.value("detections", 0);
+    metrics["strategy"] = cli.get("strategy");
+    metrics["support_depth_m"] = cli.get_double("support-depth");
+    metrics["seed"] = cli.get_int("seed");
+    metrics["detector_range_m"] = {ss.rmin, ss.rmax, ss.r0};
+    metrics["object"] = {{"model", ss.model_path}, {"image", ss.texture}, {"features", ss.model.features.size()},
+                         {"size", {ss.model.size.x(), ss.model.size.y(), ss.model.size.z()}},
+                         {"rmin_rule", ss.model.rmin}, {"rmax_rule", ss.model.rmax}};
+    metrics["beliefs"] = sj.value("beliefs", nlohmann::json::array());
+    metrics["recognizer"] = recognizer;
+  }
   std::ofstream(out / "metrics.json") << metrics.dump(2) << "\n";
   report::TopViewStyle style;
   style.hfov = robot.hfov;
@@ -307,6 +439,13 @@ int explore_main(int argc, char** argv) {
                          records, path, style);
   report::write_progress_plot((out / "pictures" / "progress.png").string(), records);
   report::write_progress_csv((out / "progress.csv").string(), records);
+  if (search)
+    std::cout << (metrics["found"].get<bool>() ? "FOUND" : "NOT FOUND") << " (" << metrics["strategy"].get<std::string>()
+              << ", seed " << metrics["seed"] << "): true position " << metrics["true_position"].dump()
+              << (metrics["found"].get<bool>() ? ", found at " + metrics["found_position"].dump() + " (error " +
+                                                     std::to_string(metrics["position_error_m"].get<double>()) + " m)"
+                                               : std::string())
+              << std::endl;
   std::cout << metrics["end_state"].get<std::string>() << " after " << progress.size()
             << " views: " << metrics["end_reason"].get<std::string>() << "\n"
             << "unknown " << (records.empty() ? 100.0 : records.back().unknown_percent) << " % of the environment ("
@@ -316,5 +455,10 @@ int explore_main(int argc, char** argv) {
   sup.stop_all();
   return 0;
 }
+
+}  // namespace
+
+int explore_main(int argc, char** argv) { return mission_main(argc, argv, false); }
+int search_main(int argc, char** argv) { return mission_main(argc, argv, true); }
 
 }  // namespace vsearch::launcher

@@ -1,0 +1,100 @@
+// The knowledge of where the target is (the map server keeps it) (paper §III-H): the target presence
+// probability p(v, t) on a coarse grid over the environment's box, updated with each view's
+// detections from the recognizer, Ye & Tsotsos' way (common/probability): a view without
+// detection lowers p where the detector would have seen the target (range, field of view,
+// resolution, and occlusion by the map: a voxel counts as seen when every map voxel on the way
+// from the camera to it is known free); a detection raises p around the detected position in
+// proportion to its likelihood. Optionally (support_depth > 0) the target stands on something
+// (p over the voxels "where the object fits"): once the map knows that a voxel has only free
+// space under it down to support_depth, it cannot hold the target and its p goes to 0. Off by
+// default: on 18 searches (3 scenes x seeds 0..5) it found as many targets (12) as without it,
+// faster in the small room and the office, less often in the lab (2 of 6 against 4).
+// After each update sum p = 1. Plain data: the map server wires it
+// to DDS.
+#pragma once
+
+#include "vsearch/core/geometry.hpp"
+#include "vsearch/probability/target_probability.hpp"
+#include "vsearch/world_model/occupancy_map.hpp"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+namespace vsearch::probability {
+
+struct TargetBeliefParams {
+  double resolution = 0.1;          // the probability grid's voxel edge (metres)
+  double z_max = 2.0;               // the target can be up to this height above the box's floor
+  DetectorModel detector;  // rmin / rmax: the recognizer's measured range; fov, z_head: the robot's
+  double kernel_sigma = 0.1;        // a detection's kernel (metres)
+  double confidence_radius = 0.25;  // confidence: the mass within this radius of the best position
+  double support_depth = 0;         // > 0: a voxel holds the target only with a non-free map voxel this near
+                                    // below its centre (e.g. 0.25: the object's height and a voxel); 0: off
+};
+
+// One view as the recognizer reports it.
+struct ViewDetections {
+  std::uint64_t view_id = 0;
+  core::SensorConfiguration camera;  // where the view was taken from (x, y, pan, tilt)
+  struct Pose {
+    Eigen::Vector3d position;        // the object's centre, world frame
+    double likelihood;
+    std::uint32_t inliers;
+  };
+  std::vector<Pose> poses;           // empty: a miss
+};
+
+struct BeliefSummary {
+  std::uint64_t version = 0, view_id = 0;
+  bool detected = false;
+  std::uint32_t detections = 0;
+  bool has_position = false;
+  Eigen::Vector3d best = Eigen::Vector3d::Zero();
+  double confidence = 0, max_voxel_p = 0, detection_prior = 0, likelihood = 0;
+  std::uint32_t inliers = 0;
+};
+
+class TargetBelief {
+ public:
+  // The prior: uniform over the grid's voxels in [box_min, box_max] up to z_max above box_min.z.
+  // Throws std::invalid_argument on bad params or an empty box.
+  TargetBelief(const Eigen::Vector3d& box_min, const Eigen::Vector3d& box_max, const TargetBeliefParams& params);
+
+  // Updates with one view on the current map (occlusion); throws std::invalid_argument (naming
+  // what) on a non-finite camera, position or likelihood outside [0, 1], leaving p unchanged.
+  // A miss the view could not have had (the detector certain to see it) leaves p as it was and
+  // is counted in resets(). Then the voxels without support lose their p (see the top), unless
+  // that would leave nothing.
+  BeliefSummary update(const ViewDetections& v, const world::OccupancyMap& map);
+
+  const ProbabilityGrid& grid() const { return grid_; }
+  const BeliefSummary& summary() const { return summary_; }
+  const TargetBeliefParams& params() const { return params_; }
+  std::uint64_t resets() const { return resets_; }
+
+  // The mass of p within radius of x.
+  double mass_near(const Eigen::Vector3d& x, double radius) const;
+  // Whether the map lets the camera at origin see the voxel centre q: every map voxel the segment
+  // crosses before the last map voxel around q is known free (unknown or occupied ones hide it).
+  static bool visible(const world::OccupancyMap& map, const Eigen::Vector3d& origin, const Eigen::Vector3d& q);
+  // Whether the map still lets the voxel centre q hold the target: some map voxel from q down to
+  // support_depth below it is not known free.
+  static bool supported(const world::OccupancyMap& map, const Eigen::Vector3d& q, double support_depth);
+  std::uint64_t unsupported() const { return unsupported_; }  // voxels whose p went to 0 for lack of support
+
+ private:
+  void summarise();
+
+  TargetBeliefParams params_;
+  ProbabilityGrid grid_;
+  BeliefSummary summary_;
+  std::vector<Eigen::Vector3d> detections_;  // every detected position so far
+  std::vector<double> detection_likelihood_;
+  std::uint64_t resets_ = 0;
+  std::uint64_t unsupported_ = 0;
+};
+
+}  // namespace vsearch::probability

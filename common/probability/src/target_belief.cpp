@@ -1,0 +1,155 @@
+// The target belief: p(v, t) updated view by view with occlusion by the map (see target_belief.hpp).
+#include "vsearch/probability/target_belief.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace vsearch::probability {
+
+TargetBelief::TargetBelief(const Eigen::Vector3d& box_min, const Eigen::Vector3d& box_max,
+                           const TargetBeliefParams& params)
+    : params_(params) {
+  if (!(params.resolution > 0) || !std::isfinite(params.resolution))
+    throw std::invalid_argument("target belief: resolution must be finite > 0");
+  if (!(params.z_max > 0) || !std::isfinite(params.z_max)) throw std::invalid_argument("target belief: z_max must be finite > 0");
+  if (!(params.kernel_sigma > 0) || !(params.confidence_radius > 0))
+    throw std::invalid_argument("target belief: kernel_sigma and confidence_radius must be > 0");
+  if (!box_min.allFinite() || !box_max.allFinite() || !(box_max.array() > box_min.array()).all())
+    throw std::invalid_argument("target belief: the environment's box is empty or not finite");
+  Eigen::Vector3d hi = box_max;
+  hi.z() = std::min(box_max.z(), box_min.z() + params.z_max);
+  const Eigen::Vector3d extent = hi - box_min;
+  const int nx = std::max(1, static_cast<int>(std::ceil(extent.x() / params.resolution - 1e-9)));
+  const int ny = std::max(1, static_cast<int>(std::ceil(extent.y() / params.resolution - 1e-9)));
+  const int nz = std::max(1, static_cast<int>(std::ceil(extent.z() / params.resolution - 1e-9)));
+  // Checks the detector's parameters once, with a harmless query.
+  (void)detection_probability(params.detector, core::SensorConfiguration{}, Eigen::Vector3d(1, 0, 1.4));
+  grid_ = uniform(box_min, params.resolution, nx, ny, nz, [](std::size_t) { return true; });
+  summarise();
+}
+
+bool TargetBelief::visible(const world::OccupancyMap& map, const Eigen::Vector3d& origin, const Eigen::Vector3d& q) {
+  const double step = map.resolution();
+  const Eigen::Vector3d d = q - origin;
+  const double len = d.norm();
+  if (!(len > 0)) return true;
+  const Eigen::Vector3d u = d / len;
+  // Up to 1.5 map voxels short of q: the voxels around q may be the target's own surface.
+  for (double t = step; t < len - 1.5 * step; t += step)
+    if (map.state_at(origin + t * u) != world::VoxelState::kFree) return false;
+  return true;
+}
+
+bool TargetBelief::supported(const world::OccupancyMap& map, const Eigen::Vector3d& q, double support_depth) {
+  const double step = map.resolution();
+  for (double dz = 0; dz <= support_depth + 1e-9; dz += step)
+    if (map.state_at(q - Eigen::Vector3d(0, 0, dz)) != world::VoxelState::kFree) return true;
+  return false;
+}
+
+double TargetBelief::mass_near(const Eigen::Vector3d& x, double radius) const {
+  const double r2 = radius * radius;
+  const double res = grid_.resolution;
+  const auto lo = ((x.array() - radius - grid_.origin.array()) / res).floor().cast<int>();
+  const auto hi = ((x.array() + radius - grid_.origin.array()) / res).floor().cast<int>();
+  double m = 0;
+  for (int iz = std::max(0, lo.z()); iz <= std::min(grid_.nz - 1, hi.z()); ++iz)
+    for (int iy = std::max(0, lo.y()); iy <= std::min(grid_.ny - 1, hi.y()); ++iy)
+      for (int ix = std::max(0, lo.x()); ix <= std::min(grid_.nx - 1, hi.x()); ++ix) {
+        const std::size_t i = static_cast<std::size_t>(ix) +
+                              static_cast<std::size_t>(grid_.nx) * (static_cast<std::size_t>(iy) +
+                                                                    static_cast<std::size_t>(grid_.ny) * iz);
+        if ((grid_.centre(i) - x).squaredNorm() <= r2) m += grid_.p[i];
+      }
+  return m;
+}
+
+void TargetBelief::summarise() {
+  BeliefSummary& s = summary_;
+  s.detections = static_cast<std::uint32_t>(detections_.size());
+  s.max_voxel_p = 0;
+  std::size_t arg = 0;
+  for (std::size_t i = 0; i < grid_.p.size(); ++i)
+    if (grid_.p[i] > s.max_voxel_p) {
+      s.max_voxel_p = grid_.p[i];
+      arg = i;
+    }
+  s.has_position = !detections_.empty();
+  if (s.has_position) {
+    double best = -1;
+    for (const auto& x : detections_) {
+      const double m = mass_near(x, params_.confidence_radius);
+      if (m > best) {
+        best = m;
+        s.best = x;
+      }
+    }
+    s.confidence = best;
+  } else {
+    s.best = grid_.centre(arg);
+    s.confidence = mass_near(s.best, params_.confidence_radius);
+  }
+}
+
+BeliefSummary TargetBelief::update(const ViewDetections& v, const world::OccupancyMap& map) {
+  const auto& c = v.camera;
+  if (!std::isfinite(c.x) || !std::isfinite(c.y) || !std::isfinite(c.pan) || !std::isfinite(c.tilt))
+    throw std::invalid_argument("view " + std::to_string(v.view_id) + ": the camera configuration is not finite");
+  for (const auto& p : v.poses) {
+    if (!p.position.allFinite())
+      throw std::invalid_argument("view " + std::to_string(v.view_id) + ": a detected position is not finite");
+    if (!(p.likelihood >= 0 && p.likelihood <= 1))
+      throw std::invalid_argument("view " + std::to_string(v.view_id) + ": a likelihood is not in [0, 1] (" +
+                                  std::to_string(p.likelihood) + ")");
+  }
+  summary_.view_id = v.view_id;
+  summary_.detected = !v.poses.empty();
+  summary_.likelihood = 0;
+  summary_.inliers = 0;
+  summary_.detection_prior = 0;
+  if (v.poses.empty()) {
+    const Eigen::Vector3d origin = core::sensor_pose(c, params_.detector.z_head).translation();
+    try {
+      summary_.detection_prior = update_miss(grid_, params_.detector, c, [&](std::size_t i) {
+        return visible(map, origin, grid_.centre(i));
+      });
+    } catch (const std::domain_error&) {
+      ++resets_;  // keeps p: a certain miss is the detector's model failing, not evidence
+    }
+  } else {
+    for (const auto& p : v.poses) {
+      update_detection(grid_, p.position, p.likelihood, params_.kernel_sigma);
+      detections_.push_back(p.position);
+      detection_likelihood_.push_back(p.likelihood);
+      if (p.likelihood > summary_.likelihood) {
+        summary_.likelihood = p.likelihood;
+        summary_.inliers = p.inliers;
+      }
+    }
+  }
+  if (params_.support_depth > 0) {
+    // Voxels left without support: p = 0, then renormalised (unless none would be left).
+    std::vector<std::size_t> drop;
+    double kept = 0;
+    for (std::size_t i = 0; i < grid_.p.size(); ++i) {
+      if (grid_.p[i] <= 0) continue;
+      if (supported(map, grid_.centre(i), params_.support_depth)) {
+        kept += grid_.p[i];
+      } else {
+        drop.push_back(i);
+      }
+    }
+    if (!drop.empty() && kept > 0) {
+      for (std::size_t i : drop) grid_.p[i] = 0;
+      for (double& x : grid_.p) x /= kept;
+      unsupported_ += drop.size();
+    }
+  }
+  ++summary_.version;
+  summarise();
+  return summary_;
+}
+
+}  // namespace vsearch::probability

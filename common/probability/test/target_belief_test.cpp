@@ -1,0 +1,176 @@
+// The target belief on a real occupancy map: the prior's grid, visibility through the map
+// (known free passes, unknown and occupied hide), a miss that lowers p only where the camera
+// saw (not behind a wall, not outside the frustum), a detection that concentrates the mass
+// near it and a second that confirms it, sum p = 1 after every update, bad input refused with
+// p unchanged.
+#include "vsearch/probability/target_belief.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace vsearch::probability {
+namespace {
+
+// A 4 x 2 x 2 m box; the camera at (0.2, 1, 1.4) looks along +x; a wall (occupied voxels) at
+// x = 2.5 m for y in [0.5, 1.5], z in [0.8, 2.0], seen from the camera (free space up to it).
+world::OccupancyMap seen_map() {
+  world::OccupancyMap map;
+  std::vector<Eigen::Vector3f> wall;
+  for (float y = 0.5f; y <= 1.5f; y += 0.025f)
+    for (float z = 0.8f; z <= 2.0f; z += 0.025f) wall.emplace_back(2.5f, y, z);
+  map.insert_cloud({0.2, 1.0, 1.4}, wall, 6.0);
+  return map;
+}
+
+TargetBeliefParams params() {
+  TargetBeliefParams p;
+  p.resolution = 0.1;
+  p.z_max = 2.0;
+  p.detector.rmin = 0.5;
+  p.detector.rmax = 3.5;
+  p.detector.rho_range = 3.5;  // b = p_max everywhere in range
+  p.detector.p_max = 0.9;
+  p.detector.z_head = 1.4;
+  p.support_depth = 0;  // the Bayesian updates alone; SupportRule tests the rest
+  return p;
+}
+
+TEST(TargetBelief, PriorIsUniformOverTheBoxUpToZMax) {
+  TargetBelief b({0, 0, 0}, {4, 2, 3}, params());
+  const auto& g = b.grid();
+  EXPECT_EQ(g.nx, 40);
+  EXPECT_EQ(g.ny, 20);
+  EXPECT_EQ(g.nz, 20);  // 2 m of the 3
+  EXPECT_NEAR(g.sum(), 1.0, 1e-12);
+  EXPECT_DOUBLE_EQ(g.p.front(), 1.0 / 16000);
+  EXPECT_DOUBLE_EQ(g.p.back(), 1.0 / 16000);
+  EXPECT_EQ(b.summary().version, 0u);
+  EXPECT_FALSE(b.summary().has_position);
+  EXPECT_THROW(TargetBelief({0, 0, 0}, {0, 2, 3}, params()), std::invalid_argument);
+}
+
+TEST(TargetBelief, VisibleOnlyThroughKnownFreeSpace) {
+  const world::OccupancyMap map = seen_map();
+  const Eigen::Vector3d cam(0.2, 1.0, 1.4);
+  EXPECT_TRUE(TargetBelief::visible(map, cam, {2.0, 1.0, 1.4}));    // in front of the wall
+  EXPECT_FALSE(TargetBelief::visible(map, cam, {3.0, 1.0, 1.4}));   // behind it
+  EXPECT_FALSE(TargetBelief::visible(map, cam, {1.0, 1.0, 0.3}));   // below the rays: unknown on the way
+  EXPECT_TRUE(TargetBelief::visible(map, cam, {2.45, 1.0, 1.4}));   // the wall's own surface voxels
+}
+
+TEST(TargetBelief, AMissLowersOnlyWhatTheCameraSaw) {
+  const world::OccupancyMap map = seen_map();
+  TargetBelief b({0, 0, 0}, {4, 2, 2}, params());
+  const auto& g = b.grid();
+  auto at = [&](double x, double y, double z) {
+    const int ix = static_cast<int>(x / 0.1), iy = static_cast<int>(y / 0.1), iz = static_cast<int>(z / 0.1);
+    return g.p[static_cast<std::size_t>(ix + g.nx * (iy + g.ny * iz))];
+  };
+  const double before_front = at(2.05, 1.05, 1.45), before_behind = at(3.05, 1.05, 1.45);
+  ViewDetections v;
+  v.view_id = 1;
+  v.camera = {0.2, 1.0, 0.0, 0.0};
+  const BeliefSummary s = b.update(v, map);
+  EXPECT_EQ(s.version, 1u);
+  EXPECT_FALSE(s.detected);
+  EXPECT_GT(s.detection_prior, 0.0);
+  EXPECT_NEAR(g.sum(), 1.0, 1e-9);
+  // Seen in front of the wall: p (1 - 0.9) / N; behind it, or behind the camera: p / N.
+  const double n = 1.0 - s.detection_prior;
+  EXPECT_NEAR(at(2.05, 1.05, 1.45), before_front * 0.1 / n, 1e-15);
+  EXPECT_NEAR(at(3.05, 1.05, 1.45), before_behind / n, 1e-15);
+  EXPECT_NEAR(at(0.05, 0.05, 0.05), before_behind / n, 1e-15);
+}
+
+TEST(TargetBelief, DetectionsConcentrateTheMassAndConfirm) {
+  const world::OccupancyMap map = seen_map();
+  TargetBelief b({0, 0, 0}, {4, 2, 2}, params());
+  ViewDetections v;
+  v.view_id = 1;
+  v.camera = {0.2, 1.0, 0.0, 0.0};
+  v.poses.push_back({Eigen::Vector3d(2.0, 1.0, 0.9), 0.999, 40});
+  const BeliefSummary s1 = b.update(v, map);
+  EXPECT_TRUE(s1.detected);
+  EXPECT_TRUE(s1.has_position);
+  EXPECT_EQ(s1.detections, 1u);
+  EXPECT_EQ(s1.inliers, 40u);
+  EXPECT_NEAR(s1.best.x(), 2.0, 1e-12);
+  EXPECT_NEAR(b.grid().sum(), 1.0, 1e-9);
+  // The mass near the detection against a brute-force sum over the grid.
+  double brute = 0;
+  for (std::size_t i = 0; i < b.grid().p.size(); ++i)
+    if ((b.grid().centre(i) - Eigen::Vector3d(2.0, 1.0, 0.9)).norm() <= 0.25) brute += b.grid().p[i];
+  EXPECT_NEAR(s1.confidence, brute, 1e-12);
+  EXPECT_NEAR(b.mass_near({2.0, 1.0, 0.9}, 0.25), brute, 1e-12);
+  // By hand: p_k(v) = p0 (1 - L + L k(v))^k / N_k, the kernel k(v) = exp(-|c(v) - x|^2 / (2 0.1^2)).
+  auto expected = [&](int times) {
+    double near = 0, all = 0;
+    for (std::size_t i = 0; i < b.grid().p.size(); ++i) {
+      const double d = (b.grid().centre(i) - Eigen::Vector3d(2.0, 1.0, 0.9)).norm();
+      const double f = std::pow(1 - 0.999 + 0.999 * std::exp(-d * d / (2 * 0.1 * 0.1)), times);
+      all += f;
+      if (d <= 0.25) near += f;
+    }
+    return near / all;
+  };
+  EXPECT_NEAR(s1.confidence, expected(1), 1e-9);
+  EXPECT_GT(s1.confidence, 0.4);  // from 0.003 under the prior (about 57 of 16000 voxels)
+  v.view_id = 2;
+  const BeliefSummary s2 = b.update(v, map);
+  EXPECT_NEAR(s2.confidence, expected(2), 1e-9);
+  EXPECT_GT(s2.confidence, 0.98);  // a second detection confirms it
+  EXPECT_EQ(s2.detections, 2u);
+  EXPECT_NEAR(b.grid().sum(), 1.0, 1e-9);
+}
+
+// Voxels the map knows to float in free space cannot hold the target: p 0, the rest renormalised.
+TEST(TargetBelief, SupportRule) {
+  const world::OccupancyMap map = seen_map();
+  const Eigen::Vector3d cam(0.2, 1.0, 1.4);
+  // In the free space the view crossed, free down to 0.25 m below: no support.
+  EXPECT_FALSE(TargetBelief::supported(map, {1.5, 1.0, 1.45}, 0.25));
+  // Beside the wall's foot: occupied (the wall) within the depth; near the floor: unknown below.
+  EXPECT_TRUE(TargetBelief::supported(map, {2.5, 1.0, 0.85}, 0.25));
+  EXPECT_TRUE(TargetBelief::supported(map, {1.0, 1.0, 0.15}, 0.25));
+  auto p = params();
+  p.support_depth = 0.25;
+  TargetBelief b({0, 0, 0}, {4, 2, 2}, p);
+  const auto& g = b.grid();
+  const std::size_t floating = static_cast<std::size_t>(15 + g.nx * (10 + g.ny * 14));  // (1.55, 1.05, 1.45)
+  const std::size_t low = static_cast<std::size_t>(10 + g.nx * (10 + g.ny * 1));        // (1.05, 1.05, 0.15)
+  ASSERT_FALSE(TargetBelief::supported(map, g.centre(floating), 0.25)) << g.centre(floating).transpose();
+  ASSERT_TRUE(TargetBelief::supported(map, g.centre(low), 0.25));
+  ViewDetections v;
+  v.view_id = 1;
+  v.camera = {0.2, 1.0, 0.0, -0.5};  // looking down, away from both voxels' rays that matter
+  b.update(v, map);
+  EXPECT_EQ(g.p[floating], 0.0);
+  EXPECT_GT(g.p[low], 0.0);
+  EXPECT_GT(b.unsupported(), 0u);
+  EXPECT_NEAR(g.sum(), 1.0, 1e-9);
+  (void)cam;
+}
+
+TEST(TargetBelief, BadInputIsRefusedAndPKept) {
+  const world::OccupancyMap map = seen_map();
+  TargetBelief b({0, 0, 0}, {4, 2, 2}, params());
+  const auto before = b.grid().p;
+  ViewDetections v;
+  v.view_id = 3;
+  v.camera = {std::numeric_limits<double>::quiet_NaN(), 1.0, 0.0, 0.0};
+  EXPECT_THROW(b.update(v, map), std::invalid_argument);
+  v.camera = {0.2, 1.0, 0.0, 0.0};
+  v.poses.push_back({Eigen::Vector3d(std::numeric_limits<double>::quiet_NaN(), 1, 1), 0.9, 20});
+  EXPECT_THROW(b.update(v, map), std::invalid_argument);
+  v.poses.back().position = {2, 1, 1};
+  v.poses.back().likelihood = 1.5;
+  EXPECT_THROW(b.update(v, map), std::invalid_argument);
+  EXPECT_EQ(b.grid().p, before);
+  EXPECT_EQ(b.summary().version, 0u);
+}
+
+}  // namespace
+}  // namespace vsearch::probability

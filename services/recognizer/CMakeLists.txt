@@ -1,0 +1,3 @@
+add_executable(recognizer main.cpp recognizer_node.cpp)
+target_link_libraries(recognizer PRIVATE vsearch_recognition vsearch_bus vsearch_core)
+vsearch_warnings(recognizer)

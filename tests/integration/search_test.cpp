@@ -1,0 +1,69 @@
+// The search mission across all processes: `vsearch search` on the small room with the target
+// placed by seed 0, every service its own process on a private domain (55). Asserts what the
+// mission promises: the recognizer finds the box in the simulator's images, the target
+// probability concentrates on it, the mission ends "found" within the budget, the reported
+// position is the ground truth's (which the test recomputes from the seed), and the report holds
+// the search's keys. Needs the real object photo (shared/data/images/box.png): skipped, saying
+// so, without it.
+#include "harness.hpp"
+
+#include "vsearch/sim/scene.hpp"
+#include "vsearch/sim/target.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <fstream>
+
+namespace vsearch::testing {
+namespace {
+
+using namespace std::chrono_literals;
+
+TEST(Search, FindsTheBoxInTheSmallRoom) {
+  const std::string image = std::string(VSEARCH_DATA_DIR) + "/images/box.png";
+  if (!std::filesystem::exists(image)) GTEST_SKIP() << "no " << image << " (the shared data): the search needs the object photo";
+  TempDir tmp("search");
+  const std::string scene = std::string(VSEARCH_DEPLOY_DIR) + "/scenes/small_room.json";
+  const auto run = process::run_command({std::string(VSEARCH_BIN_DIR) + "/vsearch", "search", "--scene", scene, "--seed", "0",
+                                          "--views", "12", "--workers", "1", "--no-observable", "--out",
+                                          (tmp.path / "out").string(), "--domain", "55"},
+                                         180s);
+  ASSERT_FALSE(run.timed_out) << run.output;
+  ASSERT_EQ(run.status.code, 0) << run.output;
+  const auto out = tmp.path / "out";
+  const auto m = nlohmann::json::parse(std::ifstream(out / "metrics.json"));
+  ASSERT_TRUE(m.at("found").get<bool>()) << m.at("end_reason") << "\n" << run.output;
+  EXPECT_EQ(m.at("end_state"), "done");
+  EXPECT_NE(m.at("end_reason").get<std::string>().find("found"), std::string::npos);
+  const int views = m.at("views_to_detection").get<int>();
+  EXPECT_GE(views, 1);
+  EXPECT_LE(views, 12);
+  EXPECT_EQ(views, m.at("views").get<int>());
+  ASSERT_FALSE(m.at("first_detection_view").is_null());
+  EXPECT_LE(m.at("first_detection_view").get<int>(), views);
+  EXPECT_GE(m.at("confidence").get<double>(), 0.9);
+
+  // The ground truth is where the seed places the target; the found position is near it.
+  sim::Scene s = sim::Scene::load(scene);
+  const auto placed = sim::place_target(s, Eigen::Vector3d(0.2, 0.2, 0.138), 0);
+  ASSERT_TRUE(placed.has_value());
+  const auto& truth = m.at("true_position");
+  EXPECT_NEAR(truth[0].get<double>(), placed->center.x(), 1e-9);
+  EXPECT_NEAR(truth[1].get<double>(), placed->center.y(), 1e-9);
+  EXPECT_NEAR(truth[2].get<double>(), placed->center.z(), 1e-9);
+  const auto& found = m.at("found_position");
+  const double err = std::hypot(found[0].get<double>() - placed->center.x(), found[1].get<double>() - placed->center.y(),
+                                found[2].get<double>() - placed->center.z());
+  EXPECT_LT(err, 0.05) << found.dump();
+  EXPECT_NEAR(m.at("position_error_m").get<double>(), err, 1e-9);
+  EXPECT_GE(m.at("distance_to_detection_m").get<double>(), 0.0);
+  // Every view's belief is reported, the recognizer saw every view.
+  EXPECT_EQ(static_cast<int>(m.at("beliefs").size()), views);
+  EXPECT_EQ(m.at("recognizer").at("counters").at("processed").get<int>(), views);
+  for (const char* f : {"logs/recognizer.log", "state/object.vsmodel", "pictures/top_view.png"})
+    EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+}
+
+}  // namespace
+}  // namespace vsearch::testing
