@@ -41,6 +41,21 @@ Pinhole pinhole(const DepthCameraParams& p) {
   return c;
 }
 
+void tile_solids(const Scene& scene, const Eigen::Isometry3d& sensor_pose, const Pinhole& cam, int u0, int v0, int u1,
+                 int v1, double max_range, std::vector<std::uint32_t>& out) {
+  if (scene.octree()) return;
+  const Eigen::Matrix3d rot = sensor_pose.linear();
+  auto optical = [&](double u, double v) { return Eigen::Vector3d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0); };
+  // The cone about the tile's centre ray through its corner pixels holds all its rays.
+  const Eigen::Vector3d axis = (rot * optical(0.5 * (u0 + u1), 0.5 * (v0 + v1))).normalized();
+  double half = 0.0;
+  for (const auto& uv : {std::pair<int, int>{u0, v0}, {u1, v0}, {u0, v1}, {u1, v1}}) {
+    const Eigen::Vector3d d = (rot * optical(uv.first, uv.second)).normalized();
+    half = std::max(half, std::acos(std::clamp(d.dot(axis), -1.0, 1.0)));
+  }
+  scene.solids_in_cone(sensor_pose.translation(), axis, half, max_range, out);
+}
+
 DepthFrame render_depth(const Scene& scene, const Eigen::Isometry3d& sensor_pose,
                         const DepthCameraParams& params, std::uint64_t view_id) {
   check(params);
@@ -53,7 +68,6 @@ DepthFrame render_depth(const Scene& scene, const Eigen::Isometry3d& sensor_pose
 
   const Eigen::Matrix3d rot = sensor_pose.linear();
   const Eigen::Vector3d origin = sensor_pose.translation();
-  const bool cull = !scene.octree();
   auto optical = [&](double u, double v) { return Eigen::Vector3d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0); };
 
   // Pass 1: exact distances along each pixel's unit ray (NaN: nothing within max_range,
@@ -64,16 +78,7 @@ DepthFrame render_depth(const Scene& scene, const Eigen::Isometry3d& sensor_pose
     for (int u0 = 0; u0 < w; u0 += kTile) {
       const int u1 = std::min(w, u0 + kTile) - 1, v1 = std::min(h, v0 + kTile) - 1;
       candidates.clear();
-      if (cull) {
-        // The cone about the tile's centre ray through its corner pixels holds all its rays.
-        const Eigen::Vector3d axis = (rot * optical(0.5 * (u0 + u1), 0.5 * (v0 + v1))).normalized();
-        double half = 0.0;
-        for (const auto& uv : {std::pair<int, int>{u0, v0}, {u1, v0}, {u0, v1}, {u1, v1}}) {
-          const Eigen::Vector3d d = (rot * optical(uv.first, uv.second)).normalized();
-          half = std::max(half, std::acos(std::clamp(d.dot(axis), -1.0, 1.0)));
-        }
-        scene.solids_in_cone(origin, axis, half, params.max_range, candidates);
-      }
+      tile_solids(scene, sensor_pose, cam, u0, v0, u1, v1, params.max_range, candidates);
       for (int v = v0; v <= v1; ++v) {
         for (int u = u0; u <= u1; ++u) {
           const Eigen::Vector3d d = (rot * optical(u, v)).normalized();

@@ -222,7 +222,6 @@ ImageFrame render_image(const Scene& scene, const Eigen::Isometry3d& sensor_pose
   const Eigen::Matrix3d rot = sensor_pose.linear();
   const Eigen::Vector3d origin = sensor_pose.translation();
   const Eigen::Vector3d du = rot.col(0) / cam.fx, dv = rot.col(1) / cam.fy;  // optical ray per pixel step
-  const bool cull = !scene.octree();
   const std::vector<Solid>& solids = scene.solids();
   auto optical = [&](double u, double v) {
     return Eigen::Vector3d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
@@ -251,15 +250,7 @@ ImageFrame render_image(const Scene& scene, const Eigen::Isometry3d& sensor_pose
     for (int u0 = 0; u0 < w; u0 += kTile) {
       const int u1 = std::min(w, u0 + kTile) - 1;
       candidates.clear();
-      if (cull) {
-        const Eigen::Vector3d axis = (rot * optical(0.5 * (u0 + u1), 0.5 * (v0 + v1))).normalized();
-        double half = 0.0;
-        for (const auto& uv : {std::pair<int, int>{u0, v0}, {u1, v0}, {u0, v1}, {u1, v1}}) {
-          const Eigen::Vector3d d = (rot * optical(uv.first, uv.second)).normalized();
-          half = std::max(half, std::acos(std::clamp(d.dot(axis), -1.0, 1.0)));
-        }
-        scene.solids_in_cone(origin, axis, half, params.max_range, candidates);
-      }
+      tile_solids(scene, sensor_pose, cam, u0, v0, u1, v1, params.max_range, candidates);
       for (int v = v0; v <= v1; ++v) {
         for (int u = u0; u <= u1; ++u) {
           const Eigen::Vector3d ray = rot * optical(u, v);  // not unit: one pixel step is du, dv

@@ -41,6 +41,12 @@ struct DepthFrame {
   std::vector<Eigen::Vector3f> free_ends;  // world frame, ends at max_range of rays that hit nothing
 };
 
+// For the renderers, culling per image tile: appends to out the solids a tile of pixels
+// [u0, u1] x [v0, v1] (inclusive) may see, those meeting the cone about the tile's centre ray
+// through its corner pixels (Scene::solids_in_cone). Nothing for .bt scenes (no solids).
+void tile_solids(const Scene& scene, const Eigen::Isometry3d& sensor_pose, const Pinhole& cam, int u0, int v0, int u1,
+                 int v1, double max_range, std::vector<std::uint32_t>& out);
+
 // Renders one frame. noise and outliers are drawn from a generator seeded with
 // params.seed ^ (view_id * odd constant), so a view renders the same every time.
 // depth[v * width + u]. Throws std::invalid_argument for nonsensical params.
