@@ -12,10 +12,8 @@ int main(int argc, char** argv) {
             .option("bounds", "", "the environment's box xmin,ymin,zmin,xmax,ymax,zmax (unknown % on map/info)")
             .option("coverage-mask", "", ".bt of the voxels observable from the reachable area (needs --bounds)")
             .flag("target-search", "keep the target probability p(v, t), updated with recognizer/detections (needs --bounds)")
-            .option("support-depth", "", "metres below a voxel within which the map must hold a non-free voxel for it to\n"
-                    "hold the target (default 0: off)")
-            .option("detector-range", "", "the recognizer's range rmin,rmax[,r0] in metres (the detector model of p's\n"
-                    "update; r0: full resolution up to there, default rmin)");
+            .option("support-depth", "", "metres: a voxel with only known free space this far below cannot hold the target (0: off)")
+            .option("detector-range", "", "the detector model of p's update: rmin,rmax[,r0] in metres (r0: full resolution up to there; default rmin)");
       },
       [](const core::Cli& cli, map_server::MapServerConfig& cfg) {
         if (cli.has("state-dir")) cfg.state_dir = cli.get("state-dir");

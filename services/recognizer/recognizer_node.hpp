@@ -30,7 +30,7 @@ namespace vsearch::recognizer {
 
 struct RecognizerConfig {
   std::string model;           // the object model file
-  double rmin = 0.5, rmax = 2.0;  // the detector's range: the frustum a miss covers (metres)
+  double rmin = 0.6, rmax = 2.5;  // the detector's range (detector_range): the frustum a miss covers (metres)
   double hfov_deg = 33.0, vfov_deg = 33.0;  // the camera's (robot description)
   int min_inliers = 12;
   double ratio = 0.75;

@@ -12,7 +12,8 @@ int main(int argc, char** argv) {
   core::set_log_name("sim_plant");
   core::Cli cli("sim_plant",
                 "Simulated robot and stereo head: plays robot commands back against a ground-truth scene\n"
-                "(collisions stop the robot and are counted) and renders depth clouds, over DDS.");
+                "(collisions stop the robot and are counted) and renders depth clouds and, for a search, camera\n"
+                "images of a textured target (--target, --images), over DDS.");
   cli.option("scene", VSEARCH_DEPLOY_DIR "/scenes/lab.json", "scene file (JSON) or OctoMap .bt used as truth")
       .option("robot", VSEARCH_DEPLOY_DIR "/robots/hrp2.json", "robot description (JSON): camera, head, footprint, speeds")
       .option("domain", "-1", "DDS domain id (-1: $VSEARCH_DOMAIN_ID or 0)")

@@ -113,11 +113,9 @@ int mission_main(int argc, char** argv, bool search) {
         .option("object-image", VSEARCH_DATA_DIR "/images/box.png", "the image on the target's faces (and the default model's)")
         .option("object-size", "0.2,0.2,0.138", "the target box sx,sy,sz (metres); sx: the model image's width")
         .option("seed", "0", "the target's placement (sim::place_target)")
-        .option("support-depth", "0", "the target stands on something: voxels with only known free space this far\n"
-                "below them cannot hold it (0: off)")
+        .option("support-depth", "0", "metres: voxels with only known free space this far below cannot hold the target (0: off)")
         .option("strategy", "visibility", "next-view strategy: visibility (ours), random, nearest_frontier, imax")
-        .option("range", "0.6,2.5,2.5", "the detector's range rmin,rmax,r0 (metres): visibility sphere, DP, misses\n"
-                "(r0: full resolution up to there); measured by tools/experiments/detector_range");
+        .option("range", "0.6,2.5,2.5", "the detector's rmin,rmax,r0 (metres; r0: full resolution up to there), as build/bin/detector_range measures it");
   cli.parse(argc, argv, 2);
   if (cli.help_requested()) {
     std::cout << cli.help();
