@@ -9,3 +9,8 @@ target_link_libraries(detector_range PRIVATE vsearch_sim vsearch_recognition vse
 target_compile_definitions(detector_range PRIVATE VSEARCH_DATA_DIR="${VSEARCH_DATA_DIR}")
 set_target_properties(detector_range PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 vsearch_warnings(detector_range)
+# The deployment's DDS security material (tools/security/make_pki.sh) and its test.
+if(VSEARCH_BUILD_TESTS)
+  add_test(NAME pki_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/security/pki_test.sh)
+  set_tests_properties(pki_test PROPERTIES LABELS unit TIMEOUT 60)
+endif()
