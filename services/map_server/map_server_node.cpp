@@ -3,6 +3,7 @@
 
 #include "vsearch/bus/convert.hpp"
 #include "vsearch/bus/convert_map.hpp"
+#include "vsearch/bus/convert_target.hpp"
 #include "vsearch/core/config.hpp"
 #include "vsearch/core/log.hpp"
 #include "vsearch/core/signals.hpp"
@@ -347,22 +348,13 @@ void MapServerNode::update_target(const msg::Detections& d) {
 void MapServerNode::publish_target() {
   const auto& g = target_->grid();
   const probability::BeliefSummary& s = target_->summary();
-  msg::TargetProbability m;
+  msg::TargetProbability m = bus::to_msg(g);
   m.header().stamp(bus::now_stamp());
   m.header().seq(++seq_);
   m.header().frame_id("world");
   m.header().map_version(map_.version());
   m.version(s.version);
   m.view_id(s.view_id);
-  m.origin_x(g.origin.x());
-  m.origin_y(g.origin.y());
-  m.origin_z(g.origin.z());
-  m.resolution(g.resolution);
-  m.nx(static_cast<std::uint32_t>(g.nx));
-  m.ny(static_cast<std::uint32_t>(g.ny));
-  m.nz(static_cast<std::uint32_t>(g.nz));
-  std::vector<float> p(g.p.begin(), g.p.end());
-  m.p(std::move(p));
   probability_out_->write(m);
   msg::TargetBelief b;
   b.header() = m.header();

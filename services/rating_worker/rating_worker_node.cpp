@@ -2,6 +2,7 @@
 #include "rating_worker_node.hpp"
 
 #include "vsearch/bus/convert.hpp"
+#include "vsearch/bus/convert_target.hpp"
 #include "vsearch/core/config.hpp"
 #include "vsearch/core/log.hpp"
 #include "vsearch/core/signals.hpp"
@@ -183,26 +184,18 @@ void RatingWorkerNode::handle(const msg::RatingJob& j) {
 
 // A target probability is kept when it is consistent (size, finite, >= 0) and newer.
 void RatingWorkerNode::handle(const msg::TargetProbability& t) {
-  std::string why;
-  const std::uint64_t n = static_cast<std::uint64_t>(t.nx()) * t.ny() * t.nz();
-  if (!std::isfinite(t.origin_x()) || !std::isfinite(t.origin_y()) || !std::isfinite(t.origin_z()) ||
-      !(t.resolution() > 0) || !std::isfinite(t.resolution())) {
-    why = "origin or resolution not finite (> 0)";
-  } else if (n == 0 || n != t.p().size()) {
-    why = std::to_string(t.p().size()) + " probabilities for a grid of " + std::to_string(t.nx()) + " x " +
-          std::to_string(t.ny()) + " x " + std::to_string(t.nz());
-  } else {
-    for (std::size_t i = 0; i < t.p().size() && why.empty(); ++i)
-      if (!(t.p()[i] >= 0) || !std::isfinite(t.p()[i])) why = "p[" + std::to_string(i) + "] is not finite >= 0";
-  }
-  if (!why.empty()) {
+  probability::ProbabilityGrid g = bus::from_msg(t);
+  try {
+    g.validate("map/target_probability version " + std::to_string(t.version()));
+  } catch (const std::invalid_argument& e) {
     counters_.add("rejected.bad_target_probability");
-    core::log_warn("map/target_probability version ", t.version(), " rejected: ", why);
-    status_.publish("running", "map/target_probability: " + why);
+    core::log_warn(e.what(), ": rejected");
+    status_.publish("running", e.what());
     return;
   }
-  if (target_ && target_->version() >= t.version()) return;
-  target_ = t;
+  if (target_ && target_version_ >= t.version()) return;
+  target_ = std::move(g);
+  target_version_ = t.version();
 }
 
 // Jobs whose version the replica has are rated; those that waited too long are refused.
@@ -211,7 +204,7 @@ void RatingWorkerNode::serve_pending() {
   for (auto it = pending_.begin(); it != pending_.end();) {
     const std::uint64_t want = it->job.header().map_version();
     const std::uint64_t want_p = it->job.probability_version();
-    if (replica_->fed() && replica_->version() >= want && (want_p == 0 || (target_ && target_->version() >= want_p))) {
+    if (replica_->fed() && replica_->version() >= want && (want_p == 0 || (target_ && target_version_ >= want_p))) {
       const msg::RatingJob job = std::move(it->job);
       it = pending_.erase(it);
       rate(job);
@@ -232,7 +225,7 @@ void RatingWorkerNode::serve_pending() {
 }
 
 void RatingWorkerNode::refresh_view(std::uint64_t probability_version) {
-  const std::uint64_t pv = probability_version == 0 || !target_ ? 0 : target_->version();
+  const std::uint64_t pv = probability_version == 0 || !target_ ? 0 : target_version_;
   if (view_ && view_version_ == replica_->version() && probability_version_ == pv) return;
   rater_.reset();
   if (!view_ || view_version_ != replica_->version())
@@ -243,20 +236,14 @@ void RatingWorkerNode::refresh_view(std::uint64_t probability_version) {
   if (pv > 0) {
     // The map server's p, each of its voxels shared evenly by the view's voxels inside it.
     const auto& t = *target_;
-    const double res = t.resolution(), share = std::pow(view_->resolution() / res, 3);
+    const double share = std::pow(view_->resolution() / t.resolution, 3);
     const auto& d = view_->dims();
     probability_.assign(cells.size(), 0.0f);
     for (int z = 0; z < d.z(); ++z)
       for (int y = 0; y < d.y(); ++y)
-        for (int x = 0; x < d.x(); ++x) {
-          const Eigen::Vector3d c = view_->center(x, y, z);
-          const long ix = static_cast<long>(std::floor((c.x() - t.origin_x()) / res));
-          const long iy = static_cast<long>(std::floor((c.y() - t.origin_y()) / res));
-          const long iz = static_cast<long>(std::floor((c.z() - t.origin_z()) / res));
-          if (ix < 0 || iy < 0 || iz < 0 || ix >= t.nx() || iy >= t.ny() || iz >= t.nz()) continue;
-          probability_[view_->index(x, y, z)] =
-              static_cast<float>(t.p()[static_cast<std::size_t>(ix + t.nx() * (iy + static_cast<long>(t.ny()) * iz))] * share);
-        }
+        for (int x = 0; x < d.x(); ++x)
+          if (const auto i = t.voxel_at(view_->center(x, y, z)))
+            probability_[view_->index(x, y, z)] = static_cast<float>(t.p[*i] * share);
     rater_ = std::make_unique<rating::Rater>(*view_, probability_, config_.rating_params());
     return;
   }

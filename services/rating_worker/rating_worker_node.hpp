@@ -19,6 +19,7 @@
 #include "vsearch/core/counters.hpp"
 #include "vsearch/core/robot_description.hpp"
 #include "vsearch/core/work_queue.hpp"
+#include "vsearch/probability/target_probability.hpp"
 #include "vsearch/rating/rating.hpp"
 
 #include <vsearch/msg/planningPubSubTypes.h>
@@ -91,7 +92,8 @@ class RatingWorkerNode {
   std::uint64_t view_version_ = 0;
   std::vector<float> probability_;
   std::uint64_t probability_version_ = 0;            // of probability_ (0: uniform)
-  std::optional<msg::TargetProbability> target_;     // the latest map/target_probability
+  std::optional<probability::ProbabilityGrid> target_;  // the latest map/target_probability...
+  std::uint64_t target_version_ = 0;                    // ...and its version
   std::unique_ptr<rating::Rater> rater_;
   std::uint64_t seq_ = 0;
   // The heartbeat has a thread of its own: a long job must not look like a dead worker.

@@ -58,9 +58,7 @@ double TargetBelief::mass_near(const Eigen::Vector3d& x, double radius) const {
   for (int iz = std::max(0, lo.z()); iz <= std::min(grid_.nz - 1, hi.z()); ++iz)
     for (int iy = std::max(0, lo.y()); iy <= std::min(grid_.ny - 1, hi.y()); ++iy)
       for (int ix = std::max(0, lo.x()); ix <= std::min(grid_.nx - 1, hi.x()); ++ix) {
-        const std::size_t i = static_cast<std::size_t>(ix) +
-                              static_cast<std::size_t>(grid_.nx) * (static_cast<std::size_t>(iy) +
-                                                                    static_cast<std::size_t>(grid_.ny) * iz);
+        const std::size_t i = grid_.index(ix, iy, iz);
         if ((grid_.centre(i) - x).squaredNorm() <= r2) m += grid_.p[i];
       }
   return m;

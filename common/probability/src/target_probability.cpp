@@ -91,6 +91,14 @@ Eigen::Vector3d ProbabilityGrid::centre(std::size_t i) const {
                                                static_cast<double>(iz) + 0.5);
 }
 
+std::optional<std::size_t> ProbabilityGrid::voxel_at(const Eigen::Vector3d& x) const {
+  const Eigen::Vector3d f = ((x - origin) / resolution).array().floor();
+  if (!f.allFinite() || f.x() < 0 || f.y() < 0 || f.z() < 0 || f.x() >= nx || f.y() >= ny || f.z() >= nz) return std::nullopt;
+  return index(static_cast<int>(f.x()), static_cast<int>(f.y()), static_cast<int>(f.z()));
+}
+
+void ProbabilityGrid::validate(const std::string& who) const { check_grid(*this, who.c_str()); }
+
 double ProbabilityGrid::sum() const {
   double s = 0.0;
   for (double v : p) s += v;

@@ -10,6 +10,8 @@
 
 #include "synthetic_view.hpp"
 
+#include "real_data.hpp"
+
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
@@ -34,21 +36,12 @@ constexpr double kDeg = M_PI / 180.0;
 constexpr double kMaxTransErrM = 0.02;
 constexpr double kMaxRotErrDeg = 3.0;
 
-std::string box_path() { return std::string(VSEARCH_DATA_DIR) + "/images/box.png"; }
-std::string scene_path() { return std::string(VSEARCH_DATA_DIR) + "/images/box_in_scene.png"; }
-
-#define REQUIRE_BOX()                                                                                   \
-  do {                                                                                                  \
-    if (!fs::exists(box_path()) || !fs::exists(scene_path())) {                                         \
-      GTEST_SKIP() << "real data missing: " << box_path() << " / box_in_scene.png (set VSEARCH_DATA_DIR " \
-                   << "to the shared data folder)";                                                     \
-    }                                                                                                   \
-  } while (0)
+using vsearch::recognition::testing::data_path;
 
 const sy::Camera kCam;
 
 const vr::Image& box_face() {
-  static const vr::Image f = vr::load_image(box_path());
+  static const vr::Image f = vr::load_image(data_path("box.png"));
   return f;
 }
 
@@ -99,7 +92,7 @@ void expect_pose(vr::PoseMethod m, const Case& c, unsigned seed) {
 // The scene photograph with the box's outline (from detect_planar, grown by 8 px) filled with the
 // scene's mean grey, scaled to 640 x 480.
 vr::Image scene_without_box() {
-  const vr::Image scene = vr::load_image(scene_path());
+  const vr::Image scene = vr::load_image(data_path("box_in_scene.png"));
   const vr::PlanarDetection d = vr::detect_planar(box(), scene);
   EXPECT_TRUE(d.found);
   cv::Mat m = sy::as_mat(scene).clone();
@@ -118,7 +111,7 @@ vr::Image scene_without_box() {
 }  // namespace
 
 TEST(Pose, RigidFindsTheBoxAtKnownPoses) {
-  REQUIRE_BOX();
+  VSEARCH_REQUIRE_BOX_DATA();
   unsigned seed = 100;
   for (const Case& c : {Case{0.6, 0, kMaxRotErrDeg}, Case{1.0, 0, kMaxRotErrDeg}, Case{1.5, 0, kMaxRotErrDeg},
                         Case{1.0, 30, kMaxRotErrDeg}, Case{1.0, 45, kMaxRotErrDeg}}) {
@@ -130,7 +123,7 @@ TEST(Pose, RigidFindsTheBoxAtKnownPoses) {
 // face is small in the image (vsearch_pose_bench: 4 deg at 1.4 m, 4-6 deg at 1.65..2.4 m), so at
 // 1.5 m frontal only 6 deg is asserted; turned faces and near ones meet the 3 deg.
 TEST(Pose, PnPFindsTheBoxAtKnownPoses) {
-  REQUIRE_BOX();
+  VSEARCH_REQUIRE_BOX_DATA();
   unsigned seed = 200;
   for (const Case& c : {Case{0.6, 0, kMaxRotErrDeg}, Case{1.0, 0, kMaxRotErrDeg}, Case{1.5, 0, 6.0},
                         Case{1.0, 30, kMaxRotErrDeg}, Case{1.0, 45, kMaxRotErrDeg}}) {
@@ -139,7 +132,7 @@ TEST(Pose, PnPFindsTheBoxAtKnownPoses) {
 }
 
 TEST(Pose, NotFoundWithoutTheObject) {
-  REQUIRE_BOX();
+  VSEARCH_REQUIRE_BOX_DATA();
   // Rendered backgrounds alone (depth 3 m; seed 33 gives 15 matches, more than min_inliers), and
   // the real scene with the box blanked out, on a frontal plane at 1 m.
   std::vector<std::pair<std::string, sy::View>> views;
@@ -166,7 +159,7 @@ TEST(Pose, NotFoundWithoutTheObject) {
 }
 
 TEST(Pose, ToleratesNaNAndInvalidDepths) {
-  REQUIRE_BOX();
+  VSEARCH_REQUIRE_BOX_DATA();
   sy::View v = view_at(1.0, 20, 301u);
   // A third of the pixels without a depth: NaN, +inf, 0 and negative values.
   const float bad[] = {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(), 0.f, -1.f};
@@ -193,7 +186,7 @@ TEST(Pose, ToleratesNaNAndInvalidDepths) {
 }
 
 TEST(Pose, RobustToOutlierDepths) {
-  REQUIRE_BOX();
+  VSEARCH_REQUIRE_BOX_DATA();
   sy::Noise n;
   n.outlier_fraction = 0.1;
   const sy::View v = view_at(1.0, -25, 401u, n);
@@ -206,7 +199,7 @@ TEST(Pose, RobustToOutlierDepths) {
 }
 
 TEST(Pose, RepeatsExactly) {
-  REQUIRE_BOX();
+  VSEARCH_REQUIRE_BOX_DATA();
   const sy::View v = view_at(1.2, 15, 501u);
   for (vr::PoseMethod m : {vr::PoseMethod::kRigid3D, vr::PoseMethod::kPnP}) {
     const vr::ObjectPose a = estimate(v, m), b = estimate(v, m);

@@ -5,6 +5,8 @@
 #include "vsearch/recognition/detect.hpp"
 #include "vsearch/recognition/object_model.hpp"
 
+#include "real_data.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -31,17 +33,7 @@ constexpr double kFocalPx = 277.0;
 constexpr int kImagePx = 240;
 constexpr double kBoxWidthM = 0.20;  // the box's photographed face, 324 px wide in box.png
 
-std::string data_path(const std::string& name) { return std::string(VSEARCH_DATA_DIR) + "/images/" + name; }
-
-bool have_data() { return fs::exists(data_path("box.png")) && fs::exists(data_path("box_in_scene.png")); }
-
-#define REQUIRE_DATA()                                                                             \
-  do {                                                                                             \
-    if (!have_data()) {                                                                            \
-      GTEST_SKIP() << "real data missing: " << data_path("box.png") << " / box_in_scene.png (set " \
-                   << "VSEARCH_DATA_DIR to the shared data folder)";                              \
-    }                                                                                              \
-  } while (0)
+using vsearch::recognition::testing::data_path;
 
 const vr::ObjectModel& box_model() {
   static const vr::ObjectModel m =
@@ -129,7 +121,7 @@ const vr::ObjectModel& clutter_model() {
 }
 
 TEST(Recognition, PlanarModelFromRealImage) {
-  REQUIRE_DATA();
+  VSEARCH_REQUIRE_BOX_DATA();
   const vr::ObjectModel& m = box_model();
   EXPECT_EQ(m.model_width_px, 324);
   EXPECT_EQ(m.model_height_px, 223);
@@ -262,7 +254,7 @@ TEST(Recognition, CorruptModelFilesThrow) {
 }
 
 TEST(Recognition, DetectsBoxInClutteredScene) {
-  REQUIRE_DATA();
+  VSEARCH_REQUIRE_BOX_DATA();
   const vr::Image scene = vr::load_image(data_path("box_in_scene.png"));
   ASSERT_EQ(scene.width, 512);
   ASSERT_EQ(scene.height, 384);
@@ -297,7 +289,7 @@ TEST(Recognition, DetectsBoxInClutteredScene) {
 }
 
 TEST(Recognition, NoDetectionInSceneRegionWithoutBox) {
-  REQUIRE_DATA();
+  VSEARCH_REQUIRE_BOX_DATA();
   const vr::Image scene = vr::load_image(data_path("box_in_scene.png"));
   const vr::PlanarDetection d = vr::detect_planar(box_model(), scene);
   ASSERT_TRUE(d.found);
@@ -333,7 +325,7 @@ TEST(Recognition, NoDetectionInSceneRegionWithoutBox) {
 }
 
 TEST(Recognition, NoDetectionInSyntheticClutter) {
-  REQUIRE_DATA();
+  VSEARCH_REQUIRE_BOX_DATA();
   for (unsigned seed : {1u, 2u, 3u}) {
     const vr::PlanarDetection none = vr::detect_planar(box_model(), synthetic_clutter(seed));
     std::cout << "synthetic clutter seed " << seed << ": matches " << none.matches << ", inliers " << none.inliers

@@ -17,6 +17,8 @@
 
 #include <cstddef>
 #include <functional>
+#include <optional>
+#include <string>
 #include <vector>
 
 namespace vsearch::probability {
@@ -30,6 +32,15 @@ struct ProbabilityGrid {
 
   // The centre of voxel i (see the top of this file); std::out_of_range if i >= size().
   Eigen::Vector3d centre(std::size_t i) const;
+  // The index of voxel (ix, iy, iz) (no bounds check).
+  std::size_t index(int ix, int iy, int iz) const {
+    return static_cast<std::size_t>(ix) +
+           static_cast<std::size_t>(nx) * (static_cast<std::size_t>(iy) + static_cast<std::size_t>(ny) * iz);
+  }
+  // The voxel that holds point x; std::nullopt outside the grid (or for a non-finite x).
+  std::optional<std::size_t> voxel_at(const Eigen::Vector3d& x) const;
+  // Throws std::invalid_argument, naming who and what, unless the grid is consistent (see the top).
+  void validate(const std::string& who) const;
   // nx ny nz (0 if any is <= 0); not p.size().
   std::size_t size() const;
   // Sum of p, in index order.
