@@ -1,6 +1,6 @@
 # Multi-process tests: real services as processes, real DDS, on private domains
 # (bus_test 41, perception loop 42, bad input 43/44, visibility map 45/46, planner 47/48/49,
-# explore 50, gateway 51/52, search 53-55).
+# explore 50, gateway 51/52, search 53-55, record 63-67).
 add_library(vsearch_test_harness STATIC harness.cpp)
 target_link_libraries(vsearch_test_harness PUBLIC vsearch_process vsearch_bus GTest::gtest)
 target_compile_definitions(vsearch_test_harness PRIVATE VSEARCH_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
@@ -37,3 +37,10 @@ vsearch_test(search_test LABEL integration TIMEOUT 240
 target_compile_definitions(search_test PRIVATE VSEARCH_DATA_DIR="${VSEARCH_DATA_DIR}")
 add_dependencies(search_test vsearch)
 set_tests_properties(search_test PROPERTIES RUN_SERIAL TRUE)
+# Recording and replay (63-67): vsearch record / replay between processes, and a recorded
+# mission's decisions made again from its sensor side.
+vsearch_test(record_test LABEL integration TIMEOUT 300
+  SOURCES record_test.cpp DEPS vsearch_test_harness vsearch_record)
+target_compile_definitions(record_test PRIVATE VSEARCH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(record_test vsearch)
+set_tests_properties(record_test PROPERTIES RUN_SERIAL TRUE)

@@ -4,9 +4,10 @@
 //   vsearch lookaround [--scene FILE] [--out DIR] [--domain N] ...
 //   vsearch explore [--scene FILE] [--views N] [--out DIR] ...
 //   vsearch search [--scene FILE] [--object MODEL] [--seed N] [--views N] [--out DIR] ...
-//
-// Later subcommands (record, replay) join here.
+//   vsearch record [--out FILE] [--domain N] ...
+//   vsearch replay FILE [--speed F] [--sensor-only | --recompute] ...
 #include "mission.hpp"
+#include "record.hpp"
 #include "lookaround.hpp"
 
 #include "vsearch/core/cli.hpp"
@@ -48,6 +49,8 @@ int main(int argc, char** argv) {
     if (sub == "lookaround") return launcher::lookaround_main(argc, argv);
     if (sub == "explore") return launcher::explore_main(argc, argv);
     if (sub == "search") return launcher::search_main(argc, argv);
+    if (sub == "record") return launcher::record_main(argc, argv);
+    if (sub == "replay") return launcher::replay_main(argc, argv);
   } catch (const std::exception& e) {
     core::log_error(e.what());
     return 1;

@@ -107,7 +107,12 @@ int mission_main(int argc, char** argv, bool search) {
       .flag("no-observable", "do not compute the observable voxels (observable unknown % is then -1)")
       .flag("realtime", "pace the robot's motions in real time (demonstrations)")
       .option("domain", "-1", "DDS domain id (-1: a private one for this run)")
-      .option("timeout", "60", "seconds allowed for each start-up step and each view");
+      .option("timeout", "60", "seconds allowed for each start-up step and each view")
+      .option("remote-workers", "0", "rating workers started elsewhere on --domain (other hosts): wait for them too")
+      .flag("attach", "the services run already on --domain (containers, other hosts): start none, wait for them")
+      .flag("print-services", "print the services this run would start (JSON: name, executable, args) and exit")
+      .option("record", "", "record the mission's DDS traffic to this MCAP file (default: DIR/mission.mcap)")
+      .flag("no-record", "do not record the mission");
   if (search)
     cli.option("object", "", "object model file (vsearch_model build; default: built from --object-image)")
         .option("object-image", VSEARCH_DATA_DIR "/images/box.png", "the image on the target's faces (and the default model's)")
@@ -127,6 +132,13 @@ int mission_main(int argc, char** argv, bool search) {
   const int workers = cli.get_int("workers");
   if (views < 1) throw core::CliError("--views must be >= 1");
   if (workers < 0 || workers > 64) throw core::CliError("--workers must be in 0..64");
+  const int remote_workers = cli.get_int("remote-workers");
+  if (remote_workers < 0 || remote_workers > 64) throw core::CliError("--remote-workers must be in 0..64");
+  const bool attach = cli.has("attach");
+  if ((attach || remote_workers > 0) && cli.get_int("domain") < 0)
+    throw core::CliError("--attach and --remote-workers need the deployment's --domain");
+  if (attach && (search || cli.has("planner-config") || cli.has("lambda-mc") || cli.has("lambda-ni")))
+    throw core::CliError("--attach runs the exploration with the services as deployed: their options are the deployment's");
   const std::chrono::milliseconds timeout(static_cast<long>(cli.get_double("timeout") * 1000));
   fs::create_directories(out / "logs");
   fs::create_directories(out / "pictures");
@@ -172,7 +184,7 @@ int mission_main(int argc, char** argv, bool search) {
   if (cli.has("observable")) {
     mask = cli.get("observable");
     observable = {{"file", mask}};
-  } else if (!cli.has("no-observable")) {
+  } else if (!cli.has("no-observable") && !attach && !cli.has("print-services")) {
     mask = observable_mask(scene, robot, out / "state" / "observable.bt", observable);
   }
   const auto& lo = scene.bounds_min();
@@ -192,6 +204,50 @@ int mission_main(int argc, char** argv, bool search) {
   const fs::path planner_file = out / "state" / "planner.json";
   std::ofstream(planner_file) << planner_cfg.dump(2) << "\n";
 
+  std::vector<ServiceLaunch> services = {
+      {"sim_plant", {"--scene", cli.get("scene"), "--robot", cli.get("robot")}},
+      {"map_server", {"--state-dir", (out / "state" / "map").string(), "--robot", cli.get("robot"), "--bounds", bounds}},
+      {"visibility_map", {"--robot", cli.get("robot")}},
+      {"planner", {"--config", planner_file.string(), "--robot", cli.get("robot")}},
+      {"hrp2_gateway", {"--robot", cli.get("robot")}}};
+  if (cli.has("realtime")) services[0].args.push_back("--realtime");
+  if (search) {
+    char target[256], size[128], range[64], detector[96];
+    std::snprintf(target, sizeof target, "%.9g,%.9g,%.9g,%.9g", ss.target.center.x(), ss.target.center.y(),
+                  ss.target.center.z(), ss.target.yaw);
+    std::snprintf(size, sizeof size, "%.9g,%.9g,%.9g", 2 * ss.target.half_size.x(), 2 * ss.target.half_size.y(),
+                  2 * ss.target.half_size.z());
+    std::snprintf(range, sizeof range, "%.9g,%.9g", ss.rmin, ss.rmax);
+    std::snprintf(detector, sizeof detector, "%.9g,%.9g,%.9g", ss.rmin, ss.rmax, ss.r0);
+    services[0].args.insert(services[0].args.end(), {"--images", "--target", target, "--target-size", size,
+                                                     "--target-texture", ss.texture});
+    services[1].args.insert(services[1].args.end(),
+                            {"--target-search", "--detector-range", detector, "--support-depth", cli.get("support-depth")});
+    // The recognizer's range is the visibility sphere's and DP's (paper §II-B, §II-C).
+    const fs::path range_file = out / "state" / "range.json";
+    std::ofstream(range_file) << nlohmann::json{{"rmin", ss.rmin}, {"rmax", ss.rmax}}.dump() << "\n";
+    services[2].args.insert(services[2].args.end(), {"--config", range_file.string()});
+    services.push_back({"recognizer", {"--object", ss.model_path, "--range", range, "--robot", cli.get("robot")}});
+  }
+  if (!mask.empty()) {
+    services[1].args.push_back("--coverage-mask");
+    services[1].args.push_back(mask);
+  }
+  for (int w = 1; w <= workers; ++w) {
+    ServiceLaunch l{"rating_worker-w" + std::to_string(w), {"--id", "w" + std::to_string(w), "--robot", cli.get("robot")},
+                    "rating_worker"};
+    if (search) l.args.insert(l.args.end(), {"--config", (out / "state" / "range.json").string()});
+    services.push_back(l);
+  }
+  if (cli.has("print-services")) {
+    nlohmann::json list = nlohmann::json::array();
+    for (auto s : services) {
+      s.args.insert(s.args.end(), {"--domain", std::to_string(domain)});
+      list.push_back({{"name", s.name}, {"executable", s.executable.empty() ? s.name : s.executable}, {"args", s.args}});
+    }
+    std::cout << list.dump(2) << std::endl;
+    return 0;
+  }
   process::Supervisor sup((out / "logs").string());
   bus::Participant participant(bus::BusOptions::from(domain, "vsearch"));
   bus::StatusMonitor monitor(participant);
@@ -240,42 +296,31 @@ int mission_main(int argc, char** argv, bool search) {
     if (g.kind() == msg::GRID_OBSTACLES) grid = g;
   });
 
-  std::vector<ServiceLaunch> services = {
-      {"sim_plant", {"--scene", cli.get("scene"), "--robot", cli.get("robot")}},
-      {"map_server", {"--state-dir", (out / "state" / "map").string(), "--robot", cli.get("robot"), "--bounds", bounds}},
-      {"visibility_map", {"--robot", cli.get("robot")}},
-      {"planner", {"--config", planner_file.string(), "--robot", cli.get("robot")}},
-      {"hrp2_gateway", {"--robot", cli.get("robot")}}};
-  if (cli.has("realtime")) services[0].args.push_back("--realtime");
-  if (search) {
-    char target[256], size[128], range[64], detector[96];
-    std::snprintf(target, sizeof target, "%.9g,%.9g,%.9g,%.9g", ss.target.center.x(), ss.target.center.y(),
-                  ss.target.center.z(), ss.target.yaw);
-    std::snprintf(size, sizeof size, "%.9g,%.9g,%.9g", 2 * ss.target.half_size.x(), 2 * ss.target.half_size.y(),
-                  2 * ss.target.half_size.z());
-    std::snprintf(range, sizeof range, "%.9g,%.9g", ss.rmin, ss.rmax);
-    std::snprintf(detector, sizeof detector, "%.9g,%.9g,%.9g", ss.rmin, ss.rmax, ss.r0);
-    services[0].args.insert(services[0].args.end(), {"--images", "--target", target, "--target-size", size,
-                                                     "--target-texture", ss.texture});
-    services[1].args.insert(services[1].args.end(),
-                            {"--target-search", "--detector-range", detector, "--support-depth", cli.get("support-depth")});
-    // The recognizer's range is the visibility sphere's and DP's (paper §II-B, §II-C).
-    const fs::path range_file = out / "state" / "range.json";
-    std::ofstream(range_file) << nlohmann::json{{"rmin", ss.rmin}, {"rmax", ss.rmax}}.dump() << "\n";
-    services[2].args.insert(services[2].args.end(), {"--config", range_file.string()});
-    services.push_back({"recognizer", {"--object", ss.model_path, "--range", range, "--robot", cli.get("robot")}});
+  const nlohmann::json start = {{"views", views}, {"search", search}};
+  // The recorder first (and so stopped last): it sees every topic from the start.
+  std::vector<ServiceLaunch> started;
+  if (!cli.has("no-record")) {
+    const std::string file = cli.has("record") ? cli.get("record") : (out / "mission.mcap").string();
+    // What vsearch replay --recompute needs to run the deciding services again.
+    nlohmann::json list = nlohmann::json::array();
+    for (const auto& s : services)
+      list.push_back({{"name", s.name}, {"executable", s.executable.empty() ? s.name : s.executable}, {"args", s.args}});
+    const fs::path meta = out / "state" / "mission.json";
+    std::ofstream(meta) << nlohmann::json{{"services", list}, {"start", start}, {"search", search}, {"domain", domain}}.dump(2)
+                        << "\n";
+    started.push_back({"recorder", {"record", "--out", file, "--name", "recorder", "--metadata", "vsearch.mission=" + meta.string()},
+                       "vsearch"});
   }
-  if (!mask.empty()) {
-    services[1].args.push_back("--coverage-mask");
-    services[1].args.push_back(mask);
+  if (attach) {
+    std::vector<std::string> names;
+    for (const auto& s : services)
+      if (s.executable != "rating_worker") names.push_back(s.name);
+    start_services(sup, monitor, domain, started, timeout);
+    wait_for_services(monitor, names, timeout);
+  } else {
+    started.insert(started.end(), services.begin(), services.end());
+    start_services(sup, monitor, domain, started, timeout);
   }
-  for (int w = 1; w <= workers; ++w) {
-    ServiceLaunch l{"rating_worker-w" + std::to_string(w), {"--id", "w" + std::to_string(w), "--robot", cli.get("robot")},
-                    "rating_worker"};
-    if (search) l.args.insert(l.args.end(), {"--config", (out / "state" / "range.json").string()});
-    services.push_back(l);
-  }
-  start_services(sup, monitor, domain, services, timeout);
 
   // Volatile topics lose what is written before both ends match: start once everyone sees everyone.
   struct Match {
@@ -296,14 +341,15 @@ int mission_main(int argc, char** argv, bool search) {
     if (!monitor.wait_for_matched(m.service, m.topic, m.n, timeout))
       throw std::runtime_error(std::string(m.service) + " did not match " + m.topic);
   if (!progress_in->wait_for_matched(1, timeout)) throw std::runtime_error("the planner's mission/progress did not match");
-  if (workers > 0 && !process::Supervisor::wait_until(
-                         [&] { return monitor.counter("planner", "workers.joined") >= static_cast<std::uint64_t>(workers); },
+  const int all_workers = workers + remote_workers;
+  if (all_workers > 0 && !process::Supervisor::wait_until(
+                         [&] { return monitor.counter("planner", "workers.joined") >= static_cast<std::uint64_t>(all_workers); },
                          timeout))
     throw std::runtime_error("the planner did not see the rating workers' heartbeats");
 
   bus::Requester requester(participant, "vsearch");
   const auto t_mission = std::chrono::steady_clock::now();
-  call_json(requester, "planner", "start", timeout, nlohmann::json{{"views", views}, {"search", search}}.dump());
+  call_json(requester, "planner", "start", timeout, start.dump());
   std::cout << (search ? "searching " : "exploring ") << scene.name() << " (" << cli.get("scene") << ") with " << workers
             << " rating workers, " << views << " views at most" << std::endl;
   // Until the planner ends the mission; a view that takes longer than the timeout is a failure.
@@ -318,7 +364,7 @@ int mission_main(int argc, char** argv, bool search) {
         last_change = std::chrono::steady_clock::now();
       }
     }
-    for (const auto& s : services)
+    for (const auto& s : started)
       if (!sup.running(s.name)) throw std::runtime_error(s.name + " exited during the mission; see its log in " + (out / "logs").string());
     if (std::chrono::steady_clock::now() - last_change > timeout * 2)
       throw std::runtime_error("no view for " + std::to_string(2 * timeout.count() / 1000) + " s; the planner says: " +
@@ -391,6 +437,9 @@ int mission_main(int argc, char** argv, bool search) {
       {"stall_reasons", mission.value("stall_reasons", nlohmann::json::object())},
       {"weights", {{"lambda_ni", planner_cfg.value("lambda_ni", 1000.0)}, {"lambda_mc", planner_cfg.value("lambda_mc", 0.1)}}},
       {"workers", workers},
+      {"remote_workers", remote_workers},
+      {"attached", attach},
+      {"recording", started.empty() || started[0].name != "recorder" ? nlohmann::json(nullptr) : nlohmann::json(started[0].args[2])},
       {"scene", cli.get("scene")},
       {"robot", robot.to_json()},
       {"domain", domain},

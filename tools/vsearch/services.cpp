@@ -49,6 +49,21 @@ void start_services(process::Supervisor& sup, bus::StatusMonitor& monitor, int d
   }
 }
 
+void wait_for_services(bus::StatusMonitor& monitor, const std::vector<std::string>& names,
+                       std::chrono::milliseconds timeout) {
+  for (const auto& name : names) {
+    if (!process::Supervisor::wait_until(
+            [&] {
+              auto st = monitor.latest(name);
+              return st && st->state() == "running";
+            },
+            timeout))
+      throw std::runtime_error(name + " did not report running on the bus within " +
+                               std::to_string(timeout.count() / 1000) + " s");
+    core::log_info(name, " is running");
+  }
+}
+
 nlohmann::json call_json(bus::Requester& r, const std::string& service, const std::string& op,
                          std::chrono::milliseconds timeout, const std::string& body) {
   const auto rep = r.call(service, op, body, timeout);

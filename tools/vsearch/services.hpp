@@ -29,6 +29,11 @@ struct ServiceLaunch {
 void start_services(process::Supervisor& sup, bus::StatusMonitor& monitor, int domain,
                     const std::vector<ServiceLaunch>& services, std::chrono::milliseconds timeout);
 
+// Waits until each named service reports "running" on the bus (services started elsewhere:
+// containers, other hosts); throws naming the first that did not.
+void wait_for_services(bus::StatusMonitor& monitor, const std::vector<std::string>& names,
+                       std::chrono::milliseconds timeout);
+
 // A request to a service and its reply's JSON body ({} when empty); throws std::runtime_error
 // naming the service and the operation when no reply comes or it reports an error.
 nlohmann::json call_json(bus::Requester& r, const std::string& service, const std::string& op,

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
+#include <set>
 #include <thread>
 
 #ifndef VSEARCH_DEPLOY_DIR
@@ -38,21 +39,28 @@ BusOptions BusOptions::from(int domain, const std::string& name) {
   } else {
     o.profiles_file = std::string(VSEARCH_DEPLOY_DIR) + "/qos/vsearch_profiles.xml";
   }
+  if (const char* env = std::getenv("VSEARCH_PARTICIPANT_PROFILE"); env && *env) o.participant_profile = env;
   return o;
 }
 
 namespace {
-// Profiles are process-wide in Fast DDS: load each file once.
-void load_profiles_once(const std::string& file) {
+// Profiles are process-wide in Fast DDS: load each file once. profiles_file may list several
+// files separated by ':' (loaded in order: a later file adds profiles, e.g. a discovery client's).
+void load_profiles_once(const std::string& files) {
   static std::mutex m;
-  static std::string loaded;
+  static std::set<std::string> loaded;
   std::lock_guard<std::mutex> lock(m);
-  if (loaded == file) return;
-  if (!std::filesystem::exists(file)) throw BusError("QoS profiles file '" + file + "' not found");
-  if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file) !=
-      ReturnCode_t::RETCODE_OK)
-    throw BusError("cannot load QoS profiles from '" + file + "'");
-  loaded = file;
+  std::size_t start = 0;
+  while (start <= files.size()) {
+    const std::size_t end = std::min(files.find(':', start), files.size());
+    const std::string file = files.substr(start, end - start);
+    start = end + 1;
+    if (file.empty() || loaded.count(file)) continue;
+    if (!std::filesystem::exists(file)) throw BusError("QoS profiles file '" + file + "' not found");
+    if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file) != ReturnCode_t::RETCODE_OK)
+      throw BusError("cannot load QoS profiles from '" + file + "'");
+    loaded.insert(file);
+  }
 }
 }  // namespace
 
@@ -66,7 +74,8 @@ Participant::Participant(const BusOptions& options) : options_(options) {
     throw BusError("no participant profile '" + options_.participant_profile + "' in '" +
                    options_.profiles_file + "'");
   qos.name(options_.name.empty() ? "vsearch" : options_.name);
-  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain_id), qos);
+  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain_id), qos, options_.listener,
+                                             options_.listener ? fdds::StatusMask::none() : fdds::StatusMask::all());
   if (!participant_)
     throw BusError("cannot create a DDS participant on domain " + std::to_string(options_.domain_id));
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);

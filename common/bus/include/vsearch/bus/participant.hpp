@@ -13,6 +13,7 @@
 #include "vsearch/bus/topics.hpp"
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -46,9 +47,13 @@ struct BusOptions {
   std::string profiles_file;  // XML QoS profiles
   std::string participant_profile = "vsearch_participant";
   std::string name;           // participant name (the service)
+  // Optional: told of discovered endpoints (the recorder); must outlive the participant.
+  fdds::DomainParticipantListener* listener = nullptr;
 
   // domain: >= 0 as given on the command line, < 0: $VSEARCH_DOMAIN_ID, else 0.
-  // Profiles: $VSEARCH_QOS_PROFILES, else deploy/qos/vsearch_profiles.xml of the source tree.
+  // Profiles: $VSEARCH_QOS_PROFILES (files separated by ':', loaded in order), else
+  // deploy/qos/vsearch_profiles.xml of the source tree; the participant's profile:
+  // $VSEARCH_PARTICIPANT_PROFILE, else "vsearch_participant".
   static BusOptions from(int domain, const std::string& name);
 };
 

@@ -37,6 +37,12 @@ inline constexpr TopicSpec kMissionProgress{"mission/progress", "stream"};
 inline constexpr TopicSpec kServiceStatus{"vsearch/status", "status"};
 inline constexpr TopicSpec kServiceRequest{"vsearch/request", "stream"};
 inline constexpr TopicSpec kServiceReply{"vsearch/reply", "stream"};
+// Every fixed topic above (the recorder's and replayer's table of QoS).
+inline constexpr TopicSpec kAllTopics[] = {
+    kRobotState, kRobotCommand,  kCommandResult,  kCaptureRequest, kSensorCloud,      kSensorImage,     kMapDelta,
+    kMapSnapshot, kMapGrid2D,    kMapInfo,        kTargetProbability, kTargetBelief,  kCandidates,      kRatingResult,
+    kRatingHeartbeat, kNextView, kViewReached,    kDetections,     kMissionProgress,  kServiceStatus,   kServiceRequest,
+    kServiceReply};
 // Rating jobs go to one topic per worker: rating/job/<worker id>.
 inline constexpr const char* kRatingJobPrefix = "rating/job/";
 inline constexpr const char* kRatingJobQos = "stream";

@@ -1,0 +1,18 @@
+// vsearch record and vsearch replay (record.cpp; the replay's --recompute: replay.cpp).
+#pragma once
+
+#include "vsearch/core/cli.hpp"
+#include "vsearch/record/mcap.hpp"
+
+#include <string>
+#include <vector>
+
+namespace vsearch::launcher {
+
+int record_main(int argc, char** argv);
+int replay_main(int argc, char** argv);
+// vsearch replay FILE --recompute: fresh services, the recorded sensor side, decisions compared.
+int recompute(const record::McapFile& file, const core::Cli& cli);
+std::vector<std::string> split_topics(const std::string& list);
+
+}  // namespace vsearch::launcher
