@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
       .option("target-size", "0.2,0.2,0.138", "the target box's size sx,sy,sz (metres)")
       .option("target-texture", "", "image file shown on the target's four vertical faces")
       .flag("images", "publish the left camera image with each view (sensor/image), for the recognizer");
+  core::add_secure_option(cli);
   try {
     cli.parse(argc, argv);
     if (cli.help_requested()) {
@@ -34,6 +35,7 @@ int main(int argc, char** argv) {
     cfg.scene_path = cli.get("scene");
     cfg.robot = core::RobotDescription::load(cli.get("robot"));
     cfg.domain = cli.get_int("domain");
+    core::apply_secure_option(cli);
     cfg.realtime = cli.has("realtime");
     cfg.camera.noise_k = cli.get_double("noise-k");
     cfg.camera.seed = static_cast<std::uint64_t>(cli.get_int("seed"));

@@ -20,7 +20,7 @@ set -euo pipefail
 out=${1:?usage: make_pki.sh OUT_DIR [SERVICE ...]}
 shift
 services=("$@")
-[ ${#services[@]} -gt 0 ] || services=(sim_plant map_server visibility_map planner rating_worker hrp2_gateway recognizer vsearch)
+[ ${#services[@]} -gt 0 ] || services=(sim_plant map_server visibility_map planner rating_worker hrp2_gateway recognizer recorder replay vsearch)
 command -v openssl > /dev/null || { echo "make_pki.sh: openssl is missing (apt install openssl)" >&2; exit 2; }
 for s in "${services[@]}"; do
   [[ "$s" =~ ^[A-Za-z0-9_-]+$ ]] || { echo "make_pki.sh: bad service name '$s' (letters, digits, _ and - only)" >&2; exit 2; }

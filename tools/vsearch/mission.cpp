@@ -113,6 +113,7 @@ int mission_main(int argc, char** argv, bool search) {
       .flag("print-services", "print the services this run would start (JSON: name, executable, args) and exit")
       .option("record", "", "record the mission's DDS traffic to this MCAP file (default: DIR/mission.mcap)")
       .flag("no-record", "do not record the mission");
+  core::add_secure_option(cli);
   if (search)
     cli.option("object", "", "object model file (vsearch_model build; default: built from --object-image)")
         .option("object-image", VSEARCH_DATA_DIR "/images/box.png", "the image on the target's faces (and the default model's)")
@@ -126,6 +127,7 @@ int mission_main(int argc, char** argv, bool search) {
     std::cout << cli.help();
     return 0;
   }
+  core::apply_secure_option(cli);  // before any participant: the services inherit it
   const auto t_start = std::chrono::steady_clock::now();
   const fs::path out = fs::absolute(cli.get("out"));
   const int views = cli.get_int("views");

@@ -49,11 +49,13 @@ int record_main(int argc, char** argv) {
       .option("duration", "0", "seconds to record (0: until SIGINT / SIGTERM)")
       .option("name", "recorder", "the name it reports its status under")
       .option("metadata", "", "NAME=FILE: a JSON file stored as the file's metadata record NAME (key \"json\")");
+  core::add_secure_option(cli);
   cli.parse(argc, argv, 2);
   if (cli.help_requested()) {
     std::cout << cli.help();
     return 0;
   }
+  core::apply_secure_option(cli);
   core::install_stop_handler();
   record::RecorderOptions opt;
   opt.path = cli.get("out");
@@ -142,11 +144,13 @@ int replay_main(int argc, char** argv) {
       .flag("recompute", "start fresh services, feed them the sensor side, compare their next views")
       .option("out", "out/replay", "with --recompute: directory for replay.json and the services' logs")
       .option("timeout", "60", "with --recompute: seconds allowed for start-up and for each decision");
+  core::add_secure_option(cli);
   cli.parse(argc, argv, 2);
   if (cli.help_requested()) {
     std::cout << cli.help();
     return 0;
   }
+  core::apply_secure_option(cli);
   if (cli.positional().size() != 1) throw core::CliError("vsearch replay: give one MCAP file (see --help)");
   const std::string path = cli.positional()[0];
   const double speed = cli.get_double("speed");

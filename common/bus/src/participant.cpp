@@ -40,6 +40,8 @@ BusOptions BusOptions::from(int domain, const std::string& name) {
     o.profiles_file = std::string(VSEARCH_DEPLOY_DIR) + "/qos/vsearch_profiles.xml";
   }
   if (const char* env = std::getenv("VSEARCH_PARTICIPANT_PROFILE"); env && *env) o.participant_profile = env;
+  if (const char* env = std::getenv("VSEARCH_SECURITY_DIR"); env && *env) o.security_dir = env;
+  if (const char* env = std::getenv("VSEARCH_SECURITY_IDENTITY"); env && *env) o.identity = env;
   return o;
 }
 
@@ -62,6 +64,32 @@ void load_profiles_once(const std::string& files) {
     loaded.insert(file);
   }
 }
+// The DDS Security 1.1 builtin plugins with the deployment's files (make_pki.sh's layout).
+void add_security(fdds::DomainParticipantQos& qos, const BusOptions& o) {
+  namespace fs = std::filesystem;
+  std::string identity = o.identity;
+  if (identity.empty()) identity = o.name.substr(0, o.name.find('-'));
+  if (identity.empty()) identity = "vsearch";
+  const fs::path dir = fs::absolute(o.security_dir);
+  const fs::path files[] = {dir / "ca.cert.pem", dir / (identity + ".cert.pem"), dir / (identity + ".key.pem"),
+                            dir / "governance.p7s", dir / "permissions" / (identity + ".p7s")};
+  for (const auto& f : files)
+    if (!fs::exists(f))
+      throw BusError("DDS security: '" + f.string() + "' not found (identity '" + identity +
+                     "'; make it with tools/security/make_pki.sh " + dir.string() + " " + identity + ")");
+  auto& props = qos.properties().properties();
+  auto set = [&](const std::string& k, const std::string& v) { props.emplace_back(k, v); };
+  set("dds.sec.auth.plugin", "builtin.PKI-DH");
+  set("dds.sec.auth.builtin.PKI-DH.identity_ca", "file://" + files[0].string());
+  set("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file://" + files[1].string());
+  set("dds.sec.auth.builtin.PKI-DH.private_key", "file://" + files[2].string());
+  set("dds.sec.access.plugin", "builtin.Access-Permissions");
+  set("dds.sec.access.builtin.Access-Permissions.permissions_ca", "file://" + files[0].string());
+  set("dds.sec.access.builtin.Access-Permissions.governance", "file://" + files[3].string());
+  set("dds.sec.access.builtin.Access-Permissions.permissions", "file://" + files[4].string());
+  set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+}
+
 }  // namespace
 
 Participant::Participant(const BusOptions& options) : options_(options) {
@@ -74,10 +102,14 @@ Participant::Participant(const BusOptions& options) : options_(options) {
     throw BusError("no participant profile '" + options_.participant_profile + "' in '" +
                    options_.profiles_file + "'");
   qos.name(options_.name.empty() ? "vsearch" : options_.name);
+  if (!options_.security_dir.empty()) add_security(qos, options_);
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain_id), qos, options_.listener,
                                              options_.listener ? fdds::StatusMask::none() : fdds::StatusMask::all());
   if (!participant_)
-    throw BusError("cannot create a DDS participant on domain " + std::to_string(options_.domain_id));
+    throw BusError("cannot create a DDS participant on domain " + std::to_string(options_.domain_id) +
+                   (options_.security_dir.empty() ? std::string()
+                                                  : " (DDS security from '" + options_.security_dir +
+                                                        "': a certificate, key or signed document did not verify)"));
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (!publisher_ || !subscriber_) throw BusError("cannot create a publisher/subscriber");

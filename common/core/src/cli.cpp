@@ -2,6 +2,8 @@
 #include "vsearch/core/cli.hpp"
 
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <sstream>
 
 namespace vsearch::core {
@@ -123,6 +125,17 @@ std::vector<double> parse_doubles(const std::string& list, const std::string& wh
     start = comma + 1;
   }
   return out;
+}
+
+Cli& add_secure_option(Cli& cli) {
+  return cli.option("secure", "", "DDS security: the directory tools/security/make_pki.sh made (or $VSEARCH_SECURITY_DIR)");
+}
+
+void apply_secure_option(const Cli& cli) {
+  if (!cli.has("secure")) return;
+  const auto dir = std::filesystem::absolute(cli.get("secure"));
+  if (!std::filesystem::is_directory(dir)) throw CliError("--secure: '" + dir.string() + "' is not a directory");
+  ::setenv("VSEARCH_SECURITY_DIR", dir.c_str(), 1);
 }
 
 }  // namespace vsearch::core

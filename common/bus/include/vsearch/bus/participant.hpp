@@ -47,6 +47,12 @@ struct BusOptions {
   std::string profiles_file;  // XML QoS profiles
   std::string participant_profile = "vsearch_participant";
   std::string name;           // participant name (the service)
+  // DDS Security (tools/security/make_pki.sh's directory; "" = off): authentication (PKI-DH)
+  // with DIR/<identity>.cert.pem, access control with DIR/governance.p7s and
+  // DIR/permissions/<identity>.p7s, AES-GCM-GMAC. identity "" = the name up to its first '-'
+  // (rating_worker-w1 -> rating_worker). From $VSEARCH_SECURITY_DIR, $VSEARCH_SECURITY_IDENTITY.
+  std::string security_dir;
+  std::string identity;
   // Optional: told of discovered endpoints (the recorder); must outlive the participant.
   fdds::DomainParticipantListener* listener = nullptr;
 

@@ -48,4 +48,10 @@ class Cli {
 // "1,2.5,-3" -> {1, 2.5, -3}; throws CliError naming `what` on an entry that is not a finite number.
 std::vector<double> parse_doubles(const std::string& list, const std::string& what);
 
+// --secure DIR, the same in every service and the launcher: DDS security with the material
+// tools/security/make_pki.sh made in DIR. add_secure_option declares it; apply_secure_option
+// exports it as $VSEARCH_SECURITY_DIR (absolute; the bus reads it, child processes inherit it).
+Cli& add_secure_option(Cli& cli);
+void apply_secure_option(const Cli& cli);
+
 }  // namespace vsearch::core

@@ -35,6 +35,7 @@ int service_main(int argc, char** argv, const char* name, const char* about,
   cli.option("config", "", "JSON config file (keys as printed by --print-config)")
       .option("domain", "-1", "DDS domain id (-1: $VSEARCH_DOMAIN_ID or 0)")
       .flag("print-config", "print the effective config and exit");
+  add_secure_option(cli);
   if constexpr (detail::takes_robot<Config>::value)
     cli.option("robot", VSEARCH_DEPLOY_DIR "/robots/hrp2.json", "robot description (JSON): camera, head, footprint, speeds");
   if (more_options) more_options(cli);
@@ -57,6 +58,7 @@ int service_main(int argc, char** argv, const char* name, const char* about,
       std::cout << cfg.to_json().dump(2) << "\n";
       return 0;
     }
+    apply_secure_option(cli);
     install_stop_handler();
     Node node(cfg);
     node.run();

@@ -1,0 +1,160 @@
+// DDS security between processes (domains 68, 69), with the material tools/security/make_pki.sh
+// makes: a participant with a certificate from the deployment's CA and permissions for a topic
+// receives everything published on it; one with a foreign CA's certificate, one without security,
+// and one whose permissions exclude the topic receive nothing of it (0 samples). A whole secure
+// mission runs (every service authenticated, traffic encrypted) while an unsecured recorder on
+// its domain records nothing.
+#include "harness.hpp"
+
+#include "vsearch/record/mcap.hpp"
+#include "vsearch/record/raw_type.hpp"
+
+#include <vsearch/msg/commonPubSubTypes.h>
+#include <vsearch/msg/robotPubSubTypes.h>
+#include <vsearch/msg/sensingPubSubTypes.h>
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+namespace vsearch::testing {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+const std::string kBin = VSEARCH_BIN_DIR;
+const std::string kPki = std::string(VSEARCH_SOURCE_DIR) + "/tools/security/make_pki.sh";
+
+void run_ok(const std::vector<std::string>& argv) {
+  const auto r = process::run_command(argv, 60s);
+  ASSERT_FALSE(r.timed_out) << argv[0];
+  ASSERT_EQ(r.status.code, 0) << argv[0] << ": " << r.output;
+}
+
+struct Listener {
+  std::atomic<int> clouds{0}, states{0};
+  std::atomic<double> last_x{-1};  // robot/state is keep-last 1: the latest must arrive
+  bool cloud_refused = false;
+  std::unique_ptr<bus::Participant> p;
+  std::unique_ptr<bus::Reader<msg::DepthCloudPubSubType>> cloud_in;
+  std::unique_ptr<bus::Reader<msg::RobotStatePubSubType>> state_in;
+  Listener(const std::string& name, const std::string& security_dir, const std::string& identity) {
+    bus::BusOptions o = bus::BusOptions::from(68, name);
+    o.security_dir = security_dir;
+    o.identity = identity;
+    p = std::make_unique<bus::Participant>(o);
+    try {
+      cloud_in = p->reader<msg::DepthCloudPubSubType>(bus::kSensorCloud, [this](const msg::DepthCloud&) { ++clouds; });
+    } catch (const bus::BusError&) {
+      cloud_refused = true;  // access control: its permissions do not allow the topic
+    }
+    state_in = p->reader<msg::RobotStatePubSubType>(bus::kRobotState, [this](const msg::RobotState& s) {
+      ++states;
+      last_x = s.body().x();
+    });
+  }
+};
+
+TEST(Security, OnlyPermittedParticipantsOfTheDeploymentReceive) {
+  TempDir tmp("security");
+  const fs::path pki = tmp.path / "pki", foreign = tmp.path / "foreign";
+  run_ok({kPki, pki.string(), "replay", "listener", "restricted"});
+  run_ok({kPki, foreign.string(), "listener"});
+  // "restricted" may subscribe to robot/state only (signed by the deployment's CA).
+  {
+    std::ifstream in(pki / "permissions" / "restricted.xml");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    const std::string xml = std::regex_replace(ss.str(), std::regex("<subscribe><topics><topic>\\*</topic>"),
+                                               "<subscribe><topics><topic>robot/state</topic>");
+    ASSERT_NE(xml, ss.str());
+    std::ofstream(pki / "permissions" / "restricted.xml") << xml;
+    run_ok({"openssl", "smime", "-sign", "-in", (pki / "permissions" / "restricted.xml").string(), "-text", "-out",
+            (pki / "permissions" / "restricted.p7s").string(), "-signer", (pki / "ca.cert.pem").string(), "-inkey",
+            (pki / "ca.key.pem").string()});
+  }
+  // What the publisher (vsearch replay, identity "replay") will publish: 10 clouds (stream: every
+  // one arrives), 10 robot states (state: keep-last 1, the latest arrives).
+  const fs::path file = tmp.path / "talk.mcap";
+  {
+    record::McapWriter w(file.string(), {});
+    const auto cc = w.add_channel(0, bus::kSensorCloud.name, "cdr", {{"dds_type", "vsearch::msg::DepthCloud"}, {"qos_profile", "stream"}});
+    const auto sc = w.add_channel(0, bus::kRobotState.name, "cdr", {{"dds_type", "vsearch::msg::RobotState"}, {"qos_profile", "state"}});
+    for (std::uint32_t k = 0; k < 10; ++k) {
+      msg::DepthCloud c;
+      c.view_id(k);
+      c.xyz(std::vector<float>(3000, 0.5f));
+      msg::RobotState s;
+      s.body().x(k);
+      const std::uint64_t t = 1700000000000000000ull + k * 50000000ull;
+      w.write({cc, k + 1, t, t, record::encode<msg::DepthCloudPubSubType>(c)});
+      w.write({sc, k + 1, t + 1, t + 1, record::encode<msg::RobotStatePubSubType>(s)});
+    }
+    w.close();
+  }
+  Listener permitted("listener", pki.string(), "listener");
+  Listener restricted("restricted", pki.string(), "restricted");
+  Listener stranger("stranger", foreign.string(), "listener");  // a certificate of another CA
+  Listener plain("plain", "", "");                                 // no security at all
+  const auto r = process::run_command({kBin + "/vsearch", "replay", file.string(), "--domain", "68", "--wait", "15"}, 90s,
+                                      {{"VSEARCH_SECURITY_DIR", pki.string()}});
+  ASSERT_FALSE(r.timed_out) << r.output;
+  ASSERT_EQ(r.status.code, 0) << r.output;
+  EXPECT_TRUE(process::Supervisor::wait_until([&] { return permitted.clouds == 10 && permitted.last_x == 9; }, 5s));
+  EXPECT_TRUE(process::Supervisor::wait_until([&] { return restricted.last_x == 9; }, 5s));
+  std::this_thread::sleep_for(1s);
+  EXPECT_EQ(permitted.clouds, 10);
+  EXPECT_GE(permitted.states, 1);
+  EXPECT_EQ(permitted.last_x, 9);
+  EXPECT_TRUE(restricted.cloud_refused);
+  EXPECT_EQ(restricted.clouds, 0);
+  EXPECT_EQ(restricted.last_x, 9);  // authenticated: the topics it may read arrive
+  EXPECT_FALSE(stranger.cloud_refused);
+  EXPECT_EQ(stranger.clouds, 0);
+  EXPECT_EQ(stranger.states, 0);
+  EXPECT_EQ(plain.clouds, 0);
+  EXPECT_EQ(plain.states, 0);
+}
+
+TEST(Security, ASecureMissionRunsAndAStrangerRecordsNothing) {
+  TempDir tmp("secure_mission");
+  const fs::path pki = tmp.path / "pki";
+  run_ok({kPki, pki.string()});
+  ServiceHarness h(69, tmp.path / "logs");  // unsecured: the stranger's side
+  const fs::path stranger = tmp.path / "stranger.mcap";
+  h.start("stranger", "vsearch", {"record", "--out", stranger.string(), "--name", "stranger"});
+  const fs::path out = tmp.path / "explore";
+  const auto run = process::run_command({kBin + "/vsearch", "explore", "--secure", pki.string(), "--views", "3", "--workers", "2",
+                                         "--no-observable", "--out", out.string(), "--domain", "69"},
+                                        180s);
+  ASSERT_FALSE(run.timed_out) << run.output;
+  ASSERT_EQ(run.status.code, 0) << run.output;
+  const auto m = nlohmann::json::parse(std::ifstream(out / "metrics.json"));
+  EXPECT_EQ(m.at("views").get<int>(), 3);
+  // The mission's own (secure) recorder saw everything; the stranger nothing.
+  const record::McapFile mine = record::read_mcap((out / "mission.mcap").string());
+  EXPECT_GT(mine.messages.size(), 50u);
+  ASSERT_EQ(h.supervisor.stop("stranger", 10s).code, 0);
+  const record::McapFile theirs = record::read_mcap(stranger.string());
+  // It hears only the unsecured side: its own status (and the harness's endpoints, no samples).
+  std::set<std::string> services;
+  for (const auto& msg : theirs.messages) {
+    const std::string topic = theirs.channel(msg.channel_id)->topic;
+    ASSERT_EQ(topic, bus::kServiceStatus.name) << "the stranger received a sample on " << topic;
+    services.insert(record::decode<msg::ServiceStatusPubSubType>(msg.data).service());
+  }
+  EXPECT_EQ(services, std::set<std::string>{"stranger"});
+  for (const auto& c : theirs.channels)
+    EXPECT_TRUE(c.topic == bus::kServiceStatus.name || c.topic == bus::kServiceRequest.name ||
+                c.topic == bus::kServiceReply.name)
+        << "the stranger discovered a writer on " << c.topic;
+}
+
+}  // namespace
+}  // namespace vsearch::testing
