@@ -242,12 +242,7 @@ int mission_main(int argc, char** argv, bool search) {
     services.push_back(l);
   }
   if (cli.has("print-services")) {
-    nlohmann::json list = nlohmann::json::array();
-    for (auto s : services) {
-      s.args.insert(s.args.end(), {"--domain", std::to_string(domain)});
-      list.push_back({{"name", s.name}, {"executable", s.executable.empty() ? s.name : s.executable}, {"args", s.args}});
-    }
-    std::cout << list.dump(2) << std::endl;
+    std::cout << services_json(services, domain).dump(2) << std::endl;
     return 0;
   }
   process::Supervisor sup((out / "logs").string());
@@ -304,9 +299,7 @@ int mission_main(int argc, char** argv, bool search) {
   if (!cli.has("no-record")) {
     const std::string file = cli.has("record") ? cli.get("record") : (out / "mission.mcap").string();
     // What vsearch replay --recompute needs to run the deciding services again.
-    nlohmann::json list = nlohmann::json::array();
-    for (const auto& s : services)
-      list.push_back({{"name", s.name}, {"executable", s.executable.empty() ? s.name : s.executable}, {"args", s.args}});
+    const nlohmann::json list = services_json(services, -1);
     const fs::path meta = out / "state" / "mission.json";
     std::ofstream(meta) << nlohmann::json{{"services", list}, {"start", start}, {"search", search}, {"domain", domain}}.dump(2)
                         << "\n";

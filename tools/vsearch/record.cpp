@@ -37,6 +37,17 @@ std::vector<std::string> split_topics(const std::string& list) {
   return out;
 }
 
+bool parse_subcommand(core::Cli& cli, int argc, char** argv) {
+  core::add_secure_option(cli);
+  cli.parse(argc, argv, 2);
+  if (cli.help_requested()) {
+    std::cout << cli.help();
+    return false;
+  }
+  core::apply_secure_option(cli);
+  return true;
+}
+
 int record_main(int argc, char** argv) {
   core::Cli cli("vsearch record",
                 "Records every topic of a running vsearch system (found by DDS discovery) to an MCAP file: one\n"
@@ -49,13 +60,7 @@ int record_main(int argc, char** argv) {
       .option("duration", "0", "seconds to record (0: until SIGINT / SIGTERM)")
       .option("name", "recorder", "the name it reports its status under")
       .option("metadata", "", "NAME=FILE: a JSON file stored as the file's metadata record NAME (key \"json\")");
-  core::add_secure_option(cli);
-  cli.parse(argc, argv, 2);
-  if (cli.help_requested()) {
-    std::cout << cli.help();
-    return 0;
-  }
-  core::apply_secure_option(cli);
+  if (!parse_subcommand(cli, argc, argv)) return 0;
   core::install_stop_handler();
   record::RecorderOptions opt;
   opt.path = cli.get("out");
@@ -144,13 +149,7 @@ int replay_main(int argc, char** argv) {
       .flag("recompute", "start fresh services, feed them the sensor side, compare their next views")
       .option("out", "out/replay", "with --recompute: directory for replay.json and the services' logs")
       .option("timeout", "60", "with --recompute: seconds allowed for start-up and for each decision");
-  core::add_secure_option(cli);
-  cli.parse(argc, argv, 2);
-  if (cli.help_requested()) {
-    std::cout << cli.help();
-    return 0;
-  }
-  core::apply_secure_option(cli);
+  if (!parse_subcommand(cli, argc, argv)) return 0;
   if (cli.positional().size() != 1) throw core::CliError("vsearch replay: give one MCAP file (see --help)");
   const std::string path = cli.positional()[0];
   const double speed = cli.get_double("speed");

@@ -14,5 +14,7 @@ int replay_main(int argc, char** argv);
 // vsearch replay FILE --recompute: fresh services, the recorded sensor side, decisions compared.
 int recompute(const record::McapFile& file, const core::Cli& cli);
 std::vector<std::string> split_topics(const std::string& list);
+// Parses a subcommand's options (with --secure, applied); false when --help was printed.
+bool parse_subcommand(core::Cli& cli, int argc, char** argv);
 
 }  // namespace vsearch::launcher

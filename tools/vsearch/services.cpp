@@ -20,6 +20,15 @@ int private_domain() {
   return std::uniform_int_distribution<int>(20, 99)(gen);
 }
 
+nlohmann::json services_json(const std::vector<ServiceLaunch>& services, int domain) {
+  nlohmann::json list = nlohmann::json::array();
+  for (auto s : services) {
+    if (domain >= 0) s.args.insert(s.args.end(), {"--domain", std::to_string(domain)});
+    list.push_back({{"name", s.name}, {"executable", s.executable.empty() ? s.name : s.executable}, {"args", s.args}});
+  }
+  return list;
+}
+
 void start_services(process::Supervisor& sup, bus::StatusMonitor& monitor, int domain,
                     const std::vector<ServiceLaunch>& services, std::chrono::milliseconds timeout) {
   for (const auto& s : services) {

@@ -24,6 +24,10 @@ struct ServiceLaunch {
   std::string executable = "";      // "" = name
 };
 
+// [{name, executable, args}] (args with --domain when domain >= 0): what --print-services prints
+// and what a recording keeps for vsearch replay --recompute.
+nlohmann::json services_json(const std::vector<ServiceLaunch>& services, int domain);
+
 // Starts each service with --domain, waits until all report "running"; throws naming the
 // service that did not, with the tail of its log.
 void start_services(process::Supervisor& sup, bus::StatusMonitor& monitor, int domain,

@@ -24,13 +24,6 @@ std::uint64_t now_ns() {
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
 }
 
-bool selected(const std::vector<std::string>& topics, const std::string& topic) {
-  if (topics.empty()) return true;
-  for (const auto& t : topics)
-    if (t == topic || (!t.empty() && t.back() == '/' && topic.rfind(t, 0) == 0)) return true;
-  return false;
-}
-
 struct Discovered {
   std::string topic, type;
   bool reliable = true, transient_local = false;
@@ -70,7 +63,7 @@ struct Recorder::Impl : public fdds::DomainParticipantListener {
     d.type = info.info.typeName().to_string();
     d.reliable = info.info.m_qos.m_reliability.kind == fdds::RELIABLE_RELIABILITY_QOS;
     d.transient_local = info.info.m_qos.m_durability.kind != fdds::VOLATILE_DURABILITY_QOS;
-    if (!selected(options.topics, d.topic)) return;
+    if (!topic_selected(options.topics, d.topic)) return;
     std::lock_guard<std::mutex> lock(mutex);
     pending.push_back(std::move(d));
   }

@@ -3,6 +3,7 @@
 
 #include "vsearch/core/log.hpp"
 #include "vsearch/record/raw_type.hpp"
+#include "vsearch/record/schemas.hpp"
 
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 
@@ -14,12 +15,6 @@ namespace fdds = eprosima::fastdds::dds;
 namespace rtps = eprosima::fastrtps::rtps;
 
 namespace {
-bool selected(const std::vector<std::string>& topics, const std::string& topic) {
-  if (topics.empty()) return true;
-  for (const auto& t : topics)
-    if (t == topic || (!t.empty() && t.back() == '/' && topic.rfind(t, 0) == 0)) return true;
-  return false;
-}
 std::string meta(const McapChannel& c, const std::string& key) {
   auto it = c.metadata.find(key);
   return it == c.metadata.end() ? std::string() : it->second;
@@ -43,7 +38,7 @@ Replayer::Replayer(const bus::BusOptions& bus, const McapFile& file, ReplayOptio
   impl_->participant = std::make_unique<bus::Participant>(bus);
   auto& p = *impl_->participant;
   for (const auto& c : file.channels) {
-    if (!selected(impl_->options.topics, c.topic)) continue;
+    if (!topic_selected(impl_->options.topics, c.topic)) continue;
     if (c.message_encoding != "cdr")
       throw std::runtime_error("channel '" + c.topic + "' has message encoding '" + c.message_encoding + "', not cdr");
     std::string type = meta(c, "dds_type");

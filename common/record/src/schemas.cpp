@@ -33,6 +33,13 @@ std::optional<std::string> known_qos_profile(const std::string& topic) {
   return std::nullopt;
 }
 
+bool topic_selected(const std::vector<std::string>& topics, const std::string& topic) {
+  if (topics.empty()) return true;
+  for (const auto& t : topics)
+    if (t == topic || (!t.empty() && t.back() == '/' && topic.rfind(t, 0) == 0)) return true;
+  return false;
+}
+
 const std::vector<std::string>& sensor_topics() {
   static const std::vector<std::string> topics = {bus::kRobotState.name, bus::kCommandResult.name, bus::kSensorCloud.name,
                                                   bus::kSensorImage.name, bus::kViewReached.name};

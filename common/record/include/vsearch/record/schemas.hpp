@@ -19,6 +19,9 @@ bool is_idl_type(const std::string& type_name);
 // "stream"), or nothing for a topic vsearch does not know.
 std::optional<std::string> known_qos_profile(const std::string& topic);
 
+// Whether topic is among topics (exact names; a name ending in '/' is a prefix); empty: all.
+bool topic_selected(const std::vector<std::string>& topics, const std::string& topic);
+
 // The sensor side of the system, what the robot produces (sim_plant, hrp2_gateway): what a
 // replay feeds so that the live map server, visibility map, planner and workers recompute.
 const std::vector<std::string>& sensor_topics();
