@@ -89,26 +89,32 @@ TEST(Record, SamplesRecordedEqualSamplesPublished) {
   ASSERT_EQ(by_topic[bus::kSensorCloud.name].size(), sent_clouds.size());
   ASSERT_EQ(by_topic[bus::kNextView.name].size(), sent_views.size());
   ASSERT_EQ(by_topic[bus::kRobotState.name].size(), 1u);
-  // The bytes as they came: the writer's serialization, padded by RTPS to a multiple of 4 with
-  // zeros (what every subscriber receives), and they decode to the sample that was sent.
-  auto same_bytes = [](const std::vector<std::uint8_t>& recorded, const std::vector<std::uint8_t>& published) {
+  // The bytes as they came: the writer's serialization, padded by RTPS to a multiple of 4 (what
+  // every subscriber receives). Alignment gaps inside may hold stale bytes of the writer's reused
+  // buffers (seen on vsearch/status), so the check is: the same length up to that padding, and
+  // the recorded bytes decode to the sample sent, whose serialization is the one published.
+  auto same = [](const std::vector<std::uint8_t>& recorded, const std::vector<std::uint8_t>& published,
+                 const std::vector<std::uint8_t>& reencoded) {
     if (recorded.size() < published.size() || recorded.size() - published.size() > 3 || recorded.size() % 4 != 0)
       return ::testing::AssertionFailure() << "sizes " << recorded.size() << " / " << published.size();
-    for (std::size_t i = 0; i < recorded.size(); ++i)
-      if (recorded[i] != (i < published.size() ? published[i] : 0))
-        return ::testing::AssertionFailure() << "differ at byte " << i << " of " << recorded.size();
+    if (reencoded != published) return ::testing::AssertionFailure() << "decodes to another sample";
     return ::testing::AssertionSuccess();
   };
   for (std::size_t k = 0; k < sent_clouds.size(); ++k) {
     const auto& c = by_topic[bus::kSensorCloud.name][k]->data;
     const auto& v = by_topic[bus::kNextView.name][k]->data;
-    EXPECT_TRUE(same_bytes(c, record::encode<msg::DepthCloudPubSubType>(sent_clouds[k]))) << k;
-    EXPECT_TRUE(same_bytes(v, record::encode<msg::NextViewPubSubType>(sent_views[k]))) << k;
-    EXPECT_EQ(record::decode<msg::DepthCloudPubSubType>(c), sent_clouds[k]) << k;
-    EXPECT_EQ(record::decode<msg::NextViewPubSubType>(v), sent_views[k]) << k;
+    const auto cd = record::decode<msg::DepthCloudPubSubType>(c);
+    const auto vd = record::decode<msg::NextViewPubSubType>(v);
+    EXPECT_EQ(cd, sent_clouds[k]) << k;
+    EXPECT_EQ(vd, sent_views[k]) << k;
+    EXPECT_TRUE(same(c, record::encode<msg::DepthCloudPubSubType>(sent_clouds[k]), record::encode<msg::DepthCloudPubSubType>(cd)))
+        << k;
+    EXPECT_TRUE(same(v, record::encode<msg::NextViewPubSubType>(sent_views[k]), record::encode<msg::NextViewPubSubType>(vd))) << k;
   }
-  EXPECT_TRUE(same_bytes(by_topic[bus::kRobotState.name][0]->data, record::encode<msg::RobotStatePubSubType>(rs)));
-  EXPECT_EQ(record::decode<msg::RobotStatePubSubType>(by_topic[bus::kRobotState.name][0]->data), rs);
+  const auto& sb = by_topic[bus::kRobotState.name][0]->data;
+  EXPECT_EQ(record::decode<msg::RobotStatePubSubType>(sb), rs);
+  EXPECT_TRUE(same(sb, record::encode<msg::RobotStatePubSubType>(rs),
+                   record::encode<msg::RobotStatePubSubType>(record::decode<msg::RobotStatePubSubType>(sb))));
   EXPECT_EQ(record::decode<msg::DepthCloudPubSubType>(by_topic[bus::kSensorCloud.name][5]->data).xyz().size(), 900000u);
   // Channels carry their type, QoS and the IDL as omgidl.
   for (const auto& c : f.channels) {
@@ -155,10 +161,6 @@ struct CloudSink {
       at.push_back(std::chrono::steady_clock::now());
     });
   }
-  double span() {
-    std::lock_guard<std::mutex> lock(mutex);
-    return got.size() < 2 ? 0.0 : std::chrono::duration<double>(at.back() - at.front()).count();
-  }
 };
 
 TEST(Replay, RepublishesWithItsTimingAndSpeed) {
@@ -173,8 +175,11 @@ TEST(Replay, RepublishesWithItsTimingAndSpeed) {
                                         60s);
     ASSERT_FALSE(r.timed_out);
     ASSERT_EQ(r.status.code, 0) << r.output;
-    ASSERT_TRUE(process::Supervisor::wait_until([&] { return sink.reader && sink.span() > 0 && sink.got.size() == 10; }, 5s))
-        << r.output;
+    auto got = [&] {
+      std::lock_guard<std::mutex> lock(sink.mutex);
+      return sink.got.size();
+    };
+    ASSERT_TRUE(process::Supervisor::wait_until([&] { return got() == 10; }, 5s)) << "got " << got() << "\n" << r.output;
     std::lock_guard<std::mutex> lock(sink.mutex);
     for (std::size_t k = 0; k < sent.size(); ++k) EXPECT_EQ(sink.got[k], sent[k]) << k;
     const double span = std::chrono::duration<double>(sink.at.back() - sink.at.front()).count();

@@ -81,7 +81,12 @@ std::vector<std::string> Replayer::wait_for_readers(std::chrono::milliseconds ti
       w.writer->get_publication_matched_status(s);
       if (s.current_count < 1) missing.push_back(w.topic);
     }
-    if (missing.empty()) break;
+    if (missing.empty()) {
+      // The writer saw the readers; a volatile reader that has not yet seen the writer misses
+      // what comes first (DDS_NOTES): give discovery's other half a moment.
+      std::this_thread::sleep_for(std::chrono::milliseconds(250));
+      break;
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   } while (std::chrono::steady_clock::now() < end);
   return missing;
