@@ -10,6 +10,7 @@ PACKAGES=(
   libeigen3-dev liboctomap-dev libopencv-dev libpcl-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   iproute2 procps openssl zlib1g-dev python3
+  docker-compose
 )
 
 missing=()

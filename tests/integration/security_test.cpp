@@ -102,7 +102,12 @@ TEST(Security, OnlyPermittedParticipantsOfTheDeploymentReceive) {
   Listener restricted("restricted", pki.string(), "restricted");
   Listener stranger("stranger", foreign.string(), "listener");  // a certificate of another CA
   Listener plain("plain", "", "");                                 // no security at all
-  const auto r = process::run_command({kBin + "/vsearch", "replay", file.string(), "--domain", "68", "--wait", "15"}, 90s,
+  // The replay waits (8 s at most) for 2 readers per topic: robot/state has them once both the
+  // permitted and the restricted listener have authenticated; sensor/cloud never does (only the
+  // permitted one may read it), so it waits the whole 8 s.
+  const auto r = process::run_command({kBin + "/vsearch", "replay", file.string(), "--domain", "68", "--readers", "2",
+                                       "--wait", "8"},
+                                      90s,
                                       {{"VSEARCH_SECURITY_DIR", pki.string()}});
   ASSERT_FALSE(r.timed_out) << r.output;
   ASSERT_EQ(r.status.code, 0) << r.output;

@@ -145,6 +145,7 @@ int replay_main(int argc, char** argv) {
       .option("topics", "", "replay only these topics (comma separated; a name ending in '/' is a prefix)")
       .flag("sensor-only", "replay only the sensor side (what sim_plant and hrp2_gateway publish)")
       .option("wait", "3", "seconds to wait for each topic's readers before publishing")
+      .option("readers", "1", "readers each topic waits for (up to --wait)")
       .flag("info", "check the file, print what it holds (JSON) and exit")
       .flag("recompute", "start fresh services, feed them the sensor side, compare their next views")
       .option("out", "out/replay", "with --recompute: directory for replay.json and the services' logs")
@@ -172,8 +173,12 @@ int replay_main(int argc, char** argv) {
   opt.speed = speed;
   opt.topics = cli.has("sensor-only") ? record::sensor_topics() : split_topics(cli.get("topics"));
   record::Replayer replayer(bus::BusOptions::from(cli.get_int("domain"), "replay"), file, opt);
-  const auto missing = replayer.wait_for_readers(std::chrono::milliseconds(static_cast<long>(cli.get_double("wait") * 1000)));
-  for (const auto& t : missing) core::log_warn("no reader on '", t, "': its samples go nowhere (volatile) or wait (transient-local)");
+  const int readers = cli.get_int("readers");
+  if (readers < 0) throw core::CliError("--readers must be >= 0");
+  const auto missing =
+      replayer.wait_for_readers(std::chrono::milliseconds(static_cast<long>(cli.get_double("wait") * 1000)), readers);
+  for (const auto& t : missing)
+    core::log_warn("fewer than ", readers, " readers on '", t, "': its samples go only to those there");
   std::thread watch([&] {
     while (!core::stop_requested()) std::this_thread::sleep_for(20ms);
     replayer.stop();

@@ -71,7 +71,7 @@ std::vector<std::string> Replayer::topics() const {
   return out;
 }
 
-std::vector<std::string> Replayer::wait_for_readers(std::chrono::milliseconds timeout) const {
+std::vector<std::string> Replayer::wait_for_readers(std::chrono::milliseconds timeout, int readers) const {
   const auto end = std::chrono::steady_clock::now() + timeout;
   std::vector<std::string> missing;
   do {
@@ -79,7 +79,7 @@ std::vector<std::string> Replayer::wait_for_readers(std::chrono::milliseconds ti
     for (const auto& [id, w] : impl_->writers) {
       fdds::PublicationMatchedStatus s;
       w.writer->get_publication_matched_status(s);
-      if (s.current_count < 1) missing.push_back(w.topic);
+      if (s.current_count < readers) missing.push_back(w.topic);
     }
     if (missing.empty()) {
       // The writer saw the readers; a volatile reader that has not yet seen the writer misses

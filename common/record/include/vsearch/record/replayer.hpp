@@ -47,9 +47,9 @@ class Replayer {
 
   // The topics it will publish.
   std::vector<std::string> topics() const;
-  // Waits until every writer has matched at least one reader, or timeout; returns the topics
-  // that have none.
-  std::vector<std::string> wait_for_readers(std::chrono::milliseconds timeout) const;
+  // Waits until every writer has matched at least `readers` readers, or timeout; returns the
+  // topics that have fewer.
+  std::vector<std::string> wait_for_readers(std::chrono::milliseconds timeout, int readers = 1) const;
   // Publishes; returns when done or stop() is called (from another thread).
   ReplayStats run();
   void stop() { stop_ = true; }
