@@ -32,7 +32,11 @@ const char* kUsage =
     "  search       the search mission: the same loop looking for an object (a textured box the seed\n"
     "               places), with the recognizer and the target probability, until it is found with\n"
     "               confidence or the view budget is spent; writes the report (found, views_to_detection,\n"
-    "               found_position, true_position in metrics.json)\n"
+    "               found_position, true_position in metrics.json); missions record their DDS\n"
+    "               traffic to DIR/mission.mcap\n"
+    "  record       record a running system's topics to an MCAP file (omgidl schemas, CDR payloads)\n"
+    "  replay       check an MCAP recording and publish it again with its timing (a speed factor, only\n"
+    "               the sensor side, or --recompute: fresh services decide again, compared with the record)\n"
     "\n"
     "Run 'vsearch <subcommand> --help' for its options.\n";
 }

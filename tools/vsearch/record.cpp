@@ -131,15 +131,14 @@ nlohmann::json file_info(const record::McapFile& f) {
 
 int replay_main(int argc, char** argv) {
   core::Cli cli("vsearch replay",
-                "Checks an MCAP recording (vsearch record, or a mission's DIR/mission.mcap) against the MCAP\n"
-                "specification and publishes it again with its original timing on a DDS domain. A broken\n"
-                "file is refused with the offset where it broke, before anything is published.\n"
+                "vsearch replay FILE: checks an MCAP recording (vsearch record, or a mission's DIR/mission.mcap)\n"
+                "against the MCAP specification and publishes it again with its original timing on a DDS\n"
+                "domain. A broken file is refused with the offset where it broke, before anything is published.\n"
                 "With --sensor-only only the robot's side (robot/state, robot/command_result, sensor/cloud,\n"
                 "sensor/image, gateway/view_reached) is published, for live services to recompute the rest.\n"
                 "With --recompute it starts fresh services itself (map_server, visibility_map, planner, rating\n"
                 "workers, recognizer, as the mission ran them), feeds them the sensor side in lockstep with\n"
-                "their decisions, and compares their next views with the recorded ones (DIR/replay.json).\n"
-                "usage: vsearch replay FILE [options]");
+                "their decisions, and compares their next views with the recorded ones (DIR/replay.json).");
   cli.option("domain", "-1", "DDS domain id (-1: $VSEARCH_DOMAIN_ID, else 0; with --recompute: a private one)")
       .option("speed", "1", "speed factor on the recorded timing (2: twice as fast; 0: as fast as possible)")
       .option("topics", "", "replay only these topics (comma separated; a name ending in '/' is a prefix)")
