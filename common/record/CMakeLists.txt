@@ -1,7 +1,9 @@
 # vsearch_record_mcap: MCAP files, written and checked (no DDS). vsearch_record: the recorder and
 # the replayer over DDS (raw CDR payloads, the IDL as omgidl schemas).
 find_package(ZLIB REQUIRED)
-vsearch_library(vsearch_record_mcap SOURCES src/mcap.cpp DEPS ZLIB::ZLIB)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)  # zstd-compressed chunks (Debian: libzstd-dev)
+vsearch_library(vsearch_record_mcap SOURCES src/mcap.cpp DEPS ZLIB::ZLIB PkgConfig::ZSTD)
 if(VSEARCH_BUILD_TESTS)
   vsearch_test(mcap_test LABEL unit SOURCES test/mcap_test.cpp DEPS vsearch_record_mcap)
   target_compile_definitions(mcap_test PRIVATE VSEARCH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

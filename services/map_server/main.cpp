@@ -3,6 +3,8 @@
 
 #include "vsearch/core/service_main.hpp"
 
+#include <cmath>
+
 int main(int argc, char** argv) {
   using namespace vsearch;
   return core::service_main<map_server::MapServerConfig, map_server::MapServerNode>(
@@ -13,7 +15,8 @@ int main(int argc, char** argv) {
             .option("coverage-mask", "", ".bt of the voxels observable from the reachable area (needs --bounds)")
             .flag("target-search", "keep the target probability p(v, t), updated with recognizer/detections (needs --bounds)")
             .option("support-depth", "", "metres: a voxel with only known free space this far below cannot hold the target (0: off)")
-            .option("detector-range", "", "the detector model of p's update: rmin,rmax[,r0] in metres (r0: full resolution up to there; default rmin)");
+            .option("detector-range", "", "the detector model of p's update: rmin,rmax[,r0] in metres (r0: full resolution up to there; default rmin)")
+            .option("detector-elevation", "", "full,zero in degrees: views steeper than full detect less, from zero on nothing (default: 90,90, off)");
       },
       [](const core::Cli& cli, map_server::MapServerConfig& cfg) {
         if (cli.has("state-dir")) cfg.state_dir = cli.get("state-dir");
@@ -32,6 +35,12 @@ int main(int argc, char** argv) {
           cfg.target.detector.rmin = r[0];
           cfg.target.detector.rmax = r[1];
           if (r.size() == 3) cfg.target.detector.rho_range = r[2];
+        }
+        if (cli.has("detector-elevation")) {
+          const std::vector<double> e = core::parse_doubles(cli.get("detector-elevation"), "--detector-elevation");
+          if (e.size() != 2) throw core::CliError("--detector-elevation needs 2 numbers: full,zero (degrees)");
+          cfg.target.detector.elevation_full = e[0] * M_PI / 180;
+          cfg.target.detector.elevation_zero = e[1] * M_PI / 180;
         }
       });
 }

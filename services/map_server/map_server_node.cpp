@@ -49,6 +49,10 @@ void MapServerConfig::validate() const {
                 "support_depth", target.support_depth, "must be in [0, 3] metres");
   core::require(target.detector.p_max >= 0 && target.detector.p_max < 1, c, "detector_p_max", target.detector.p_max,
                 "must be in [0, 1)");
+  const double e0 = target.detector.elevation_full, e1 = target.detector.elevation_zero;
+  core::require(e0 >= 0 && e0 <= M_PI / 2 + 1e-12, c, "detector_elevation_full", e0, "must be in [0, pi/2] radians");
+  core::require(e1 >= e0 && e1 <= M_PI / 2 + 1e-12, c, "detector_elevation_zero", e1,
+                "must be in [detector_elevation_full, pi/2] radians");
 }
 
 MapServerConfig MapServerConfig::from_json(const nlohmann::json& j) {
@@ -76,6 +80,8 @@ MapServerConfig MapServerConfig::from_json(const nlohmann::json& j) {
   r.get("detector_rmax", cfg.target.detector.rmax);
   r.get("detector_p_max", cfg.target.detector.p_max);
   r.get("detector_rho_range", cfg.target.detector.rho_range);
+  r.get("detector_elevation_full", cfg.target.detector.elevation_full);
+  r.get("detector_elevation_zero", cfg.target.detector.elevation_zero);
   r.get("kernel_sigma", cfg.target.kernel_sigma);
   r.get("confidence_radius", cfg.target.confidence_radius);
   r.get("support_depth", cfg.target.support_depth);
@@ -94,6 +100,7 @@ nlohmann::json MapServerConfig::to_json() const {
           {"target_resolution", target.resolution}, {"target_z_max", target.z_max}, {"detector_rmin", target.detector.rmin},
           {"detector_rmax", target.detector.rmax}, {"detector_p_max", target.detector.p_max},
           {"detector_rho_range", target.detector.rho_range},
+          {"detector_elevation_full", target.detector.elevation_full}, {"detector_elevation_zero", target.detector.elevation_zero},
           {"kernel_sigma", target.kernel_sigma}, {"confidence_radius", target.confidence_radius},
           {"support_depth", target.support_depth}};
 }

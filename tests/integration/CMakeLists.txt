@@ -1,6 +1,6 @@
 # Multi-process tests: real services as processes, real DDS, on private domains
 # (bus_test 41, perception loop 42, bad input 43/44, visibility map 45/46, planner 47/48/49,
-# explore 50, gateway 51/52, search 53-55, record 63-67, security 68/69, multihost 72).
+# explore 50, gateway 51/52, search 53-55, record 63-67, security 68, multihost 72).
 add_library(vsearch_test_harness STATIC harness.cpp)
 target_link_libraries(vsearch_test_harness PUBLIC vsearch_process vsearch_bus GTest::gtest)
 target_compile_definitions(vsearch_test_harness PRIVATE VSEARCH_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
@@ -44,8 +44,8 @@ vsearch_test(record_test LABEL integration TIMEOUT 300
 target_compile_definitions(record_test PRIVATE VSEARCH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(record_test vsearch)
 set_tests_properties(record_test PROPERTIES RUN_SERIAL TRUE)
-# DDS security (68, 69): make_pki.sh's material, permitted / restricted / foreign / plain
-# participants, a secure mission.
+# DDS security (68): make_pki.sh's material, permitted / restricted / foreign / plain
+# participants (secure missions: tools/experiments/secure_missions.sh).
 vsearch_test(security_test LABEL integration TIMEOUT 300
   SOURCES security_test.cpp DEPS vsearch_test_harness vsearch_record)
 target_compile_definitions(security_test PRIVATE VSEARCH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

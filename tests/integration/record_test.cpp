@@ -42,7 +42,9 @@ msg::DepthCloud cloud(std::uint64_t view, std::size_t points) {
 }
 
 int python_check(const fs::path& file) {
-  const auto r = process::run_command({"python3", std::string(VSEARCH_SOURCE_DIR) + "/tools/record/mcap_check.py", file.string()}, 60s);
+  // Debian's python (tools/setup.sh installs python3-zstandard there), not a PATH python without it.
+  const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  const auto r = process::run_command({python, std::string(VSEARCH_SOURCE_DIR) + "/tools/record/mcap_check.py", file.string()}, 60s);
   return r.timed_out ? -1 : r.status.code;
 }
 

@@ -32,6 +32,8 @@ int main(int argc, char** argv) {
       .option("height", "0.138", "the object's height (m)")
       .option("distances", "0.3,0.4,0.5,0.6,0.8,1.0,1.2,1.5,1.8,2.0,2.5,3.0,3.5", "camera distances (m)")
       .option("angles", "0,30,45,60", "angles off the face normal (degrees)")
+      .option("heights", "0,0.25,0.5", "camera heights above the target's centre (m), pooled in each cell")
+      .option("elevations", "", "instead of --heights: one table per angle down from the horizontal (degrees)")
       .option("json", "", "also write the table as JSON here");
   try {
     cli.parse(argc, argv);
@@ -59,13 +61,21 @@ int main(int argc, char** argv) {
                 model.features.size(), model.rmin, model.rmax, focal, cam.height);
     const auto distances = core::parse_doubles(cli.get("distances"), "--distances");
     const auto angles = core::parse_doubles(cli.get("angles"), "--angles");
-    const double heights[] = {0.0, 0.25, 0.5};  // camera above the target's centre (m): tilts down
+    // Cells pool views from several camera heights (--heights), or each elevation has its own
+    // table (--elevations: the camera d away, that many degrees above the target, looking down).
+    const std::vector<double> elevations =
+        cli.has("elevations") ? core::parse_doubles(cli.get("elevations"), "--elevations") : std::vector<double>{NAN};
+    const std::vector<double> fixed_heights = core::parse_doubles(cli.get("heights"), "--heights");
+    nlohmann::json table = nlohmann::json::array();
+    std::uint64_t view = 0;
+    for (const double elevation : elevations) {
+    if (!std::isnan(elevation)) std::printf("elevation %.0f deg (camera above the target, looking down)\n", elevation);
     std::printf("%8s", "d (m)");
     for (double a : angles) std::printf("  %3.0f deg: rate  err(cm)", a);
     std::printf("\n");
-    nlohmann::json table = nlohmann::json::array();
-    std::uint64_t view = 0;
     for (double d : distances) {
+      const std::vector<double> heights =
+          std::isnan(elevation) ? fixed_heights : std::vector<double>{d * std::sin(elevation * M_PI / 180)};
       std::printf("%8.2f", d);
       for (double a : angles) {
         int found = 0, n = 0;
@@ -96,10 +106,12 @@ int main(int argc, char** argv) {
         const double med = err.empty() ? NAN : err[err.size() / 2];
         std::printf("     %5.2f  %7.1f      ", static_cast<double>(found) / n, med * 100);
         table.push_back({{"distance_m", d}, {"angle_deg", a}, {"rate", static_cast<double>(found) / n},
+                         {"elevation_deg", std::isnan(elevation) ? nlohmann::json(nullptr) : nlohmann::json(elevation)},
                          {"median_error_m", err.empty() ? nlohmann::json(nullptr) : nlohmann::json(med)}, {"views", n}});
       }
       std::printf("\n");
       std::fflush(stdout);
+    }
     }
     if (cli.has("json")) {
       std::FILE* out = std::fopen(cli.get("json").c_str(), "w");

@@ -9,7 +9,8 @@
 #
 #   tools/experiments/search_table.sh [OUT_DIR] [SEEDS] [VIEWS]    (default out/search_table, 20, 50)
 #
-# SCENES and STRATEGIES (space-separated) override the defaults from the environment;
+# SCENES and STRATEGIES (space-separated) override the defaults from the environment, and
+# SEARCH_ARGS adds options to every `vsearch search` (e.g. "--elevation 35,62");
 # SEED_START and SEED_STEP (0, 1) split the seeds over parallel invocations (two on 2 cores:
 # SEED_START=0 SEED_STEP=2 and SEED_START=1 SEED_STEP=2), the last one prints the table. Runs go
 # seed by seed, so a partial run covers every scene and strategy; a run whose metrics.json exists
@@ -35,7 +36,7 @@ for ((seed = ${SEED_START:-0}; seed < seeds; seed += ${SEED_STEP:-1})); do
       [ -f "$dir/metrics.json" ] && continue
       mkdir -p "$dir"
       if ! "$bin" search --scene "deploy/scenes/$scene.json" --seed "$seed" --strategy "$strategy" --views "$views" \
-          --workers 1 --no-observable --out "$dir" > "$dir.log" 2>&1; then
+          --workers 1 --no-observable --no-record ${SEARCH_ARGS:-} --out "$dir" > "$dir.log" 2>&1; then
         echo "run failed: $dir (see $dir.log)" >&2
         continue
       fi

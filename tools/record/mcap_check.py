@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 # mcap_check.py: an independent structural checker of MCAP files (https://mcap.dev/spec, format
-# version 0), written from the specification alone (stdlib only) to cross-check the files that
-# vsearch's recorder writes. Prints one JSON line on success (exit 0); the first problem found,
-# with its byte offset, on stderr otherwise (exit 1).
+# version 0), written from the specification alone to cross-check the files that vsearch's recorder
+# writes. Standard library only, except that chunks with compression "zstd" need the zstandard
+# module (Debian: python3-zstandard, imported only when such a chunk is met). Prints one JSON line
+# on success (exit 0); the first problem found, with its byte offset, on stderr otherwise (exit 1);
+# exit 2 when the file cannot be checked here (zstandard missing).
 import argparse
 import json
 import struct
@@ -22,6 +24,8 @@ NAMES = {
 DATA_OPS = {SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX, ATTACHMENT, METADATA}
 SUMMARY_OPS = {SCHEMA, CHANNEL, CHUNK_INDEX, ATTACHMENT_INDEX, METADATA_INDEX, STATISTICS}
 CHUNK_OPS = {SCHEMA, CHANNEL, MESSAGE}
+MAX_UNCOMPRESSED = 1 << 30  # the largest uncompressed_size of a compressed chunk that is accepted
+ZSTD_STEP = 4096            # compressed bytes fed to zstd at a time (bounds the output per step)
 
 
 class Bad(Exception):
@@ -29,6 +33,63 @@ class Bad(Exception):
         super().__init__(what)
         self.what = what
         self.offset = offset
+
+
+class CannotCheck(Exception):
+    """The file may be fine, but this Python cannot check it (a module is missing)."""
+
+    def __init__(self, what, offset):
+        super().__init__(what)
+        self.what = what
+        self.offset = offset
+
+
+_zstandard = None
+
+
+def zstandard_module(offset):
+    """The zstandard module, imported on first use (only zstd chunks need it)."""
+    global _zstandard
+    if _zstandard is None:
+        try:
+            import zstandard
+        except ImportError:
+            raise CannotCheck("a zstd chunk needs the Python module zstandard, which %s lacks: install "
+                              "python3-zstandard (apt-get install python3-zstandard; tools/setup.sh does) and "
+                              "run this with /usr/bin/python3" % sys.executable, offset)
+        _zstandard = zstandard
+    return _zstandard
+
+
+def unzstd(raw, usize, off):
+    """raw (the zstd data of the Chunk record at off: one or more frames) decompressed, which must
+    give exactly usize bytes; output is bounded while decompressing."""
+    if usize > MAX_UNCOMPRESSED:
+        raise Bad("Chunk uncompressed_size %d is above the 1 GiB limit" % usize, off)
+    zstandard = zstandard_module(off)
+    out = bytearray()
+    pos = 0
+    try:
+        while pos < len(raw):  # frame after frame
+            declared = zstandard.frame_content_size(raw[pos:])
+            if declared > usize - len(out):
+                raise Bad("Chunk uncompressed_size %d but its zstd frame at %d holds %d bytes" % (usize, pos, declared),
+                          off)
+            obj = zstandard.ZstdDecompressor().decompressobj()
+            while not obj.eof:
+                if pos >= len(raw):
+                    raise Bad("chunk zstd data does not decompress: truncated frame", off)
+                piece = raw[pos:pos + ZSTD_STEP]
+                pos += len(piece)
+                out += obj.decompress(piece)
+                if len(out) > usize:
+                    raise Bad("Chunk uncompressed_size %d but its zstd data holds more" % usize, off)
+            pos -= len(obj.unused_data)
+    except zstandard.ZstdError as e:
+        raise Bad("chunk zstd data does not decompress: %s" % e, off)
+    if len(out) != usize:
+        raise Bad("Chunk uncompressed_size %d but its zstd data holds %d bytes" % (usize, len(out)), off)
+    return out
 
 
 def name(op):
@@ -183,12 +244,40 @@ class Checker:
         compression = f.string()
         rs, rn = f.sized(prefix_u64=True)
         f.done()
-        if compression != "":
-            raise Bad("Chunk compression %r is not supported (only \"\")" % compression, off)
-        if usize != rn:
-            raise Bad("Chunk uncompressed_size %d but %d bytes of records" % (usize, rn), off)
-        if crc != 0 and zlib.crc32(self.data[rs:rs + rn]) != crc:
-            raise Bad("Chunk uncompressed_crc mismatch", off)
+        if compression == "":
+            if usize != rn:
+                raise Bad("Chunk uncompressed_size %d but %d bytes of records" % (usize, rn), off)
+            if crc != 0 and zlib.crc32(self.data[rs:rs + rn]) != crc:
+                raise Bad("Chunk uncompressed_crc mismatch", off)
+            messages = self.chunk_records(rs, rn)
+        elif compression == "zstd":
+            records = unzstd(self.data[rs:rs + rn], usize, off)
+            if crc != 0 and zlib.crc32(records) != crc:
+                raise Bad("Chunk uncompressed_crc mismatch (of the decompressed records)", off)
+            # The records are checked in their own buffer, whose offsets are not the file's: a
+            # problem among them is reported at the Chunk record, naming its offset in the records.
+            file = self.data
+            self.data = memoryview(records)
+            try:
+                messages = self.chunk_records(0, len(records))
+            except Bad as e:
+                raise Bad("%s (at offset %d of the zstd chunk's decompressed records)" % (e.what, e.offset),
+                          off) from None
+            finally:
+                self.data = file
+        else:
+            raise Bad("Chunk compression %r is not supported (only \"\" and \"zstd\")" % compression, off)
+        times = [t for _, t in messages.values()]
+        want = (min(times), max(times)) if times else (0, 0)
+        if (t0, t1) != want:
+            raise Bad("Chunk times %d..%d but its messages' are %d..%d" % ((t0, t1) + want), off)
+        self.chunks[off] = {"length": end - off, "t0": t0, "t1": t1, "usize": usize, "csize": rn,
+                            "compression": compression, "messages": messages, "indexes": {},
+                            "index_length": 0, "indexed": False}
+
+    def chunk_records(self, rs, rn):
+        """Checks the records self.data[rs:rs + rn] of a chunk; {offset from rs: (channel, log_time)}
+        of its messages."""
         messages = {}
         pos = rs
         while pos < rs + rn:
@@ -202,13 +291,7 @@ class Checker:
             elif op in NAMES:
                 raise Bad("%s record inside a Chunk" % name(op), ioff)
             pos = iend
-        times = [t for _, t in messages.values()]
-        want = (min(times), max(times)) if times else (0, 0)
-        if (t0, t1) != want:
-            raise Bad("Chunk times %d..%d but its messages' are %d..%d" % ((t0, t1) + want), off)
-        self.chunks[off] = {"length": end - off, "t0": t0, "t1": t1, "usize": usize, "csize": rn,
-                            "compression": compression, "messages": messages, "indexes": {},
-                            "index_length": 0, "indexed": False}
+        return messages
 
     def message_index(self, chunk, off, start, end):
         f = self.fields(MESSAGE_INDEX, start, end)
@@ -426,8 +509,9 @@ class Checker:
 
 def main():
     parser = argparse.ArgumentParser(
-        description="Check an MCAP file (format version 0, uncompressed chunks) against the specification: "
-                    "framing, CRCs, indexes, summary offsets and statistics.")
+        description="Check an MCAP file (format version 0; chunks uncompressed or zstd, the latter with the "
+                    "zstandard module) against the specification: framing, CRCs, indexes, summary offsets and "
+                    "statistics.")
     parser.add_argument("file", help="the .mcap file")
     args = parser.parse_args()
     try:
@@ -441,6 +525,9 @@ def main():
     except Bad as e:
         print("mcap_check: %s: %s at offset %d" % (args.file, e.what, e.offset), file=sys.stderr)
         return 1
+    except CannotCheck as e:
+        print("mcap_check: %s: cannot check: %s (at offset %d)" % (args.file, e.what, e.offset), file=sys.stderr)
+        return 2
     print(json.dumps(result))
     return 0
 

@@ -121,7 +121,8 @@ int mission_main(int argc, char** argv, bool search) {
         .option("seed", "0", "the target's placement (sim::place_target)")
         .option("support-depth", "0", "metres: voxels with only known free space this far below cannot hold the target (0: off)")
         .option("strategy", "visibility", "next-view strategy: visibility (ours), random, nearest_frontier, imax")
-        .option("range", "0.6,2.5,2.5", "the detector's rmin,rmax,r0 (metres; r0: full resolution up to there), as build/bin/detector_range measures it");
+        .option("range", "0.6,2.5,2.5", "the detector's rmin,rmax,r0 (metres; r0: full resolution up to there), as build/bin/detector_range measures it")
+        .option("elevation", "35,62", "the detector's full,zero elevations (degrees): steeper views detect less, from zero on nothing, as detector_range --elevations measures it (90,90: off)");
   cli.parse(argc, argv, 2);
   if (cli.help_requested()) {
     std::cout << cli.help();
@@ -224,7 +225,8 @@ int mission_main(int argc, char** argv, bool search) {
     services[0].args.insert(services[0].args.end(), {"--images", "--target", target, "--target-size", size,
                                                      "--target-texture", ss.texture});
     services[1].args.insert(services[1].args.end(),
-                            {"--target-search", "--detector-range", detector, "--support-depth", cli.get("support-depth")});
+                            {"--target-search", "--detector-range", detector, "--support-depth", cli.get("support-depth"),
+                             "--detector-elevation", cli.get("elevation")});
     // The recognizer's range is the visibility sphere's and DP's (paper §II-B, §II-C).
     const fs::path range_file = out / "state" / "range.json";
     std::ofstream(range_file) << nlohmann::json{{"rmin", ss.rmin}, {"rmax", ss.rmax}}.dump() << "\n";
@@ -468,6 +470,7 @@ int mission_main(int argc, char** argv, bool search) {
     metrics["support_depth_m"] = cli.get_double("support-depth");
     metrics["seed"] = cli.get_int("seed");
     metrics["detector_range_m"] = {ss.rmin, ss.rmax, ss.r0};
+    metrics["detector_elevation_deg"] = core::parse_doubles(cli.get("elevation"), "--elevation");
     metrics["object"] = {{"model", ss.model_path}, {"image", ss.texture}, {"features", ss.model.features.size()},
                          {"size", {ss.model.size.x(), ss.model.size.y(), ss.model.size.z()}},
                          {"rmin_rule", ss.model.rmin}, {"rmax_rule", ss.model.rmax}};

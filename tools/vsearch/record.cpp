@@ -59,12 +59,16 @@ int record_main(int argc, char** argv) {
       .option("topics", "", "record only these topics (comma separated; a name ending in '/' is a prefix)")
       .option("duration", "0", "seconds to record (0: until SIGINT / SIGTERM)")
       .option("name", "recorder", "the name it reports its status under")
+      .option("compression", "zstd", "the chunks' compression: zstd or none")
       .option("metadata", "", "NAME=FILE: a JSON file stored as the file's metadata record NAME (key \"json\")");
   if (!parse_subcommand(cli, argc, argv)) return 0;
   core::install_stop_handler();
   record::RecorderOptions opt;
   opt.path = cli.get("out");
   opt.topics = split_topics(cli.get("topics"));
+  if (cli.get("compression") != "zstd" && cli.get("compression") != "none")
+    throw core::CliError("--compression must be zstd or none");
+  opt.compression = cli.get("compression") == "none" ? "" : "zstd";
   if (cli.has("metadata")) {
     const std::string m = cli.get("metadata");
     const auto eq = m.find('=');

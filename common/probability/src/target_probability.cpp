@@ -46,6 +46,10 @@ void check_model(const DetectorModel& m) {
   if (!std::isfinite(m.vfov) || m.vfov <= 0.0 || m.vfov >= kPi) bad("DetectorModel: vfov must be in (0, pi)", m.vfov);
   if (!(m.p_max >= 0.0 && m.p_max <= 1.0)) bad("DetectorModel: p_max must be in [0, 1]", m.p_max);
   if (!std::isfinite(m.z_head)) bad("DetectorModel: z_head must be finite", m.z_head);
+  if (!(m.elevation_full >= 0.0 && m.elevation_full <= kPi / 2 + 1e-12))
+    bad("DetectorModel: elevation_full must be in [0, pi/2]", m.elevation_full);
+  if (!(m.elevation_zero >= m.elevation_full && m.elevation_zero <= kPi / 2 + 1e-12))
+    bad("DetectorModel: elevation_zero must be in [elevation_full, pi/2]", m.elevation_zero);
 }
 
 void check_config(const core::SensorConfiguration& c) {
@@ -73,7 +77,14 @@ double detect(const DetectorModel& m, const Camera& cam, const Eigen::Vector3d& 
   if (!(q.z() > 0.0) || std::abs(q.x()) > q.z() * cam.tan_h || std::abs(q.y()) > q.z() * cam.tan_v) return 0.0;
   const double r0 = m.rho_range > 0 ? m.rho_range : m.rmin;
   const double rho = (r0 * r0 * q.z()) / (d2 * d);  // (r0 / d)^2 cos(theta)
-  return m.p_max * (rho < 1.0 ? rho : 1.0);
+  double eta = 1.0;
+  if (m.elevation_full < kPi / 2 - 1e-12) {
+    const Eigen::Vector3d w = cam.t - v;
+    const double phi = std::atan2(std::abs(w.z()), std::hypot(w.x(), w.y()));
+    if (phi >= m.elevation_zero) return 0.0;
+    if (phi > m.elevation_full) eta = (m.elevation_zero - phi) / (m.elevation_zero - m.elevation_full);
+  }
+  return m.p_max * (rho < 1.0 ? rho : 1.0) * eta;
 }
 
 }  // namespace

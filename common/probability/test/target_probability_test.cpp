@@ -106,6 +106,31 @@ TEST(Detector, PanTiltAndPosition) {
   EXPECT_EQ(detection_probability(m, c, {1.0, 4.0, 1.0}), 0.0);  // level: 0.4 rad above, out of vfov
 }
 
+TEST(Detector, SteepViewsDetectLess) {
+  DetectorModel m;
+  m.elevation_full = 35 * kPi / 180;
+  m.elevation_zero = 62 * kPi / 180;
+  m.vfov = 170 * kPi / 180;  // a tall frustum: only the elevation decides here
+  core::SensorConfiguration c{0.0, 0.0, 0.0, -kPi / 4};  // at (0, 0, 1.4) looking 45 deg down along +x
+  DetectorModel flat = m;
+  flat.elevation_full = flat.elevation_zero = kPi / 2;
+  const auto at = [](double phi_deg) {  // the voxel 1 m away, the camera phi above it
+    const double phi = phi_deg * kPi / 180;
+    return Eigen::Vector3d(std::cos(phi), 0.0, 1.4 - std::sin(phi));
+  };
+  for (double phi : {10.0, 35.0})  // up to elevation_full: as without the factor
+    EXPECT_DOUBLE_EQ(detection_probability(m, c, at(phi)), detection_probability(flat, c, at(phi))) << phi;
+  // In between: linear, (62 - phi) / 27.
+  EXPECT_NEAR(detection_probability(m, c, at(50)), detection_probability(flat, c, at(50)) * 12.0 / 27.0, 1e-12);
+  EXPECT_GT(detection_probability(flat, c, at(62)), 0.0);
+  EXPECT_EQ(detection_probability(m, c, at(62)), 0.0);
+  EXPECT_EQ(detection_probability(m, c, at(80)), 0.0);
+  // Looking up at a voxel above the camera counts the same (|phi|).
+  const core::SensorConfiguration up{0.0, 0.0, 0.0, kPi / 4};
+  const Eigen::Vector3d above(std::cos(50 * kPi / 180), 0.0, 1.4 + std::sin(50 * kPi / 180));
+  EXPECT_NEAR(detection_probability(m, up, above), detection_probability(flat, up, above) * 12.0 / 27.0, 1e-12);
+}
+
 TEST(Detector, BadInput) {
   DetectorModel m;
   expect_throw_with<std::invalid_argument>(
@@ -119,6 +144,14 @@ TEST(Detector, BadInput) {
   m.p_max = 1.5;
   expect_throw_with<std::invalid_argument>(
       [&] { detection_probability(m, core::SensorConfiguration{}, {1, 0, 1.4}); }, "p_max");
+  m = DetectorModel{};
+  m.elevation_full = 0.5;
+  m.elevation_zero = 0.4;
+  expect_throw_with<std::invalid_argument>(
+      [&] { detection_probability(m, core::SensorConfiguration{}, {1, 0, 1.4}); }, "elevation_zero");
+  m.elevation_full = -0.1;
+  expect_throw_with<std::invalid_argument>(
+      [&] { detection_probability(m, core::SensorConfiguration{}, {1, 0, 1.4}); }, "elevation_full");
 }
 
 TEST(Miss, HandComputedWithB) {

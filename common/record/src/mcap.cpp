@@ -2,6 +2,7 @@
 #include "vsearch/record/mcap.hpp"
 
 #include <zlib.h>
+#include <zstd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -155,7 +156,14 @@ struct ChunkIndexEntry {
   std::uint64_t offset = 0, length = 0;
   std::map<std::uint16_t, std::uint64_t> message_index_offsets;
   std::uint64_t message_index_length = 0;
-  std::uint64_t records_size = 0;
+  std::uint64_t records_size = 0;     // uncompressed
+  std::uint64_t compressed_size = 0;  // as stored in the Chunk record
+  std::string compression;
+};
+
+// Frees a zstd compression context (for std::unique_ptr).
+struct CCtxFree {
+  void operator()(ZSTD_CCtx* c) const { ZSTD_freeCCtx(c); }
 };
 
 struct MetadataIndexEntry {
@@ -184,6 +192,9 @@ struct McapWriter::Impl {
   std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> chunk_message_index;
   std::vector<ChunkIndexEntry> chunk_indexes;
   std::vector<MetadataIndexEntry> metadata_indexes;
+  // zstd chunks: the context (reused from chunk to chunk) and the buffer of the compressed records.
+  std::unique_ptr<ZSTD_CCtx, CCtxFree> cctx;
+  std::vector<std::uint8_t> compressed;
 
   void emit(const std::uint8_t* p, std::size_t n) {
     if (n == 0) return;
@@ -207,7 +218,26 @@ struct McapWriter::Impl {
     if (chunk.size() >= options.chunk_size) flush_chunk();
   }
 
-  // Writes the open chunk (if it holds any record) and its Message Index records.
+  // Compresses chunk into compressed (one zstd frame, with its content size) at the options' level.
+  void compress_chunk() {
+    if (!cctx) {
+      cctx.reset(ZSTD_createCCtx());
+      if (!cctx) throw std::bad_alloc();
+      const std::size_t r =
+          ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_compressionLevel, options.compression_level);
+      if (ZSTD_isError(r))
+        throw McapError(std::string("zstd: cannot set the level: ") + ZSTD_getErrorName(r), pos);
+    }
+    compressed.resize(ZSTD_compressBound(chunk.size()));
+    const std::size_t n =
+        ZSTD_compress2(cctx.get(), compressed.data(), compressed.size(), chunk.data(), chunk.size());
+    if (ZSTD_isError(n))
+      throw McapError(std::string("zstd compression failed: ") + ZSTD_getErrorName(n), pos);
+    compressed.resize(n);
+  }
+
+  // Writes the open chunk (if it holds any record), compressed as the options say, and its Message
+  // Index records (whose offsets count into the uncompressed records).
   void flush_chunk() {
     if (chunk.empty()) return;
     ChunkIndexEntry ix;
@@ -215,20 +245,24 @@ struct McapWriter::Impl {
     ix.end_time = chunk_has_messages ? chunk_end_time : 0;
     ix.offset = pos;
     ix.records_size = chunk.size();
+    ix.compression = options.compression;
+    const bool zstd = ix.compression == "zstd";
+    if (zstd) compress_chunk();
+    const std::vector<std::uint8_t>& stored = zstd ? compressed : chunk;
+    ix.compressed_size = stored.size();
     std::vector<std::uint8_t> head;
     Out o(head);
-    const std::string compression;
-    const std::uint64_t content_len = 8 + 8 + 8 + 4 + 4 + compression.size() + 8 + chunk.size();
+    const std::uint64_t content_len = 8 + 8 + 8 + 4 + 4 + ix.compression.size() + 8 + stored.size();
     o.u8(kChunk);
     o.u64(content_len);
     o.u64(ix.start_time);
     o.u64(ix.end_time);
     o.u64(chunk.size());
     o.u32(crc32_of(chunk.data(), chunk.size()));
-    o.str(compression);
-    o.u64(chunk.size());
+    o.str(ix.compression);
+    o.u64(stored.size());
     emit(head);
-    emit(chunk);
+    emit(stored);
     ix.length = kRecordHead + content_len;
     const std::uint64_t index_start = pos;
     for (const auto& [channel_id, entries] : chunk_message_index) {
@@ -325,8 +359,8 @@ struct McapWriter::Impl {
           o.u64(off);
         }
         o.u64(ix.message_index_length);
-        o.str("");
-        o.u64(ix.records_size);
+        o.str(ix.compression);
+        o.u64(ix.compressed_size);
         o.u64(ix.records_size);
         cs.push_back(std::move(c));
       }
@@ -370,6 +404,16 @@ struct McapWriter::Impl {
 };
 
 McapWriter::McapWriter(const std::string& path, const Options& options) : impl_(std::make_unique<Impl>()) {
+  if (options.compression != "" && options.compression != "zstd") {
+    throw std::invalid_argument("McapWriter: unsupported compression \"" + options.compression +
+                                "\" (only \"\" or \"zstd\")");
+  }
+  if (options.compression == "zstd" &&
+      (options.compression_level < ZSTD_minCLevel() || options.compression_level > ZSTD_maxCLevel())) {
+    throw std::invalid_argument("McapWriter: zstd compression_level " +
+                                std::to_string(options.compression_level) + " outside " +
+                                std::to_string(ZSTD_minCLevel()) + " .. " + std::to_string(ZSTD_maxCLevel()));
+  }
   impl_->path = path;
   impl_->options = options;
   impl_->file = std::fopen(path.c_str(), "wb");
@@ -796,17 +840,98 @@ class Parser {
     f.finish();
     c.records_offset = start;
     c.records_size = n;
-    if (!c.compression.empty()) {
-      throw McapError("Chunk compression \"" + c.compression + "\" is not supported (only \"\")", r.offset);
-    }
-    if (c.uncompressed_size != n) {
-      throw McapError("Chunk uncompressed_size " + std::to_string(c.uncompressed_size) + " != its " +
-                          std::to_string(n) + " bytes of records",
+    if (c.compression.empty()) {
+      if (c.uncompressed_size != n) {
+        throw McapError("Chunk uncompressed_size " + std::to_string(c.uncompressed_size) + " != its " +
+                            std::to_string(n) + " bytes of records",
+                        r.offset);
+      }
+      if (crc != 0 && crc32_of(d_ + start, n) != crc) throw McapError("chunk CRC mismatch", r.offset);
+      chunk_records(c, start, n);
+    } else if (c.compression == "zstd") {
+      const std::vector<std::uint8_t> records = unzstd(r, c.uncompressed_size, start, n);
+      if (crc != 0 && crc32_of(records.data(), records.size()) != crc) {
+        throw McapError("chunk CRC mismatch (of the decompressed records)", r.offset);
+      }
+      // The records are parsed in their own buffer (d_ points there meanwhile), whose offsets are
+      // not the file's: a fault among them is reported at the Chunk record, naming its offset
+      // within the records.
+      struct Restore {
+        const std::uint8_t*& d;
+        const std::uint8_t* file;
+        ~Restore() { d = file; }
+      } restore{d_, d_};
+      d_ = records.data();
+      try {
+        chunk_records(c, 0, records.size());
+      } catch (const McapError& e) {
+        std::string what = e.what();
+        const std::string suffix = " at offset " + std::to_string(e.offset());
+        if (what.size() >= suffix.size() &&
+            what.compare(what.size() - suffix.size(), suffix.size(), suffix) == 0) {
+          what.resize(what.size() - suffix.size());
+        }
+        throw McapError(
+            what + " (at offset " + std::to_string(e.offset()) + " of the zstd chunk's decompressed records)",
+            r.offset);
+      }
+    } else {
+      throw McapError("Chunk compression \"" + c.compression + "\" is not supported (only \"\" and \"zstd\")",
                       r.offset);
     }
-    if (crc != 0 && crc32_of(d_ + start, n) != crc) throw McapError("chunk CRC mismatch", r.offset);
+    // The chunk's times are its messages' earliest and latest log times (0 / 0 without messages).
     bool any = false;
     std::uint64_t lo = 0, hi = 0;
+    for (const auto& entry : c.messages) {
+      const std::uint64_t t = entry.second.second;
+      lo = any ? std::min(lo, t) : t;
+      hi = any ? std::max(hi, t) : t;
+      any = true;
+    }
+    if (c.start_time != lo || c.end_time != hi) {
+      throw McapError("Chunk message_start_time / message_end_time " + std::to_string(c.start_time) + " / " +
+                          std::to_string(c.end_time) + " differ from its messages' " + std::to_string(lo) +
+                          " / " + std::to_string(hi),
+                      r.offset);
+    }
+    chunks_.emplace(r.offset, std::move(c));
+  }
+
+  // The zstd data d_[start, start + n) of the Chunk record r, decompressed: exactly declared bytes.
+  std::vector<std::uint8_t> unzstd(const Record& r, std::uint64_t declared, std::uint64_t start,
+                                   std::uint64_t n) const {
+    constexpr std::uint64_t kMaxUncompressed = std::uint64_t{1} << 30;
+    if (declared > kMaxUncompressed) {
+      throw McapError("Chunk uncompressed_size " + std::to_string(declared) + " is above the 1 GiB limit",
+                      r.offset);
+    }
+    const void* src = d_ + start;
+    // A single frame that states its content size must state the declared one.
+    const unsigned long long frame_size = ZSTD_getFrameContentSize(src, n);
+    if (frame_size != ZSTD_CONTENTSIZE_ERROR && frame_size != ZSTD_CONTENTSIZE_UNKNOWN &&
+        ZSTD_findFrameCompressedSize(src, n) == n && frame_size != declared) {
+      throw McapError("Chunk uncompressed_size " + std::to_string(declared) + " but its zstd frame holds " +
+                          std::to_string(frame_size) + " bytes",
+                      r.offset);
+    }
+    std::vector<std::uint8_t> out(static_cast<std::size_t>(declared));
+    std::uint8_t spare = 0;  // a valid destination for an empty chunk
+    const std::size_t got = ZSTD_decompress(declared ? out.data() : &spare, out.size(), src, n);
+    if (ZSTD_isError(got)) {
+      throw McapError(std::string("chunk zstd data does not decompress: ") + ZSTD_getErrorName(got),
+                      r.offset);
+    }
+    if (got != declared) {
+      throw McapError("Chunk uncompressed_size " + std::to_string(declared) + " but its zstd data holds " +
+                          std::to_string(got) + " bytes",
+                      r.offset);
+    }
+    return out;
+  }
+
+  // The records d_[start, start + n) of the chunk c: Schema, Channel and Message records (unknown
+  // opcodes skipped); c.messages learns each message's offset (from start), channel and log time.
+  void chunk_records(ChunkInfo& c, std::uint64_t start, std::uint64_t n) {
     for (std::uint64_t p = start; p < start + n;) {
       Record in = next(p, start + n, "the chunk's records");
       switch (in.op) {
@@ -820,9 +945,6 @@ class Parser {
           message(in);
           const McapMessage& m = out_.messages.back();
           c.messages[in.offset - start] = {m.channel_id, m.log_time};
-          lo = any ? std::min(lo, m.log_time) : m.log_time;
-          hi = any ? std::max(hi, m.log_time) : m.log_time;
-          any = true;
           break;
         }
         default:
@@ -831,13 +953,6 @@ class Parser {
       }
       p = in.end;
     }
-    if (c.start_time != lo || c.end_time != hi) {
-      throw McapError("Chunk message_start_time / message_end_time " + std::to_string(c.start_time) + " / " +
-                          std::to_string(c.end_time) + " differ from its messages' " + std::to_string(lo) +
-                          " / " + std::to_string(hi),
-                      r.offset);
-    }
-    chunks_.emplace(r.offset, std::move(c));
   }
 
   void message_index(const Record& r) {

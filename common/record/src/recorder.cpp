@@ -24,6 +24,14 @@ std::uint64_t now_ns() {
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
 }
 
+McapWriter::Options writer_options(const RecorderOptions& o) {
+  McapWriter::Options w;
+  w.library = "vsearch recorder";
+  w.chunk_size = o.chunk_size;
+  w.compression = o.compression;
+  return w;
+}
+
 struct Discovered {
   std::string topic, type;
   bool reliable = true, transient_local = false;
@@ -52,7 +60,7 @@ struct Recorder::Impl : public fdds::DomainParticipantListener {
   std::uint64_t messages = 0, incompatible = 0;
   bool closed = false;
 
-  Impl(RecorderOptions o) : options(std::move(o)), mcap(options.path, McapWriter::Options{"", "vsearch recorder", options.chunk_size}) {
+  Impl(RecorderOptions o) : options(std::move(o)), mcap(options.path, writer_options(options)) {
     for (const auto& m : options.metadata) mcap.add_metadata(m);
   }
 

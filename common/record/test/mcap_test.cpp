@@ -1,17 +1,24 @@
-// Unit tests of the MCAP writer and checked reader: round trips, statistics, and byte-level
-// corruptions, each expected to fail with McapError at the offset of the broken record.
+// Unit tests of the MCAP writer and checked reader: round trips (uncompressed and zstd chunks),
+// statistics, and byte-level corruptions, each expected to fail with McapError at the offset of
+// the broken record. Files are also run through tools/record/mcap_check.py.
 #include "vsearch/record/mcap.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <zlib.h>
+#include <zstd.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iterator>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace vsearch::record {
@@ -103,49 +110,76 @@ std::string expect_error_at(const Bytes& b, std::uint64_t want) {
   return "";
 }
 
-// A small file: 2 schemas, 3 channels, 40 messages in several chunks, one metadata record.
+// A small file: 2 schemas, 3 channels, 40 messages in several chunks, one metadata record; chunks
+// with the given compression.
 struct Sample {
   Bytes bytes;
   std::uint64_t bytes_written = 0;
 };
-const Sample& sample() {
-  static const Sample s = [] {
-    const std::string path = temp_path("sample");
-    Sample out;
-    {
-      McapWriter::Options o;
-      o.chunk_size = 300;
-      McapWriter w(path, o);
-      const auto s1 = w.add_schema("vsearch::msg::A", "omgidl", "struct A { long x; };");
-      const auto c1 = w.add_channel(s1, "a", "cdr", {{"qos_profile", "state"}});
-      const auto c2 = w.add_channel(0, "raw", "cdr", {});
-      for (std::uint32_t i = 0; i < 20; ++i) {
-        w.write({c1, i, 1000 + 10 * i, 2000 + i, payload("PAYLOAD-a-" + std::to_string(i) + "-xxxxxxxx")});
-        w.write({c2, i, 1005 + 10 * i, 0, payload("PAYLOAD-r-" + std::to_string(i))});
-      }
-      w.add_metadata({"run", {{"robot", "r1"}, {"world", "office"}}});
-      const auto s2 = w.add_schema("vsearch::msg::B", "omgidl", "struct B { double y; };");
-      const auto c3 = w.add_channel(s2, "b", "cdr", {});
-      w.write({c3, 0, 900, 900, payload("PAYLOAD-b-0")});
-      w.close();
-      out.bytes_written = w.bytes_written();
+Sample make_sample(const std::string& compression) {
+  const std::string path = temp_path("sample" + compression);
+  Sample out;
+  {
+    McapWriter::Options o;
+    o.chunk_size = 300;
+    o.compression = compression;
+    McapWriter w(path, o);
+    const auto s1 = w.add_schema("vsearch::msg::A", "omgidl", "struct A { long x; };");
+    const auto c1 = w.add_channel(s1, "a", "cdr", {{"qos_profile", "state"}});
+    const auto c2 = w.add_channel(0, "raw", "cdr", {});
+    for (std::uint32_t i = 0; i < 20; ++i) {
+      w.write({c1, i, 1000 + 10 * i, 2000 + i, payload("PAYLOAD-a-" + std::to_string(i) + "-xxxxxxxx")});
+      w.write({c2, i, 1005 + 10 * i, 0, payload("PAYLOAD-r-" + std::to_string(i))});
     }
-    out.bytes = load(path);
-    std::remove(path.c_str());
-    return out;
-  }();
+    w.add_metadata({"run", {{"robot", "r1"}, {"world", "office"}}});
+    const auto s2 = w.add_schema("vsearch::msg::B", "omgidl", "struct B { double y; };");
+    const auto c3 = w.add_channel(s2, "b", "cdr", {});
+    w.write({c3, 0, 900, 900, payload("PAYLOAD-b-0")});
+    w.close();
+    out.bytes_written = w.bytes_written();
+  }
+  out.bytes = load(path);
+  std::remove(path.c_str());
+  return out;
+}
+const Sample& sample() {
+  static const Sample s = make_sample("");
+  return s;
+}
+const Sample& zstd_sample() {
+  static const Sample s = make_sample("zstd");
   return s;
 }
 
+// The Python that runs mcap_check.py: Debian's /usr/bin/python3 where there is one (it has the
+// python3-zstandard package that zstd chunks need, which a pyenv python3 first on PATH may lack),
+// else python3 from PATH.
+const std::string& python() {
+  static const std::string p = ::access("/usr/bin/python3", X_OK) == 0 ? "/usr/bin/python3" : "python3";
+  return p;
+}
+
 bool have_python() {
-  static const bool have = std::system("command -v python3 >/dev/null 2>&1") == 0;
+  static const bool have = std::system(("command -v " + python() + " >/dev/null 2>&1").c_str()) == 0;
   return have;
 }
 
 int run_checker(const std::string& path) {
   const std::string cmd =
-      "python3 " VSEARCH_SOURCE_DIR "/tools/record/mcap_check.py " + path + " >/dev/null 2>&1";
+      python() + " " VSEARCH_SOURCE_DIR "/tools/record/mcap_check.py " + path + " >/dev/null 2>&1";
   return std::system(cmd.c_str());
+}
+
+// Runs mcap_check.py on path: (exit status, stdout and stderr).
+std::pair<int, std::string> checker_output(const std::string& path) {
+  const std::string cmd = python() + " " VSEARCH_SOURCE_DIR "/tools/record/mcap_check.py " + path + " 2>&1";
+  std::FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return {-1, "popen failed"};
+  std::string text;
+  char buf[4096];
+  for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) text.append(buf, n);
+  const int status = ::pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text};
 }
 
 // Hand-built files, record by record.
@@ -200,6 +234,22 @@ Bytes chunk_rec(const Bytes& records, std::uint64_t start, std::uint64_t end) {
   put_str(c, "");
   put(c, records.size(), 8);
   return record(0x06, c + records);
+}
+// A Chunk with compression "zstd" holding records compressed whole (one frame); uncompressed_size
+// and the CRC are of records.
+Bytes zstd_chunk_rec(const Bytes& records, std::uint64_t start, std::uint64_t end) {
+  Bytes z(ZSTD_compressBound(records.size()));
+  const std::size_t n = ZSTD_compress(z.data(), z.size(), records.data(), records.size(), 3);
+  EXPECT_FALSE(ZSTD_isError(n));
+  z.resize(n);
+  Bytes c;
+  put(c, start, 8);
+  put(c, end, 8);
+  put(c, records.size(), 8);
+  put(c, ::crc32(0, records.data(), static_cast<uInt>(records.size())), 4);
+  put_str(c, "zstd");
+  put(c, z.size(), 8);
+  return record(0x06, c + z);
 }
 // Data End (CRC 0: not available), no summary, Footer, magic.
 Bytes tail() {
@@ -387,6 +437,297 @@ TEST(Mcap, WriterRejectsUnknownIdsAndBadPaths) {
   }
 }
 
+// --- zstd chunks ---
+
+// What write_compressible() wrote.
+struct Written {
+  std::vector<McapMessage> messages;
+  double seconds = 0;            // to open, write and close the file
+  std::uint64_t data_bytes = 0;  // message payload bytes
+};
+
+// Writes path with options o: 2 channels with a schema and one without, 400 compressible text-like
+// messages with out-of-order log times, one incompressible 64 KiB message, one 3 MB "depth image"
+// (smooth 16-bit values with a little noise), two metadata records. The same content each call.
+Written write_compressible(const std::string& path, const McapWriter::Options& o) {
+  Written out;
+  std::mt19937 rng(11);
+  const auto t0 = std::chrono::steady_clock::now();
+  McapWriter w(path, o);
+  const auto s1 = w.add_schema("vsearch::msg::RobotState", "omgidl", "struct RobotState { double x; };");
+  const auto c1 = w.add_channel(s1, "robot/state", "cdr", {{"qos_profile", "state"}});
+  const auto c2 = w.add_channel(0, "log", "json", {});
+  const auto c3 = w.add_channel(s1, "robot/other", "cdr", {});
+  auto write = [&](McapMessage m) {
+    out.data_bytes += m.data.size();
+    w.write(m);
+    out.messages.push_back(std::move(m));
+  };
+  const std::uint64_t base = 1'700'000'000'000'000'000ull;
+  for (std::uint32_t i = 0; i < 400; ++i) {
+    const std::uint16_t c = i % 3 == 0 ? c1 : i % 3 == 1 ? c2 : c3;
+    const std::uint64_t t = base + rng() % 1'000'000'000;  // out of order
+    std::string text;
+    for (std::uint32_t k = 0; k < 4 + rng() % 20; ++k) {
+      text += "{\"robot\":\"r1\",\"seq\":" + std::to_string(i) + ",\"x\":" + std::to_string(rng() % 1000) +
+              ",\"state\":\"NAVIGATING\"}";
+    }
+    write({c, i, t, t + 1, payload(text)});
+    if (i == 100) {
+      Bytes noise(64 << 10);
+      for (auto& x : noise) x = static_cast<std::uint8_t>(rng());
+      write({c3, 1000, base + 5, base + 5, noise});
+    }
+    if (i == 200) {
+      Bytes depth(3 << 20);  // 1024 x 1536 little-endian uint16
+      for (std::size_t k = 0; k < depth.size() / 2; ++k) {
+        const std::size_t x = k % 1024, y = k / 1024;
+        const auto v = static_cast<std::uint16_t>(1000 + x / 4 + y / 8 + rng() % 4);
+        depth[2 * k] = static_cast<std::uint8_t>(v);
+        depth[2 * k + 1] = static_cast<std::uint8_t>(v >> 8);
+      }
+      write({c1, 2000, base + 2'000'000'000, base, depth});  // the latest log time
+      w.add_metadata({"mission", {{"robot", "r1"}}});
+    }
+  }
+  write({c2, 3000, base - 7, base, payload("earliest")});
+  w.add_metadata({"end", {}});
+  w.close();
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+// The Chunk records of b: (offset, compression, uncompressed_size, stored records length).
+struct ChunkFields {
+  std::size_t offset;
+  std::string compression;
+  std::uint64_t uncompressed_size, stored_size;
+};
+std::vector<ChunkFields> chunk_fields(const Bytes& b) {
+  std::vector<ChunkFields> out;
+  for (const Rec& r : of_op(b, 0x06)) {
+    const std::size_t content = r.offset + 9;
+    const std::size_t n = get_le(b, content + 28, 4);
+    out.push_back({r.offset, std::string(b.begin() + content + 32, b.begin() + content + 32 + n),
+                   get_le(b, content + 16, 8), get_le(b, content + 32 + n, 8)});
+  }
+  return out;
+}
+
+TEST(McapZstd, RoundTripWithBothReaders) {
+  const std::string plain_path = temp_path("zstd_plain"), zstd_path = temp_path("zstd");
+  McapWriter::Options o;
+  o.chunk_size = 32 << 10;
+  const Written plain = write_compressible(plain_path, o);
+  o.compression = "zstd";
+  const Written zstd = write_compressible(zstd_path, o);
+  const Bytes plain_file = load(plain_path), zstd_file = load(zstd_path);
+
+  // The chunks are zstd, several, each smaller than its records; the Chunk Indexes say so too.
+  const auto chunks = chunk_fields(zstd_file);
+  EXPECT_GE(chunks.size(), 5u);
+  EXPECT_EQ(chunks.size(), chunk_fields(plain_file).size());
+  for (const ChunkFields& c : chunks) {
+    EXPECT_EQ(c.compression, "zstd") << c.offset;
+    EXPECT_LT(c.stored_size, c.uncompressed_size) << c.offset;
+  }
+  const auto indexes = of_op(zstd_file, 0x08);
+  ASSERT_EQ(indexes.size(), chunks.size());
+  for (std::size_t i = 0; i < indexes.size(); ++i) {
+    const std::size_t content = indexes[i].offset + 9;
+    ASSERT_EQ(get_le(zstd_file, content + 16, 8), chunks[i].offset);
+    const std::size_t after_map = content + 32 + 4 + get_le(zstd_file, content + 32, 4) + 8;
+    ASSERT_EQ(get_le(zstd_file, after_map, 4), 4u);
+    EXPECT_EQ(std::string(zstd_file.begin() + after_map + 4, zstd_file.begin() + after_map + 8), "zstd");
+    EXPECT_EQ(get_le(zstd_file, after_map + 8, 8), chunks[i].stored_size);         // compressed_size
+    EXPECT_EQ(get_le(zstd_file, after_map + 16, 8), chunks[i].uncompressed_size);  // uncompressed_size
+  }
+  EXPECT_LT(zstd_file.size() * 2, plain_file.size());
+  std::printf(
+      "[ zstd     ] %zu messages, %.1f MB of payload: uncompressed %zu bytes in %.3f s, zstd level %d %zu "
+      "bytes (ratio %.2f) in %.3f s (%.0f MB/s of payload)\n",
+      zstd.messages.size(), zstd.data_bytes / 1e6, plain_file.size(), plain.seconds, o.compression_level,
+      zstd_file.size(), static_cast<double>(plain_file.size()) / zstd_file.size(), zstd.seconds,
+      zstd.data_bytes / 1e6 / zstd.seconds);
+
+  // The C++ reader: the same content as the uncompressed file, message for message.
+  const McapFile f = read_mcap(zstd_path), g = read_mcap(plain_path);
+  ASSERT_EQ(f.messages.size(), zstd.messages.size());
+  for (std::size_t i = 0; i < f.messages.size(); ++i) {
+    EXPECT_EQ(f.messages[i].channel_id, zstd.messages[i].channel_id) << i;
+    EXPECT_EQ(f.messages[i].sequence, zstd.messages[i].sequence) << i;
+    EXPECT_EQ(f.messages[i].log_time, zstd.messages[i].log_time) << i;
+    EXPECT_EQ(f.messages[i].publish_time, zstd.messages[i].publish_time) << i;
+    EXPECT_EQ(f.messages[i].data, zstd.messages[i].data) << i;
+  }
+  EXPECT_EQ(f.messages.size(), g.messages.size());
+  EXPECT_EQ(f.schemas.size(), 1u);
+  EXPECT_EQ(f.channels.size(), 3u);
+  EXPECT_EQ(f.metadata.size(), 2u);
+  EXPECT_EQ(f.chunk_count, chunks.size());
+  EXPECT_EQ(f.statistics.chunk_count, chunks.size());
+  EXPECT_EQ(f.statistics.message_count, g.statistics.message_count);
+  EXPECT_EQ(f.statistics.message_start_time, 1'700'000'000'000'000'000ull - 7);
+  EXPECT_EQ(f.statistics.message_end_time, 1'700'000'002'000'000'000ull);
+  EXPECT_EQ(f.statistics.channel_message_counts, g.statistics.channel_message_counts);
+
+  // The Python checker.
+  if (have_python()) {
+    for (const std::string& path : {zstd_path, plain_path}) {
+      const auto [rc, text] = checker_output(path);
+      EXPECT_EQ(rc, 0) << path << ": " << text;
+      EXPECT_NE(text.find("\"messages\": " + std::to_string(zstd.messages.size())), std::string::npos)
+          << text;
+    }
+  }
+  std::remove(plain_path.c_str());
+  std::remove(zstd_path.c_str());
+}
+
+TEST(McapZstd, SampleReadsAsTheUncompressedOne) {
+  const Sample& z = zstd_sample();
+  EXPECT_EQ(z.bytes_written, z.bytes.size());
+  const McapFile f = parse_mcap(z.bytes.data(), z.bytes.size());
+  const McapFile g = parse_mcap(sample().bytes.data(), sample().bytes.size());
+  ASSERT_EQ(f.messages.size(), g.messages.size());
+  for (std::size_t i = 0; i < f.messages.size(); ++i) EXPECT_EQ(f.messages[i].data, g.messages[i].data) << i;
+  EXPECT_EQ(f.chunk_count, g.chunk_count);
+  EXPECT_EQ(f.statistics.channel_message_counts, g.statistics.channel_message_counts);
+  for (const ChunkFields& c : chunk_fields(z.bytes)) EXPECT_EQ(c.compression, "zstd");
+}
+
+// A byte flipped inside a chunk's zstd data: the chunk is refused at its offset (the data does
+// not decompress, or decompresses to other bytes than the CRC or the size says).
+TEST(McapZstd, FlippedByteInCompressedData) {
+  const Bytes& good = zstd_sample().bytes;
+  const ChunkFields chunk = chunk_fields(good).at(1);
+  const std::size_t data_at = chunk.offset + 9 + 32 + 4 + 8;  // after "zstd" and the length
+  ASSERT_GT(chunk.stored_size, 24u);
+  Bytes b;
+  for (const std::size_t k : {chunk.stored_size / 2, chunk.stored_size / 3, chunk.stored_size - 4,
+                              std::size_t{10}, std::size_t{0}}) {
+    b = good;
+    b[data_at + k] ^= 0x10;
+    const std::string what = expect_error_at(b, chunk.offset);
+    EXPECT_TRUE(what.find("chunk zstd data does not decompress: ") != std::string::npos ||
+                what.find("chunk CRC mismatch") != std::string::npos ||
+                what.find("uncompressed_size") != std::string::npos)
+        << k << ": " << what;
+  }
+  if (have_python()) {
+    const std::string path = temp_path("zstd_flipped");
+    save(path, b);
+    const auto [rc, text] = checker_output(path);
+    EXPECT_EQ(rc, 1) << text;
+    EXPECT_NE(text.find("at offset " + std::to_string(chunk.offset)), std::string::npos) << text;
+    b = good;
+    b[data_at + chunk.stored_size / 2] ^= 0x10;
+    save(path, b);
+    EXPECT_EQ(run_checker(path), 1 << 8);  // exit status 1 (std::system gives the wait status)
+    std::remove(path.c_str());
+  }
+}
+
+TEST(McapZstd, WrongUncompressedSize) {
+  const Bytes& good = zstd_sample().bytes;
+  const ChunkFields chunk = chunk_fields(good).at(2);
+  const std::size_t field = chunk.offset + 9 + 16;
+  const std::string path = temp_path("zstd_usize");
+  for (const std::uint64_t wrong : {chunk.uncompressed_size + 1, chunk.uncompressed_size - 1,
+                                    std::uint64_t{0}, (std::uint64_t{1} << 30) + 1, ~std::uint64_t{0}}) {
+    Bytes b = good;
+    set_le(b, field, wrong, 8);
+    const std::string what = expect_error_at(b, chunk.offset);
+    EXPECT_NE(what.find("uncompressed_size " + std::to_string(wrong)), std::string::npos) << what;
+    if (wrong > (std::uint64_t{1} << 30)) {
+      EXPECT_NE(what.find("1 GiB"), std::string::npos) << what;
+    }
+    if (have_python()) {
+      save(path, b);
+      const auto [rc, text] = checker_output(path);
+      EXPECT_EQ(rc, 1) << text;
+      EXPECT_NE(text.find("uncompressed_size " + std::to_string(wrong)), std::string::npos) << text;
+      EXPECT_NE(text.find("at offset " + std::to_string(chunk.offset)), std::string::npos) << text;
+    }
+  }
+  std::remove(path.c_str());
+}
+
+// Hand-built zstd chunks: an empty one, one of two frames, and a fault inside the decompressed
+// records (reported at the chunk, naming the offset within its records).
+TEST(McapZstd, HandBuiltChunks) {
+  const Bytes records = channel_rec(1, "t") + message_rec(1, 3, "in chunk") + message_rec(1, 4, "second");
+  Bytes two_frames;
+  for (const auto& part :
+       {Bytes(records.begin(), records.begin() + 20), Bytes(records.begin() + 20, records.end())}) {
+    Bytes z(ZSTD_compressBound(part.size()));
+    z.resize(ZSTD_compress(z.data(), z.size(), part.data(), part.size(), 1));
+    two_frames = two_frames + z;
+  }
+  Bytes c;
+  put(c, 3, 8);
+  put(c, 4, 8);
+  put(c, records.size(), 8);
+  put(c, ::crc32(0, records.data(), static_cast<uInt>(records.size())), 4);
+  put_str(c, "zstd");
+  put(c, two_frames.size(), 8);
+  const Bytes b = magic() + header_rec() + zstd_chunk_rec({}, 0, 0) + record(0x06, c + two_frames) + tail();
+  const McapFile f = parse_mcap(b.data(), b.size());
+  ASSERT_EQ(f.messages.size(), 2u);
+  EXPECT_EQ(f.messages[1].data, payload("second"));
+  EXPECT_EQ(f.chunk_count, 2u);
+  const std::string path = temp_path("zstd_hand");
+  if (have_python()) {
+    save(path, b);
+    const auto [rc, text] = checker_output(path);
+    EXPECT_EQ(rc, 0) << text;
+  }
+
+  const Bytes head = magic() + header_rec();
+  const Bytes inner = channel_rec(1, "t") + message_rec(2, 5, "x");
+  const Bytes bad = head + zstd_chunk_rec(inner, 5, 5) + tail();
+  const std::string what = expect_error_at(bad, head.size());
+  EXPECT_NE(what.find("unknown channel 2 (at offset " + std::to_string(channel_rec(1, "t").size()) +
+                      " of the zstd chunk's decompressed records)"),
+            std::string::npos)
+      << what;
+  if (have_python()) {
+    save(path, bad);
+    const auto [rc, text] = checker_output(path);
+    EXPECT_EQ(rc, 1) << text;
+    EXPECT_NE(text.find("unknown channel 2"), std::string::npos) << text;
+    EXPECT_NE(text.find("at offset " + std::to_string(head.size())), std::string::npos) << text;
+  }
+  std::remove(path.c_str());
+}
+
+TEST(McapZstd, WriterOptions) {
+  const std::string path = temp_path("zstd_options");
+  std::remove(path.c_str());
+  McapWriter::Options o;
+  o.compression = "bogus";
+  try {
+    McapWriter w(path, o);
+    ADD_FAILURE() << "no std::invalid_argument for compression \"bogus\"";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("\"bogus\""), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::ifstream(path).good());  // not created
+  o.compression = "zstd";
+  o.compression_level = ZSTD_maxCLevel() + 1;
+  EXPECT_THROW(McapWriter(path, o), std::invalid_argument);
+  for (const int level : {-5, 0, 19}) {  // negative: zstd's fast levels; 0: its default
+    o.compression_level = level;
+    {
+      McapWriter w(path, o);
+      const auto ch = w.add_channel(0, "t", "cdr", {});
+      w.write({ch, 0, 1, 1, payload("hello hello hello hello")});
+    }
+    EXPECT_EQ(read_mcap(path).messages.at(0).data, payload("hello hello hello hello")) << level;
+  }
+  std::remove(path.c_str());
+}
+
 // --- Corruptions ---
 
 TEST(McapCorrupt, Truncated) {
@@ -538,11 +879,20 @@ TEST(McapCorrupt, UnsupportedCompression) {
   Bytes c;
   for (int i = 0; i < 3; ++i) put(c, 0, 8);
   put(c, 0, 4);
-  put_str(c, "zstd");
+  put_str(c, "lz4x");
   put(c, 0, 8);
   b = b + record(0x06, c) + tail();
   const std::string what = expect_error_at(b, chunk_at);
-  EXPECT_NE(what.find("\"zstd\""), std::string::npos) << what;
+  EXPECT_NE(what.find("\"lz4x\""), std::string::npos) << what;
+  if (have_python()) {
+    const std::string path = temp_path("lz4x");
+    save(path, b);
+    const auto [rc, text] = checker_output(path);
+    EXPECT_EQ(rc, 1) << text;
+    EXPECT_NE(text.find("'lz4x'"), std::string::npos) << text;
+    EXPECT_NE(text.find("at offset " + std::to_string(chunk_at)), std::string::npos) << text;
+    std::remove(path.c_str());
+  }
 }
 
 TEST(McapCorrupt, UnknownOpcodesAreSkipped) {

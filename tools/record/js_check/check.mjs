@@ -1,11 +1,12 @@
 // check.mjs: checks that an MCAP file written by vsearch's C++ recorder opens and decodes with the
-// standard JavaScript libraries that Foxglove uses: @mcap/core (indexed and streaming readers),
-// @foxglove/omgidl-parser (the "omgidl" schemas) and @foxglove/omgidl-serialization (the "cdr"
-// messages). Every message of every channel is decoded; per-channel counts are cross-checked against
-// the file's Statistics record and between the two readers. Each decoded message is also re-encoded
-// with the library's MessageWriter: the re-encoding must be as long as the payload, or shorter by at
-// most 3 trailing pad bytes (otherwise the decode left bytes unread, or read past its layout); bytes
-// that differ elsewhere (alignment padding written with non-zero content) are counted, not failed.
+// standard JavaScript libraries that Foxglove uses: @mcap/core (indexed and streaming readers; chunks
+// with compression "zstd" are decompressed with @foxglove/wasm-zstd), @foxglove/omgidl-parser (the
+// "omgidl" schemas) and @foxglove/omgidl-serialization (the "cdr" messages). Every message of every
+// channel is decoded; per-channel counts are cross-checked against the file's Statistics record and
+// between the two readers. Each decoded message is also re-encoded with the library's MessageWriter:
+// the re-encoding must be as long as the payload, or shorter by at most 3 trailing pad bytes
+// (otherwise the decode left bytes unread, or read past its layout); bytes that differ elsewhere
+// (alignment padding written with non-zero content) are counted, not failed.
 //
 //   cd tools/record/js_check && npm install && node check.mjs FILE.mcap
 //
@@ -16,11 +17,26 @@ import { createReadStream } from "node:fs";
 import process from "node:process";
 
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
+import zstd from "@foxglove/wasm-zstd";
 import { parseIDL } from "@foxglove/omgidl-parser";
 import { MessageReader, MessageWriter } from "@foxglove/omgidl-serialization";
 
 const MAX_FAILURES_PER_TOPIC = 5;  // further ones are only counted
 const MAX_ARRAY_IN_EXAMPLE = 8;    // longer arrays are shown as their length
+
+// The readers' chunk decompressors, by MCAP compression string ("" needs none). zstd: the wasm module
+// must have loaded (await zstd.isLoaded) before a chunk is read; the output must be exactly the
+// chunk's uncompressed_size (wasm-zstd returns what the frames hold, up to that size).
+const decompressHandlers = {
+  zstd: (buffer, decompressedSize) => {
+    const out = zstd.decompress(buffer, Number(decompressedSize));
+    if (BigInt(out.byteLength) !== decompressedSize) {
+      throw new Error(
+        `zstd chunk data decompresses to ${out.byteLength} bytes, its uncompressed_size is ${decompressedSize}`);
+    }
+    return out;
+  },
+};
 
 // IReadable over a fs.promises FileHandle, for McapIndexedReader.
 class FileReadable {
@@ -79,7 +95,7 @@ function errorText(e) {
 }
 
 async function streamRead(path) {
-  const reader = new McapStreamReader({ validateCrcs: true });
+  const reader = new McapStreamReader({ validateCrcs: true, decompressHandlers });
   const messagesByChannel = new Map();
   const recordsByType = {};
   let messages = 0;
@@ -108,6 +124,7 @@ async function main() {
   const failures = [];
   const fail = (what) => failures.push(what);
   const summary = { file: path, indexed_reader: "not run", stream_reader: "not run", topics: {} };
+  await zstd.isLoaded;
 
   // 1. Streaming reader over all bytes.
   let stream;
@@ -126,7 +143,10 @@ async function main() {
     const size = BigInt((await handle.stat()).size);
     let reader;
     try {
-      reader = await McapIndexedReader.Initialize({ readable: new FileReadable(handle, size) });
+      reader = await McapIndexedReader.Initialize({
+        readable: new FileReadable(handle, size),
+        decompressHandlers,
+      });
       summary.indexed_reader = "ok";
     } catch (e) {
       summary.indexed_reader = "failed";
@@ -151,6 +171,11 @@ async function main() {
 async function checkIndexed(reader, stream, summary, fail) {
   summary.header = { profile: reader.header.profile, library: reader.header.library };
   summary.chunks = reader.chunkIndexes.length;
+  summary.chunk_compression = {};  // compression string ("" shown as "none") -> chunks
+  for (const ix of reader.chunkIndexes) {
+    const key = ix.compression === "" ? "none" : ix.compression;
+    summary.chunk_compression[key] = (summary.chunk_compression[key] ?? 0) + 1;
+  }
   const stats = reader.statistics;
   if (!stats) fail("the file has no Statistics record in its summary section");
   else {

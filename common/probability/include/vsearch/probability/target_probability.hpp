@@ -65,12 +65,19 @@ struct DetectorModel {
   double z_head = 1.4;                                   // camera height (metres), finite
   double rho_range = 0;  // r0 of rho below (metres, finite >= 0; 0: rmin): the distance up to which
                          // the image resolves the object fully (the measured detection rate is ~1)
+  // Steep views: with phi the camera's elevation seen from the voxel (radians, |angle| above or
+  // below its horizontal), b is scaled by eta(phi) = 1 up to elevation_full, 0 from elevation_zero
+  // on, linear in between: the target's textured faces are vertical and SIFT loses them when seen
+  // from high above (build/bin/detector_range --elevations). 0 <= full <= zero <= pi/2; the
+  // defaults (pi/2, pi/2) leave b as it was.
+  double elevation_full = 3.14159265358979323846 / 2;
+  double elevation_zero = 3.14159265358979323846 / 2;
 };
 
 // b(v): the probability that the detector detects the target if it is at voxel_centre, seen
 // from c (camera core::sensor_pose(c, m.z_head)). With q the centre in the optical frame
 // (z forward, x right, y down), d = |q| and cos(theta) = q.z / d (theta: angle off the line of
-// sight): b = p_max * min(1, (r0 / d)^2 cos(theta)), r0 = rho_range or rmin, when rmin <= d <= rmax and q is in the
+// sight): b = p_max * min(1, (r0 / d)^2 cos(theta)) * eta(phi), r0 = rho_range or rmin, when rmin <= d <= rmax and q is in the
 // frustum, q.z > 0, |q.x| <= q.z tan(hfov / 2), |q.y| <= q.z tan(vfov / 2) (bounds included);
 // else 0. Occlusion is not modelled here (see update_miss's visible).
 // Throws std::invalid_argument naming the parameter on a bad model (ranges above), a non-finite

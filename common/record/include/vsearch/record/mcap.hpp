@@ -1,12 +1,14 @@
 // MCAP files (https://mcap.dev/spec, format version 0): the writer the recorder uses and the
 // checked reader the replayer uses. No DDS here: records carry opaque payloads (CDR for vsearch).
 //
-// Written layout: magic, Header, then Chunks (uncompressed, compression "") each followed by its
-// Message Index records, Metadata records, Data End (with the data section's CRC-32), the summary
-// section (Schema, Channel, Statistics, Chunk Index, Metadata Index groups), one Summary Offset
-// per group, Footer (summary_start, summary_offset_start, summary_crc), magic.
+// Written layout: magic, Header, then Chunks (compression "" or "zstd", Options::compression) each
+// followed by its Message Index records, Metadata records, Data End (with the data section's CRC-32),
+// the summary section (Schema, Channel, Statistics, Chunk Index, Metadata Index groups), one Summary
+// Offset per group, Footer (summary_start, summary_offset_start, summary_crc), magic. A zstd chunk
+// holds one zstd frame of its records; its uncompressed_size and uncompressed_crc are those of the
+// records, and Message Index offsets count into the uncompressed records (as the spec says).
 //
-//   record::McapWriter w("run.mcap", {});
+//   record::McapWriter w("run.mcap", {});   // or Options with compression = "zstd"
 //   auto s = w.add_schema("vsearch::msg::RobotState", "omgidl", idl_text);
 //   auto c = w.add_channel(s, "robot/state", "cdr", {{"qos_profile", "state"}});
 //   w.write({c, seq, log_ns, pub_ns, bytes});
@@ -80,8 +82,12 @@ class McapWriter {
     std::string profile = "";          // the Header's profile ("" = none; ros2 would be "ros2")
     std::string library = "vsearch";   // the Header's library
     std::size_t chunk_size = 1 << 20;  // a chunk is closed once its records reach this many bytes
+    std::string compression = "";      // of every chunk: "" (none) or "zstd"
+    int compression_level = 3;         // zstd's level (ZSTD_minCLevel() .. ZSTD_maxCLevel())
   };
-  // Opens (truncates) path and writes magic + Header. Throws McapError(.., 0) when it cannot.
+  // Opens (truncates) path and writes magic + Header. Throws McapError(.., 0) when it cannot, and
+  // std::invalid_argument (before touching path) for a compression other than "" or "zstd" or a
+  // compression_level outside zstd's range.
   McapWriter(const std::string& path, const Options& options);
   // Closes if not yet closed (errors are swallowed: call close() to see them).
   ~McapWriter();
@@ -114,9 +120,12 @@ class McapWriter {
 //  - magic at both ends, the Header first, every record's length inside the file, the Footer last;
 //  - every record of a known opcode parses exactly (its fields fill its length; unknown opcodes
 //    are skipped as the spec allows);
-//  - chunks: compression "" only (anything else is an error naming it), uncompressed_size and
-//    uncompressed_crc (when not 0) match, records inside parse, message index offsets point at
-//    Message records of that channel with that log time;
+//  - chunks: compression "" or "zstd" (anything else is an error naming it, at the chunk's offset);
+//    zstd data must decompress (libzstd) to exactly the declared uncompressed_size, which may not
+//    exceed 1 GiB; uncompressed_size and uncompressed_crc (when not 0) match the records, records
+//    inside parse, message index offsets point at Message records of that channel with that log
+//    time. A fault inside a zstd chunk's records is reported at the Chunk record's offset (the
+//    message names the offset within the uncompressed records);
 //  - Data End's data_section_crc (when not 0) matches the bytes before it; summary_crc (when not 0);
 //  - the summary: Summary Offsets point at groups of their opcode, Chunk Indexes at Chunk records
 //    with the same times and sizes, Statistics counts equal what the data section holds;

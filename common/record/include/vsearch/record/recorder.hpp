@@ -26,6 +26,7 @@ struct RecorderOptions {
   std::vector<std::string> topics;   // record only these (a name ending in '/' is a prefix); empty: all
   std::vector<McapMetadata> metadata;
   std::size_t chunk_size = 1 << 20;
+  std::string compression = "zstd";  // the chunks' ("" or "zstd"; McapWriter::Options)
 };
 
 struct TopicRecord {
