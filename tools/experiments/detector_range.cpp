@@ -4,9 +4,10 @@
 // empty room; the camera looks at one of its faces from distances 0.3..3.5 m, at angles 0..60
 // degrees off the face's normal and a few heights; each view is rendered (sim::render_image) and
 // given to recognition::estimate_pose. Prints, per distance and angle, the detection rate and the
-// median position error of the target's centre.
+// median position error of the target's centre. With --elevations, one table per elevation of the
+// camera above the target (the detector model's steep-view factor, DetectorModel::elevation_*).
 //
-//   build/bin/detector_range [--image FILE] [--width M] [--depth M] [--height M]
+//   build/bin/detector_range [--image FILE] [--width M] [--depth M] [--height M] [--elevations 0,30,60]
 #include "vsearch/core/cli.hpp"
 #include "vsearch/core/geometry.hpp"
 #include "vsearch/recognition/object_model.hpp"
@@ -69,49 +70,49 @@ int main(int argc, char** argv) {
     nlohmann::json table = nlohmann::json::array();
     std::uint64_t view = 0;
     for (const double elevation : elevations) {
-    if (!std::isnan(elevation)) std::printf("elevation %.0f deg (camera above the target, looking down)\n", elevation);
-    std::printf("%8s", "d (m)");
-    for (double a : angles) std::printf("  %3.0f deg: rate  err(cm)", a);
-    std::printf("\n");
-    for (double d : distances) {
-      const std::vector<double> heights =
-          std::isnan(elevation) ? fixed_heights : std::vector<double>{d * std::sin(elevation * M_PI / 180)};
-      std::printf("%8.2f", d);
-      for (double a : angles) {
-        int found = 0, n = 0;
-        std::vector<double> err;
-        for (double dz : heights)
-          for (double jitter : {-4.0, 0.0, 4.0}) {  // degrees of yaw about the nominal angle
-            const double ang = (a + jitter) * M_PI / 180;
-            // The face at local -y (yaw 0): its outward normal is -y; the camera stands along it.
-            const Eigen::Vector3d n_out(std::sin(ang), -std::cos(ang), 0);
-            const double horizontal = std::sqrt(std::max(0.0, d * d - dz * dz));
-            const Eigen::Vector3d face_centre = t.center + Eigen::Vector3d(0, -dd / 2, 0);
-            const Eigen::Vector3d eye = face_centre + horizontal * n_out + Eigen::Vector3d(0, 0, dz);
-            const Eigen::Vector3d dir = (t.center - eye).normalized();
-            const core::SensorConfiguration c{eye.x(), eye.y(), std::atan2(dir.y(), dir.x()), std::asin(dir.z())};
-            const Eigen::Isometry3d pose = core::sensor_pose(c, eye.z());
-            const sim::ImageFrame f = sim::render_image(scene, pose, cam, solid, &tex, ++view);
-            recognition::Image img{f.camera.width, f.camera.height, "mono8", f.grey};
-            const recognition::CameraIntrinsics k{f.camera.fx, f.camera.fy, f.camera.cx, f.camera.cy};
-            const recognition::ObjectPose p = recognition::estimate_pose(model, img, f.depth, k);
-            ++n;
-            if (p.found) {
-              ++found;
-              const Eigen::Vector3d centre = pose * p.object_in_camera * (model.size / 2).cast<double>();
-              err.push_back((centre - t.center).norm());
-            }
-          }
-        std::sort(err.begin(), err.end());
-        const double med = err.empty() ? NAN : err[err.size() / 2];
-        std::printf("     %5.2f  %7.1f      ", static_cast<double>(found) / n, med * 100);
-        table.push_back({{"distance_m", d}, {"angle_deg", a}, {"rate", static_cast<double>(found) / n},
-                         {"elevation_deg", std::isnan(elevation) ? nlohmann::json(nullptr) : nlohmann::json(elevation)},
-                         {"median_error_m", err.empty() ? nlohmann::json(nullptr) : nlohmann::json(med)}, {"views", n}});
-      }
+      if (!std::isnan(elevation)) std::printf("elevation %.0f deg (camera above the target, looking down)\n", elevation);
+      std::printf("%8s", "d (m)");
+      for (double a : angles) std::printf("  %3.0f deg: rate  err(cm)", a);
       std::printf("\n");
-      std::fflush(stdout);
-    }
+      for (double d : distances) {
+        const std::vector<double> heights =
+            std::isnan(elevation) ? fixed_heights : std::vector<double>{d * std::sin(elevation * M_PI / 180)};
+        std::printf("%8.2f", d);
+        for (double a : angles) {
+          int found = 0, n = 0;
+          std::vector<double> err;
+          for (double dz : heights)
+            for (double jitter : {-4.0, 0.0, 4.0}) {  // degrees of yaw about the nominal angle
+              const double ang = (a + jitter) * M_PI / 180;
+              // The face at local -y (yaw 0): its outward normal is -y; the camera stands along it.
+              const Eigen::Vector3d n_out(std::sin(ang), -std::cos(ang), 0);
+              const double horizontal = std::sqrt(std::max(0.0, d * d - dz * dz));
+              const Eigen::Vector3d face_centre = t.center + Eigen::Vector3d(0, -dd / 2, 0);
+              const Eigen::Vector3d eye = face_centre + horizontal * n_out + Eigen::Vector3d(0, 0, dz);
+              const Eigen::Vector3d dir = (t.center - eye).normalized();
+              const core::SensorConfiguration c{eye.x(), eye.y(), std::atan2(dir.y(), dir.x()), std::asin(dir.z())};
+              const Eigen::Isometry3d pose = core::sensor_pose(c, eye.z());
+              const sim::ImageFrame f = sim::render_image(scene, pose, cam, solid, &tex, ++view);
+              recognition::Image img{f.camera.width, f.camera.height, "mono8", f.grey};
+              const recognition::CameraIntrinsics k{f.camera.fx, f.camera.fy, f.camera.cx, f.camera.cy};
+              const recognition::ObjectPose p = recognition::estimate_pose(model, img, f.depth, k);
+              ++n;
+              if (p.found) {
+                ++found;
+                const Eigen::Vector3d centre = pose * p.object_in_camera * (model.size / 2).cast<double>();
+                err.push_back((centre - t.center).norm());
+              }
+            }
+          std::sort(err.begin(), err.end());
+          const double med = err.empty() ? NAN : err[err.size() / 2];
+          std::printf("     %5.2f  %7.1f      ", static_cast<double>(found) / n, med * 100);
+          table.push_back({{"distance_m", d}, {"angle_deg", a}, {"rate", static_cast<double>(found) / n},
+                           {"elevation_deg", std::isnan(elevation) ? nlohmann::json(nullptr) : nlohmann::json(elevation)},
+                           {"median_error_m", err.empty() ? nlohmann::json(nullptr) : nlohmann::json(med)}, {"views", n}});
+        }
+        std::printf("\n");
+        std::fflush(stdout);
+      }
     }
     if (cli.has("json")) {
       std::FILE* out = std::fopen(cli.get("json").c_str(), "w");
