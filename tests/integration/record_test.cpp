@@ -80,6 +80,16 @@ TEST(Record, SamplesRecordedEqualSamplesPublished) {
   ASSERT_TRUE(clouds->wait_for_acknowledgments(10s));
   ASSERT_TRUE(views->wait_for_acknowledgments(10s));
   ASSERT_TRUE(h.monitor.wait_for_state("recorder", "running", 5s));
+  // Bad input: another program writes robot states on sensor/cloud. The recorder's reader there
+  // has the clouds' type: the stranger is named in its log and counted, nothing else changes.
+  {
+    bus::Participant other(bus::BusOptions::from(63, "other"));
+    bus::Writer<msg::RobotStatePubSubType> wrong(other, bus::kSensorCloud.name, bus::kSensorCloud.qos);
+    EXPECT_TRUE(process::Supervisor::wait_until(
+        [&] { return h.monitor.counter("recorder", "rejected.incompatible_writer") >= 1; }, 10s))
+        << h.supervisor.read_log("recorder");
+    wrong.write(rs);
+  }
   std::this_thread::sleep_for(300ms);  // the recorder's status counters catch up
   const auto st = h.supervisor.stop("recorder", 10s);
   ASSERT_EQ(st.kind, process::ExitKind::kExited) << h.supervisor.read_log("recorder");

@@ -91,12 +91,17 @@ int record_main(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
   status.publish("running");
   core::log_info("recording DDS domain ", participant.options().domain_id, " to ", opt.path);
-  std::uint64_t reported = 0;
+  std::uint64_t reported = 0, incompatible = 0;
   while (!core::stop_requested()) {
     if (const int created = recorder.poll(); created > 0) counters.add("topics", static_cast<std::uint64_t>(created));
     const std::uint64_t n = recorder.messages();
     counters.add("messages", n - reported);
     reported = n;
+    // A writer the topic's reader cannot match (another type, or a weaker QoS than the first
+    // writer's): named in the log, counted here, the rest recorded as before.
+    const std::uint64_t bad = recorder.incompatible_writers();
+    counters.add("rejected.incompatible_writer", bad - incompatible);
+    incompatible = bad;
     status.tick("running");
     if (duration > 0 && std::chrono::steady_clock::now() - t0 >= std::chrono::duration<double>(duration)) break;
     std::this_thread::sleep_for(20ms);
