@@ -11,8 +11,10 @@ set(VSEARCH_BENCH_SOURCES
   decision_benchmarks.cpp
   navigation_benchmarks.cpp
   rating_benchmarks.cpp
+  record_benchmarks.cpp
 )
 set(VSEARCH_BENCH_DEPS
+  vsearch_record
   vsearch_visibility
   vsearch_navigation
   vsearch_bus
