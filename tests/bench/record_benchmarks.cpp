@@ -1,6 +1,6 @@
 // Recording benchmarks, zstd chunks beside plain ones in the same run (the recorder's default is
 // zstd): what a mission's bytes cost to write and to read back checked.
-//   BM_McapWrite/plain|zstd  McapWriter: 8 views of the lab, each a 320x240 depth cloud and a
+//   BM_McapWrite/plain|zstd|zstd_level1  McapWriter (zstd: level 3, the recorder's): 8 views of the lab, each a 320x240 depth cloud and a
 //                            640x480 camera image with depth, as CDR (what sensor/cloud and
 //                            sensor/image carry); bytes/s of payload, file size per view
 //   BM_McapRead/plain|zstd   read_mcap of that file: every record, CRC and index checked
@@ -67,6 +67,7 @@ std::string write_file(const std::string& compression) {
   const std::string path = (std::filesystem::temp_directory_path() / ("vsearch_bench_" + compression + ".mcap")).string();
   vsearch::record::McapWriter::Options o;
   o.compression = compression == "plain" ? "" : "zstd";
+  if (compression == "zstd1") o.compression_level = 1;
   vsearch::record::McapWriter w(path, o);
   const auto s = w.add_schema("vsearch::msg::DepthCloud", "omgidl", "struct DepthCloud {};");
   const auto si = w.add_schema("vsearch::msg::CameraImage", "omgidl", "struct CameraImage {};");
@@ -104,5 +105,6 @@ void BM_McapRead(benchmark::State& state, const std::string& compression) {
 
 BENCHMARK_CAPTURE(BM_McapWrite, plain, std::string("plain"))->Name("BM_McapWrite/plain")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_McapWrite, zstd, std::string("zstd"))->Name("BM_McapWrite/zstd")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_McapWrite, zstd1, std::string("zstd1"))->Name("BM_McapWrite/zstd_level1")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_McapRead, plain, std::string("plain"))->Name("BM_McapRead/plain")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_McapRead, zstd, std::string("zstd"))->Name("BM_McapRead/zstd")->Unit(benchmark::kMillisecond);

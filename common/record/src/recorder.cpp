@@ -29,6 +29,7 @@ McapWriter::Options writer_options(const RecorderOptions& o) {
   w.library = "vsearch recorder";
   w.chunk_size = o.chunk_size;
   w.compression = o.compression;
+  w.compression_level = o.compression_level;
   return w;
 }
 

@@ -27,6 +27,9 @@ struct RecorderOptions {
   std::vector<McapMetadata> metadata;
   std::size_t chunk_size = 1 << 20;
   std::string compression = "zstd";  // the chunks' ("" or "zstd"; McapWriter::Options)
+  // zstd level 1: the recorder shares the cores with the services; BM_McapWrite measures level 1
+  // about 1.45x faster than level 3 for 1 % more bytes.
+  int compression_level = 1;
 };
 
 struct TopicRecord {
