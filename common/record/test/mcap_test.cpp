@@ -159,6 +159,9 @@ const std::string& python() {
   return p;
 }
 
+// tools/setup.sh installs python3 and python3-zstandard: without them these checks fail.
+const char* const kNoPython = "no python3 (with the zstandard module): run tools/setup.sh";
+
 bool have_python() {
   static const bool have = std::system(("command -v " + python() + " >/dev/null 2>&1").c_str()) == 0;
   return have;
@@ -350,7 +353,8 @@ TEST(Mcap, RoundTrip) {
   EXPECT_EQ(f.statistics.metadata_count, 2u);
   EXPECT_GT(f.summary_start, 0u);
   EXPECT_GT(f.summary_offset_start, f.summary_start);
-  if (have_python()) {
+  {  // the independent checker too
+    ASSERT_TRUE(have_python()) << kNoPython;
     EXPECT_EQ(run_checker(path), 0);
   }
   std::remove(path.c_str());
@@ -410,7 +414,8 @@ TEST(Mcap, EmptyFileRoundTrip) {
   EXPECT_EQ(f.statistics.chunk_count, 0u);
   EXPECT_EQ(f.statistics.message_start_time, 0u);
   EXPECT_TRUE(f.statistics.channel_message_counts.empty());
-  if (have_python()) {
+  {  // the independent checker too
+    ASSERT_TRUE(have_python()) << kNoPython;
     EXPECT_EQ(run_checker(path), 0);
   }
   std::remove(path.c_str());
@@ -572,7 +577,8 @@ TEST(McapZstd, RoundTripWithBothReaders) {
   EXPECT_EQ(f.statistics.channel_message_counts, g.statistics.channel_message_counts);
 
   // The Python checker.
-  if (have_python()) {
+  {  // the independent checker too
+    ASSERT_TRUE(have_python()) << kNoPython;
     for (const std::string& path : {zstd_path, plain_path}) {
       const auto [rc, text] = checker_output(path);
       EXPECT_EQ(rc, 0) << path << ": " << text;
@@ -614,7 +620,8 @@ TEST(McapZstd, FlippedByteInCompressedData) {
                 what.find("uncompressed_size") != std::string::npos)
         << k << ": " << what;
   }
-  if (have_python()) {
+  {  // the independent checker too
+    ASSERT_TRUE(have_python()) << kNoPython;
     const std::string path = temp_path("zstd_flipped");
     save(path, b);
     const auto [rc, text] = checker_output(path);
@@ -642,7 +649,8 @@ TEST(McapZstd, WrongUncompressedSize) {
     if (wrong > (std::uint64_t{1} << 30)) {
       EXPECT_NE(what.find("1 GiB"), std::string::npos) << what;
     }
-    if (have_python()) {
+    {  // the independent checker too
+      ASSERT_TRUE(have_python()) << kNoPython;
       save(path, b);
       const auto [rc, text] = checker_output(path);
       EXPECT_EQ(rc, 1) << text;
@@ -677,7 +685,8 @@ TEST(McapZstd, HandBuiltChunks) {
   EXPECT_EQ(f.messages[1].data, payload("second"));
   EXPECT_EQ(f.chunk_count, 2u);
   const std::string path = temp_path("zstd_hand");
-  if (have_python()) {
+  {  // the independent checker too
+    ASSERT_TRUE(have_python()) << kNoPython;
     save(path, b);
     const auto [rc, text] = checker_output(path);
     EXPECT_EQ(rc, 0) << text;
@@ -691,7 +700,8 @@ TEST(McapZstd, HandBuiltChunks) {
                       " of the zstd chunk's decompressed records)"),
             std::string::npos)
       << what;
-  if (have_python()) {
+  {  // the independent checker too
+    ASSERT_TRUE(have_python()) << kNoPython;
     save(path, bad);
     const auto [rc, text] = checker_output(path);
     EXPECT_EQ(rc, 1) << text;
@@ -884,7 +894,8 @@ TEST(McapCorrupt, UnsupportedCompression) {
   b = b + record(0x06, c) + tail();
   const std::string what = expect_error_at(b, chunk_at);
   EXPECT_NE(what.find("\"lz4x\""), std::string::npos) << what;
-  if (have_python()) {
+  {  // the independent checker too
+    ASSERT_TRUE(have_python()) << kNoPython;
     const std::string path = temp_path("lz4x");
     save(path, b);
     const auto [rc, text] = checker_output(path);
@@ -906,7 +917,8 @@ TEST(McapCorrupt, UnknownOpcodesAreSkipped) {
   EXPECT_EQ(f.messages[1].data, payload("outside"));
   EXPECT_EQ(f.statistics.message_count, 2u);  // no Statistics record: counted from the data
   EXPECT_EQ(f.summary_start, 0u);
-  if (have_python()) {
+  {  // the independent checker too
+    ASSERT_TRUE(have_python()) << kNoPython;
     const std::string path = temp_path("unknown_ops");
     save(path, b);
     EXPECT_EQ(run_checker(path), 0);
@@ -961,7 +973,7 @@ TEST(McapCorrupt, FieldsMustFillTheRecord) {
 }
 
 TEST(McapCheckPy, AcceptsWrittenFileRejectsCorrupted) {
-  if (!have_python()) GTEST_SKIP() << "no python3";
+  ASSERT_TRUE(have_python()) << kNoPython;
   const std::string path = temp_path("py");
   save(path, sample().bytes);
   EXPECT_EQ(run_checker(path), 0);
