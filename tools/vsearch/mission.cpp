@@ -320,11 +320,6 @@ int mission_main(int argc, char** argv, bool search) {
   }
 
   // Volatile topics lose what is written before both ends match: start once everyone sees everyone.
-  struct Match {
-    const char* service;
-    const char* topic;
-    int n;
-  };
   std::vector<Match> matches = {{"map_server", bus::kSensorCloud.name, 1},      {"sim_plant", bus::kSensorCloud.name, 1},
                                       {"sim_plant", bus::kRobotCommand.name, 1},      {"hrp2_gateway", bus::kNextView.name, 1},
                                       {"hrp2_gateway", bus::kViewReached.name, 1},    {"planner", bus::kViewReached.name, 1},
@@ -334,15 +329,9 @@ int mission_main(int argc, char** argv, bool search) {
     matches.insert(matches.end(), {{"recognizer", bus::kSensorImage.name, 1},
                                    {"map_server", bus::kDetections.name, 1},
                                    {"planner", bus::kTargetBelief.name, 1}});
-  for (const auto& m : matches)
-    if (!monitor.wait_for_matched(m.service, m.topic, m.n, timeout))
-      throw std::runtime_error(std::string(m.service) + " did not match " + m.topic);
+  wait_for_matches(monitor, matches, timeout);
   if (!progress_in->wait_for_matched(1, timeout)) throw std::runtime_error("the planner's mission/progress did not match");
-  const int all_workers = workers + remote_workers;
-  if (all_workers > 0 && !process::Supervisor::wait_until(
-                         [&] { return monitor.counter("planner", "workers.joined") >= static_cast<std::uint64_t>(all_workers); },
-                         timeout))
-    throw std::runtime_error("the planner did not see the rating workers' heartbeats");
+  wait_for_workers(monitor, workers + remote_workers, timeout);
 
   bus::Requester requester(participant, "vsearch");
   const auto t_mission = std::chrono::steady_clock::now();

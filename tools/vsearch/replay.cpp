@@ -112,10 +112,7 @@ int recompute(const record::McapFile& file, const core::Cli& cli) {
   });
   core::log_info("recomputing ", recorded.size(), " decisions on DDS domain ", domain, ", logs in ", (out / "logs").string());
   start_services(sup, monitor, domain, services, timeout);
-  if (workers > 0 && !process::Supervisor::wait_until(
-                         [&] { return monitor.counter("planner", "workers.joined") >= static_cast<std::uint64_t>(workers); },
-                         timeout))
-    throw std::runtime_error("the planner did not see the rating workers' heartbeats");
+  wait_for_workers(monitor, workers, timeout);
 
   record::ReplayOptions opt;
   opt.speed = cli.get_double("speed");
@@ -131,10 +128,7 @@ int recompute(const record::McapFile& file, const core::Cli& cli) {
     return !core::stop_requested();
   };
   record::Replayer replayer(bus::BusOptions::from(domain, "replay"), file, opt);
-  for (const auto& m : std::vector<std::pair<const char*, const char*>>{{"planner", bus::kViewReached.name},
-                                                                         {"map_server", bus::kSensorCloud.name}})
-    if (!monitor.wait_for_matched(m.first, m.second, 1, timeout))
-      throw std::runtime_error(std::string(m.first) + " did not match the replay's " + m.second);
+  wait_for_matches(monitor, {{"planner", bus::kViewReached.name}, {"map_server", bus::kSensorCloud.name}}, timeout);
   if (!next_in->wait_for_matched(1, timeout)) throw std::runtime_error("the planner's planner/next_view did not match");
   replayer.wait_for_readers(std::chrono::seconds(3));
 

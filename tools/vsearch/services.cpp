@@ -29,6 +29,13 @@ nlohmann::json services_json(const std::vector<ServiceLaunch>& services, int dom
   return list;
 }
 
+namespace {
+bool running_on_bus(const bus::StatusMonitor& monitor, const std::string& name) {
+  const auto st = monitor.latest(name);
+  return st && st->state() == "running";
+}
+}  // namespace
+
 void start_services(process::Supervisor& sup, bus::StatusMonitor& monitor, int domain,
                     const std::vector<ServiceLaunch>& services, std::chrono::milliseconds timeout) {
   for (const auto& s : services) {
@@ -42,13 +49,8 @@ void start_services(process::Supervisor& sup, bus::StatusMonitor& monitor, int d
   }
   for (const auto& s : services) {
     const bool up = process::Supervisor::wait_until(
-        [&] {
-          auto st = monitor.latest(s.name);
-          return (st && st->state() == "running") || !sup.running(s.name);
-        },
-        timeout);
-    auto st = monitor.latest(s.name);
-    if (!up || !st || st->state() != "running") {
+        [&] { return running_on_bus(monitor, s.name) || !sup.running(s.name); }, timeout);
+    if (!up || !running_on_bus(monitor, s.name)) {
       std::string log = sup.read_log(s.name);
       if (log.size() > 2000) log = log.substr(log.size() - 2000);
       throw std::runtime_error(s.name + " did not come up (" + (sup.running(s.name) ? "no status" : "exited") +
@@ -61,16 +63,24 @@ void start_services(process::Supervisor& sup, bus::StatusMonitor& monitor, int d
 void wait_for_services(bus::StatusMonitor& monitor, const std::vector<std::string>& names,
                        std::chrono::milliseconds timeout) {
   for (const auto& name : names) {
-    if (!process::Supervisor::wait_until(
-            [&] {
-              auto st = monitor.latest(name);
-              return st && st->state() == "running";
-            },
-            timeout))
+    if (!process::Supervisor::wait_until([&] { return running_on_bus(monitor, name); }, timeout))
       throw std::runtime_error(name + " did not report running on the bus within " +
                                std::to_string(timeout.count() / 1000) + " s");
     core::log_info(name, " is running");
   }
+}
+
+void wait_for_matches(const bus::StatusMonitor& monitor, const std::vector<Match>& matches,
+                      std::chrono::milliseconds timeout) {
+  for (const auto& m : matches)
+    if (!monitor.wait_for_matched(m.service, m.topic, m.n, timeout))
+      throw std::runtime_error(std::string(m.service) + " did not match " + m.topic);
+}
+
+void wait_for_workers(const bus::StatusMonitor& monitor, int n, std::chrono::milliseconds timeout) {
+  if (n > 0 && !process::Supervisor::wait_until(
+                   [&] { return monitor.counter("planner", "workers.joined") >= static_cast<std::uint64_t>(n); }, timeout))
+    throw std::runtime_error("the planner did not see the rating workers' heartbeats");
 }
 
 nlohmann::json call_json(bus::Requester& r, const std::string& service, const std::string& op,

@@ -38,6 +38,18 @@ void start_services(process::Supervisor& sup, bus::StatusMonitor& monitor, int d
 void wait_for_services(bus::StatusMonitor& monitor, const std::vector<std::string>& names,
                        std::chrono::milliseconds timeout);
 
+// A service's reader or writer on a topic and how many peers it must have matched.
+struct Match {
+  const char* service;
+  const char* topic;
+  int n = 1;
+};
+// Waits until every match is seen in the services' status; throws naming the first that is not.
+void wait_for_matches(const bus::StatusMonitor& monitor, const std::vector<Match>& matches,
+                      std::chrono::milliseconds timeout);
+// Waits until the planner counts n rating workers joined (their heartbeats); throws otherwise.
+void wait_for_workers(const bus::StatusMonitor& monitor, int n, std::chrono::milliseconds timeout);
+
 // A request to a service and its reply's JSON body ({} when empty); throws std::runtime_error
 // naming the service and the operation when no reply comes or it reports an error.
 nlohmann::json call_json(bus::Requester& r, const std::string& service, const std::string& op,
