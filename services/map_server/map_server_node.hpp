@@ -40,7 +40,8 @@ struct MapServerConfig {
   std::size_t max_points = 1000000;     // larger clouds are refused
   double walkable_known_fraction = 0.7; // a column this much seen free (its low band 90 %, nothing
                                         // occupied) is free: world::PartlySeen
-  double z_floor = 0.15;                // 2D projection from this height...
+  double z_floor = 0.10;                // 2D projection from this height (below the top of a box of 0.14 m on
+                                        // the floor, the target itself: the robot must not kick it)...
   double z_head = 1.55;                 // ...up to the top of the robot's head (robot description: footprint.height)
   int snapshot_every = 5;               // publish a full snapshot every N versions (and on request)
   std::string state_dir;                // persistence (map + version); empty: none

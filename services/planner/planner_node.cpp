@@ -51,6 +51,14 @@ void PlannerConfig::validate() const {
   for (auto [name, v] : {std::pair{"lambda_dp_wide", lambda_dp_wide}, {"lambda_ni_deep", lambda_ni_deep},
                          {"lambda_dp_deep", lambda_dp_deep}})
     core::require(std::isfinite(v) && v >= 0, c, name, v, "must be finite and >= 0");
+  core::require(std::isfinite(cost_length_m) && cost_length_m >= 0 && cost_length_m <= 1e6, c, "cost_length_m",
+                cost_length_m, "must be in [0, 1e6] metres");
+  core::require(std::isfinite(look_ahead_m) && look_ahead_m > 0 && look_ahead_m <= 20, c, "look_ahead_m", look_ahead_m,
+                "must be in (0, 20] metres");
+  core::require(std::isfinite(look_first_gain) && look_first_gain >= 1, c, "look_first_gain", look_first_gain,
+                "must be finite and >= 1");
+  core::require(std::isfinite(look_first_tilt_deg) && std::abs(look_first_tilt_deg) <= 90, c, "look_first_tilt_deg",
+                look_first_tilt_deg, "must be in [-90, 90]");
   core::require(found_confidence > 0 && found_confidence <= 1, c, "found_confidence", found_confidence, "must be in (0, 1]");
   core::require(max_refusals >= 1 && max_refusals <= 10000, c, "max_refusals", max_refusals, "must be in 1..10000");
   core::require(std::isfinite(view_timeout_s) && view_timeout_s >= 1 && view_timeout_s <= 36000, c, "view_timeout_s",
@@ -90,6 +98,10 @@ PlannerConfig PlannerConfig::from_json(const nlohmann::json& j) {
   r.get("lambda_ni_deep", cfg.lambda_ni_deep);
   r.get("lambda_dp_deep", cfg.lambda_dp_deep);
   r.get("found_confidence", cfg.found_confidence);
+  r.get("cost_length_m", cfg.cost_length_m);
+  r.get("look_ahead_m", cfg.look_ahead_m);
+  r.get("look_first_gain", cfg.look_first_gain);
+  r.get("look_first_tilt_deg", cfg.look_first_tilt_deg);
   r.finish();
   cfg.validate();
   return cfg;
@@ -125,7 +137,11 @@ nlohmann::json PlannerConfig::to_json() const {
           {"lambda_dp_wide", lambda_dp_wide},
           {"lambda_ni_deep", lambda_ni_deep},
           {"lambda_dp_deep", lambda_dp_deep},
-          {"found_confidence", found_confidence}};
+          {"found_confidence", found_confidence},
+          {"cost_length_m", cost_length_m},
+          {"look_ahead_m", look_ahead_m},
+          {"look_first_gain", look_first_gain},
+          {"look_first_tilt_deg", look_first_tilt_deg}};
 }
 
 void PlannerConfig::apply_robot(const core::RobotDescription& r) { robot = r; }
@@ -325,7 +341,12 @@ void PlannerNode::handle(const msg::CandidateSet& c) {
   const auto& body = robot_->body();
   d.current = {body.x(), body.y(), core::wrap_angle(body.yaw() + robot_->head_pan()), robot_->head_tilt()};
   d.blocked = navigation::inflate(d.grid, config_.footprint(), body.x(), body.y());
-  d.nf = navigation::navigation_function(d.grid, d.blocked, body.x(), body.y());
+  // NF (the distance criterion, MC) on the open mask: floor not seen yet does not close the way
+  // (the candidates beyond it are examined); the walk itself keeps to d.blocked (look first).
+  navigation::FootprintParams open = config_.footprint();
+  open.unknown_blocked = false;
+  d.open = navigation::inflate(d.grid, open, body.x(), body.y());
+  d.nf = navigation::navigation_function(d.grid, d.open, body.x(), body.y());
   // Candidate examination: the distance criterion on NF, then the best K by visibility.
   const auto& cands = c.candidates();
   std::size_t bad = 0, far = 0;
@@ -504,6 +525,10 @@ void PlannerNode::finish(const char* why) {
     const double l_dp = search ? mission_.lambda_dp : config_.lambda_dp;
     const double l_ni = search ? mission_.lambda_ni : config_.lambda_ni;
     double rf = l_dp * r->dp + l_ni * r->ni - config_.lambda_mc * mc;  // ours (eq. 2)
+    // The wide search values a view by what it would detect per unit of motion (Ye & Tsotsos'
+    // efficiency): the gain over 1 + the walk in units of cost_length_m.
+    if (search && mission_.mode != "deep" && config_.cost_length_m > 0)
+      rf = (l_dp * r->dp + l_ni * r->ni) / (1.0 + static_cast<double>(d.nf.at(s.x(), s.y())) / config_.cost_length_m);
     if (config_.strategy == "imax") {
       rf = config_.lambda_ni * r->i_max - config_.lambda_mc * mc;
     } else if (config_.strategy == "nearest_frontier") {
@@ -548,8 +573,11 @@ void PlannerNode::finish(const char* why) {
     mission_.options = std::move(options);
     mission_.next_option = 0;
     mission_.set = d.set;
+    mission_.reachable_cells = d.set.reachable_cells();
     mission_.grid = d.grid;
     mission_.blocked = d.blocked;
+    mission_.open = d.open;
+    mission_.safe_nf = {};
     mission_.map_version = d.map_version;
     core::log_info("decision ", d.id, " at map version ", d.map_version, " in ", ms, " ms: ", reason, ", best Imax ",
                    best_imax);
@@ -708,7 +736,6 @@ bool PlannerNode::send_next_option() {
   Mission& m = mission_;
   if (!robot_) return false;
   const auto& body = robot_->body();
-  const double repeat_angle = config_.repeat_angle_deg * M_PI / 180.0;
   auto near = [&](const core::SensorConfiguration& a, const core::SensorConfiguration& b) {
     return std::hypot(a.x - b.x, a.y - b.y) < config_.repeat_distance;
   };
@@ -720,6 +747,17 @@ bool PlannerNode::send_next_option() {
   };
   const auto& cands = m.set.candidates();
   const std::size_t n = m.taken.size();
+  // Deep search: look at the detection again from another place first (the same image again
+  // would say the same).
+  if (m.search && m.mode == "deep" && m.belief && m.belief->has_position() && m.next_option == 0) {
+    if (const auto confirm = confirm_view()) {
+      counters_.add("mission.confirm_view");
+      send_next_view(confirm->view, confirm->path.points, 0.0, "confirm the detection", m.map_version);
+      core::log_info("mission: view ", m.views + 1, " confirms the detection from ", describe(confirm->view));
+      return true;
+    }
+  }
+  std::optional<Option> unpathed;  // the best option whose way crosses unseen floor
   while (m.next_option < m.options.size()) {
     const Option o = m.options[m.next_option++];
     const auto& s = cands[o.index].config();
@@ -732,10 +770,10 @@ bool PlannerNode::send_next_option() {
     }
     bool skip = false;
     for (const auto& r : m.refused_goals)
-      if (near(c, r) && std::abs(core::wrap_angle(c.pan - r.pan)) < repeat_angle) skip = true;
+      if (same_view(c, r)) skip = true;
     if (skip) continue;  // refused once already (counted then)
     for (const auto& t : m.taken)
-      if (near(c, t) && std::abs(core::wrap_angle(c.pan - t.pan)) < repeat_angle) skip = true;
+      if (same_view(c, t)) skip = true;
     if (skip && !m.allow_repeats) {
       stall("repeated_goal", c);
       continue;
@@ -748,9 +786,12 @@ bool PlannerNode::send_next_option() {
     }
     const auto path = navigation::astar(m.grid, m.blocked, body.x(), body.y(), c.x, c.y);
     if (!path) {
+      if (!unpathed) unpathed = o;
       counters_.add("mission.no_path");
       continue;
     }
+    // A much better goal beyond unseen floor: look at the way there first.
+    if (unpathed && o.rf > 0 && unpathed->rf > config_.look_first_gain * o.rf && send_look_first(*unpathed)) return true;
     send_next_view(c, path->points, o.rf,
                    "option " + std::to_string(m.next_option) + " of " + std::to_string(m.options.size()) +
                        (o.rated ? " by RF" : " by visibility"),
@@ -758,6 +799,7 @@ bool PlannerNode::send_next_option() {
     core::log_info("mission: view ", m.views + 1, " goes to ", describe(c), " RF ", o.rf, ", path ", path->length, " m");
     return true;
   }
+  if (unpathed && send_look_first(*unpathed)) return true;
   // Searching, a view from where it looked before is still a view (p changed since): with every
   // option skipped as a repeat, the list goes again with repeats allowed, rather than giving up.
   if (m.search && !m.allow_repeats) {
@@ -768,6 +810,95 @@ bool PlannerNode::send_next_option() {
     return sent;
   }
   return false;
+}
+
+// The way to the option crosses floor nobody has seen: walk to where the seen floor ends and look
+// at the way on first (the view counts as one: it also looks for the target).
+bool PlannerNode::send_look_first(const Option& o) {
+  Mission& m = mission_;
+  const auto& s = m.set.candidates()[o.index].config();
+  const core::SensorConfiguration c{s.x(), s.y(), s.pan(), s.tilt()};
+  const auto look = look_first(c);
+  if (!look) return false;
+  for (const auto& t : m.taken)
+    if (same_view(look->view, t)) {
+      ++m.stalls;
+      ++m.stall_reasons["look_first_repeat"];
+      counters_.add("mission.stall.look_first_repeat");
+      return false;
+    }
+  counters_.add("mission.look_first");
+  send_next_view(look->view, look->path.points, o.rf, "look first on the way to " + describe(c), m.map_version);
+  core::log_info("mission: view ", m.views + 1, " looks first from ", describe(look->view), " on the way to ", describe(c));
+  return true;
+}
+
+bool PlannerNode::same_view(const core::SensorConfiguration& a, const core::SensorConfiguration& b) const {
+  const double angle = config_.repeat_angle_deg * M_PI / 180.0;
+  return std::hypot(a.x - b.x, a.y - b.y) < config_.repeat_distance && std::abs(core::wrap_angle(a.pan - b.pan)) < angle &&
+         std::abs(a.tilt - b.tilt) < angle;
+}
+
+// Views of the detected position from a ring around it (confirm_distances_m, 16 bearings), the
+// nearest walk first, skipping views taken already; the camera aimed at the position.
+std::optional<PlannerNode::LookFirst> PlannerNode::confirm_view() {
+  Mission& m = mission_;
+  if (!robot_ || m.blocked.size() != m.grid.cells.size()) return std::nullopt;
+  const auto& body = robot_->body();
+  if (m.safe_nf.distance.empty()) m.safe_nf = navigation::navigation_function(m.grid, m.blocked, body.x(), body.y());
+  const Eigen::Vector3d t(m.belief->best_x(), m.belief->best_y(), m.belief->best_z());
+  const double z_head = config_.robot.visual_plane_height;
+  struct Pick {
+    double cost;
+    core::SensorConfiguration view;
+  };
+  std::optional<Pick> best;
+  for (double r : {1.5, 2.0, 1.2, 2.5}) {
+    for (int k = 0; k < 16; ++k) {
+      const double a = 2 * M_PI * k / 16;
+      const double x = t.x() + r * std::cos(a), y = t.y() + r * std::sin(a);
+      const float nf = m.safe_nf.at(x, y);
+      if (!std::isfinite(nf)) continue;
+      const core::SensorConfiguration v{x, y, std::atan2(t.y() - y, t.x() - x), std::atan2(t.z() - z_head, r)};
+      if (v.tilt < config_.robot.tilt_min || v.tilt > config_.robot.tilt_max) continue;
+      bool repeat = false;
+      for (const auto& q : m.taken) repeat = repeat || same_view(v, q);
+      if (repeat) continue;
+      const double cost = nf + 0.5 * r;  // nearer the detection a little better
+      if (!best || cost < best->cost) best = Pick{cost, v};
+    }
+    if (best) break;  // the preferred distance first
+  }
+  if (!best) return std::nullopt;
+  const auto walk = navigation::astar(m.grid, m.blocked, body.x(), body.y(), best->view.x, best->view.y);
+  if (!walk) return std::nullopt;
+  return LookFirst{best->view, *walk};
+}
+
+std::optional<PlannerNode::LookFirst> PlannerNode::look_first(const core::SensorConfiguration& goal) {
+  Mission& m = mission_;
+  if (!robot_ || m.open.size() != m.grid.cells.size()) return std::nullopt;
+  const auto& body = robot_->body();
+  const auto way = navigation::astar(m.grid, m.open, body.x(), body.y(), goal.x, goal.y);
+  if (!way || way->points.size() < 2) return std::nullopt;
+  if (m.safe_nf.distance.empty()) m.safe_nf = navigation::navigation_function(m.grid, m.blocked, body.x(), body.y());
+  // The last point of the way the body can reach on seen floor.
+  std::size_t last = 0;
+  while (last + 1 < way->points.size() && std::isfinite(m.safe_nf.at(way->points[last + 1].x(), way->points[last + 1].y())))
+    ++last;
+  if (last + 1 >= way->points.size()) return std::nullopt;  // all of it seen: A* failed for another reason
+  const Eigen::Vector2d from = way->points[last];
+  // Look along the way ahead, look_ahead_m on (or to the goal).
+  std::size_t k = last;
+  while (k + 1 < way->points.size() && (way->points[k + 1] - from).norm() <= config_.look_ahead_m) ++k;
+  const Eigen::Vector2d to = way->points[std::max(k, last + 1)];
+  LookFirst out;
+  const double tilt = std::clamp(config_.look_first_tilt_deg * M_PI / 180.0, config_.robot.tilt_min, config_.robot.tilt_max);
+  out.view = {from.x(), from.y(), std::atan2(to.y() - from.y(), to.x() - from.x()), tilt};
+  const auto walk = navigation::astar(m.grid, m.blocked, body.x(), body.y(), from.x(), from.y());
+  if (!walk) return std::nullopt;
+  out.path = *walk;
+  return out;
 }
 
 void PlannerNode::handle(const msg::ViewReached& v) {
@@ -912,6 +1043,7 @@ void PlannerNode::publish_progress(const std::string& state, const std::string& 
   p.map_version(m.map_version);
   p.refused(m.refused);
   p.stalls(m.stalls);
+  p.reachable_cells(m.reachable_cells);
   progress_out_->write(p);
   update_mission_json();
 }

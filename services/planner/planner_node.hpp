@@ -29,18 +29,25 @@
 // than min_revealed voxels, or when every candidate is refused. It never stalls silently: a goal
 // near a view already taken (repeat_distance, repeat_angle_deg) or one that oscillates between
 // two places is skipped for the next candidate and counted as a stall; a goal the gateway
-// refuses is counted and the next candidate goes.
+// refuses is counted and the next candidate goes. A goal's way is planned on the open mask (floor
+// not seen yet walkable: NF, the distance criterion, MC); the walk keeps the whole body on seen
+// floor (navigation::walking_footprint, as the gateway's A*). When a goal's way crosses unseen
+// floor the robot looks first: a view from where the seen floor ends, looking along the way
+// (look_ahead_m, look_first_tilt_deg), and the next decision goes on from what it saw.
 //
 // The search (request "start" {"views": N, "search": true}; paper §III-B, §III-H): after each
 // view's map version the planner also waits for the map server's target belief of that view
 // (map/target_belief: detected or not, the best position and its confidence, the probability
 // mass within confidence_radius of it). The mission ends "found" when the confidence reaches
 // found_confidence. Otherwise the weights follow one rule:
-// - wide search (no detection yet): lambda_ni, lambda_dp_wide: explore, DP as a tie-breaker
-//   towards where p is still high;
-// - deep search (a detection whose confidence is below found_confidence): lambda_ni_deep,
-//   lambda_dp_deep: DP rules, the robot goes to look at the likely place again from within the
-//   detector's range, to confirm or refute it;
+// - wide search (no detection yet): lambda_ni, lambda_dp_wide, and the gain per unit of motion
+//   (Ye & Tsotsos' efficiency): RF = (lambda_dp DP + lambda_ni NI) / (1 + NF / cost_length_m).
+//   With the map server's support prior p sits on the supports not yet looked at and in unknown
+//   space, so DP leads the robot there and NI values making more supports visible;
+// - deep search (a detection whose confidence is below found_confidence): first a confirm view,
+//   the detected position seen from a ring around it (1.5, 2, 1.2, 2.5 m; the nearest walk, not
+//   a view taken already: the same image would say the same), else lambda_ni_deep,
+//   lambda_dp_deep: DP rules, to confirm or refute it;
 // - when the reachable unknown space is exhausted (the best Imax below min_expected_voxels) a
 //   wide search goes on with the deep weights over what is known (p is still high where views
 //   saw it badly), instead of ending.
@@ -101,7 +108,7 @@ struct PlannerConfig {
   std::uint32_t min_expected_voxels = 200;  // a candidate whose Imax is below this is not worth a view;
                                             // the best one's below it: nothing left to see
   double repeat_distance = 0.3;       // metres: a goal this near a view taken, ...
-  double repeat_angle_deg = 20;       // ...looking this near the same way, is chosen again
+  double repeat_angle_deg = 20;       // ...looking this near the same way (pan and tilt), is chosen again
   int max_refusals = 20;              // next candidates tried after refusals before the mission ends
   double view_timeout_s = 120;        // the gateway's answer, the view's map version, its candidates
   // the search
@@ -112,6 +119,13 @@ struct PlannerConfig {
   double lambda_ni_deep = 10;         // the deep search's weights: DP ~ 0.01..0.1 for a view of a detection's
   double lambda_dp_deep = 1e6;        // neighbourhood, it rules
   double found_confidence = 0.9;      // the mass near the best detection that ends the search
+  double cost_length_m = 5.0;         // wide search (ours): RF = (lambda_dp DP + lambda_ni NI) / (1 + NF / this),
+                                      // the gain per unit of motion; 0: eq. 2 with lambda_mc
+  // Look first: a goal whose way crosses unseen floor is approached by a view from where the seen
+  // floor ends, looking along the way look_ahead_m on, tilted look_first_tilt_deg.
+  double look_ahead_m = 1.0;
+  double look_first_gain = 2.0;       // ...when its RF is this many times the best goal with a seen way
+  double look_first_tilt_deg = -60;
   int domain = -1;
 
   void validate() const;
@@ -164,8 +178,9 @@ class PlannerNode {
     std::vector<std::optional<Rated>> ratings;  // by candidate index
     std::map<std::uint64_t, Job> jobs;
     world::Grid2D grid;
-    std::vector<std::uint8_t> blocked;
-    navigation::NavigationFunction nf;
+    std::vector<std::uint8_t> blocked;  // the walk: the body on seen floor
+    std::vector<std::uint8_t> open;     // NF: unseen floor walkable
+    navigation::NavigationFunction nf;  // on open
     core::SensorConfiguration current;
     std::size_t reissued = 0;
   };
@@ -192,6 +207,17 @@ class PlannerNode {
   // Sends the next acceptable option of the mission's list (skipping repeats, oscillations and
   // goals without a path); false when none is left.
   bool send_next_option();
+  // A view from where the seen floor ends on the open way to goal, looking along it, with the
+  // walk there; nullopt when the way is seen all along or there is none.
+  struct LookFirst {
+    core::SensorConfiguration view;
+    navigation::Path path;
+  };
+  std::optional<LookFirst> look_first(const core::SensorConfiguration& goal);
+  bool send_look_first(const Option& o);
+  // Deep search: a view of the detected position from a ring around it, not taken yet.
+  std::optional<LookFirst> confirm_view();
+  bool same_view(const core::SensorConfiguration& a, const core::SensorConfiguration& b) const;
   void send_next_view(const core::SensorConfiguration& c, const std::vector<Eigen::Vector2d>& path, double rating,
                       const std::string& reason, std::uint64_t map_version);
   void send_initial_view();
@@ -240,8 +266,10 @@ class PlannerNode {
     std::vector<Option> options;          // the last decision's, best first
     std::size_t next_option = 0;
     msg::CandidateSet set;                // the last decision's candidates
+    std::uint64_t reachable_cells = 0;    // their reachable area's
     world::Grid2D grid;
-    std::vector<std::uint8_t> blocked;
+    std::vector<std::uint8_t> blocked, open;  // the last decision's (see Decision)
+    navigation::NavigationFunction safe_nf;   // on blocked, from the robot (computed when needed)
     std::map<std::string, std::uint64_t> stall_reasons;
     Clock::time_point phase_since;
     std::string end_state, end_reason;

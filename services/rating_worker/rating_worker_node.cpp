@@ -50,6 +50,7 @@ RatingWorkerConfig RatingWorkerConfig::from_json(const nlohmann::json& j) {
   r.get("worker_id", cfg.worker_id);
   r.get("rmin", cfg.rmin);
   r.get("rmax", cfg.rmax);
+  r.get("rho_range", cfg.rho_range);
   r.get("rays_x", cfg.rays_x);
   r.get("rays_y", cfg.rays_y);
   r.get("heartbeat_ms", cfg.heartbeat_ms);
@@ -62,7 +63,7 @@ RatingWorkerConfig RatingWorkerConfig::from_json(const nlohmann::json& j) {
 
 nlohmann::json RatingWorkerConfig::to_json() const {
   return {{"worker_id", worker_id}, {"rmin", rmin},         {"rmax", rmax},
-          {"rays_x", rays_x},
+          {"rho_range", rho_range}, {"rays_x", rays_x},
           {"rays_y", rays_y},       {"heartbeat_ms", heartbeat_ms},
           {"job_wait_s", job_wait_s}, {"job_delay_ms", job_delay_ms}};
 }
@@ -77,6 +78,7 @@ rating::RatingParams RatingWorkerConfig::rating_params() const {
   rating::RatingParams p;
   p.rmin = rmin;
   p.rmax = rmax;
+  p.rho_range = rho_range;
   p.hfov = hfov_deg * kDeg;
   p.vfov = vfov_deg * kDeg;
   p.rays_x = rays_x;

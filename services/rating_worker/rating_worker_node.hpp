@@ -42,6 +42,7 @@ struct RatingWorkerConfig {
   std::string worker_id;     // "" = <hostname>-<pid>
   double rmin = 0.5;         // metres (object model)
   double rmax = 3.0;
+  double rho_range = 0;      // metres: DP's resolution factor is 1 up to here (0: rmin), the detector's r0
   double hfov_deg = 33.0;    // hfov, vfov, z_head: from the robot description (--robot)
   double vfov_deg = 33.0;
   int rays_x = 0;            // 0: neighbouring rays one voxel apart at rmax

@@ -59,6 +59,8 @@ void VisibilityMapConfig::validate() const {
                 robot_move_threshold, "must be >= 0 metres");
   core::require(std::isfinite(walkable_known_fraction) && walkable_known_fraction > 0 && walkable_known_fraction <= 1, c,
                 "walkable_known_fraction", walkable_known_fraction, "must be in (0, 1]");
+  core::require(std::isfinite(walkable_low_fraction) && walkable_low_fraction >= 0 && walkable_low_fraction <= 1, c,
+                "walkable_low_fraction", walkable_low_fraction, "must be in [0, 1]");
   core::require(std::isfinite(body_top) && body_top > z_floor, c, "body_top", body_top, "must be above z_floor");
 }
 
@@ -78,6 +80,7 @@ VisibilityMapConfig VisibilityMapConfig::from_json(const nlohmann::json& j) {
   r.get("grid_margin", cfg.grid_margin);
   r.get("robot_move_threshold", cfg.robot_move_threshold);
   r.get("walkable_known_fraction", cfg.walkable_known_fraction);
+  r.get("walkable_low_fraction", cfg.walkable_low_fraction);
   r.finish();
   cfg.validate();
   return cfg;
@@ -96,7 +99,8 @@ nlohmann::json VisibilityMapConfig::to_json() const {
           {"max_candidates", max_candidates},
           {"grid_margin", grid_margin},
           {"robot_move_threshold", robot_move_threshold},
-          {"walkable_known_fraction", walkable_known_fraction}};
+          {"walkable_known_fraction", walkable_known_fraction},
+          {"walkable_low_fraction", walkable_low_fraction}};
 }
 
 void VisibilityMapConfig::apply_robot(const core::RobotDescription& robot) {
@@ -339,7 +343,7 @@ void VisibilityMapNode::evaluate(const Batch& b) {
     projection_ = world::project_obstacles(
         world::DenseView::of(map(), world::Box{{cg.x_of(0) - h, cg.y_of(0) - h, config_.z_floor},
                                                   {cg.x_of(cg.nx - 1) + h, cg.y_of(cg.ny - 1) + h, config_.body_top}}),
-        config_.z_floor, config_.body_top, true, world::PartlySeen{config_.walkable_known_fraction});
+        config_.z_floor, config_.body_top, true, world::PartlySeen{config_.walkable_known_fraction, 0.6, config_.walkable_low_fraction});
     projection_version_ = version;
     projection_grid_ = cg;
   }
@@ -371,6 +375,7 @@ void VisibilityMapNode::evaluate(const Batch& b) {
   cs.header().map_version(version);
   cs.robot(robot_->body());
   cs.configurations(vm_->configurations());
+  cs.reachable_cells(reach.cells);
   std::vector<msg::Candidate> out(candidates.size());
   for (std::size_t i = 0; i < candidates.size(); ++i) {
     const auto& c = candidates[i];

@@ -48,10 +48,14 @@ struct VisibilityMapConfig {
   int n_pan = 0;                       // pan bins (0: from hfov, bins of half the field of view)
   int n_tilt = 0;                      // tilt bins (0: from vfov)
   double z_head = 1.4;                 // the visual plane
-  double z_floor = 0.15;               // the 2D projection from here (as the map server's)...
+  double z_floor = 0.10;               // the 2D projection from here (as the map server's)...
   double body_top = 1.55;              // ...up to the top of the robot (robot description)
-  double walkable_known_fraction = 0.7;  // a column this much seen free (its low band 90 %, nothing
-                                         // occupied) is free: world::PartlySeen
+  // The candidates' reachable area: a column this much seen free, its low band (0.6 m) this much,
+  // nothing occupied, is free (world::PartlySeen). Floor merely shadowed (seen over furniture from
+  // afar, its foot not) does not close the way: the planner's walk keeps the body on the map
+  // server's stricter floor and looks first where that ends.
+  double walkable_known_fraction = 0.5;
+  double walkable_low_fraction = 0.0;
   double footprint_radius = 0.39;      // reachable area: obstacles inflated by these two (hypot(0.30, 0.25): as the planner)
   double safety_margin = 0.10;
   double blind_radius = 0.5;           // unknown floor walkable this near the robot: under its body (the

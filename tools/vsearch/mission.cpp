@@ -119,9 +119,9 @@ int mission_main(int argc, char** argv, bool search) {
         .option("object-image", VSEARCH_DATA_DIR "/images/box.png", "the image on the target's faces (and the default model's)")
         .option("object-size", "0.2,0.2,0.138", "the target box sx,sy,sz (metres); sx: the model image's width")
         .option("seed", "0", "the target's placement (sim::place_target)")
-        .option("support-depth", "0", "metres: voxels with only known free space this far below cannot hold the target (0: off)")
+        .option("support-depth", "0.25", "the support prior: a voxel can hold the target only where its centre is not known free and a voxel this far below it (metres) is not known free (0: off, uniform)")
         .option("strategy", "visibility", "next-view strategy: visibility (ours), random, nearest_frontier, imax")
-        .option("range", "0.6,2.5,2.5", "the detector's rmin,rmax,r0 (metres; r0: full resolution up to there), as build/bin/detector_range measures it")
+        .option("range", "0.6,3.5,3.0", "the detector's rmin,rmax,r0 (metres; r0: full resolution up to there), as build/bin/detector_range measures it")
         .option("elevation", "35,62", "the detector's full,zero elevations (degrees): steeper views detect less, from zero on nothing, as detector_range --elevations measures it (90,90: off)");
   cli.parse(argc, argv, 2);
   if (cli.help_requested()) {
@@ -190,6 +190,8 @@ int mission_main(int argc, char** argv, bool search) {
   } else if (!cli.has("no-observable") && !attach && !cli.has("print-services")) {
     mask = observable_mask(scene, robot, out / "state" / "observable.bt", observable);
   }
+  // The cells where the body truly fits, joined to the start: the reachable area's reference.
+  const std::size_t truth_reachable = attach ? 0 : sim::reachable_cells(scene, robot);
   const auto& lo = scene.bounds_min();
   const auto& hi = scene.bounds_max();
   char bounds[256];
@@ -231,6 +233,9 @@ int mission_main(int argc, char** argv, bool search) {
     const fs::path range_file = out / "state" / "range.json";
     std::ofstream(range_file) << nlohmann::json{{"rmin", ss.rmin}, {"rmax", ss.rmax}}.dump() << "\n";
     services[2].args.insert(services[2].args.end(), {"--config", range_file.string()});
+    // DP's resolution factor is the detector's: full up to r0.
+    std::ofstream(out / "state" / "worker_range.json")
+        << nlohmann::json{{"rmin", ss.rmin}, {"rmax", ss.rmax}, {"rho_range", ss.r0}}.dump() << "\n";
     services.push_back({"recognizer", {"--object", ss.model_path, "--range", range, "--robot", cli.get("robot")}});
   }
   if (!mask.empty()) {
@@ -240,7 +245,7 @@ int mission_main(int argc, char** argv, bool search) {
   for (int w = 1; w <= workers; ++w) {
     ServiceLaunch l{"rating_worker-w" + std::to_string(w), {"--id", "w" + std::to_string(w), "--robot", cli.get("robot")},
                     "rating_worker"};
-    if (search) l.args.insert(l.args.end(), {"--config", (out / "state" / "range.json").string()});
+    if (search) l.args.insert(l.args.end(), {"--config", (out / "state" / "worker_range.json").string()});
     services.push_back(l);
   }
   if (cli.has("print-services")) {
@@ -378,7 +383,8 @@ int mission_main(int argc, char** argv, bool search) {
   std::vector<report::ViewRecord> records;
   nlohmann::json unknown = nlohmann::json::array(), observable_unknown = nlohmann::json::array(),
                  distance = nlohmann::json::array(), decision_ms = nlohmann::json::array(),
-                 revealed = nlohmann::json::array(), configs = nlohmann::json::array();
+                 revealed = nlohmann::json::array(), configs = nlohmann::json::array(),
+                 reachable = nlohmann::json::array(), reachable_fraction = nlohmann::json::array();
   for (std::size_t k = 0; k < progress.size(); ++k) {
     const auto& p = progress[k];
     const auto& c = p.config();
@@ -389,6 +395,8 @@ int mission_main(int argc, char** argv, bool search) {
     distance.push_back(p.distance_m());
     decision_ms.push_back(p.decision_ms());
     revealed.push_back(p.revealed());
+    reachable.push_back(p.reachable_cells());
+    reachable_fraction.push_back(truth_reachable > 0 ? static_cast<double>(p.reachable_cells()) / truth_reachable : -1.0);
     nlohmann::json v{{"x", c.x()}, {"y", c.y()}, {"pan_deg", c.pan() * 180 / M_PI}, {"tilt_deg", c.tilt() * 180 / M_PI}};
     if (const auto& st = state_at_view[k]) {  // the body and the head (relative to it) when the view was taken
       v["body_yaw_deg"] = st->body().yaw() * 180 / M_PI;
@@ -406,6 +414,9 @@ int mission_main(int argc, char** argv, bool search) {
       {"distance_per_view_m", distance},
       {"decision_ms", decision_ms},
       {"revealed_voxels", revealed},
+      {"reachable_cells", reachable},
+      {"reachable_fraction", reachable_fraction},
+      {"truth_reachable_cells", truth_reachable},
       {"view_configurations", configs},
       {"final_unknown_percent", records.empty() ? 100.0 : records.back().unknown_percent},
       {"final_observable_unknown_percent", records.empty() ? -1.0 : records.back().observable_unknown_percent},

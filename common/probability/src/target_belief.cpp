@@ -43,8 +43,11 @@ bool TargetBelief::visible(const world::OccupancyMap& map, const Eigen::Vector3d
 }
 
 bool TargetBelief::supported(const world::OccupancyMap& map, const Eigen::Vector3d& q, double support_depth) {
+  // The target would make q's own map voxel occupied (q lies inside the box wherever in the
+  // voxel its centre is): known free there, the target is not there.
+  if (map.state_at(q) == world::VoxelState::kFree) return false;
   const double step = map.resolution();
-  for (double dz = 0; dz <= support_depth + 1e-9; dz += step)
+  for (double dz = step; dz <= support_depth + 1e-9; dz += step)
     if (map.state_at(q - Eigen::Vector3d(0, 0, dz)) != world::VoxelState::kFree) return true;
   return false;
 }
@@ -128,21 +131,23 @@ BeliefSummary TargetBelief::update(const ViewDetections& v, const world::Occupan
     }
   }
   if (params_.support_depth > 0) {
-    // Voxels left without support: p = 0, then renormalised (unless none would be left).
-    std::vector<std::size_t> drop;
-    double kept = 0;
+    // Voxels found without support keep kUnsupportedShare of their p, once (a detection there
+    // can still raise it: the map may be wrong), then renormalised.
+    if (pruned_.size() != grid_.p.size()) pruned_.assign(grid_.p.size(), 0);
+    std::size_t dropped = 0;
     for (std::size_t i = 0; i < grid_.p.size(); ++i) {
-      if (grid_.p[i] <= 0) continue;
-      if (supported(map, grid_.centre(i), params_.support_depth)) {
-        kept += grid_.p[i];
-      } else {
-        drop.push_back(i);
+      if (pruned_[i] || grid_.p[i] <= 0) continue;
+      if (!supported(map, grid_.centre(i), params_.support_depth)) {
+        pruned_[i] = 1;
+        grid_.p[i] *= kUnsupportedShare;
+        ++dropped;
       }
     }
-    if (!drop.empty() && kept > 0) {
-      for (std::size_t i : drop) grid_.p[i] = 0;
-      for (double& x : grid_.p) x /= kept;
-      unsupported_ += drop.size();
+    if (dropped) {
+      const double total = grid_.sum();
+      if (total > 0)
+        for (double& x : grid_.p) x /= total;
+      unsupported_ += dropped;
     }
   }
   ++summary_.version;

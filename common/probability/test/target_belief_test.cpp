@@ -126,7 +126,33 @@ TEST(TargetBelief, DetectionsConcentrateTheMassAndConfirm) {
   EXPECT_NEAR(b.grid().sum(), 1.0, 1e-9);
 }
 
-// Voxels the map knows to float in free space cannot hold the target: p 0, the rest renormalised.
+// A table top at z = 0.71 (x in [1.5, 2.5], y in [0.5, 1.5]) seen from the camera at (0.2, 1, 1.4).
+world::OccupancyMap table_map() {
+  world::OccupancyMap map;
+  std::vector<Eigen::Vector3f> top;
+  for (float x = 1.5f; x <= 2.5f; x += 0.025f)
+    for (float y = 0.5f; y <= 1.5f; y += 0.025f) top.emplace_back(x, y, 0.71f);
+  map.insert_cloud({0.2, 1.0, 1.4}, top, 6.0);
+  return map;
+}
+
+// A target resting on the table would make the voxel at its centre occupied: where the map knows
+// that voxel free, nothing rests there, even right above the support; the top itself (occupied)
+// and what lies under it (unknown) still can hold it.
+TEST(TargetBelief, SupportRuleNeedsTheCentreNotFree) {
+  const world::OccupancyMap map = table_map();
+  ASSERT_EQ(map.state_at({1.8, 1.0, 0.85}), world::VoxelState::kFree);
+  ASSERT_EQ(map.state_at({1.8, 1.0, 0.78}), world::VoxelState::kFree);
+  ASSERT_EQ(map.state_at({1.8, 1.0, 0.72}), world::VoxelState::kOccupied);
+  ASSERT_EQ(map.state_at({1.8, 1.0, 0.30}), world::VoxelState::kUnknown);
+  EXPECT_FALSE(TargetBelief::supported(map, {1.8, 1.0, 0.85}, 0.25));  // free, the top 0.15 m below
+  EXPECT_FALSE(TargetBelief::supported(map, {1.8, 1.0, 0.78}, 0.25));  // free, just above the top
+  EXPECT_TRUE(TargetBelief::supported(map, {1.8, 1.0, 0.72}, 0.25));   // the top's own voxel
+  EXPECT_TRUE(TargetBelief::supported(map, {1.8, 1.0, 0.30}, 0.25));   // under the table: unknown
+}
+
+// Voxels the map knows to float in free space cannot hold the target: they keep
+// kUnsupportedShare of p, the rest is renormalised.
 TEST(TargetBelief, SupportRule) {
   const world::OccupancyMap map = seen_map();
   const Eigen::Vector3d cam(0.2, 1.0, 1.4);
@@ -146,11 +172,19 @@ TEST(TargetBelief, SupportRule) {
   ViewDetections v;
   v.view_id = 1;
   v.camera = {0.2, 1.0, 0.0, -0.5};  // looking down, away from both voxels' rays that matter
+  const double before = g.p[low];
   b.update(v, map);
-  EXPECT_EQ(g.p[floating], 0.0);
-  EXPECT_GT(g.p[low], 0.0);
+  EXPECT_NEAR(g.p[floating] / g.p[low], TargetBelief::kUnsupportedShare, 1e-12);
+  EXPECT_GT(g.p[low], before);  // the mass moved onto the voxels that can still hold it
   EXPECT_GT(b.unsupported(), 0u);
   EXPECT_NEAR(g.sum(), 1.0, 1e-9);
+  // Once: a second view does not shrink it again.
+  const double ratio = g.p[floating] / g.p[low];
+  const std::uint64_t pruned = b.unsupported();
+  v.view_id = 2;
+  b.update(v, map);
+  EXPECT_EQ(b.unsupported(), pruned);
+  EXPECT_NEAR(g.p[floating] / g.p[low], ratio, 1e-12);
   (void)cam;
 }
 

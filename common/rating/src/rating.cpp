@@ -92,16 +92,22 @@ inline double centre_offset(int k, double resolution, double s) {
   return (static_cast<double>(k - kKeyCenter) + 0.5) * resolution - s;
 }
 
-// rho of a voxel at squared distance d2 >= rmin2 whose offset from the sensor has dot product
-// `dot` with the line of sight: (rmin / d)^2 cos(theta) = rmin^2 dot / d^3, in [0, 1].
-inline double rho_term(double rmin2, double d2, double dot) {
-  const double r = (rmin2 * dot) / (d2 * std::sqrt(d2));
+// rho of a voxel at squared distance d2 whose offset from the sensor has dot product `dot` with
+// the line of sight: (r0 / d)^2 cos(theta) = r0^2 dot / d^3, clamped to [0, 1].
+inline double rho_term(double rho2, double d2, double dot) {
+  const double r = (rho2 * dot) / (d2 * std::sqrt(d2));
   const double c = r > 0.0 ? r : 0.0;  // NaN (d = 0): 0
   return c < 1.0 ? c : 1.0;
 }
 
 // DP = sum of p rho over Psi's voxels in the order they were counted, term i into partial sum
 // i mod 4, then (s0 + s1) + (s2 + s3): the summation both implementations use.
+// r0^2 of rho: rho_range, or rmin where it is 0.
+inline double rho_square(const RatingParams& p) {
+  const double r0 = p.rho_range > 0.0 ? p.rho_range : p.rmin;
+  return r0 * r0;
+}
+
 struct DpSum {
   double lane[4] = {0.0, 0.0, 0.0, 0.0};
   std::size_t count = 0;
@@ -325,14 +331,14 @@ struct DpGeometry {
   int base[3];  // key - kKeyCenter of box coordinate 0
   int shift[3];
   std::uint32_t mask;
-  double res, sensor[3], los[3], rmin2;
+  double res, sensor[3], los[3], rho2;
 };
 
 __attribute__((target("avx2"))) std::size_t dp_avx2(const std::uint32_t* box, const float* p, std::size_t m,
                                                     const DpGeometry& g, double* lane) {
   __m256d acc = _mm256_loadu_pd(lane);
   const __m128i mask = _mm_set1_epi32(static_cast<int>(g.mask));
-  const __m256d half = _mm256_set1_pd(0.5), res = _mm256_set1_pd(g.res), rmin2 = _mm256_set1_pd(g.rmin2),
+  const __m256d half = _mm256_set1_pd(0.5), res = _mm256_set1_pd(g.res), rho2 = _mm256_set1_pd(g.rho2),
                 zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
   __m128i shift[3], base[3];
   __m256d sensor[3], los[3];
@@ -354,7 +360,7 @@ __attribute__((target("avx2"))) std::size_t dp_avx2(const std::uint32_t* box, co
                                      _mm256_mul_pd(o[2], o[2]));
     const __m256d dt = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(o[0], los[0]), _mm256_mul_pd(o[1], los[1])),
                                      _mm256_mul_pd(o[2], los[2]));
-    const __m256d r = _mm256_div_pd(_mm256_mul_pd(rmin2, dt), _mm256_mul_pd(d2, _mm256_sqrt_pd(d2)));
+    const __m256d r = _mm256_div_pd(_mm256_mul_pd(rho2, dt), _mm256_mul_pd(d2, _mm256_sqrt_pd(d2)));
     const __m256d c = _mm256_min_pd(_mm256_max_pd(r, zero), one);
     acc = _mm256_add_pd(acc, _mm256_mul_pd(_mm256_cvtps_pd(_mm_loadu_ps(p + i)), c));
   }
@@ -377,7 +383,7 @@ struct Count {
   int shift[3];  // box coordinate of axis a: (box index >> shift[a]) & mask
   std::uint32_t mask;
   const double* sq[3];  // per axis and box coordinate: centre offset squared
-  double rmin2, rmax2;
+  double rmin2, rmax2, rho2;
   std::uint32_t n = 0, i_min = 0, i_max = 0;
   // Psi's voxels in the view in the order they were counted, their walk indices (p is looked up
   // afterwards: most keys a ray yields were counted already).
@@ -581,6 +587,7 @@ void view_interval(const std::int64_t* index, int lanes, int keys, const Count& 
 void RatingParams::validate() const {
   if (!std::isfinite(rmin) || rmin < 0.0) bad("rmin must be finite and >= 0", rmin);
   if (!std::isfinite(rmax) || rmax <= rmin) bad("rmax must be finite and > rmin", rmax);
+  if (!std::isfinite(rho_range) || rho_range < 0.0) bad("rho_range must be finite and >= 0", rho_range);
   if (!std::isfinite(hfov) || hfov <= 0.0 || hfov >= kPi) bad("hfov must be in (0, pi) radians", hfov);
   if (!std::isfinite(vfov) || vfov <= 0.0 || vfov >= kPi) bad("vfov must be in (0, pi) radians", vfov);
   if (rays_x < 0 || rays_x > kMaxRays) bad("rays_x must be in [0, 4096] (0: derived)", rays_x);
@@ -600,7 +607,8 @@ double new_information(const Terms& t, double alpha_avg, double alpha_err) {
 }
 
 double rho(const RatingParams& p, double d, double theta) {
-  const double f = d > p.rmin ? (p.rmin / d) * (p.rmin / d) : 1.0;
+  const double r0 = p.rho_range > 0.0 ? p.rho_range : p.rmin;
+  const double f = d > r0 ? (r0 / d) * (r0 / d) : 1.0;
   return std::clamp(f * std::cos(theta), 0.0, 1.0);
 }
 
@@ -694,6 +702,7 @@ Terms Rater::rate(const core::SensorConfiguration& c) const {
   }
   w.rmin2 = p.rmin * p.rmin;
   w.rmax2 = p.rmax * p.rmax;
+  w.rho2 = rho_square(p);
   // Where a voxel is surely out of / in range (see the top of the file), as exit distances.
   const double margin = 0.9 * res;
   const struct { double near_out, near_in, far_in; } zones{p.rmin - margin, p.rmin + margin, p.rmax - margin};
@@ -837,7 +846,7 @@ Terms Rater::rate(const core::SensorConfiguration& c) const {
       const std::uint32_t x = (b >> sh0) & mask, y = (b >> sh1) & mask, z = (b >> sh2) & mask;
       const double d2 = w.sq[0][x] + w.sq[1][y] + w.sq[2][z];
       const double dt = dot[0][x] + dot[1][y] + dot[2][z];
-      return rp[i] * rho_term(w.rmin2, d2, dt);
+      return rp[i] * rho_term(w.rho2, d2, dt);
     };
     std::size_t i = 0;
 #ifdef VSEARCH_RATING_X86
@@ -851,7 +860,7 @@ Terms Rater::rate(const core::SensorConfiguration& c) const {
       }
       g.mask = w.mask;
       g.res = res;
-      g.rmin2 = w.rmin2;
+      g.rho2 = w.rho2;
       double lane[4] = {0.0, 0.0, 0.0, 0.0};
       i = dp_avx2(box, rp, m, g, lane);
       s0 = lane[0], s1 = lane[1], s2 = lane[2], s3 = lane[3];
@@ -890,7 +899,7 @@ Terms rate_with_octomap(const octomap::OcTree& tree, const world::DenseView& vie
   const Frame f(p, c);
   const std::vector<double> optical = optical_directions(p);
   const double res = tree.getResolution();
-  const double rmin2 = p.rmin * p.rmin, rmax2 = p.rmax * p.rmax;
+  const double rmin2 = p.rmin * p.rmin, rmax2 = p.rmax * p.rmax, rho2 = rho_square(p);
   const octomap::OcTreeKey okey = view.origin_key();
   using KeySet = std::unordered_set<octomap::OcTreeKey, octomap::OcTreeKey::KeyHash>;
   KeySet in_n, in_psi, in_imin;
@@ -916,7 +925,7 @@ Terms rate_with_octomap(const octomap::OcTree& tree, const world::DenseView& vie
           const int vx = key[0] - okey[0], vy = key[1] - okey[1], vz = key[2] - okey[2];
           const float pv =
               !probability.empty() && view.inside(vx, vy, vz) ? probability[view.index(vx, vy, vz)] : 0.0f;
-          if (pv != 0.0f) dp.add(pv * rho_term(rmin2, d2, ox * f.los.x() + oy * f.los.y() + oz * f.los.z()));
+          if (pv != 0.0f) dp.add(pv * rho_term(rho2, d2, ox * f.los.x() + oy * f.los.y() + oz * f.los.z()));
         }
         if (!seen && st == kUnknown && in_imin.insert(key).second) ++t.i_min;
       }

@@ -279,7 +279,38 @@ std::vector<Eigen::Vector3d> ray_directions(const core::RobotDescription& robot,
   return dirs;
 }
 
+// The truth's reachable area (see observable.hpp): the cells joined to the start, and their count.
+std::vector<std::uint8_t> truth_reachable(const Scene& scene, const core::RobotDescription& robot,
+                                          const ObservableParams& params, const Grid& g, CellGrid& cells,
+                                          std::size_t& count) {
+  const double res = params.resolution;
+  const double floor = scene.bounds_min().z();
+  const double head = floor + robot.visual_plane_height;
+  if (scene.octree()) {
+    // The bottom voxel layer of a .bt truth is its floor.
+    const double z_lo = floor + std::max(params.z_floor, scene.octree()->getResolution());
+    block_voxels(*scene.octree(), g, z_lo, head, cells);
+  } else {
+    block_solids(scene, floor + params.z_floor, head, cells);
+  }
+  const RobotStart& start = scene.robot_start();
+  const int si = std::clamp(static_cast<int>(std::floor(start.x / res)) - g.lo[0], 0, g.n[0] - 1);
+  const int sk = std::clamp(static_cast<int>(std::floor(start.y / res)) - g.lo[1], 0, g.n[1] - 1);
+  const double reach_r = robot.footprint_radius() + robot.safety_margin;
+  return flood_fill(g, cells, si, sk, nearest_free(g, cells, si, sk, 2.0 * reach_r), count);
+}
+
 }  // namespace
+
+std::size_t reachable_cells(const Scene& scene, const core::RobotDescription& robot, const ObservableParams& params) {
+  if (!(params.resolution > 0.0)) throw std::invalid_argument("reachable_cells: resolution must be positive");
+  const Grid g = make_grid(scene, params.resolution);
+  if (g.empty()) return 0;
+  CellGrid cells(g, robot.footprint_radius() + robot.safety_margin);
+  std::size_t count = 0;
+  truth_reachable(scene, robot, params, g, cells, count);
+  return count;
+}
 
 Observable observable_voxels(const Scene& scene, const core::RobotDescription& robot,
                              const ObservableParams& params) {
@@ -296,20 +327,9 @@ Observable observable_voxels(const Scene& scene, const core::RobotDescription& r
   // Reachable area.
   const double floor = scene.bounds_min().z();
   const double head = floor + robot.visual_plane_height;
-  const double reach_r = robot.footprint_radius() + robot.safety_margin;
-  CellGrid cells(g, reach_r);
-  if (scene.octree()) {
-    // The bottom voxel layer of a .bt truth is its floor.
-    const double z_lo = floor + std::max(params.z_floor, scene.octree()->getResolution());
-    block_voxels(*scene.octree(), g, z_lo, head, cells);
-  } else {
-    block_solids(scene, floor + params.z_floor, head, cells);
-  }
+  CellGrid cells(g, robot.footprint_radius() + robot.safety_margin);
+  const std::vector<std::uint8_t> reach = truth_reachable(scene, robot, params, g, cells, out.reachable_cells);
   const RobotStart& start = scene.robot_start();
-  const int si = std::clamp(static_cast<int>(std::floor(start.x / res)) - g.lo[0], 0, g.n[0] - 1);
-  const int sk = std::clamp(static_cast<int>(std::floor(start.y / res)) - g.lo[1], 0, g.n[1] - 1);
-  const std::vector<std::uint8_t> reach =
-      flood_fill(g, cells, si, sk, nearest_free(g, cells, si, sk, 2.0 * reach_r), out.reachable_cells);
 
   // Sensor positions: the start, then the lattice.
   std::vector<Eigen::Vector3d> positions{{start.x, start.y, head}};

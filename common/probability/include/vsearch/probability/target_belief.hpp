@@ -4,13 +4,14 @@
 // detection lowers p where the detector would have seen the target (range, field of view,
 // resolution, and occlusion by the map: a voxel counts as seen when every map voxel on the way
 // from the camera to it is known free); a detection raises p around the detected position in
-// proportion to its likelihood. Optionally (support_depth > 0) the target stands on something
-// (p over the voxels "where the object fits"): once the map knows that a voxel has only free
-// space under it down to support_depth, it cannot hold the target and its p goes to 0. Off by
-// default: on 18 searches (3 scenes x seeds 0..5) it found as many targets (12) as without it,
-// faster in the small room and the office, less often in the lab (2 of 6 against 4).
-// After each update sum p = 1. Plain data: the map server wires it
-// to DDS.
+// proportion to its likelihood. The support prior (support_depth > 0, the search's default): the
+// target rests on something, so p belongs on the voxels that can hold it, on supports (floor,
+// table tops, shelf boards, box tops) and in unknown space where a support may still be. A voxel
+// whose centre the map knows free (the target would make it occupied), or whose map voxels from
+// one map voxel below its centre down to support_depth are all known free (it would hang in free
+// space), cannot: as the map grows such voxels keep kUnsupportedShare of their p, once, and the
+// rest is renormalised onto those that still can. After each update sum p = 1. Plain data: the
+// map server wires it to DDS.
 #pragma once
 
 #include "vsearch/core/geometry.hpp"
@@ -31,8 +32,8 @@ struct TargetBeliefParams {
   DetectorModel detector;  // rmin / rmax: the recognizer's measured range; fov, z_head: the robot's
   double kernel_sigma = 0.1;        // a detection's kernel (metres)
   double confidence_radius = 0.25;  // confidence: the mass within this radius of the best position
-  double support_depth = 0;         // > 0: a voxel holds the target only with a non-free map voxel this near
-                                    // below its centre (e.g. 0.25: the object's height and a voxel); 0: off
+  double support_depth = 0;         // > 0: the support prior (see the top; e.g. 0.25: the object's height and
+                                    // a voxel); 0: off (uniform over the box)
 };
 
 // One view as the recognizer reports it.
@@ -59,6 +60,8 @@ struct BeliefSummary {
 
 class TargetBelief {
  public:
+  static constexpr double kUnsupportedShare = 1e-3;  // of its p a voxel found without support keeps
+
   // The prior: uniform over the grid's voxels in [box_min, box_max] up to z_max above box_min.z.
   // Throws std::invalid_argument on bad params or an empty box.
   TargetBelief(const Eigen::Vector3d& box_min, const Eigen::Vector3d& box_max, const TargetBeliefParams& params);
@@ -80,8 +83,8 @@ class TargetBelief {
   // Whether the map lets the camera at origin see the voxel centre q: every map voxel the segment
   // crosses before the last map voxel around q is known free (unknown or occupied ones hide it).
   static bool visible(const world::OccupancyMap& map, const Eigen::Vector3d& origin, const Eigen::Vector3d& q);
-  // Whether the map still lets the voxel centre q hold the target: some map voxel from q down to
-  // support_depth below it is not known free.
+  // Whether the map still lets the voxel centre q hold the target: q's map voxel is not known free
+  // and some map voxel from one voxel below q down to support_depth below it is not known free.
   static bool supported(const world::OccupancyMap& map, const Eigen::Vector3d& q, double support_depth);
   std::uint64_t unsupported() const { return unsupported_; }  // voxels whose p went to 0 for lack of support
 
@@ -95,6 +98,7 @@ class TargetBelief {
   std::vector<double> detection_likelihood_;
   std::uint64_t resets_ = 0;
   std::uint64_t unsupported_ = 0;
+  std::vector<std::uint8_t> pruned_;  // per voxel: found without support once (see the top)
 };
 
 }  // namespace vsearch::probability

@@ -32,6 +32,9 @@ namespace vsearch::rating {
 struct RatingParams {
   double rmin = 0.5;  // metres (object model, paper §II-B)
   double rmax = 3.0;
+  // r0 of rho (metres, finite >= 0; 0: rmin): the distance up to which the image resolves the
+  // object fully, the measured detector's (the target belief's DetectorModel::rho_range).
+  double rho_range = 0.0;
   double hfov = 33.0 * 3.14159265358979323846 / 180.0;  // radians
   double vfov = 33.0 * 3.14159265358979323846 / 180.0;
   // Rays across x down (each <= 4096). 0: enough that neighbouring rays are at most one voxel
@@ -64,10 +67,11 @@ struct Terms {
 double new_information(const Terms& t, double alpha_avg, double alpha_err);
 
 // The resolution factor of a voxel at distance d from the sensor, seen at angle theta off the
-// line of sight: rho = (rmin / d)^2 cos(theta), clamped to [0, 1] (image resolution on the
-// object falls with the square of the distance, and towards the image's edge). In the rating, d
-// and theta are those of the voxel's centre; Psi's voxels have d >= rmin, where the rating
-// computes it as rmin^2 (c - s) . los / d^3 (the same value up to rounding).
+// line of sight: rho = (r0 / d)^2 cos(theta), clamped to [0, 1], r0 = rho_range or rmin (image
+// resolution on the object falls with the square of the distance, and towards the image's
+// edge; up to r0 the detector resolves the object fully). In the rating, d and theta are those
+// of the voxel's centre, where the rating computes it as r0^2 (c - s) . los / d^3, clamped (the
+// same value up to rounding).
 double rho(const RatingParams& p, double d, double theta);
 
 // How Rater::rate walks its rays; every kernel gives the same terms (the tests hold each to the

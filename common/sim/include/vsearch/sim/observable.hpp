@@ -62,4 +62,9 @@ struct Observable {
 Observable observable_voxels(const Scene& scene, const core::RobotDescription& robot,
                              const ObservableParams& params = {});
 
+// The count of cells of the truth's reachable area (observable_voxels' rule, without the rays):
+// where the body truly fits, joined to the start.
+std::size_t reachable_cells(const Scene& scene, const core::RobotDescription& robot,
+                            const ObservableParams& params = {});
+
 }  // namespace vsearch::sim
