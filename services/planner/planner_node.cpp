@@ -800,6 +800,14 @@ bool PlannerNode::send_next_option() {
     return true;
   }
   if (unpathed && send_look_first(*unpathed)) return true;
+  // Nothing to walk to: look around from where it stands (the robot is hemmed in by floor it has
+  // not seen; a view of it opens the way) before giving up.
+  if (const auto around = look_around_view()) {
+    counters_.add("mission.look_around");
+    send_next_view(*around, {}, 0.0, "look around: no candidate with a path", m.map_version);
+    core::log_info("mission: view ", m.views + 1, " looks around from where it stands: ", describe(*around));
+    return true;
+  }
   // Searching, a view from where it looked before is still a view (p changed since): with every
   // option skipped as a repeat, the list goes again with repeats allowed, rather than giving up.
   if (m.search && !m.allow_repeats) {
@@ -831,6 +839,24 @@ bool PlannerNode::send_look_first(const Option& o) {
   send_next_view(look->view, look->path.points, o.rf, "look first on the way to " + describe(c), m.map_version);
   core::log_info("mission: view ", m.views + 1, " looks first from ", describe(look->view), " on the way to ", describe(c));
   return true;
+}
+
+// From where the robot stands: the pan in 8 directions from its own, tilted as the initial view, at
+// -45 degrees and as a look first; the first not taken yet.
+std::optional<core::SensorConfiguration> PlannerNode::look_around_view() const {
+  if (!robot_) return std::nullopt;
+  const auto& b = robot_->body();
+  const double pan0 = core::wrap_angle(b.yaw() + robot_->head_pan());
+  for (double tilt_deg : {config_.initial_tilt_deg, -45.0, config_.look_first_tilt_deg})
+    for (int k = 0; k < 8; ++k) {
+      const int step = (k + 1) / 2 * (k % 2 ? 1 : -1);  // 0, +45, -45, +90, ...
+      const core::SensorConfiguration v{b.x(), b.y(), core::wrap_angle(pan0 + step * M_PI / 4),
+                                        std::clamp(tilt_deg * M_PI / 180.0, config_.robot.tilt_min, config_.robot.tilt_max)};
+      bool repeat = false;
+      for (const auto& q : mission_.taken) repeat = repeat || same_view(v, q);
+      if (!repeat) return v;
+    }
+  return std::nullopt;
 }
 
 bool PlannerNode::same_view(const core::SensorConfiguration& a, const core::SensorConfiguration& b) const {

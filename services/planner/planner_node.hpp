@@ -33,7 +33,10 @@
 // not seen yet walkable: NF, the distance criterion, MC); the walk keeps the whole body on seen
 // floor (navigation::walking_footprint, as the gateway's A*). When a goal's way crosses unseen
 // floor the robot looks first: a view from where the seen floor ends, looking along the way
-// (look_ahead_m, look_first_tilt_deg), and the next decision goes on from what it saw.
+// (look_ahead_m, look_first_tilt_deg), and the next decision goes on from what it saw; only
+// when that goal's RF is look_first_gain times the best goal with a seen way, or none has one.
+// With no goal to walk to at all, it looks around from where it stands (8 directions, three
+// tilts, views not taken yet) before the mission ends.
 //
 // The search (request "start" {"views": N, "search": true}; paper §III-B, §III-H): after each
 // view's map version the planner also waits for the map server's target belief of that view
@@ -218,6 +221,8 @@ class PlannerNode {
   // Deep search: a view of the detected position from a ring around it, not taken yet.
   std::optional<LookFirst> confirm_view();
   bool same_view(const core::SensorConfiguration& a, const core::SensorConfiguration& b) const;
+  // With no goal to walk to: a view from where the robot stands, in a direction not taken yet.
+  std::optional<core::SensorConfiguration> look_around_view() const;
   void send_next_view(const core::SensorConfiguration& c, const std::vector<Eigen::Vector2d>& path, double rating,
                       const std::string& reason, std::uint64_t map_version);
   void send_initial_view();

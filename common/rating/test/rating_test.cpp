@@ -153,6 +153,27 @@ TEST(Rating, CorridorByHand) {
   }
 }
 
+// DP with the detector's r0 (rho_range): rho = min(1, (r0 / d)^2 cos(theta)), every kernel and
+// the OctoMap baseline alike.
+TEST(Rating, CorridorWithRhoRange) {
+  const auto map = corridor(corridor_state);
+  const auto view = world::DenseView::of_known(map);
+  const auto prob = probability_on(view, {{1, 1.0f}, {5, 1.0f}, {6, 1.0f}, {7, 0.5f}, {9, 1.0f}});
+  for (const auto kernel : kernels()) {
+    SCOPED_TRACE(kernel_name(kernel));
+    RatingParams p = corridor_params(15);
+    p.rho_range = 0.55;  // full resolution up to 0.55 m: voxel 5 (0.5 m) at 1, 6 and 7 fall off
+    rating::Rater rater(view, prob, p);
+    rater.use_kernel(kernel);
+    const Terms t = rater.rate(kAlongX);
+    EXPECT_NEAR(t.dp, 1.0 + 0.3025 / 0.36 + 0.5 * 0.3025 / 0.49, 1e-12);
+    expect_same(t, rating::rate_with_octomap(map.octree(), view, prob, p, kAlongX), "rho_range");
+  }
+  RatingParams bad;
+  bad.rho_range = -1;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
 TEST(Rating, StampGenerationsWrap) {
   // 14-bit generations: the stamp box is cleared after 16383 ratings; every rating stays right.
   const auto map = corridor(corridor_state);
@@ -291,6 +312,9 @@ TEST(Rating, Rho) {
   EXPECT_EQ(rating::rho(p, 0.25, 0.0), 1.0);  // nearer than rmin: clamped
   EXPECT_EQ(rating::rho(p, 0.0, 0.0), 1.0);
   EXPECT_EQ(rating::rho(p, 1.0, kPi / 2 + 0.1), 0.0);  // behind the image plane
+  p.rho_range = 2.0;  // the detector's r0: full up to 2 m, then (r0 / d)^2
+  EXPECT_EQ(rating::rho(p, 1.0, 0.0), 1.0);
+  EXPECT_NEAR(rating::rho(p, 4.0, 0.0), 0.25, 1e-15);
 }
 
 TEST(Rating, RayCounts) {
