@@ -389,7 +389,8 @@ int mission_main(int argc, char** argv, bool search) {
     const auto& p = progress[k];
     const auto& c = p.config();
     records.push_back({static_cast<int>(p.view()), c.x(), c.y(), c.pan(), c.tilt(), p.unknown_percent(),
-                       p.observable_unknown_percent(), p.distance_m()});
+                       p.observable_unknown_percent(), p.distance_m(),
+                       truth_reachable > 0 ? 100.0 * static_cast<double>(p.reachable_cells()) / truth_reachable : -1.0});
     unknown.push_back(p.unknown_percent());
     observable_unknown.push_back(p.observable_unknown_percent());
     distance.push_back(p.distance_m());

@@ -27,6 +27,7 @@ const cv::Scalar kFirstColour(0, 170, 0);       // green
 const cv::Scalar kLastColour(0, 0, 220);        // red
 const cv::Scalar kUnknownLine(40, 40, 200);     // red
 const cv::Scalar kObservableLine(200, 120, 0);  // blue
+const cv::Scalar kReachableLine(40, 160, 40);   // green
 const cv::Scalar kDistanceLine(0, 140, 0);      // green
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 
@@ -218,7 +219,7 @@ void write_progress_plot(const std::string& png_path, const std::vector<ViewReco
   constexpr int kWidth = 720, kPanelHeight = 270, kLeft = 70, kRight = 25, kTop = 35, kBottom = 50;
   cv::Mat img(2 * kPanelHeight, kWidth, CV_8UC3, cv::Scalar(255, 255, 255));
 
-  std::vector<cv::Point2d> unknown, observable, distance;
+  std::vector<cv::Point2d> unknown, observable, distance, reachable;
   double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, d1 = 0;
   for (const auto& v : views) {
     x0 = std::min(x0, static_cast<double>(v.view));
@@ -226,6 +227,8 @@ void write_progress_plot(const std::string& png_path, const std::vector<ViewReco
     if (finite(v.unknown_percent)) unknown.emplace_back(v.view, v.unknown_percent);
     if (finite(v.observable_unknown_percent) && v.observable_unknown_percent >= 0)
       observable.emplace_back(v.view, v.observable_unknown_percent);
+    if (finite(v.reachable_percent) && v.reachable_percent >= 0)
+      reachable.emplace_back(v.view, std::min(100.0, v.reachable_percent));
     if (finite(v.distance_m)) {
       distance.emplace_back(v.view, v.distance_m);
       d1 = std::max(d1, v.distance_m);
@@ -244,14 +247,16 @@ void write_progress_plot(const std::string& png_path, const std::vector<ViewReco
   };
   const Panel top{area(0), x0, x1, 0, 100};
   const Panel bottom{area(1), x0, x1, 0, d1};
-  draw_axes(img, top, x_step, 20, "unknown (%)");
+  draw_axes(img, top, x_step, 20, reachable.empty() ? "unknown (%)" : "unknown, reachable (%)");
   draw_axes(img, bottom, x_step, d_step, "distance walked (m)");
   draw_line(img, top, unknown, kUnknownLine);
   draw_line(img, bottom, distance, kDistanceLine);
-  if (!observable.empty()) {
-    draw_line(img, top, observable, kObservableLine);
+  if (!observable.empty()) draw_line(img, top, observable, kObservableLine);
+  if (!reachable.empty()) draw_line(img, top, reachable, kReachableLine);
+  if (!observable.empty() || !reachable.empty()) {
     // Legend, top right of the upper plot.
-    const cv::Rect box(top.area.x + top.area.width - 215, top.area.y + 8, 205, 44);
+    const int rows = 1 + !observable.empty() + !reachable.empty();
+    const cv::Rect box(top.area.x + top.area.width - 245, top.area.y + 8, 235, 8 + 18 * rows);
     cv::rectangle(img, box, cv::Scalar(255, 255, 255), -1);
     cv::rectangle(img, box, cv::Scalar(160, 160, 160), 1);
     const auto entry = [&](int row, const cv::Scalar& colour, const std::string& text) {
@@ -259,8 +264,10 @@ void write_progress_plot(const std::string& png_path, const std::vector<ViewReco
       cv::line(img, {box.x + 8, y}, {box.x + 32, y}, colour, 2, cv::LINE_AA);
       cv::putText(img, text, {box.x + 40, y + 5}, kFont, 0.4, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
     };
-    entry(0, kUnknownLine, "unknown, environment");
-    entry(1, kObservableLine, "unknown, observable");
+    int row = 0;
+    entry(row++, kUnknownLine, "unknown, environment");
+    if (!observable.empty()) entry(row++, kObservableLine, "unknown, observable");
+    if (!reachable.empty()) entry(row++, kReachableLine, "reachable area, % of truth");
   }
   write_png(png_path, img);
 }

@@ -37,6 +37,8 @@ TEST(Observable, SmallRoom) {
   // The reachable area: 100 x 80 cells, less what is within 0.49 m of the walls and the table.
   EXPECT_LT(o.reachable_cells, 100u * 80u / 2);
   EXPECT_GT(o.reachable_cells, 100u * 80u / 5);
+  // The count alone, without the rays: the same cells.
+  EXPECT_EQ(reachable_cells(s, robot, coarse(4.0)), o.reachable_cells);
 
   // Around the start at head height, and the start's column down to the floor.
   const RobotStart& st = s.robot_start();
@@ -116,6 +118,7 @@ TEST(Observable, OctreeTruth) {
   // 900 cells less a disc of about 0.54 m about the pillar (0.1 m square).
   EXPECT_LT(o.reachable_cells, 900u - 80u);
   EXPECT_GT(o.reachable_cells, 900u - 160u);
+  EXPECT_EQ(reachable_cells(s, robot, p), o.reachable_cells);
   const RobotStart& st = s.robot_start();
   EXPECT_TRUE(observable_at(o, st.x, st.y, robot.visual_plane_height));
   EXPECT_TRUE(observable_at(o, st.x, st.y, 0.05));  // the floor voxel below, the first hit

@@ -29,6 +29,7 @@ struct ViewRecord {
   double observable_unknown_percent = -1;  // of the voxels observable from the reachable area
                                            // (-1: not known)
   double distance_m = 0;                   // walked so far
+  double reachable_percent = -1;           // the candidates' reachable area, % of the truth's (-1: not known)
 };
 
 struct TopViewStyle {
