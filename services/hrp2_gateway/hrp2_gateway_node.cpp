@@ -133,8 +133,11 @@ void GatewayNode::handle(const msg::NextView& nv) {
     // A tilt beyond the head's limits can never be reached: refuse before planning.
     const robot::ViewGoal early = robot::view_goal(goal, body.yaw, config_.robot);
     if (!early.ok) return refuse(nv, early.counter, early.reason);
-    const auto blocked =
+    auto blocked =
         navigation::inflate(grid, navigation::walking_footprint(config_.robot, config_.free_radius), body.x, body.y);
+    // Where the body touched the world is an obstacle whatever the map says.
+    navigation::block_contacts(grid, blocked, contacts_, config_.robot.footprint_radius() + config_.robot.safety_margin,
+                               body.x, body.y);
     const auto path = navigation::astar(grid, blocked, body.x, body.y, goal.x, goal.y);
     if (!path)
       return refuse(nv, "rejected.unreachable",
@@ -176,10 +179,19 @@ void GatewayNode::handle(const msg::NextView& nv) {
   out.distance(r.distance);
   out.duration(r.duration);
   out.collision(r.collision);
+  if (r.contact) {
+    msg::Pose2D where;
+    where.x(r.contact->x());
+    where.y(r.contact->y());
+    out.contact(where);
+  }
   if (!r.reached) {
     counters_.add(r.collision ? "driver.collision" : "driver.stopped");
     core::log_error("decision ", nv.decision_id(), ": the driver stopped: ", r.reason);
-    if (r.collision) back_off(t, r.duration);
+    if (r.collision) {
+      if (r.contact && r.contact->allFinite()) contacts_.push_back(*r.contact);
+      back_off(t, r.duration);
+    }
     out.reached(false);
     out.config(bus::to_msg(core::SensorConfiguration{r.stopped_at.x, r.stopped_at.y,
                                                      core::wrap_angle(r.stopped_at.yaw), st->pose.head_tilt}));

@@ -40,7 +40,7 @@ namespace vsearch::hrp2_gateway {
 
 struct GatewayConfig {
   core::RobotDescription robot;   // from --robot
-  double free_radius = 0.5;       // unknown floor this near the robot is walkable: under its body (as the planner's)
+  double free_radius = 0.4;       // unknown floor this near the robot is walkable: under its body (as the planner's)
   double motion_timeout_s = 30;   // the driver's answer may take the motion's duration plus this
   double backoff_s = 2;           // after a contact, retrace this much of the motion (0: stay)
   int domain = -1;
@@ -72,6 +72,7 @@ class GatewayNode {
   std::uint64_t grid_version_ = 0, seq_ = 0;
   mutable std::mutex stats_mutex_;
   double distance_ = 0, turning_ = 0, head_rotation_ = 0, motion_time_ = 0;
+  std::vector<Eigen::Vector2d> contacts_;  // where the body touched the world (obstacles from then on)
   bus::Participant participant_;
   bus::StatusReporter status_;
   std::unique_ptr<RobotDriver> driver_;

@@ -37,6 +37,7 @@ struct DriverResult {
   bool answered = false;  // false: no answer within the timeout (the robot's state is unknown)
   bool reached = false;
   bool collision = false;
+  std::optional<Eigen::Vector2d> contact;  // with collision, where it touched (if the driver knows)
   std::string reason;
   std::uint64_t view_id = 0;  // the view taken on arrival, 0 if none
   robot::BodyPose stopped_at;

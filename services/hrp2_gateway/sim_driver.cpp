@@ -37,6 +37,7 @@ DriverResult SimDriver::execute(const robot::Trajectory& trajectory, bool captur
   out.answered = true;
   out.reached = r->reached();
   out.collision = r->collision();
+  if (out.collision) out.contact = Eigen::Vector2d(r->contact().x(), r->contact().y());
   out.reason = r->reason();
   out.view_id = r->view_id();
   out.stopped_at = {r->stopped_at().x(), r->stopped_at().y(), r->stopped_at().yaw()};

@@ -46,8 +46,14 @@ void PlannerConfig::validate() const {
                 repeat_distance, "must be in [0, 10] metres");
   core::require(std::isfinite(repeat_angle_deg) && repeat_angle_deg >= 0 && repeat_angle_deg <= 180, c,
                 "repeat_angle_deg", repeat_angle_deg, "must be in [0, 180]");
-  core::require(strategy == "visibility" || strategy == "random" || strategy == "nearest_frontier" || strategy == "imax", c,
-                "strategy", 0, "'" + strategy + "' is not one of visibility, random, nearest_frontier, imax");
+  core::require(strategy == "visibility" || strategy == "random" || strategy == "nearest_frontier" || strategy == "imax" ||
+                    strategy == "oracle" || strategy == "explore",
+                c, "strategy", 0,
+                "'" + strategy + "' is not one of visibility, random, nearest_frontier, imax, oracle, explore");
+  core::require(strategy != "oracle" || (oracle_target.size() == 3 && std::isfinite(oracle_target[0]) &&
+                                         std::isfinite(oracle_target[1]) && std::isfinite(oracle_target[2])),
+                c, "oracle_target", static_cast<double>(oracle_target.size()),
+                "the oracle needs the target's true position [x, y, z]");
   for (auto [name, v] : {std::pair{"lambda_dp_wide", lambda_dp_wide}, {"lambda_ni_deep", lambda_ni_deep},
                          {"lambda_dp_deep", lambda_dp_deep}})
     core::require(std::isfinite(v) && v >= 0, c, name, v, "must be finite and >= 0");
@@ -100,6 +106,7 @@ PlannerConfig PlannerConfig::from_json(const nlohmann::json& j) {
   r.get("found_confidence", cfg.found_confidence);
   r.get("cost_length_m", cfg.cost_length_m);
   r.get("look_ahead_m", cfg.look_ahead_m);
+  r.get("oracle_target", cfg.oracle_target);
   r.get("look_first_gain", cfg.look_first_gain);
   r.get("look_first_tilt_deg", cfg.look_first_tilt_deg);
   r.finish();
@@ -140,6 +147,7 @@ nlohmann::json PlannerConfig::to_json() const {
           {"found_confidence", found_confidence},
           {"cost_length_m", cost_length_m},
           {"look_ahead_m", look_ahead_m},
+          {"oracle_target", oracle_target},
           {"look_first_gain", look_first_gain},
           {"look_first_tilt_deg", look_first_tilt_deg}};
 }
@@ -346,6 +354,12 @@ void PlannerNode::handle(const msg::CandidateSet& c) {
   navigation::FootprintParams open = config_.footprint();
   open.unknown_blocked = false;
   d.open = navigation::inflate(d.grid, open, body.x(), body.y());
+  // Where the body touched the world in this mission is an obstacle whatever the map says.
+  if (mission_active()) {
+    const double r = config_.robot.footprint_radius() + config_.robot.safety_margin;
+    navigation::block_contacts(d.grid, d.blocked, mission_.contacts, r, body.x(), body.y());
+    navigation::block_contacts(d.grid, d.open, mission_.contacts, r, body.x(), body.y());
+  }
   d.nf = navigation::navigation_function(d.grid, d.open, body.x(), body.y());
   // Candidate examination: the distance criterion on NF, then the best K by visibility.
   const auto& cands = c.candidates();
@@ -533,6 +547,8 @@ void PlannerNode::finish(const char* why) {
       rf = config_.lambda_ni * r->i_max - config_.lambda_mc * mc;
     } else if (config_.strategy == "nearest_frontier") {
       rf = -static_cast<double>(d.nf.at(s.x(), s.y()));
+    } else if (config_.strategy == "oracle") {  // towards the true position (when no view of it is reachable)
+      rf = -std::hypot(s.x() - config_.oracle_target[0], s.y() - config_.oracle_target[1]);
     } else if (config_.strategy == "random") {
       mission_.random_state = mission_.random_state * 6364136223846793005ull + 1442695040888963407ull;
       rf = static_cast<double>(mission_.random_state >> 11) * 0x1.0p-53;
@@ -749,8 +765,15 @@ bool PlannerNode::send_next_option() {
   const std::size_t n = m.taken.size();
   // Deep search: look at the detection again from another place first (the same image again
   // would say the same).
+  // The oracle knows where the target is: it walks to the nearest view of it from the ring.
+  if (m.search && config_.strategy == "oracle" && m.next_option == 0 && m.mode != "deep") {
+    if (const auto see = confirm_view({config_.oracle_target[0], config_.oracle_target[1], config_.oracle_target[2]})) {
+      send_next_view(see->view, see->path.points, 0.0, "oracle: a view of the true position", m.map_version);
+      return true;
+    }
+  }
   if (m.search && m.mode == "deep" && m.belief && m.belief->has_position() && m.next_option == 0) {
-    if (const auto confirm = confirm_view()) {
+    if (const auto confirm = confirm_view({m.belief->best_x(), m.belief->best_y(), m.belief->best_z()})) {
       counters_.add("mission.confirm_view");
       send_next_view(confirm->view, confirm->path.points, 0.0, "confirm the detection", m.map_version);
       core::log_info("mission: view ", m.views + 1, " confirms the detection from ", describe(confirm->view));
@@ -854,6 +877,7 @@ std::optional<core::SensorConfiguration> PlannerNode::look_around_view() const {
                                         std::clamp(tilt_deg * M_PI / 180.0, config_.robot.tilt_min, config_.robot.tilt_max)};
       bool repeat = false;
       for (const auto& q : mission_.taken) repeat = repeat || same_view(v, q);
+      for (const auto& q : mission_.refused_goals) repeat = repeat || same_view(v, q);
       if (!repeat) return v;
     }
   return std::nullopt;
@@ -867,12 +891,11 @@ bool PlannerNode::same_view(const core::SensorConfiguration& a, const core::Sens
 
 // Views of the detected position from a ring around it (confirm_distances_m, 16 bearings), the
 // nearest walk first, skipping views taken already; the camera aimed at the position.
-std::optional<PlannerNode::LookFirst> PlannerNode::confirm_view() {
+std::optional<PlannerNode::LookFirst> PlannerNode::confirm_view(const Eigen::Vector3d& t) {
   Mission& m = mission_;
   if (!robot_ || m.blocked.size() != m.grid.cells.size()) return std::nullopt;
   const auto& body = robot_->body();
   if (m.safe_nf.distance.empty()) m.safe_nf = navigation::navigation_function(m.grid, m.blocked, body.x(), body.y());
-  const Eigen::Vector3d t(m.belief->best_x(), m.belief->best_y(), m.belief->best_z());
   const double z_head = config_.robot.visual_plane_height;
   struct Pick {
     double cost;
@@ -889,6 +912,7 @@ std::optional<PlannerNode::LookFirst> PlannerNode::confirm_view() {
       if (v.tilt < config_.robot.tilt_min || v.tilt > config_.robot.tilt_max) continue;
       bool repeat = false;
       for (const auto& q : m.taken) repeat = repeat || same_view(v, q);
+      for (const auto& q : m.refused_goals) repeat = repeat || same_view(v, q);
       if (repeat) continue;
       const double cost = nf + 0.5 * r;  // nearer the detection a little better
       if (!best || cost < best->cost) best = Pick{cost, v};
@@ -919,8 +943,17 @@ std::optional<PlannerNode::LookFirst> PlannerNode::look_first(const core::Sensor
   while (k + 1 < way->points.size() && (way->points[k + 1] - from).norm() <= config_.look_ahead_m) ++k;
   const Eigen::Vector2d to = way->points[std::max(k, last + 1)];
   LookFirst out;
-  const double tilt = std::clamp(config_.look_first_tilt_deg * M_PI / 180.0, config_.robot.tilt_min, config_.robot.tilt_max);
-  out.view = {from.x(), from.y(), std::atan2(to.y() - from.y(), to.x() - from.x()), tilt};
+  // Near the body one look sees only a slice of each column: the next look goes one field of view
+  // higher, until the columns ahead are seen (or three looks were taken there).
+  const double pan = std::atan2(to.y() - from.y(), to.x() - from.x());
+  bool fresh = false;
+  for (int k = 0; k < 3 && !fresh; ++k) {
+    const double tilt = std::clamp(config_.look_first_tilt_deg * M_PI / 180.0 + k * config_.robot.vfov,
+                                   config_.robot.tilt_min, config_.robot.tilt_max);
+    out.view = {from.x(), from.y(), pan, tilt};
+    fresh = true;
+    for (const auto& t : m.taken) fresh = fresh && !same_view(out.view, t);
+  }
   const auto walk = navigation::astar(m.grid, m.blocked, body.x(), body.y(), from.x(), from.y());
   if (!walk) return std::nullopt;
   out.path = *walk;
@@ -951,7 +984,11 @@ void PlannerNode::handle(const msg::ViewReached& v) {
     return;
   }
   ++m.refused;
-  if (v.collision()) ++m.collisions;
+  if (v.collision()) {
+    ++m.collisions;
+    const Eigen::Vector2d at(v.contact().x(), v.contact().y());
+    if (at.allFinite()) m.contacts.push_back(at);
+  }
   counters_.add("mission.refused");
   m.refused_goals.push_back(m.pending);
   core::log_warn("mission: the gateway did not reach ", describe(m.pending), ": ", v.refusal_reason(), " (",
@@ -1030,7 +1067,7 @@ void PlannerNode::after_view() {
     const std::string mode = b.has_position() ? "deep" : (m.exhausted ? "sweep" : "wide");
     if (mode != m.mode) core::log_info("mission: ", m.mode, " -> ", mode, " search at view ", m.views);
     m.mode = mode;
-    m.lambda_dp = mode == "wide" ? config_.lambda_dp_wide : config_.lambda_dp_deep;
+    m.lambda_dp = mode == "wide" ? (config_.strategy == "explore" ? 0.0 : config_.lambda_dp_wide) : config_.lambda_dp_deep;
     m.lambda_ni = mode == "wide" ? config_.lambda_ni : config_.lambda_ni_deep;
   }
   publish_progress("running", "");

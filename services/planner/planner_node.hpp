@@ -58,7 +58,10 @@
 // ("visibility", ours) can be replaced by the baselines of the experiments, with the same
 // recognizer, probability and stop rule: "random" (a random candidate, seeded),
 // "nearest_frontier" (the nearest candidate by NF that can reveal min_expected_voxels, as
-// explore_lite), "imax" (RF = lambda_ni Imax - lambda_mc MC: optimistic gain as nbvplanner).
+// explore_lite), "imax" (RF = lambda_ni Imax - lambda_mc MC: optimistic gain as nbvplanner);
+// and two references: "oracle" (knows the true position, oracle_target, and walks to the nearest
+// view of it from the confirm ring: the lower bound on views and distance) and "explore" (ours
+// with lambda_dp = 0 in the wide search: exploration only).
 // Searching, when every option is skipped as a repeated goal or an oscillation, the options go
 // again with repeats allowed: the budget, not the stall rules, ends a search.
 #pragma once
@@ -103,7 +106,7 @@ struct PlannerConfig {
   bool mc_in_cells = true;            // MC's NF in grid cells, the paper's wavefront steps (else metres)
   // footprint for NF and A* (the walking bounding box: from the robot description, --robot)
   core::RobotDescription robot;
-  double free_radius = 0.5;           // unknown floor this near the robot is walkable: under its body (as the reachable area)
+  double free_radius = 0.4;           // unknown floor this near the robot is walkable: under its body (as the gateway's)
   // the mission
   double initial_tilt_deg = -20;      // the initial view, where the robot stands
   std::uint64_t min_revealed = 200;   // a view revealing fewer voxels revealed nothing new...
@@ -115,7 +118,9 @@ struct PlannerConfig {
   int max_refusals = 20;              // next candidates tried after refusals before the mission ends
   double view_timeout_s = 120;        // the gateway's answer, the view's map version, its candidates
   // the search
-  std::string strategy = "visibility";  // "visibility" (ours), "random", "nearest_frontier", "imax"
+  std::string strategy = "visibility";  // "visibility" (ours), "random", "nearest_frontier", "imax", "oracle"
+                                        // (knows oracle_target: the lower bound), "explore" (ours, lambda_dp 0 wide)
+  std::vector<double> oracle_target;  // the oracle's true target position [x, y, z]
   std::uint64_t seed = 1;             // the random strategy's
   double lambda_dp_wide = 1e6;        // DP weight in the wide search: DP ~ 1e-3 for a view of unseen space
                                       // under the uniform prior, NI ~ 1 (lambda_ni 1000): comparable terms
@@ -218,8 +223,9 @@ class PlannerNode {
   };
   std::optional<LookFirst> look_first(const core::SensorConfiguration& goal);
   bool send_look_first(const Option& o);
-  // Deep search: a view of the detected position from a ring around it, not taken yet.
-  std::optional<LookFirst> confirm_view();
+  // A view of target (the detected position; the oracle's true one) from a ring around it, not
+  // taken or refused yet, the nearest walk on seen floor.
+  std::optional<LookFirst> confirm_view(const Eigen::Vector3d& target);
   bool same_view(const core::SensorConfiguration& a, const core::SensorConfiguration& b) const;
   // With no goal to walk to: a view from where the robot stands, in a direction not taken yet.
   std::optional<core::SensorConfiguration> look_around_view() const;
@@ -268,6 +274,7 @@ class PlannerNode {
     core::SensorConfiguration pending;    // the view under way
     std::vector<core::SensorConfiguration> taken;   // views taken
     std::vector<core::SensorConfiguration> refused_goals;
+    std::vector<Eigen::Vector2d> contacts;  // where the body touched the world (obstacles from then on)
     std::vector<Option> options;          // the last decision's, best first
     std::size_t next_option = 0;
     msg::CandidateSet set;                // the last decision's candidates

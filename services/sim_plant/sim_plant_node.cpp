@@ -225,6 +225,10 @@ void SimPlantNode::handle(const msg::RobotCommand& c) {
     counters_.add("collisions");
     result.collision(true);
     result.reached(false);
+    msg::Pose2D where;
+    where.x(contact->point.x());
+    where.y(contact->point.y());
+    result.contact(where);
     result.reason("collision with '" + contact->solid + "' at (" + std::to_string(contact->point.x()) + ", " +
                   std::to_string(contact->point.y()) + ", " + std::to_string(contact->point.z()) +
                   "): stopped at (" + std::to_string(pose_.body.x) + ", " + std::to_string(pose_.body.y) + ")");

@@ -3,7 +3,9 @@
 # our strategy (visibility map, DP and NI with the wide / deep switch) and, in the same harness
 # with the same seeds, by three baselines: random candidate choice, nearest frontier first (as
 # explore_lite does) and NI with Imax only (optimistic, as nbvplanner). Every run is a whole
-# `vsearch search` (every service a process) with a view budget; prints per scene and strategy
+# `vsearch search` (every service a process) with a view budget. Two reference rows: the oracle
+# (knows the true position, walks to the nearest view of it) and exploration only (ours, lambda_dp 0
+# in the wide search). Prints per scene and strategy
 # the success rate within the budget, and the median views and distance to detection (found
 # runs), and writes them to OUT/table.md.
 #
@@ -24,7 +26,7 @@ views=${3:-50}
 bin=${VSEARCH_BIN:-build/bin/vsearch}   # a copy of build/bin keeps a long run safe from rebuilds
 [ -x "$bin" ] || { echo "build first: tools/setup.sh" >&2; exit 2; }
 scenes=(${SCENES:-lab small_room office})
-strategies=(${STRATEGIES:-visibility random nearest_frontier imax})
+strategies=(${STRATEGIES:-visibility random nearest_frontier imax oracle explore})
 mkdir -p "$out"
 field() {  # field FILE KEY: a scalar at the top level of metrics.json
   grep -o "\"$2\": [^,}]*" "$1" | head -1 | sed 's/.*: //; s/"//g'
@@ -46,15 +48,18 @@ for ((seed = ${SEED_START:-0}; seed < seeds; seed += ${SEED_STEP:-1})); do
 done
 median() { sort -n | awk '{v[NR] = $1} END {if (NR == 0) print "-"; else if (NR % 2) print v[(NR + 1) / 2]; else print (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
 {
-  echo "| scene | strategy | runs | found within $views views | success | median views to detection | median distance to detection (m) | median position error (m) |"
-  echo "| --- | --- | --- | --- | --- | --- | --- | --- |"
+  echo "| scene | strategy | runs | found within $views views | success | median views to detection | median distance to detection (m) | median position error (m) | collisions (missions with one) |"
+  echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
   for scene in "${scenes[@]}"; do
     for strategy in "${strategies[@]}"; do
-      runs=0 found=0
+      runs=0 found=0 contacts=0 touched=0
       : > "$out/.views" ; : > "$out/.dist" ; : > "$out/.err"
       for m in "$out/$scene/$strategy"/*/metrics.json; do
         [ -f "$m" ] || continue
         runs=$((runs + 1))
+        c=$(field "$m" collisions)
+        contacts=$((contacts + ${c:-0}))
+        [ "${c:-0}" -gt 0 ] && touched=$((touched + 1))
         if [ "$(field "$m" found)" = "true" ]; then
           found=$((found + 1))
           field "$m" views_to_detection >> "$out/.views"
@@ -63,9 +68,9 @@ median() { sort -n | awk '{v[NR] = $1} END {if (NR == 0) print "-"; else if (NR 
         fi
       done
       rate=$(awk -v f=$found -v r=$runs 'BEGIN {if (r) printf "%.0f %%", 100 * f / r; else print "-"}')
-      printf "| %s | %s | %d | %d | %s | %s | %s | %s |\n" "$scene" "$strategy" $runs $found "$rate" \
+      printf "| %s | %s | %d | %d | %s | %s | %s | %s | %d (%d) |\n" "$scene" "$strategy" $runs $found "$rate" \
         "$(median < "$out/.views")" "$(median < "$out/.dist" | awk '{printf "%s", ($1 == "-" ? "-" : sprintf("%.1f", $1))}')" \
-        "$(median < "$out/.err" | awk '{printf "%s", ($1 == "-" ? "-" : sprintf("%.3f", $1))}')"
+        "$(median < "$out/.err" | awk '{printf "%s", ($1 == "-" ? "-" : sprintf("%.3f", $1))}')" $contacts $touched
     done
   done
 } | tee "$out/table.md"

@@ -120,7 +120,7 @@ int mission_main(int argc, char** argv, bool search) {
         .option("object-size", "0.2,0.2,0.138", "the target box sx,sy,sz (metres); sx: the model image's width")
         .option("seed", "0", "the target's placement (sim::place_target)")
         .option("support-depth", "0.25", "the support prior: a voxel can hold the target only where its centre is not known free and a voxel this far below it (metres) is not known free (0: off, uniform)")
-        .option("strategy", "visibility", "next-view strategy: visibility (ours), random, nearest_frontier, imax")
+        .option("strategy", "visibility", "next-view strategy: visibility (ours), random, nearest_frontier, imax; references: oracle (knows the true position), explore (ours without DP)")
         .option("range", "0.6,3.5,3.0", "the detector's rmin,rmax,r0 (metres; r0: full resolution up to there), as build/bin/detector_range measures it")
         .option("elevation", "35,62", "the detector's full,zero elevations (degrees): steeper views detect less, from zero on nothing, as detector_range --elevations measures it (90,90: off)");
   cli.parse(argc, argv, 2);
@@ -205,6 +205,8 @@ int mission_main(int argc, char** argv, bool search) {
   if (search) {
     planner_cfg["strategy"] = cli.get("strategy");
     planner_cfg["seed"] = cli.get_int("seed");
+    if (cli.get("strategy") == "oracle")
+      planner_cfg["oracle_target"] = {ss.target.center.x(), ss.target.center.y(), ss.target.center.z()};
   }
   const fs::path planner_file = out / "state" / "planner.json";
   std::ofstream(planner_file) << planner_cfg.dump(2) << "\n";

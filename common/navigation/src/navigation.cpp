@@ -168,6 +168,35 @@ std::vector<std::uint8_t> inflate(const world::Grid2D& g, const FootprintParams&
   return blocked;
 }
 
+void block_contacts(const world::Grid2D& g, std::vector<std::uint8_t>& blocked,
+                    const std::vector<Eigen::Vector2d>& contacts, double radius, double robot_x, double robot_y) {
+  check_blocked(g, blocked, "block_contacts");
+  if (blocked.empty() || contacts.empty()) return;
+  int rx = -1, ry = -1;
+  const bool robot = cell_of(g, robot_x, robot_y, rx, ry);
+  const Eigen::Vector2d here(robot_x, robot_y);
+  const double res = g.resolution;
+  const int reach = static_cast<int>(std::ceil(radius / res)) + 1;
+  for (const auto& c : contacts) {
+    int cx = 0, cy = 0;
+    if (!c.allFinite()) continue;
+    // The contact's cell, clamped: a contact just outside the grid still blocks its edge.
+    const double fx = std::floor(c.x() / res) - static_cast<double>(std::lround(g.origin_x / res));
+    const double fy = std::floor(c.y() / res) - static_cast<double>(std::lround(g.origin_y / res));
+    if (!(fx > -reach && fy > -reach && fx < g.width + reach && fy < g.height + reach)) continue;
+    cx = static_cast<int>(fx);
+    cy = static_cast<int>(fy);
+    const double own = robot ? (here - c).norm() : std::numeric_limits<double>::infinity();
+    for (int y = std::max(0, cy - reach); y <= std::min(g.height - 1, cy + reach); ++y)
+      for (int x = std::max(0, cx - reach); x <= std::min(g.width - 1, cx + reach); ++x) {
+        if (robot && x == rx && y == ry) continue;
+        const Eigen::Vector2d centre(g.origin_x + (x + 0.5) * res, g.origin_y + (y + 0.5) * res);
+        const double d = (centre - c).norm();
+        if (d < radius && d <= own) blocked[static_cast<std::size_t>(y) * g.width + x] = 1;
+      }
+  }
+}
+
 FootprintParams walking_footprint(const core::RobotDescription& robot, double free_radius) {
   FootprintParams f;
   f.half_length = robot.half_length;
@@ -175,8 +204,9 @@ FootprintParams walking_footprint(const core::RobotDescription& robot, double fr
   f.safety_margin = robot.safety_margin;
   f.unknown_blocked = true;
   // unknown_radius stays 0: with the body's radius the robot cannot leave the blind zone its
-  // camera leaves around it (a head at 1.4 m with a 25 degree vertical field of view never sees
-  // a column near the body whole), measured: no view left the start in the lab.
+  // camera leaves around it (a head at 1.4 m with a 25 degree vertical and 33 degree horizontal
+  // field of view sees a column near the body in slices only), measured: in the lab, office and
+  // small room no view left the start, even with three looks (-60, -35, -10 degrees) a way.
   f.free_radius = free_radius;
   return f;
 }

@@ -65,6 +65,13 @@ FootprintParams walking_footprint(const core::RobotDescription& robot, double fr
 std::vector<std::uint8_t> inflate(const world::Grid2D& grid, const FootprintParams& fp, double robot_x,
                                   double robot_y);
 
+// Contacts (points where the body touched the world, from the driver) are obstacles the map may
+// not show (a table's edge in the blind zone): cells whose centre is nearer than radius to a
+// contact are blocked, except those no nearer to it than the robot itself (it may step away,
+// never nearer) and the robot's own cell.
+void block_contacts(const world::Grid2D& grid, std::vector<std::uint8_t>& blocked,
+                    const std::vector<Eigen::Vector2d>& contacts, double radius, double robot_x, double robot_y);
+
 // NF: the 3-4 Chamfer distance (metres; orthogonal step res, diagonal step res * 4/3, see the
 // top of this file) from the robot's cell through unblocked cells; +inf where unreachable.
 // The robot outside the grid (or at a non-finite position) or on a blocked cell: +inf
