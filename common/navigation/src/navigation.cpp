@@ -122,33 +122,6 @@ std::vector<std::uint8_t> inflate(const world::Grid2D& g, const FootprintParams&
           !(disc && x == rx && y == ry))
         blocked[static_cast<std::size_t>(y) * w + x] = 1;
     }
-  // The body on known floor: centres nearer than unknown_radius to an unknown cell outside the
-  // free disc are blocked too (what is not seen may be a table's edge at knee height).
-  if (fp.unknown_blocked && fp.unknown_radius > 0.0) {
-    cv::Mat unseen(h, w, CV_8U);
-    bool any_unknown = false;
-    for (int y = 0; y < h; ++y) {
-      auto* row = unseen.ptr<std::uint8_t>(y);
-      for (int x = 0; x < w; ++x) {
-        const std::uint8_t c = g.cells[static_cast<std::size_t>(y) * w + x];
-        const bool u = c != static_cast<std::uint8_t>(world::Cell2D::kFree) &&
-                       c != static_cast<std::uint8_t>(world::Cell2D::kOccupied) && !within(x, y, fp.free_radius);
-        row[x] = u ? 0 : 255;
-        any_unknown = any_unknown || u;
-      }
-    }
-    if (any_unknown) {
-      cv::Mat du;
-      cv::distanceTransform(unseen, du, cv::DIST_L2, cv::DIST_MASK_PRECISE);
-      const double ru = fp.unknown_radius / res;
-      for (int y = 0; y < h; ++y) {
-        const auto* d = du.ptr<float>(y);
-        for (int x = 0; x < w; ++x)
-          if (!(disc && x == rx && y == ry) && static_cast<double>(d[x]) - 0.5 < ru)
-            blocked[static_cast<std::size_t>(y) * w + x] = 1;
-      }
-    }
-  }
   if (!any) return blocked;
   cv::Mat dist;
   cv::distanceTransform(src, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);  // exact Euclidean, cells
@@ -203,10 +176,11 @@ FootprintParams walking_footprint(const core::RobotDescription& robot, double fr
   f.half_width = robot.half_width;
   f.safety_margin = robot.safety_margin;
   f.unknown_blocked = true;
-  // unknown_radius stays 0: with the body's radius the robot cannot leave the blind zone its
-  // camera leaves around it (a head at 1.4 m with a 25 degree vertical and 33 degree horizontal
-  // field of view sees a column near the body in slices only), measured: in the lab, office and
-  // small room no view left the start, even with three looks (-60, -35, -10 degrees) a way.
+  // Unknown cells are not inflated: keeping the whole body on seen floor (blocking centres within
+  // the body's radius of unknown cells) was tried and measured: in the lab, office and small room
+  // no view left the start, even with three looks (-60, -35, -10 degrees) a way, since a head at
+  // 1.4 m with a 25 x 33 degree field of view sees a column near the body in slices only. Contacts
+  // (block_contacts) cover what the blind disc hides.
   f.free_radius = free_radius;
   return f;
 }

@@ -441,5 +441,31 @@ TEST(MotionCost, WeightsAndPanWrap) {
 }
 
 
+// A contact blocks the cells near it that are no farther from it than the robot: the robot may
+// step away from what it touched, never nearer, and its own cell stays open.
+TEST(BlockContacts, NearerThanTheRobotBlocked) {
+  const auto g = make_grid(40, 20, 0.05);  // 2 x 1 m, all free
+  const auto cell = [&](double x, double y) {
+    return static_cast<std::size_t>(std::floor(y / 0.05)) * 40 + static_cast<std::size_t>(std::floor(x / 0.05));
+  };
+  std::vector<std::uint8_t> blocked(g.cells.size(), 0);
+  const double rx = 0.825, ry = 0.525;  // 0.2 m from the contact
+  block_contacts(g, blocked, {Eigen::Vector2d(1.025, 0.525)}, 0.5, rx, ry);
+  EXPECT_EQ(blocked[cell(rx, ry)], 0);            // the robot's own cell
+  EXPECT_EQ(blocked[cell(0.925, 0.525)], 1);      // 0.1 m from the contact: nearer than the robot
+  EXPECT_EQ(blocked[cell(1.175, 0.525)], 1);      // beyond it, 0.15 m: nearer than the robot too
+  EXPECT_EQ(blocked[cell(0.675, 0.525)], 0);      // 0.35 m, farther than the robot: it may step away
+  EXPECT_EQ(blocked[cell(1.625, 0.525)], 0);      // 0.6 m: beyond the radius
+  std::size_t n = 0;
+  for (auto b : blocked) n += b;
+  EXPECT_GT(n, 10u);
+  // No contact, no change; a mask of the wrong size is refused.
+  std::vector<std::uint8_t> none(g.cells.size(), 0);
+  block_contacts(g, none, {}, 0.5, rx, ry);
+  EXPECT_EQ(std::count(none.begin(), none.end(), 1), 0);
+  std::vector<std::uint8_t> wrong(3, 0);
+  EXPECT_THROW(block_contacts(g, wrong, {Eigen::Vector2d(1, 0.5)}, 0.5, rx, ry), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace vsearch::navigation

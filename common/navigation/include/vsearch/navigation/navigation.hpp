@@ -33,22 +33,19 @@ struct FootprintParams {
   double half_width = 0.25;   // ... and y
   double safety_margin = 0.10;
   bool unknown_blocked = false;  // unknown cells are not walkable (else only occupied ones block)
-  double unknown_radius = 0.0;   // with unknown_blocked: centres this near an unknown cell outside the
-                                 // free disc are blocked too (the body kept on known floor); 0: off
   double free_radius = 0.35;     // cells this near the robot are free (it stands there)
 };
 
 // The robot's walking footprint and margin from its description, walking on known floor and on
-// the unknown floor within free_radius (unknown_blocked, unknown_radius 0): what the planner's
-// NF and the gateway's A* plan with.
+// the unknown floor within free_radius (unknown_blocked): what the planner's NF and the
+// gateway's A* plan with.
 FootprintParams walking_footprint(const core::RobotDescription& robot, double free_radius);
 
 // Cells the robot's centre may not enter: within the footprint's circumscribed radius + margin
 // of an obstacle cell (the bounding box turns while walking). 1 = blocked, per cell of the grid.
 // Exactly: r = hypot(half_length, half_width) + safety_margin; obstacle cells are the occupied
-// ones; a cell is blocked when it is an obstacle, or unknown with unknown_blocked (not walkable;
-// with unknown_radius > 0 also every centre nearer than unknown_radius to an unknown cell's edge
-// outside the free disc, the same distance rule), or its centre is nearer than r to the
+// ones; a cell is blocked when it is an obstacle, or unknown with unknown_blocked (not walkable,
+// but not inflated either: the reachable area's rule), or its centre is nearer than r to the
 // nearest obstacle cell's edge, taken as the Euclidean
 // centre-to-centre distance (OpenCV's exact distance transform) minus half a cell (exact along
 // rows and columns; along a diagonal it overstates the clearance by at most 0.21 cell).
