@@ -46,14 +46,13 @@ void PlannerConfig::validate() const {
                 repeat_distance, "must be in [0, 10] metres");
   core::require(std::isfinite(repeat_angle_deg) && repeat_angle_deg >= 0 && repeat_angle_deg <= 180, c,
                 "repeat_angle_deg", repeat_angle_deg, "must be in [0, 180]");
-  core::require(strategy == "visibility" || strategy == "random" || strategy == "nearest_frontier" || strategy == "imax" ||
-                    strategy == "oracle" || strategy == "explore",
-                c, "strategy", 0,
-                "'" + strategy + "' is not one of visibility, random, nearest_frontier, imax, oracle, explore");
-  core::require(strategy != "oracle" || (oracle_target.size() == 3 && std::isfinite(oracle_target[0]) &&
-                                         std::isfinite(oracle_target[1]) && std::isfinite(oracle_target[2])),
-                c, "oracle_target", static_cast<double>(oracle_target.size()),
-                "the oracle needs the target's true position [x, y, z]");
+  core::require(oracle_target.empty() || oracle_target.size() == 3, c, "oracle_target",
+                static_cast<double>(oracle_target.size()), "must be [x, y, z]");
+  try {
+    (void)planning::make_strategy(strategy, strategy_params());
+  } catch (const std::invalid_argument& e) {
+    core::require(false, c, "strategy", 0, e.what());
+  }
   for (auto [name, v] : {std::pair{"lambda_dp_wide", lambda_dp_wide}, {"lambda_ni_deep", lambda_ni_deep},
                          {"lambda_dp_deep", lambda_dp_deep}})
     core::require(std::isfinite(v) && v >= 0, c, name, v, "must be finite and >= 0");
@@ -154,12 +153,20 @@ nlohmann::json PlannerConfig::to_json() const {
 
 void PlannerConfig::apply_robot(const core::RobotDescription& r) { robot = r; }
 
+planning::StrategyParams PlannerConfig::strategy_params() const {
+  planning::StrategyParams p;
+  p.seed = seed;
+  if (oracle_target.size() == 3) p.target = Eigen::Vector3d(oracle_target[0], oracle_target[1], oracle_target[2]);
+  return p;
+}
+
 navigation::FootprintParams PlannerConfig::footprint() const {
   return navigation::walking_footprint(robot, free_radius);
 }
 
 PlannerNode::PlannerNode(const PlannerConfig& config)
     : config_(config),
+      strategy_((config.validate(), planning::make_strategy(config.strategy, config.strategy_params()))),
       participant_(bus::BusOptions::from(config.domain, "planner")),
       status_(participant_, "planner", counters_) {
   config_.validate();
@@ -529,31 +536,28 @@ void PlannerNode::finish(const char* why) {
   mw.nf_unit = config_.mc_in_cells ? d.grid.resolution : 1.0;
   std::vector<Option> options;
   std::size_t rated = 0;
+  const bool search = mission_active() && mission_.search;
+  planning::Weights weights;
+  weights.lambda_dp = search ? mission_.lambda_dp : config_.lambda_dp;
+  weights.lambda_ni = search ? mission_.lambda_ni : config_.lambda_ni;
+  weights.lambda_mc = config_.lambda_mc;
+  weights.lambda_ni_explore = config_.lambda_ni;
+  weights.wide = search && mission_.mode != "deep";
+  weights.cost_length_m = config_.cost_length_m;
   for (std::uint32_t i : d.chosen) {
     const auto& r = d.ratings[i];
     if (!r || r->error) continue;
     ++rated;
     const auto& s = cands[i].config();
-    const double mc = navigation::motion_cost(d.nf, d.current, {s.x(), s.y(), s.pan(), s.tilt()}, mw);
-    const bool search = mission_active() && mission_.search;
-    const double l_dp = search ? mission_.lambda_dp : config_.lambda_dp;
-    const double l_ni = search ? mission_.lambda_ni : config_.lambda_ni;
-    double rf = l_dp * r->dp + l_ni * r->ni - config_.lambda_mc * mc;  // ours (eq. 2)
-    // The wide search values a view by what it would detect per unit of motion (Ye & Tsotsos'
-    // efficiency): the gain over 1 + the walk in units of cost_length_m.
-    if (search && mission_.mode != "deep" && config_.cost_length_m > 0)
-      rf = (l_dp * r->dp + l_ni * r->ni) / (1.0 + static_cast<double>(d.nf.at(s.x(), s.y())) / config_.cost_length_m);
-    if (config_.strategy == "imax") {
-      rf = config_.lambda_ni * r->i_max - config_.lambda_mc * mc;
-    } else if (config_.strategy == "nearest_frontier") {
-      rf = -static_cast<double>(d.nf.at(s.x(), s.y()));
-    } else if (config_.strategy == "oracle") {  // towards the true position (when no view of it is reachable)
-      rf = -std::hypot(s.x() - config_.oracle_target[0], s.y() - config_.oracle_target[1]);
-    } else if (config_.strategy == "random") {
-      mission_.random_state = mission_.random_state * 6364136223846793005ull + 1442695040888963407ull;
-      rf = static_cast<double>(mission_.random_state >> 11) * 0x1.0p-53;
-    }
-    options.push_back({i, rf, r->i_max, true});
+    planning::RatedView v;
+    v.x = s.x();
+    v.y = s.y();
+    v.dp = r->dp;
+    v.ni = r->ni;
+    v.i_max = r->i_max;
+    v.nf = static_cast<double>(d.nf.at(s.x(), s.y()));
+    v.mc = navigation::motion_cost(d.nf, d.current, {s.x(), s.y(), s.pan(), s.tilt()}, mw);
+    options.push_back({i, strategy_->rate(v, weights), r->i_max, true});
   }
   std::string reason = std::to_string(rated) + " of " + std::to_string(d.chosen.size()) + " rated (" + why + ")";
   // A digest of every rating (candidate, DP, Imin, Imax, N, NI): equal decisions rate equally.
@@ -695,8 +699,8 @@ void PlannerNode::handle(const Start& st) {
   mission_ = Mission{};
   mission_.budget = st.views;
   mission_.search = st.search;
-  mission_.random_state = config_.seed * 0x9E3779B97F4A7C15ull + 1;
-  mission_.lambda_dp = config_.lambda_dp_wide;
+  strategy_ = planning::make_strategy(config_.strategy, config_.strategy_params());  // random: from the seed again
+  mission_.lambda_dp = strategy_->wide_lambda_dp(config_.lambda_dp_wide);
   mission_.lambda_ni = config_.lambda_ni;
   mission_.phase_since = Clock::now();
   decision_.reset();
@@ -766,8 +770,8 @@ bool PlannerNode::send_next_option() {
   // Deep search: look at the detection again from another place first (the same image again
   // would say the same).
   // The oracle knows where the target is: it walks to the nearest view of it from the ring.
-  if (m.search && config_.strategy == "oracle" && m.next_option == 0 && m.mode != "deep") {
-    if (const auto see = confirm_view({config_.oracle_target[0], config_.oracle_target[1], config_.oracle_target[2]})) {
+  if (m.search && strategy_->known_target() && m.next_option == 0 && m.mode != "deep") {
+    if (const auto see = confirm_view(*strategy_->known_target())) {
       send_next_view(see->view, see->path.points, 0.0, "oracle: a view of the true position", m.map_version);
       return true;
     }
@@ -792,11 +796,9 @@ bool PlannerNode::send_next_option() {
       continue;
     }
     bool skip = false;
-    for (const auto& r : m.refused_goals)
-      if (same_view(c, r)) skip = true;
+    if (same_view_as_any(c, m.refused_goals)) skip = true;
     if (skip) continue;  // refused once already (counted then)
-    for (const auto& t : m.taken)
-      if (same_view(c, t)) skip = true;
+    if (same_view_as_any(c, m.taken)) skip = true;
     if (skip && !m.allow_repeats) {
       stall("repeated_goal", c);
       continue;
@@ -851,73 +853,56 @@ bool PlannerNode::send_look_first(const Option& o) {
   const core::SensorConfiguration c{s.x(), s.y(), s.pan(), s.tilt()};
   const auto look = look_first(c);
   if (!look) return false;
-  for (const auto& t : m.taken)
-    if (same_view(look->view, t)) {
-      ++m.stalls;
-      ++m.stall_reasons["look_first_repeat"];
-      counters_.add("mission.stall.look_first_repeat");
-      return false;
-    }
+  if (same_view_as_any(look->view, m.taken)) {
+    ++m.stalls;
+    ++m.stall_reasons["look_first_repeat"];
+    counters_.add("mission.stall.look_first_repeat");
+    return false;
+  }
   counters_.add("mission.look_first");
   send_next_view(look->view, look->path.points, o.rf, "look first on the way to " + describe(c), m.map_version);
   core::log_info("mission: view ", m.views + 1, " looks first from ", describe(look->view), " on the way to ", describe(c));
   return true;
 }
 
-// From where the robot stands: the pan in 8 directions from its own, tilted as the initial view, at
-// -45 degrees and as a look first; the first not taken yet.
+// From where the robot stands, tilted as the initial view, at -45 degrees and as a look first:
+// the first look-around view not taken or refused yet.
 std::optional<core::SensorConfiguration> PlannerNode::look_around_view() const {
   if (!robot_) return std::nullopt;
   const auto& b = robot_->body();
-  const double pan0 = core::wrap_angle(b.yaw() + robot_->head_pan());
-  for (double tilt_deg : {config_.initial_tilt_deg, -45.0, config_.look_first_tilt_deg})
-    for (int k = 0; k < 8; ++k) {
-      const int step = (k + 1) / 2 * (k % 2 ? 1 : -1);  // 0, +45, -45, +90, ...
-      const core::SensorConfiguration v{b.x(), b.y(), core::wrap_angle(pan0 + step * M_PI / 4),
-                                        std::clamp(tilt_deg * M_PI / 180.0, config_.robot.tilt_min, config_.robot.tilt_max)};
-      bool repeat = false;
-      for (const auto& q : mission_.taken) repeat = repeat || same_view(v, q);
-      for (const auto& q : mission_.refused_goals) repeat = repeat || same_view(v, q);
-      if (!repeat) return v;
-    }
+  std::vector<double> tilts;
+  for (double deg : {config_.initial_tilt_deg, -45.0, config_.look_first_tilt_deg})
+    tilts.push_back(std::clamp(deg * M_PI / 180.0, config_.robot.tilt_min, config_.robot.tilt_max));
+  const core::SensorConfiguration here{b.x(), b.y(), core::wrap_angle(b.yaw() + robot_->head_pan()), 0};
+  for (const auto& v : planning::look_around_views(here, tilts))
+    if (!same_view_as_any(v, mission_.taken) && !same_view_as_any(v, mission_.refused_goals)) return v;
   return std::nullopt;
 }
 
-bool PlannerNode::same_view(const core::SensorConfiguration& a, const core::SensorConfiguration& b) const {
-  const double angle = config_.repeat_angle_deg * M_PI / 180.0;
-  return std::hypot(a.x - b.x, a.y - b.y) < config_.repeat_distance && std::abs(core::wrap_angle(a.pan - b.pan)) < angle &&
-         std::abs(a.tilt - b.tilt) < angle;
+bool PlannerNode::same_view_as_any(const core::SensorConfiguration& v,
+                                   const std::vector<core::SensorConfiguration>& seen) const {
+  return planning::seen_before(v, seen, {config_.repeat_distance, config_.repeat_angle_deg * M_PI / 180.0});
 }
 
-// Views of the detected position from a ring around it (confirm_distances_m, 16 bearings), the
-// nearest walk first, skipping views taken already; the camera aimed at the position.
+// A view of the position from its ring (planning::ring_views), the preferred distance first and
+// there the nearest walk on seen floor, not taken or refused yet.
 std::optional<PlannerNode::LookFirst> PlannerNode::confirm_view(const Eigen::Vector3d& t) {
   Mission& m = mission_;
   if (!robot_ || m.blocked.size() != m.grid.cells.size()) return std::nullopt;
   const auto& body = robot_->body();
   if (m.safe_nf.distance.empty()) m.safe_nf = navigation::navigation_function(m.grid, m.blocked, body.x(), body.y());
-  const double z_head = config_.robot.visual_plane_height;
-  struct Pick {
-    double cost;
-    core::SensorConfiguration view;
-  };
-  std::optional<Pick> best;
-  for (double r : {1.5, 2.0, 1.2, 2.5}) {
-    for (int k = 0; k < 16; ++k) {
-      const double a = 2 * M_PI * k / 16;
-      const double x = t.x() + r * std::cos(a), y = t.y() + r * std::sin(a);
-      const float nf = m.safe_nf.at(x, y);
-      if (!std::isfinite(nf)) continue;
-      const core::SensorConfiguration v{x, y, std::atan2(t.y() - y, t.x() - x), std::atan2(t.z() - z_head, r)};
-      if (v.tilt < config_.robot.tilt_min || v.tilt > config_.robot.tilt_max) continue;
-      bool repeat = false;
-      for (const auto& q : m.taken) repeat = repeat || same_view(v, q);
-      for (const auto& q : m.refused_goals) repeat = repeat || same_view(v, q);
-      if (repeat) continue;
-      const double cost = nf + 0.5 * r;  // nearer the detection a little better
-      if (!best || cost < best->cost) best = Pick{cost, v};
+  const planning::RingView* best = nullptr;
+  double best_cost = 0;
+  const auto rings = planning::ring_views(t, config_.robot.visual_plane_height, config_.robot.tilt_min, config_.robot.tilt_max);
+  for (const auto& r : rings) {
+    if (best && r.ring != best->ring) break;  // the preferred distance first
+    const float nf = m.safe_nf.at(r.view.x, r.view.y);
+    if (!std::isfinite(nf) || same_view_as_any(r.view, m.taken) || same_view_as_any(r.view, m.refused_goals)) continue;
+    const double cost = nf + 0.5 * r.distance;  // nearer the position a little better
+    if (!best || cost < best_cost) {
+      best = &r;
+      best_cost = cost;
     }
-    if (best) break;  // the preferred distance first
   }
   if (!best) return std::nullopt;
   const auto walk = navigation::astar(m.grid, m.blocked, body.x(), body.y(), best->view.x, best->view.y);
@@ -952,7 +937,7 @@ std::optional<PlannerNode::LookFirst> PlannerNode::look_first(const core::Sensor
                                    config_.robot.tilt_min, config_.robot.tilt_max);
     out.view = {from.x(), from.y(), pan, tilt};
     fresh = true;
-    for (const auto& t : m.taken) fresh = fresh && !same_view(out.view, t);
+    fresh = !same_view_as_any(out.view, m.taken);
   }
   const auto walk = navigation::astar(m.grid, m.blocked, body.x(), body.y(), from.x(), from.y());
   if (!walk) return std::nullopt;
@@ -1067,7 +1052,7 @@ void PlannerNode::after_view() {
     const std::string mode = b.has_position() ? "deep" : (m.exhausted ? "sweep" : "wide");
     if (mode != m.mode) core::log_info("mission: ", m.mode, " -> ", mode, " search at view ", m.views);
     m.mode = mode;
-    m.lambda_dp = mode == "wide" ? (config_.strategy == "explore" ? 0.0 : config_.lambda_dp_wide) : config_.lambda_dp_deep;
+    m.lambda_dp = mode == "wide" ? strategy_->wide_lambda_dp(config_.lambda_dp_wide) : config_.lambda_dp_deep;
     m.lambda_ni = mode == "wide" ? config_.lambda_ni : config_.lambda_ni_deep;
   }
   publish_progress("running", "");

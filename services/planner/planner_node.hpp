@@ -73,6 +73,8 @@
 #include "vsearch/core/robot_description.hpp"
 #include "vsearch/core/work_queue.hpp"
 #include "vsearch/navigation/navigation.hpp"
+#include "vsearch/planning/strategy.hpp"
+#include "vsearch/planning/views.hpp"
 
 #include <vsearch/msg/missionPubSubTypes.h>
 #include <vsearch/msg/planningPubSubTypes.h>
@@ -141,6 +143,7 @@ struct PlannerConfig {
   static PlannerConfig from_json(const nlohmann::json& j);
   nlohmann::json to_json() const;
   navigation::FootprintParams footprint() const;
+  planning::StrategyParams strategy_params() const;
 };
 
 class PlannerNode {
@@ -226,7 +229,8 @@ class PlannerNode {
   // A view of target (the detected position; the oracle's true one) from a ring around it, not
   // taken or refused yet, the nearest walk on seen floor.
   std::optional<LookFirst> confirm_view(const Eigen::Vector3d& target);
-  bool same_view(const core::SensorConfiguration& a, const core::SensorConfiguration& b) const;
+  // The repeat rule (planning::same_view with repeat_distance, repeat_angle_deg) against each of seen.
+  bool same_view_as_any(const core::SensorConfiguration& v, const std::vector<core::SensorConfiguration>& seen) const;
   // With no goal to walk to: a view from where the robot stands, in a direction not taken yet.
   std::optional<core::SensorConfiguration> look_around_view() const;
   void send_next_view(const core::SensorConfiguration& c, const std::vector<Eigen::Vector2d>& path, double rating,
@@ -245,6 +249,7 @@ class PlannerNode {
   std::size_t outstanding(const std::string& worker) const;
 
   PlannerConfig config_;
+  std::unique_ptr<planning::Strategy> strategy_;  // by config_.strategy, anew for each mission
   core::Counters counters_;
   core::WorkQueue<Work> queue_{1024};
   std::map<std::string, Worker> workers_;
@@ -294,7 +299,6 @@ class PlannerNode {
     std::vector<msg::TargetBelief> beliefs;   // one per view
     std::int64_t first_detection_view = -1;
     bool found = false;
-    std::uint64_t random_state = 0;
     bool allow_repeats = false;           // a second pass over the options (searching)
   };
   Mission mission_;

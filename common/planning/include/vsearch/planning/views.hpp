@@ -1,0 +1,39 @@
+// The views the mission adds to the visibility map's candidates, as geometry on plain data:
+// - the repeat rule: two views are the same when their positions are nearer than distance and
+//   both pan (wrapped) and tilt differ by less than angle;
+// - ring views of a position (a detection to confirm, or the oracle's truth): from distances
+//   1.5, 2.0, 1.2, 2.5 m (the detector is sure there, preferred first), 16 bearings each, the
+//   camera aimed at the position (tilt = atan2(z - z_head, r)), tilts outside the head's limits
+//   dropped;
+// - look-around views from where the robot stands: 8 pans from its own (0, +45, -45, +90, ...
+//   degrees) at each of the given tilts, in that order.
+#pragma once
+
+#include "vsearch/core/geometry.hpp"
+
+#include <Eigen/Core>
+
+#include <vector>
+
+namespace vsearch::planning {
+
+struct RepeatRule {
+  double distance = 0.3;  // metres
+  double angle = 0.349;   // radians (20 degrees)
+};
+bool same_view(const core::SensorConfiguration& a, const core::SensorConfiguration& b, const RepeatRule& rule);
+// Whether v is the same view as any of seen.
+bool seen_before(const core::SensorConfiguration& v, const std::vector<core::SensorConfiguration>& seen,
+                 const RepeatRule& rule);
+
+struct RingView {
+  core::SensorConfiguration view;
+  double distance;  // metres from the position, horizontally
+  int ring;         // 0 for the preferred distance, 1 the next, ...
+};
+std::vector<RingView> ring_views(const Eigen::Vector3d& position, double z_head, double tilt_min, double tilt_max);
+
+std::vector<core::SensorConfiguration> look_around_views(const core::SensorConfiguration& here,
+                                                         const std::vector<double>& tilts);
+
+}  // namespace vsearch::planning
