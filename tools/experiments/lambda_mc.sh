@@ -12,7 +12,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=${1:-out/lambda_mc}
 views=${2:-50}
-bin=build/bin/vsearch
+bin=${VSEARCH_BIN:-build/bin/vsearch}   # a copy of build/bin keeps a long run safe from rebuilds
 [ -x "$bin" ] || { echo "build first: tools/setup.sh" >&2; exit 2; }
 mkdir -p "$out"
 lambdas=(0.01 0.1 0.2 0.5 2 3)
