@@ -239,22 +239,40 @@ void GatewayNode::back_off(const robot::Trajectory& t, double stopped_at) {
   if (r.answered && r.distance < 0.01) escape();
 }
 
+// Directions and lengths of the side-steps to try: straight away from the last contact first, far
+// enough that a turn on the spot clears it (the footprint's radius and 5 cm), then the 7 others
+// by their angle from it; without a known contact, backwards first, 15 cm, as before.
+std::vector<std::pair<double, double>> GatewayNode::escape_steps(const robot::RobotPose& start) const {
+  std::vector<std::pair<double, double>> out;
+  if (!contacts_.empty()) {
+    const Eigen::Vector2d away = Eigen::Vector2d(start.body.x, start.body.y) - contacts_.back();
+    const double d = away.norm();
+    if (d > 1e-6) {
+      const double a0 = std::atan2(away.y(), away.x());
+      const double len = std::clamp(config_.robot.footprint_radius() + 0.05 - d, 0.15, 0.4);
+      for (int k : {0, 1, -1, 2, -2, 3, -3, 4}) out.push_back({a0 + k * M_PI / 4, len});
+      return out;
+    }
+  }
+  for (int k = 0; k < 8; ++k) out.push_back({start.body.yaw + M_PI + k * M_PI / 4, 0.15});  // backwards first
+  return out;
+}
+
 // The contact came at the motion's very start (a turn on the spot sweeps a corner into a table):
-// there is no way back to retrace. The robot side-steps, keeping its heading, 15 cm in the first
-// of 8 directions that is free (HRP-2 walks sideways and backwards too).
+// there is no way back to retrace. The robot side-steps, keeping its heading, in the first of 8
+// directions that is free (escape_steps; HRP-2 walks sideways and backwards too).
 void GatewayNode::escape() {
   const auto st = driver_->state();
   if (!st) return;
   const robot::RobotPose start = st->pose;
-  for (int k = 0; k < 8; ++k) {
-    const double a = start.body.yaw + M_PI + k * M_PI / 4;  // backwards first
+  for (const auto& [a, len] : escape_steps(start)) {
     robot::Trajectory step;
     const int n = 6;
     for (int i = 0; i <= n; ++i) {
       robot::RobotPose p = start;
-      p.body.x += 0.15 * i / n * std::cos(a);
-      p.body.y += 0.15 * i / n * std::sin(a);
-      step.points.push_back({0.6 * i / n, p});
+      p.body.x += len * i / n * std::cos(a);
+      p.body.y += len * i / n * std::sin(a);
+      step.points.push_back({4.0 * len * i / n, p});
     }
     const auto timeout = std::chrono::milliseconds(static_cast<long>((step.duration() + config_.motion_timeout_s) * 1000));
     const DriverResult r = driver_->execute(step, false, timeout);
@@ -265,7 +283,7 @@ void GatewayNode::escape() {
     }
     if (r.answered && r.reached) {
       counters_.add("escaped");
-      core::log_warn("escaped the contact: side-stepped 0.15 m towards ", std::lround((a - start.body.yaw) * 180 / M_PI),
+      core::log_warn("escaped the contact: side-stepped ", len, " m towards ", std::lround((a - start.body.yaw) * 180 / M_PI),
                      " degrees off the heading, to (", r.stopped_at.x, ", ", r.stopped_at.y, ")");
       return;
     }

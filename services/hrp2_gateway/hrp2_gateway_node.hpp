@@ -63,6 +63,7 @@ class GatewayNode {
   void refuse(const msg::NextView& nv, const std::string& counter, const std::string& why);
   void back_off(const robot::Trajectory& t, double stopped_at);
   void escape();  // a side-step when there is nothing to retrace
+  std::vector<std::pair<double, double>> escape_steps(const robot::RobotPose& start) const;  // (direction, metres)
   bus::Reply on_request(const std::string& op, const std::string& body);
 
   GatewayConfig config_;
