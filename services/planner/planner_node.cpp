@@ -881,7 +881,7 @@ std::optional<core::SensorConfiguration> PlannerNode::look_around_view() const {
 
 bool PlannerNode::same_view_as_any(const core::SensorConfiguration& v,
                                    const std::vector<core::SensorConfiguration>& seen) const {
-  return planning::seen_before(v, seen, {config_.repeat_distance, config_.repeat_angle_deg * M_PI / 180.0});
+  return planning::seen_before(v, seen, {config_.repeat_distance, config_.repeat_angle_deg * M_PI / 180.0, mission_.search});
 }
 
 // A view of the position from its ring (planning::ring_views), the preferred distance first and

@@ -116,7 +116,7 @@ struct PlannerConfig {
   std::uint32_t min_expected_voxels = 200;  // a candidate whose Imax is below this is not worth a view;
                                             // the best one's below it: nothing left to see
   double repeat_distance = 0.3;       // metres: a goal this near a view taken, ...
-  double repeat_angle_deg = 20;       // ...looking this near the same way (pan and tilt), is chosen again
+  double repeat_angle_deg = 20;       // ...looking this near the same way (pan; searching, tilt too), is a repeat
   int max_refusals = 20;              // next candidates tried after refusals before the mission ends
   double view_timeout_s = 120;        // the gateway's answer, the view's map version, its candidates
   // the search

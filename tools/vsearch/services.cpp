@@ -3,6 +3,8 @@
 
 #include "vsearch/core/log.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -17,6 +19,19 @@ std::string bin_dir() {
 int private_domain() {
   std::random_device rd;
   std::mt19937 gen(rd() ^ static_cast<unsigned>(getpid()));
+  // A domain is this launcher's while it holds the domain's lock file (released when the process
+  // ends, however it ends): two launchers on one machine never share one (their services would
+  // answer each other's requests).
+  const std::filesystem::path dir = std::filesystem::temp_directory_path();
+  for (int attempt = 0; attempt < 200; ++attempt) {
+    const int d = std::uniform_int_distribution<int>(20, 99)(gen);
+    const std::string lock = (dir / ("vsearch-domain-" + std::to_string(d) + ".lock")).string();
+    const int fd = ::open(lock.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0666);
+    if (fd < 0) continue;
+    if (::flock(fd, LOCK_EX | LOCK_NB) == 0) return d;  // fd stays open: the lock lasts the process
+    ::close(fd);
+  }
+  core::log_warn("every private DDS domain in 20..99 is locked by another launcher: sharing one");
   return std::uniform_int_distribution<int>(20, 99)(gen);
 }
 

@@ -15,7 +15,8 @@ namespace vsearch::launcher {
 
 // The directory of the running executable (build/bin): services are its siblings.
 std::string bin_dir();
-// A domain in [20, 99] not in use by another run's launcher on this machine (best effort).
+// A domain in [20, 99] no other launcher on this machine holds (a lock file in the temp directory,
+// held for the process's life).
 int private_domain();
 
 struct ServiceLaunch {

@@ -7,7 +7,7 @@ namespace vsearch::planning {
 
 bool same_view(const core::SensorConfiguration& a, const core::SensorConfiguration& b, const RepeatRule& rule) {
   return std::hypot(a.x - b.x, a.y - b.y) < rule.distance && std::abs(core::wrap_angle(a.pan - b.pan)) < rule.angle &&
-         std::abs(a.tilt - b.tilt) < rule.angle;
+         (!rule.tilt || std::abs(a.tilt - b.tilt) < rule.angle);
 }
 
 bool seen_before(const core::SensorConfiguration& v, const std::vector<core::SensorConfiguration>& seen,

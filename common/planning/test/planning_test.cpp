@@ -106,6 +106,9 @@ TEST(Views, RepeatRuleWrapsPanAndCountsTilt) {
   const core::SensorConfiguration a{1, 1, M_PI - 0.1, -0.3};
   EXPECT_TRUE(same_view(a, {1.1, 1.1, -M_PI + 0.1, -0.3}, rule));  // 0.2 rad apart across the wrap
   EXPECT_FALSE(same_view(a, {1.1, 1.1, M_PI - 0.1, -0.3 + 0.46}, rule));  // 26 degrees more tilt
+  RepeatRule pan_only = rule;
+  pan_only.tilt = false;
+  EXPECT_TRUE(same_view(a, {1.1, 1.1, M_PI - 0.1, -0.3 + 0.46}, pan_only));
   EXPECT_FALSE(same_view(a, {1.4, 1.0, M_PI - 0.1, -0.3}, rule));  // 0.4 m away
   EXPECT_TRUE(seen_before(a, {{5, 5, 0, 0}, {1, 1.2, M_PI, -0.25}}, rule));
   EXPECT_FALSE(seen_before(a, {}, rule));

@@ -1,6 +1,6 @@
 // The views the mission adds to the visibility map's candidates, as geometry on plain data:
 // - the repeat rule: two views are the same when their positions are nearer than distance and
-//   both pan (wrapped) and tilt differ by less than angle;
+//   both pan (wrapped) and, with tilt, tilt differ by less than angle;
 // - ring views of a position (a detection to confirm, or the oracle's truth): from distances
 //   1.5, 2.0, 1.2, 2.5 m (the detector is sure there, preferred first), 16 bearings each, the
 //   camera aimed at the position (tilt = atan2(z - z_head, r)), tilts outside the head's limits
@@ -20,6 +20,10 @@ namespace vsearch::planning {
 struct RepeatRule {
   double distance = 0.3;  // metres
   double angle = 0.349;   // radians (20 degrees)
+  bool tilt = true;       // tilt counts too (searching: a table top and the floor below it are
+                          // two views); exploring, a re-look from the same place at another tilt
+                          // sees mostly the same space (measured: 32 % of the observable lab left
+                          // unknown after 50 views with tilt, 24 % without)
 };
 bool same_view(const core::SensorConfiguration& a, const core::SensorConfiguration& b, const RepeatRule& rule);
 // Whether v is the same view as any of seen.
