@@ -816,7 +816,9 @@ bool PlannerNode::send_next_option() {
       continue;
     }
     // A much better goal beyond unseen floor: look at the way there first.
-    if (unpathed && o.rf > 0 && unpathed->rf > config_.look_first_gain * o.rf && send_look_first(*unpathed)) return true;
+    if (unpathed && strategy_->worth_looking_first(unpathed->rf, o.rf, config_.look_first_gain) &&
+        send_look_first(*unpathed))
+      return true;
     send_next_view(c, path->points, o.rf,
                    "option " + std::to_string(m.next_option) + " of " + std::to_string(m.options.size()) +
                        (o.rated ? " by RF" : " by visibility"),

@@ -54,6 +54,7 @@ class Oracle : public Strategy {
   const char* name() const override { return "oracle"; }
   double rate(const RatedView& v, const Weights&) override { return -std::hypot(v.x - target_.x(), v.y - target_.y()); }
   std::optional<Eigen::Vector3d> known_target() const override { return target_; }
+  bool worth_looking_first(double beyond, double reachable, double) const override { return beyond > reachable + 0.5; }
 
  private:
   Eigen::Vector3d target_;

@@ -61,6 +61,12 @@ TEST(Strategy, BaselinesAndOracle) {
   p.target = Eigen::Vector3d(4, 6, 0.5);
   auto o = make_strategy("oracle", p);
   EXPECT_DOUBLE_EQ(o->rate(view(0, 0, 0, 0, 0), w), -5.0);  // (1, 2) to (4, 6)
+  EXPECT_TRUE(o->worth_looking_first(-2.0, -3.0, 2.0));   // 1 m nearer the target
+  EXPECT_FALSE(o->worth_looking_first(-2.8, -3.0, 2.0));  // 0.2 m nearer
+  auto ours = make_strategy("visibility");
+  EXPECT_TRUE(ours->worth_looking_first(300, 100, 2.0));
+  EXPECT_FALSE(ours->worth_looking_first(150, 100, 2.0));
+  EXPECT_FALSE(ours->worth_looking_first(-1, -5, 2.0));  // negative scores: never
   ASSERT_TRUE(o->known_target());
   EXPECT_EQ(*o->known_target(), *p.target);
 }

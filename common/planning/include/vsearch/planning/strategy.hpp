@@ -53,6 +53,12 @@ class Strategy {
   virtual double rate(const RatedView& v, const Weights& w) = 0;
   // lambda_dp for a wide search given the configured one (explore: 0).
   virtual double wide_lambda_dp(double configured) const { return configured; }
+  // Whether a goal scored `beyond` whose way crosses unseen floor is worth a look first rather than
+  // the best goal with a seen way, scored `reachable`: by default when both are positive and
+  // beyond > gain * reachable (the oracle: when beyond is nearer the target by 0.5 m or more).
+  virtual bool worth_looking_first(double beyond, double reachable, double gain) const {
+    return reachable > 0 && beyond > gain * reachable;
+  }
   // The position to look at first, without a detection (oracle: the true one).
   virtual std::optional<Eigen::Vector3d> known_target() const { return std::nullopt; }
 };
