@@ -6,5 +6,5 @@ vsearch_library(vsearch_bus
   DEPS vsearch_msgs vsearch_core vsearch_world_model vsearch_robot vsearch_probability fastrtps fastcdr Eigen3::Eigen)
 target_compile_definitions(vsearch_bus PRIVATE VSEARCH_DEPLOY_DIR="${VSEARCH_DEPLOY_DIR}")
 if(VSEARCH_BUILD_TESTS)
-  vsearch_test(bus_test LABEL component SOURCES test/bus_test.cpp DEPS vsearch_bus)
+  vsearch_test(bus_test LABEL component SOURCES test/bus_test.cpp DEPS vsearch_bus vsearch_record)
 endif()

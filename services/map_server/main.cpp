@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
       argc, argv, "map_server", "The map of record: integrates depth clouds, publishes versions, deltas, snapshots.",
       [](core::Cli& cli) {
         cli.option("state-dir", "", "directory to persist the map in and restore it from")
+            .option("export-dir", "", "directory a \"save\" request may write in (default: the state directory)")
             .option("bounds", "", "the environment's box xmin,ymin,zmin,xmax,ymax,zmax (unknown % on map/info)")
             .option("coverage-mask", "", ".bt of the voxels observable from the reachable area (needs --bounds)")
             .flag("target-search", "keep the target probability p(v, t), updated with recognizer/detections (needs --bounds)")
@@ -20,6 +21,7 @@ int main(int argc, char** argv) {
       },
       [](const core::Cli& cli, map_server::MapServerConfig& cfg) {
         if (cli.has("state-dir")) cfg.state_dir = cli.get("state-dir");
+        if (cli.has("export-dir")) cfg.export_dir = cli.get("export-dir");
         if (cli.has("bounds")) {
           const std::vector<double> b = core::parse_doubles(cli.get("bounds"), "--bounds");
           if (b.size() != 6) throw core::CliError("--bounds needs 6 numbers: xmin,ymin,zmin,xmax,ymax,zmax");

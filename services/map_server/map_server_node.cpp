@@ -70,6 +70,7 @@ MapServerConfig MapServerConfig::from_json(const nlohmann::json& j) {
   r.get("walkable_known_fraction", cfg.walkable_known_fraction);
   r.get("snapshot_every", cfg.snapshot_every);
   r.get("state_dir", cfg.state_dir);
+  r.get("export_dir", cfg.export_dir);
   r.get("bounds_min", cfg.bounds_min);
   r.get("bounds_max", cfg.bounds_max);
   r.get("coverage_mask", cfg.coverage_mask);
@@ -95,7 +96,7 @@ nlohmann::json MapServerConfig::to_json() const {
   return {{"resolution", map.resolution}, {"prob_hit", map.prob_hit}, {"prob_miss", map.prob_miss},
           {"max_range", max_range}, {"min_range", min_range}, {"max_points", max_points}, {"outlier_radius", filter.outlier_radius},
           {"outlier_min_neighbors", filter.outlier_min_neighbors}, {"z_floor", z_floor}, {"walkable_known_fraction", walkable_known_fraction},
-          {"snapshot_every", snapshot_every}, {"state_dir", state_dir}, {"bounds_min", bounds_min},
+          {"snapshot_every", snapshot_every}, {"state_dir", state_dir}, {"export_dir", export_dir}, {"bounds_min", bounds_min},
           {"bounds_max", bounds_max}, {"coverage_mask", coverage_mask}, {"target_search", target_search},
           {"target_resolution", target.resolution}, {"target_z_max", target.z_max}, {"detector_rmin", target.detector.rmin},
           {"detector_rmax", target.detector.rmax}, {"detector_p_max", target.detector.p_max},
@@ -177,7 +178,17 @@ void MapServerNode::run() {
   status_.publish("running");
   core::log_info("ready on domain ", participant_.options().domain_id, " at map version ", map_.version());
   while (!core::stop_requested()) {
-    if (auto c = queue_.pop(20ms)) integrate(*c);
+    if (auto c = queue_.pop(20ms)) {
+      // What check() lets through and the map still refuses (it throws naming it) is one
+      // cloud lost, not the service.
+      try {
+        integrate(*c);
+      } catch (const std::exception& e) {
+        counters_.add("rejected.cloud_error");
+        core::log_warn("sensor/cloud view ", c->view_id(), " not integrated: ", e.what());
+        status_.publish("running", std::string("sensor/cloud: ") + e.what());
+      }
+    }
     if (target_) {
       // A view's detections wait for its cloud: occlusion comes from the map that integrated it.
       std::vector<msg::Detections> ready;
@@ -226,14 +237,36 @@ bool MapServerNode::check(const msg::DepthCloud& c, std::string& why, std::strin
     why = "max_range = " + std::to_string(c.max_range());
     return false;
   }
+  // The octree's keys are 16 bits around 0: coordinates must lie within +-32767 voxels.
+  const double reach = config_.map.resolution * 32767;
   for (const auto* v : {&c.xyz(), &c.free_xyz()}) {
     for (std::size_t i = 0; i < v->size(); ++i) {
+      const std::string which = std::string(v == &c.xyz() ? "xyz" : "free_xyz") + " point " + std::to_string(i / 3);
       if (!std::isfinite((*v)[i])) {
         counter = "rejected.nonfinite_point";
-        why = std::string(v == &c.xyz() ? "xyz" : "free_xyz") + " point " + std::to_string(i / 3) +
-              " is not finite (" + std::to_string((*v)[i]) + ")";
+        why = which + " is not finite (" + std::to_string((*v)[i]) + ")";
         return false;
       }
+      if (std::abs((*v)[i]) >= reach) {
+        counter = "rejected.point_outside_map";
+        why = which + " has a coordinate of " + std::to_string((*v)[i]) + " m, outside the octree's +-" +
+              std::to_string(reach) + " m";
+        return false;
+      }
+    }
+  }
+  // The sensor is on the robot: inside the environment's box (1 m of slack) when it is known,
+  // else inside the octree.
+  const auto& o = c.sensor_pose();
+  const double xyz[3] = {o.x(), o.y(), o.z()};
+  for (int a = 0; a < 3; ++a) {
+    const double lo = config_.bounds_min.empty() ? -reach : config_.bounds_min[a] - 1.0;
+    const double hi = config_.bounds_max.empty() ? reach : config_.bounds_max[a] + 1.0;
+    if (!(xyz[a] > lo && xyz[a] < hi)) {
+      counter = "rejected.sensor_outside_map";
+      why = "the sensor origin (" + std::to_string(o.x()) + ", " + std::to_string(o.y()) + ", " + std::to_string(o.z()) +
+            ") is outside " + (config_.bounds_min.empty() ? "the octree" : "the environment's box (+1 m)");
+      return false;
     }
   }
   return true;
@@ -458,6 +491,27 @@ void MapServerNode::restore() {
   }
 }
 
+bool MapServerNode::inside_export_dir(const std::string& asked, std::string& path, std::string& why) const {
+  const std::string dir = config_.export_dir.empty() ? config_.state_dir : config_.export_dir;
+  if (dir.empty()) {
+    why = "this map server has no export directory (--export-dir or --state-dir)";
+    return false;
+  }
+  const fs::path base = fs::weakly_canonical(fs::absolute(dir));
+  const fs::path p = fs::weakly_canonical(fs::absolute(base / asked));  // an absolute `asked` replaces base
+  const auto rel = p.lexically_relative(base);
+  if (rel.empty() || *rel.begin() == ".." || rel == ".") {
+    why = "it is outside the export directory " + base.string();
+    return false;
+  }
+  if (!fs::is_directory(p.parent_path())) {
+    why = "directory " + p.parent_path().string() + " does not exist";
+    return false;
+  }
+  path = p.string();
+  return true;
+}
+
 bus::Reply MapServerNode::on_request(const std::string& op, const std::string& body) {
   const nlohmann::json req = body.empty() ? nlohmann::json::object() : nlohmann::json::parse(body);
   if (op == "stats") {
@@ -472,7 +526,14 @@ bus::Reply MapServerNode::on_request(const std::string& op, const std::string& b
                            {"counters", counters}}.dump()};
   }
   if (op == "save") {
-    const std::string path = req.at("path").get<std::string>();
+    // Any participant on the domain can ask: the file stays inside the export directory.
+    const std::string asked = req.at("path").get<std::string>();
+    std::string path, why;
+    if (!inside_export_dir(asked, path, why)) {
+      counters_.add("rejected.bad_save_path");
+      core::log_warn("save ", asked, " refused: ", why);
+      return {2, "cannot save to '" + asked + "': " + why, ""};
+    }
     std::lock_guard<std::mutex> lock(map_mutex_);
     map_.save(path);
     return {0, "saved", nlohmann::json{{"version", map_.version()}, {"path", path}}.dump()};

@@ -45,6 +45,7 @@ struct MapServerConfig {
   double z_head = 1.55;                 // ...up to the top of the robot's head (robot description: footprint.height)
   int snapshot_every = 5;               // publish a full snapshot every N versions (and on request)
   std::string state_dir;                // persistence (map + version); empty: none
+  std::string export_dir;               // where a "save" request may write (empty: state_dir; both empty: nowhere)
   std::vector<double> bounds_min, bounds_max;  // the environment's box [x, y, z] for unknown %; empty: none
   std::string coverage_mask;            // .bt whose occupied voxels are the observable ones; empty: none
   bool target_search = false;           // keep p(v, t) (needs the box)
@@ -75,6 +76,8 @@ class MapServerNode {
   void publish_target();
   void restore();
   bus::Reply on_request(const std::string& op, const std::string& body);
+  // The absolute path of `asked` (relative: to the export directory) when it lies inside it.
+  bool inside_export_dir(const std::string& asked, std::string& path, std::string& why) const;
 
   MapServerConfig config_;
   core::Counters counters_;

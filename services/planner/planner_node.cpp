@@ -3,6 +3,7 @@
 
 #include "vsearch/bus/convert.hpp"
 #include "vsearch/bus/convert_map.hpp"
+#include "vsearch/bus/convert_robot.hpp"
 #include "vsearch/core/config.hpp"
 #include "vsearch/core/log.hpp"
 #include "vsearch/core/signals.hpp"
@@ -239,10 +240,10 @@ void PlannerNode::run() {
 void PlannerNode::handle(const msg::Grid2D& g) { bus::update_obstacle_grid(g, grid_, grid_version_, counters_); }
 
 void PlannerNode::handle(const msg::RobotState& r) {
-  const auto& p = r.body();
-  if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.yaw()) || !std::isfinite(r.head_pan()) ||
-      !std::isfinite(r.head_tilt())) {
+  std::string why;
+  if (!bus::check_state(r, why)) {
     counters_.add("rejected.bad_robot_state");
+    core::log_warn("robot/state seq ", r.header().seq(), " rejected: ", why);
     return;
   }
   robot_ = r;
@@ -720,8 +721,8 @@ void PlannerNode::send_initial_view() {
   send_next_view(c, {}, 0.0, "initial view", 0);
 }
 
-void PlannerNode::handle(const Stop&) {
-  if (mission_active()) end_mission("done", "stopped on request");
+void PlannerNode::handle(const Stop& s) {
+  if (mission_active()) end_mission(s.state, s.reason);
 }
 
 void PlannerNode::send_next_view(const core::SensorConfiguration& c, const std::vector<Eigen::Vector2d>& path,
@@ -1169,8 +1170,18 @@ bus::Reply PlannerNode::on_request(const std::string& op, const std::string& bod
     if (!queue_.push(Start{views, search})) return {2, "the planner's queue is full", ""};
     return {0, "queued", ""};
   }
-  if (op == "stop") {
-    if (!queue_.push(Stop{})) return {2, "the planner's queue is full", ""};
+  if (op == "stop") {  // body: {"state": "done" | "interrupted" | "failed", "reason": "..."}, both optional
+    Stop stop;
+    try {
+      const auto j = body.empty() ? nlohmann::json::object() : nlohmann::json::parse(body);
+      stop.state = j.value("state", stop.state);
+      stop.reason = j.value("reason", stop.reason);
+    } catch (const std::exception& e) {
+      return {2, std::string("bad stop request: ") + e.what(), ""};
+    }
+    if (stop.state != "done" && stop.state != "interrupted" && stop.state != "failed")
+      return {2, "stop: state must be done, interrupted or failed", ""};
+    if (!queue_.push(stop)) return {2, "the planner's queue is full", ""};
     return {0, "queued", ""};
   }
   return answer(op);

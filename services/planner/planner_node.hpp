@@ -158,7 +158,9 @@ class PlannerNode {
     std::uint32_t views;
     bool search = false;
   };
-  struct Stop {};
+  struct Stop {  // request "stop": ends the mission with this state and reason
+    std::string state = "done", reason = "stopped on request";
+  };
   using Work = std::variant<msg::CandidateSet, msg::Grid2D, msg::RobotState, msg::WorkerHeartbeat, msg::RatingResult,
                             Redecide, msg::ViewReached, msg::MapInfo, Start, Stop, msg::TargetBelief>;
   struct Worker {

@@ -98,6 +98,16 @@ void SimPlantNode::advance_idle() {
   idle_since_ = now;
 }
 
+bool SimPlantNode::inside_scene(double x, double y, std::string& counter, std::string& why) const {
+  const auto &lo = scene_.bounds_min(), &hi = scene_.bounds_max();
+  if (x >= lo.x() && x <= hi.x() && y >= lo.y() && y <= hi.y()) return true;
+  counter = "rejected.outside_scene";
+  why = "the body at (" + std::to_string(x) + ", " + std::to_string(y) + ") would be outside the scene's box (" +
+        std::to_string(lo.x()) + ".." + std::to_string(hi.x()) + ", " + std::to_string(lo.y()) + ".." +
+        std::to_string(hi.y()) + ")";
+  return false;
+}
+
 bool SimPlantNode::trajectory_of(const msg::RobotCommand& c, robot::Trajectory& t, std::string& counter,
                                  std::string& why) const {
   const auto& r = config_.robot;
@@ -117,6 +127,8 @@ bool SimPlantNode::trajectory_of(const msg::RobotCommand& c, robot::Trajectory& 
             "), the robot is at (" + std::to_string(pose_.body.x) + ", " + std::to_string(pose_.body.y) + ")";
       return false;
     }
+    for (const auto& w : t.points)
+      if (!inside_scene(w.pose.body.x, w.pose.body.y, counter, why)) return false;
     for (const auto& w : t.points)
       if (!r.head_within_limits(w.pose.head_pan, w.pose.head_tilt)) {
         counter = "rejected.head_limits";
@@ -139,12 +151,14 @@ bool SimPlantNode::trajectory_of(const msg::RobotCommand& c, robot::Trajectory& 
     }
     return true;
   }
-  for (const auto& p : c.body_path())
+  for (const auto& p : c.body_path()) {
     if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.yaw())) {
       counter = "rejected.nonfinite_pose";
       why = "body_path has a non-finite pose";
       return false;
     }
+    if (!inside_scene(p.x(), p.y(), counter, why)) return false;
+  }
   if (!std::isfinite(c.head_pan()) || !std::isfinite(c.head_tilt())) {
     counter = "rejected.nonfinite_head";
     why = "head_pan/head_tilt not finite";

@@ -59,6 +59,8 @@ class SimPlantNode {
   using Work = std::variant<msg::RobotCommand, msg::CaptureRequest>;
   void handle(const msg::RobotCommand& c);
   // The command's motion from the current pose, or a reason why it is refused (counter, why).
+  // False (counter and why set) when (x, y) lies outside the scene's box.
+  bool inside_scene(double x, double y, std::string& counter, std::string& why) const;
   bool trajectory_of(const msg::RobotCommand& c, robot::Trajectory& t, std::string& counter, std::string& why) const;
   void capture(std::uint64_t command_id);
   void publish_state(bool moving = false);

@@ -3,6 +3,7 @@
 
 #include "vsearch/bus/convert.hpp"
 #include "vsearch/bus/convert_map.hpp"
+#include "vsearch/bus/convert_robot.hpp"
 #include "vsearch/core/config.hpp"
 #include "vsearch/core/geometry.hpp"
 #include "vsearch/core/log.hpp"
@@ -269,14 +270,14 @@ void VisibilityMapNode::applied(const world::MapDelta& d) {
 }
 
 void VisibilityMapNode::handle(const msg::RobotState& r, Batch& b) {
-  const auto& p = r.body();
-  if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.yaw())) {
+  std::string why;
+  if (!bus::check_state(r, why)) {
     counters_.add("rejected.bad_robot_state");
-    core::log_warn("robot/state seq ", r.header().seq(), " rejected: body pose (", p.x(), ", ", p.y(), ", ", p.yaw(),
-                   ") is not finite");
+    core::log_warn("robot/state seq ", r.header().seq(), " rejected: ", why);
     return;
   }
   robot_ = r;
+  const auto& p = r.body();
   if (!evaluated_at_ ||
       std::hypot(p.x() - evaluated_at_->first, p.y() - evaluated_at_->second) > config_.robot_move_threshold)
     b.robot_moved = true;

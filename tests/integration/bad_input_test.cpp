@@ -1,5 +1,6 @@
 // Component: map_server (domain 43) and sim_plant (domain 44) refuse bad input with a log line
-// naming what was wrong, count it by reason, and keep serving.
+// naming what was wrong, count it by reason, and keep serving; a save request writes only
+// inside the map server's export directory.
 #include "harness.hpp"
 
 #include "vsearch/bus/convert.hpp"
@@ -40,7 +41,7 @@ TEST(BadInput, MapServerRejectsBadCloudsAndKeepsServing) {
     cfg << nlohmann::json{{"max_points", 5000}}.dump();
   }
   ServiceHarness h(43, tmp.path / "logs");
-  h.start("map_server", {"--config", (tmp.path / "map_server.json").string()});
+  h.start("map_server", {"--config", (tmp.path / "map_server.json").string(), "--state-dir", (tmp.path / "state").string()});
   auto out = h.participant.writer<msg::DepthCloudPubSubType>(bus::kSensorCloud);
   ASSERT_TRUE(out->wait_for_matched(1, 10s));
   wait_matched(h, "map_server", bus::kSensorCloud.name);
@@ -67,6 +68,14 @@ TEST(BadInput, MapServerRejectsBadCloudsAndKeepsServing) {
   c = good_cloud(6);
   c.xyz().push_back(1.0f);  // not a multiple of 3
   out->write(c);
+  c = good_cloud(8);  // finite, a unit quaternion, and 5 km away: once, this ended the service
+  bad_pose = c.sensor_pose();
+  bad_pose.x(5000);
+  c.sensor_pose(bad_pose);
+  out->write(c);
+  c = good_cloud(9);
+  c.xyz()[3] = 1e30f;  // finite, and beyond anything the octree holds
+  out->write(c);
   out->write(good_cloud(7));
 
   ASSERT_TRUE(process::Supervisor::wait_until([&] { return counter(h, "processed") == 1; }, 10s));
@@ -75,6 +84,8 @@ TEST(BadInput, MapServerRejectsBadCloudsAndKeepsServing) {
   EXPECT_EQ(counter(h, "rejected.empty_cloud"), 1u);
   EXPECT_EQ(counter(h, "rejected.oversized_cloud"), 1u);
   EXPECT_EQ(counter(h, "rejected.truncated_cloud"), 1u);
+  EXPECT_EQ(counter(h, "rejected.sensor_outside_map"), 1u);
+  EXPECT_EQ(counter(h, "rejected.point_outside_map"), 1u);
   const std::string log = h.supervisor.read_log("map_server");
   EXPECT_NE(log.find("view 1 rejected: xyz point 2 is not finite"), std::string::npos) << log;
   EXPECT_NE(log.find("view 5 rejected: 6000 points, over the limit of 5000"), std::string::npos) << log;
@@ -96,8 +107,25 @@ TEST(BadInput, MapServerRejectsBadCloudsAndKeepsServing) {
   auto stats = h.requester.call("map_server", "stats", "", 10s);
   ASSERT_TRUE(stats.has_value());
   EXPECT_EQ(nlohmann::json::parse(stats->body_json).at("version").get<int>(), 1);
-  out->write(good_cloud(8));
+  out->write(good_cloud(10));
   EXPECT_TRUE(process::Supervisor::wait_until([&] { return counter(h, "processed") == 2; }, 10s));
+
+  // Any participant can ask for a save: the file may only go inside the export directory (here
+  // none was given: the state directory). Outside it, or with no directory, it is refused.
+  for (const char* bad : {"/tmp/vsearch-elsewhere.bt", "../escape.bt"}) {
+    auto r = h.requester.call("map_server", "save", nlohmann::json{{"path", bad}}.dump(), 10s);
+    ASSERT_TRUE(r.has_value());
+    EXPECT_EQ(r->error_code, 2) << r->message;
+    EXPECT_NE(r->message.find("outside the export directory"), std::string::npos) << r->message;
+  }
+  EXPECT_FALSE(std::filesystem::exists("/tmp/vsearch-elsewhere.bt"));
+  EXPECT_FALSE(std::filesystem::exists(tmp.path / "escape.bt"));
+  auto saved = h.requester.call("map_server", "save", nlohmann::json{{"path", "inside.bt"}}.dump(), 10s);
+  ASSERT_TRUE(saved.has_value());
+  EXPECT_EQ(saved->error_code, 0) << saved->message;
+  EXPECT_TRUE(std::filesystem::exists(tmp.path / "state" / "inside.bt"));
+  EXPECT_TRUE(process::Supervisor::wait_until([&] { return counter(h, "rejected.bad_save_path") == 2; }, 5s));
+  EXPECT_TRUE(h.supervisor.running("map_server"));
 }
 
 // A flood of clouds faster than the map server integrates them: each is integrated or dropped
@@ -174,10 +202,19 @@ TEST(BadInput, SimPlantRefusesBadCommands) {
   c.body_path({});
   c.head_tilt(2.0);  // beyond +-90 deg
   out->write(c);
-  c.command_id(3);
+  c.command_id(4);
   c.head_tilt(0.0);
+  p.x(1e9);  // finite: once, the robot was moved there
+  p.y(1e9);
+  p.yaw(0);
+  c.body_path({p});
   out->write(c);
-  ASSERT_TRUE(process::Supervisor::wait_until([&] { std::lock_guard<std::mutex> l(m); return results.size() == 3; }, 10s));
+  c.command_id(3);
+  c.body_path({});
+  out->write(c);
+  ASSERT_TRUE(process::Supervisor::wait_until([&] { std::lock_guard<std::mutex> l(m); return results.size() == 4; }, 10s));
+  EXPECT_FALSE(results[4].reached());
+  EXPECT_NE(results[4].reason().find("outside the scene"), std::string::npos) << results[4].reason();
   EXPECT_FALSE(results[1].reached());
   EXPECT_NE(results[1].reason().find("non-finite"), std::string::npos);
   EXPECT_FALSE(results[2].reached());

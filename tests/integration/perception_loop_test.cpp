@@ -60,7 +60,7 @@ TEST(PerceptionLoop, LookAroundMapsTheSeenSurfacesAndSurvivesKill) {
   TempDir tmp("perception");
   const std::string scene_path = std::string(VSEARCH_DEPLOY_DIR) + "/scenes/lab.json";
   ServiceHarness h(kDomain, tmp.path / "logs");
-  h.start("map_server", {"--state-dir", (tmp.path / "state").string()});
+  h.start("map_server", {"--state-dir", (tmp.path / "state").string(), "--export-dir", tmp.path.string()});
   h.start("sim_plant", {"--scene", scene_path});  // the HRP-2 description: visual plane at kHeadHeight
   wait_matched(h, "map_server", bus::kSensorCloud.name);
   wait_matched(h, "sim_plant", bus::kSensorCloud.name);

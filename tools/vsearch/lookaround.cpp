@@ -61,7 +61,7 @@ int lookaround_main(int argc, char** argv) {
   core::log_info("DDS domain ", domain, ", output in ", out.string());
   start_services(sup, monitor, domain,
                  {{"sim_plant", {"--scene", cli.get("scene")}},
-                  {"map_server", {"--state-dir", (out / "state").string()}},
+                  {"map_server", {"--state-dir", (out / "state").string(), "--export-dir", out.string()}},
                   {"visibility_map", {}}},
                  timeout);
   // The latest candidate set (vismap/candidates keeps the latest for late joiners too).

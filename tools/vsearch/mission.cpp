@@ -20,6 +20,7 @@
 #include "mission.hpp"
 
 #include "services.hpp"
+#include "supervision.hpp"
 
 #include "vsearch/bus/convert_map.hpp"
 #include "vsearch/bus/participant.hpp"
@@ -111,6 +112,7 @@ int mission_main(int argc, char** argv, bool search) {
       .option("remote-workers", "0", "rating workers started elsewhere on --domain (other hosts): wait for them too")
       .flag("attach", "the services run already on --domain (containers, other hosts): start none, wait for them")
       .flag("print-services", "print the services this run would start (JSON: name, executable, args) and exit")
+      .option("max-restarts", "5", "a service that dies is restarted with backoff, at most this many times a minute; past that the mission fails (0: any death fails it)")
       .option("record", "", "record the mission's DDS traffic to this MCAP file (default: DIR/mission.mcap)")
       .flag("no-record", "do not record the mission");
   core::add_secure_option(cli);
@@ -129,12 +131,18 @@ int mission_main(int argc, char** argv, bool search) {
     return 0;
   }
   core::apply_secure_option(cli);  // before any participant: the services inherit it
+  // Ctrl-C / SIGTERM end the mission, not the launcher: the planner stops, the report is written
+  // with end_state "interrupted", the services stop in order and the recording is finished.
+  // (The services are process group leaders: a terminal's SIGINT reaches only the launcher.)
+  core::install_stop_handler();
   const auto t_start = std::chrono::steady_clock::now();
   const fs::path out = fs::absolute(cli.get("out"));
   const int views = cli.get_int("views");
   const int workers = cli.get_int("workers");
   if (views < 1) throw core::CliError("--views must be >= 1");
   if (workers < 0 || workers > 64) throw core::CliError("--workers must be in 0..64");
+  const int max_restarts = cli.get_int("max-restarts");
+  if (max_restarts < 0 || max_restarts > 100) throw core::CliError("--max-restarts must be in 0..100");
   const int remote_workers = cli.get_int("remote-workers");
   if (remote_workers < 0 || remote_workers > 64) throw core::CliError("--remote-workers must be in 0..64");
   const bool attach = cli.has("attach");
@@ -143,10 +151,14 @@ int mission_main(int argc, char** argv, bool search) {
   if (attach && (search || cli.has("planner-config") || cli.has("lambda-mc") || cli.has("lambda-ni")))
     throw core::CliError("--attach runs the exploration with the services as deployed: their options are the deployment's");
   const std::chrono::milliseconds timeout(static_cast<long>(cli.get_double("timeout") * 1000));
-  fs::create_directories(out / "logs");
-  fs::create_directories(out / "pictures");
-  fs::remove_all(out / "state");
-  fs::create_directories(out / "state");
+  // --print-services only prints: it leaves DIR as it is (the files it names are not written).
+  const bool dry = cli.has("print-services");
+  if (!dry) {
+    fs::create_directories(out / "logs");
+    fs::create_directories(out / "pictures");
+    fs::remove_all(out / "state");
+    fs::create_directories(out / "state");
+  }
   const int domain = cli.get_int("domain") >= 0 ? cli.get_int("domain") : private_domain();
 
   const core::RobotDescription robot = core::RobotDescription::load(cli.get("robot"));
@@ -172,7 +184,7 @@ int mission_main(int argc, char** argv, bool search) {
                                                  2 * robot.image_height);
       ss.model.size.z() = static_cast<float>(size[1]);
       ss.model_path = (out / "state" / "object.vsmodel").string();
-      recognition::save_model(ss.model, ss.model_path);
+      if (!dry) recognition::save_model(ss.model, ss.model_path);
     }
     const auto seed = static_cast<std::uint64_t>(cli.get_int("seed"));
     const auto placed = sim::place_target(scene, Eigen::Vector3d(size[0], size[1], size[2]), seed);
@@ -187,11 +199,11 @@ int mission_main(int argc, char** argv, bool search) {
   if (cli.has("observable")) {
     mask = cli.get("observable");
     observable = {{"file", mask}};
-  } else if (!cli.has("no-observable") && !attach && !cli.has("print-services")) {
+  } else if (!cli.has("no-observable") && !attach && !dry) {
     mask = observable_mask(scene, robot, out / "state" / "observable.bt", observable);
   }
   // The cells where the body truly fits, joined to the start: the reachable area's reference.
-  const std::size_t truth_reachable = attach ? 0 : sim::reachable_cells(scene, robot);
+  const std::size_t truth_reachable = attach || dry ? 0 : sim::reachable_cells(scene, robot);
   const auto& lo = scene.bounds_min();
   const auto& hi = scene.bounds_max();
   char bounds[256];
@@ -209,11 +221,11 @@ int mission_main(int argc, char** argv, bool search) {
       planner_cfg["oracle_target"] = {ss.target.center.x(), ss.target.center.y(), ss.target.center.z()};
   }
   const fs::path planner_file = out / "state" / "planner.json";
-  std::ofstream(planner_file) << planner_cfg.dump(2) << "\n";
+  if (!dry) std::ofstream(planner_file) << planner_cfg.dump(2) << "\n";
 
   std::vector<ServiceLaunch> services = {
       {"sim_plant", {"--scene", cli.get("scene"), "--robot", cli.get("robot")}},
-      {"map_server", {"--state-dir", (out / "state" / "map").string(), "--robot", cli.get("robot"), "--bounds", bounds}},
+      {"map_server", {"--state-dir", (out / "state" / "map").string(), "--export-dir", out.string(), "--robot", cli.get("robot"), "--bounds", bounds}},
       {"visibility_map", {"--robot", cli.get("robot")}},
       {"planner", {"--config", planner_file.string(), "--robot", cli.get("robot")}},
       {"hrp2_gateway", {"--robot", cli.get("robot")}}};
@@ -233,11 +245,12 @@ int mission_main(int argc, char** argv, bool search) {
                              "--detector-elevation", cli.get("elevation")});
     // The recognizer's range is the visibility sphere's and DP's (paper §II-B, §II-C).
     const fs::path range_file = out / "state" / "range.json";
-    std::ofstream(range_file) << nlohmann::json{{"rmin", ss.rmin}, {"rmax", ss.rmax}}.dump() << "\n";
+    if (!dry) std::ofstream(range_file) << nlohmann::json{{"rmin", ss.rmin}, {"rmax", ss.rmax}}.dump() << "\n";
     services[2].args.insert(services[2].args.end(), {"--config", range_file.string()});
     // DP's resolution factor is the detector's: full up to r0.
-    std::ofstream(out / "state" / "worker_range.json")
-        << nlohmann::json{{"rmin", ss.rmin}, {"rmax", ss.rmax}, {"rho_range", ss.r0}}.dump() << "\n";
+    if (!dry)
+      std::ofstream(out / "state" / "worker_range.json")
+          << nlohmann::json{{"rmin", ss.rmin}, {"rmax", ss.rmax}, {"rho_range", ss.r0}}.dump() << "\n";
     services.push_back({"recognizer", {"--object", ss.model_path, "--range", range, "--robot", cli.get("robot")}});
   }
   if (!mask.empty()) {
@@ -345,7 +358,14 @@ int mission_main(int argc, char** argv, bool search) {
   call_json(requester, "planner", "start", timeout, start.dump());
   std::cout << (search ? "searching " : "exploring ") << scene.name() << " (" << cli.get("scene") << ") with " << workers
             << " rating workers, " << views << " views at most" << std::endl;
-  // Until the planner ends the mission; a view that takes longer than the timeout is a failure.
+  // Until the planner ends the mission. A service that dies is restarted and rejoins; one that
+  // dies too often, or no view for twice the timeout, ends the mission as failed.
+  std::vector<std::string> supervised;
+  for (const auto& s : started) supervised.push_back(s.name);
+  process::RestartLimits limits;
+  limits.max_restarts = max_restarts;
+  Supervision supervision(sup, supervised, limits, {"recorder"});
+  std::optional<std::pair<std::string, std::string>> ended;  // the launcher's end: state, reason
   std::size_t seen = 0;
   auto last_change = std::chrono::steady_clock::now();
   while (!core::stop_requested()) {
@@ -357,30 +377,62 @@ int mission_main(int argc, char** argv, bool search) {
         last_change = std::chrono::steady_clock::now();
       }
     }
-    for (const auto& s : started)
-      if (!sup.running(s.name)) throw std::runtime_error(s.name + " exited during the mission; see its log in " + (out / "logs").string());
-    if (std::chrono::steady_clock::now() - last_change > timeout * 2)
-      throw std::runtime_error("no view for " + std::to_string(2 * timeout.count() / 1000) + " s; the planner says: " +
-                               call_json(requester, "planner", "mission", timeout).dump());
+    if (const std::string why = supervision.tick(seen, monitor); !why.empty()) {
+      ended = {"failed", why};
+      break;
+    }
+    if (std::chrono::steady_clock::now() - last_change > timeout * 2) {
+      std::string planner_says = "(no answer)";
+      try {
+        planner_says = call_json(requester, "planner", "mission", timeout).dump();
+      } catch (const std::exception&) {
+      }
+      ended = {"failed", "no view for " + std::to_string(2 * timeout.count() / 1000) + " s; the planner says: " + planner_says};
+      break;
+    }
     std::this_thread::sleep_for(20ms);
   }
+  const bool interrupted = core::stop_requested() && !ended;
+  if (interrupted) {
+    std::cout << "interrupted: stopping the mission and writing the report (the view in flight is not waited for)"
+              << std::endl;
+    ended = {"interrupted", "SIGINT or SIGTERM to the launcher"};
+  }
+  if (ended) {
+    core::log_warn("mission ", ended->first, ": ", ended->second);
+    try {  // the planner ends its mission too (it may be the one that is gone)
+      call_json(requester, "planner", "stop", 3s, nlohmann::json{{"state", ended->first}, {"reason", ended->second}}.dump());
+      process::Supervisor::wait_until(
+          [&] {
+            std::lock_guard<std::mutex> lock(mutex);
+            return final_progress.has_value();
+          },
+          5s);
+    } catch (const std::exception& e) {
+      core::log_warn("stopping the planner: ", e.what());
+    }
+  }
   const double mission_s = seconds_since(t_mission);
+  // The report takes what the services can still give: a service that is gone gives null.
+  auto ask = [&](const std::string& service, const std::string& op, const std::string& body = "") -> nlohmann::json {
+    try {
+      return call_json(requester, service, op, ended ? std::min(timeout, std::chrono::milliseconds(5000)) : timeout, body);
+    } catch (const std::exception& e) {
+      core::log_warn("report: ", e.what());
+      return nullptr;
+    }
+  };
 
   // The report.
-  call_json(requester, "map_server", "save", timeout, nlohmann::json{{"path", (out / "final_map.bt").string()}}.dump());
-  const auto map_stats = call_json(requester, "map_server", "stats", timeout);
-  const auto gateway = call_json(requester, "hrp2_gateway", "stats", timeout);
-  const auto mission = call_json(requester, "planner", "mission", timeout);
-  const auto planner = call_json(requester, "planner", "stats", timeout);
-  const auto recognizer = search ? call_json(requester, "recognizer", "stats", timeout) : nlohmann::json(nullptr);
-  nlohmann::json vis_pictures = nullptr;
-  try {
-    vis_pictures = call_json(requester, "visibility_map", "pictures", timeout,
-                              nlohmann::json{{"dir", (out / "pictures").string()}}.dump())
-                       .value("files", nlohmann::json::array());
-  } catch (const std::exception& e) {
-    core::log_warn("visibility map pictures: ", e.what());
-  }
+  ask("map_server", "save", nlohmann::json{{"path", (out / "final_map.bt").string()}}.dump());
+  const auto map_stats = ask("map_server", "stats");
+  const auto gateway = ask("hrp2_gateway", "stats");
+  nlohmann::json mission = ask("planner", "mission");
+  if (!mission.is_object()) mission = nlohmann::json::object();
+  const auto planner = ask("planner", "stats");
+  const auto recognizer = search ? ask("recognizer", "stats") : nlohmann::json(nullptr);
+  nlohmann::json vis_pictures = ask("visibility_map", "pictures", nlohmann::json{{"dir", (out / "pictures").string()}}.dump());
+  vis_pictures = vis_pictures.is_object() ? vis_pictures.value("files", nlohmann::json::array()) : nlohmann::json(nullptr);
   std::lock_guard<std::mutex> lock(mutex);
   std::vector<report::ViewRecord> records;
   nlohmann::json unknown = nlohmann::json::array(), observable_unknown = nlohmann::json::array(),
@@ -430,8 +482,9 @@ int mission_main(int argc, char** argv, bool search) {
       {"motion_s", robot_state ? robot_state->motion_time() : 0.0},
       {"wall_s", wall_s},
       {"mission_wall_s", mission_s},
-      {"end_state", final_progress ? final_progress->state() : "interrupted"},
-      {"end_reason", final_progress ? final_progress->reason() : "interrupted"},
+      {"end_state", ended ? ended->first : final_progress ? final_progress->state() : "interrupted"},
+      {"end_reason", ended ? ended->second : final_progress ? final_progress->reason() : "interrupted"},
+      {"restarts", supervision.report()},
       {"refused", mission.value("refused", 0)},
       {"stalls", mission.value("stalls", 0)},
       {"stall_reasons", mission.value("stall_reasons", nlohmann::json::object())},
@@ -501,7 +554,8 @@ int mission_main(int argc, char** argv, bool search) {
             << metrics["distance_m"].get<double>() << " m, " << metrics["collisions"] << " collisions, "
             << metrics["sim_s"].get<double>() << " s robot time, " << wall_s << " s wall -> " << out.string() << std::endl;
   sup.stop_all();
-  return 0;
+  if (interrupted) return 130;  // 128 + SIGINT, as a shell reports an interrupted command
+  return metrics["end_state"] == "failed" ? 1 : 0;
 }
 
 }  // namespace

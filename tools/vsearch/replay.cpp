@@ -82,6 +82,7 @@ int recompute(const record::McapFile& file, const core::Cli& cli) {
     if (exe == "sim_plant" || exe == "hrp2_gateway" || exe == "vsearch") continue;
     for (std::size_t i = 0; i + 1 < l.args.size(); ++i)
       if (l.args[i] == "--state-dir") l.args[i + 1] = (out / "state" / "map").string();
+      else if (l.args[i] == "--export-dir") l.args[i + 1] = out.string();
     if (exe == "rating_worker") ++workers;
     services.push_back(l);
   }

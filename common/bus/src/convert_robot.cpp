@@ -48,4 +48,30 @@ robot::RobotPose pose_of(const msg::RobotState& s) {
   return {{s.body().x(), s.body().y(), s.body().yaw()}, s.head_pan(), s.head_tilt()};
 }
 
+bool check_state(const msg::RobotState& s, std::string& why) {
+  const auto& b = s.body();
+  const std::pair<const char*, double> finite[] = {{"body.x", b.x()},         {"body.y", b.y()},
+                                                   {"body.yaw", b.yaw()},     {"head_pan", s.head_pan()},
+                                                   {"head_tilt", s.head_tilt()}};
+  for (const auto& [name, v] : finite)
+    if (!std::isfinite(v)) {
+      why = std::string(name) + " = " + std::to_string(v) + " is not finite";
+      return false;
+    }
+  if (!(s.head_height() > 0 && s.head_height() <= 10)) {
+    why = "head_height = " + std::to_string(s.head_height()) + " m is not in (0, 10]";
+    return false;
+  }
+  const std::pair<const char*, double> non_negative[] = {{"distance_walked", s.distance_walked()},
+                                                         {"head_rotation", s.head_rotation()},
+                                                         {"sim_time", s.sim_time()},
+                                                         {"motion_time", s.motion_time()}};
+  for (const auto& [name, v] : non_negative)
+    if (!(std::isfinite(v) && v >= 0)) {
+      why = std::string(name) + " = " + std::to_string(v) + " is not finite and >= 0";
+      return false;
+    }
+  return true;
+}
+
 }  // namespace vsearch::bus

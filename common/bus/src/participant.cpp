@@ -155,6 +155,10 @@ bool wait_for(const std::function<bool()>& pred, std::chrono::milliseconds timeo
 void log_callback_error(const std::string& topic, const char* what) {
   core::log_error("on topic '", topic, "': ", what);
 }
+void log_malformed(const std::string& type, const char* what, std::uint64_t nth) {
+  if (nth <= 5 || nth % 1000 == 0)
+    core::log_warn("a malformed ", type, " sample was refused (", what, "); ", nth, " so far");
+}
 }  // namespace detail
 
 }  // namespace vsearch::bus

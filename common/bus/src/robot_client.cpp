@@ -1,6 +1,9 @@
 // RobotClient and the look-around commands (see robot_client.hpp).
 #include "vsearch/bus/robot_client.hpp"
 
+#include "vsearch/bus/convert_robot.hpp"
+#include "vsearch/core/log.hpp"
+
 #include <cmath>
 
 namespace vsearch::bus {
@@ -12,7 +15,13 @@ RobotClient::RobotClient(Participant& p) {
     results_[r.command_id()] = r;
     cv_.notify_all();
   });
-  state_in_ = p.reader<msg::RobotStatePubSubType>(kRobotState, [this](const msg::RobotState& s) {
+  state_in_ = p.reader<msg::RobotStatePubSubType>(kRobotState, [this, &p](const msg::RobotState& s) {
+    std::string why;
+    if (!check_state(s, why)) {  // keep the last good state
+      p.counters().add("rejected.bad_robot_state");
+      core::log_warn("robot/state seq ", s.header().seq(), " rejected: ", why);
+      return;
+    }
     std::lock_guard<std::mutex> lock(mutex_);
     state_ = s;
   });

@@ -6,7 +6,7 @@
 namespace vsearch::bus {
 
 StatusReporter::StatusReporter(Participant& p, std::string service, const core::Counters& counters)
-    : service_(std::move(service)), counters_(counters) {
+    : service_(std::move(service)), counters_(counters), bus_counters_(p.counters()) {
   out_ = p.writer<msg::ServiceStatusPubSubType>(kServiceStatus);
 }
 
@@ -19,7 +19,9 @@ void StatusReporter::publish(const std::string& state, const std::string& last_e
   s.service(service_);
   s.state(state);
   std::vector<msg::Counter> cs;
-  for (const auto& [name, value] : counters_.snapshot()) {
+  auto all = counters_.snapshot();
+  for (const auto& [name, value] : bus_counters_.snapshot()) all[name] += value;
+  for (const auto& [name, value] : all) {
     msg::Counter c;
     c.name(name);
     c.value(value);

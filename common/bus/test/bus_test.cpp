@@ -1,9 +1,13 @@
 // Component tests of the DDS plumbing on a private domain (41): typed endpoints, multi-MB
-// samples arriving whole, late joiners getting the latest state, request/reply, bad options.
+// samples arriving whole, late joiners getting the latest state, request/reply, bad options,
+// malformed samples from a stranger refused and counted.
 #include "vsearch/bus/participant.hpp"
 #include "vsearch/bus/request_reply.hpp"
 #include "vsearch/bus/status_reporter.hpp"
 
+#include "vsearch/record/raw_type.hpp"
+
+#include <vsearch/msg/robotPubSubTypes.h>
 #include <vsearch/msg/world_mapPubSubTypes.h>
 
 #include <gtest/gtest.h>
@@ -136,6 +140,49 @@ TEST(Bus, StatusReportsWhenATrackedReaderMatches) {
       },
       5s));
   EXPECT_TRUE(monitor.wait_for_matched("svc2", "test/tracked", 1, 1s));
+}
+
+// What a participant that is not ours may put on a topic: bytes that pass the CDR header but not
+// the type (a bool byte of 2 makes fastcdr throw BadParamException, which the generated code
+// does not catch), and a truncated payload. The reader refuses both, counts them, publishes the
+// count, and still takes the good sample behind them.
+TEST(Bus, MalformedSamplesAreRefusedCountedAndTheReaderGoesOn) {
+  Participant a(BusOptions::from(kDomain, "stranger"));
+  Participant b(BusOptions::from(kDomain, "svc3"));
+  std::atomic<int> good{0}, other{0};
+  auto reader = b.reader<msg::RobotStatePubSubType>(TopicSpec{"test/state", "stream"},
+                                                    [&](const msg::RobotState& s) {
+                                                      (s.collisions() == 7 ? good : other)++;
+                                                    });
+  fdds::Topic* topic = a.topic("test/state", new record::RawType(msg::RobotStatePubSubType().getName()));
+  fdds::DataWriter* raw = a.publisher()->create_datawriter_with_profile(topic, "stream");
+  ASSERT_NE(raw, nullptr);
+  ASSERT_TRUE(reader->wait_for_matched(1, 5s));
+  msg::RobotState s;
+  s.collisions(7);
+  const auto still = record::encode<msg::RobotStatePubSubType>(s);
+  s.moving(true);
+  const auto moving = record::encode<msg::RobotStatePubSubType>(s);
+  ASSERT_EQ(still.size(), moving.size());
+  std::size_t at = 0;
+  while (at < still.size() && still[at] == moving[at]) ++at;
+  ASSERT_LT(at, still.size());
+  record::RawSample bad_bool{still};
+  bad_bool.bytes[at] = 2;
+  record::RawSample truncated{std::vector<std::uint8_t>(still.begin(), still.begin() + 20)};
+  record::RawSample ok{still};
+  ASSERT_TRUE(raw->write(&bad_bool));
+  ASSERT_TRUE(raw->write(&truncated));
+  ASSERT_TRUE(raw->write(&ok));
+  ASSERT_TRUE(detail::wait_for([&] { return good.load() == 1; }, 5s));
+  EXPECT_EQ(other.load(), 0);
+  EXPECT_EQ(b.counters().get("rejected.malformed_sample"), 2u);
+  core::Counters mine;
+  StatusReporter reporter(b, "svc3", mine);
+  reporter.publish("running");
+  StatusMonitor monitor(a);
+  ASSERT_TRUE(monitor.wait_for_state("svc3", "running", 5s));
+  EXPECT_EQ(monitor.counter("svc3", "rejected.malformed_sample"), 2u);
 }
 
 TEST(Bus, BadOptionsAreNamed) {

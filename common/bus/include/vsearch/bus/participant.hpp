@@ -11,6 +11,7 @@
 #pragma once
 
 #include "vsearch/bus/topics.hpp"
+#include "vsearch/core/counters.hpp"
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
@@ -67,6 +68,35 @@ struct BusOptions {
 void validate_domain(int domain_id);
 
 class Participant;
+
+// A generated type support whose deserialize never throws: fastcdr throws (BadParamException:
+// a bool byte of 2, an enum out of range; NotEnoughMemory: a length past the payload) and the
+// generated code catches only NotEnoughMemory, so one malformed sample from any participant
+// escaped take_next_sample and ended the process. A sample that does not deserialize is
+// refused (Fast DDS then drops it), counted as "rejected.malformed_sample" in the
+// participant's counters (published by StatusReporter) and logged (the first few per type).
+template <typename PubSubT>
+class CheckedType : public PubSubT {
+ public:
+  explicit CheckedType(core::Counters* counters) : counters_(counters) {}
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    const char* what = "does not deserialize";
+    try {
+      if (PubSubT::deserialize(payload, data)) return true;
+    } catch (const std::exception& e) {
+      what = e.what();
+    } catch (...) {
+      what = "unknown exception";
+    }
+    refused(what);
+    return false;
+  }
+
+ private:
+  void refused(const char* what);
+  core::Counters* counters_;
+  std::atomic<std::uint64_t> refused_{0};
+};
 
 template <typename PubSubT>
 class Writer {
@@ -142,6 +172,11 @@ class Participant {
 
   const BusOptions& options() const { return options_; }
   fdds::DomainParticipant* raw() const { return participant_; }
+  // What the bus itself refused: "rejected.malformed_sample" (samples that did not
+  // deserialize), "rejected.callback_error" (a sample callback threw). StatusReporter publishes
+  // them with the service's own counters.
+  core::Counters& counters() { return counters_; }
+  const core::Counters& counters() const { return counters_; }
 
   // Internal, for Writer / Reader: the topic of that name, registering its type once.
   fdds::Topic* topic(const std::string& name, fdds::TopicDataType* type_if_new);
@@ -155,12 +190,21 @@ class Participant {
   fdds::Subscriber* subscriber_ = nullptr;
   std::mutex mutex_;
   std::map<std::string, fdds::Topic*> topics_;
+  core::Counters counters_;
 };
 
 namespace detail {
 bool wait_for(const std::function<bool()>& pred, std::chrono::milliseconds timeout);
 void log_callback_error(const std::string& topic, const char* what);
+// Logs the first 5 refusals of a type, then every 1000th.
+void log_malformed(const std::string& type, const char* what, std::uint64_t nth);
 }  // namespace detail
+
+template <typename PubSubT>
+void CheckedType<PubSubT>::refused(const char* what) {
+  counters_->add("rejected.malformed_sample");
+  detail::log_malformed(this->getName(), what, ++refused_);
+}
 
 // ---- templates ----
 
@@ -170,7 +214,7 @@ Writer<PubSubT>::Writer(Participant& p, const TopicSpec& topic) : Writer(p, topi
 template <typename PubSubT>
 Writer<PubSubT>::Writer(Participant& p, const std::string& topic, const std::string& qos)
     : participant_(p) {
-  fdds::Topic* t = p.topic(topic, new PubSubT());
+  fdds::Topic* t = p.topic(topic, new CheckedType<PubSubT>(&p.counters()));
   writer_ = p.publisher()->create_datawriter_with_profile(t, qos);
   if (!writer_) throw BusError("cannot create a writer on '" + topic + "' with QoS profile '" + qos + "'");
 }
@@ -202,7 +246,7 @@ template <typename PubSubT>
 Reader<PubSubT>::Reader(Participant& p, const std::string& topic, const std::string& qos,
                         Callback on_sample)
     : participant_(p), on_sample_(std::move(on_sample)) {
-  fdds::Topic* t = p.topic(topic, new PubSubT());
+  fdds::Topic* t = p.topic(topic, new CheckedType<PubSubT>(&p.counters()));
   reader_ = p.subscriber()->create_datareader_with_profile(t, qos, this);
   if (!reader_) throw BusError("cannot create a reader on '" + topic + "' with QoS profile '" + qos + "'");
 }
@@ -222,19 +266,33 @@ bool Reader<PubSubT>::wait_for_matched(int n, std::chrono::milliseconds timeout)
 
 template <typename PubSubT>
 void Reader<PubSubT>::on_data_available(fdds::DataReader* reader) {
+  // Nothing may leave this function: it runs on Fast DDS's receive thread, and an exception
+  // there ends the process. CheckedType refuses malformed samples inside take_next_sample; the
+  // outer catch is for anything else the take throws (counted, and the loop ends).
   Msg sample;
   fdds::SampleInfo info;
-  while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-    if (!info.valid_data) continue;
-    try {
-      on_sample_(sample);
-    } catch (const std::exception& e) {
-      ++callback_errors_;
-      detail::log_callback_error(reader->get_topicdescription()->get_name(), e.what());
-    } catch (...) {
-      ++callback_errors_;
-      detail::log_callback_error(reader->get_topicdescription()->get_name(), "unknown exception");
+  const char* topic = reader->get_topicdescription()->get_name().c_str();
+  try {
+    while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      try {
+        on_sample_(sample);
+      } catch (const std::exception& e) {
+        ++callback_errors_;
+        participant_.counters().add("rejected.callback_error");
+        detail::log_callback_error(topic, e.what());
+      } catch (...) {
+        ++callback_errors_;
+        participant_.counters().add("rejected.callback_error");
+        detail::log_callback_error(topic, "unknown exception");
+      }
     }
+  } catch (const std::exception& e) {
+    participant_.counters().add("rejected.malformed_sample");
+    detail::log_malformed(topic, e.what(), 1);
+  } catch (...) {
+    participant_.counters().add("rejected.malformed_sample");
+    detail::log_malformed(topic, "unknown exception", 1);
   }
 }
 

@@ -1,5 +1,6 @@
 // Loading config structs from JSON (nlohmann-json): missing keys keep the struct's defaults,
-// a key the struct does not know is an error, a wrong type names the key.
+// a key the struct does not know is an error, a wrong type or an integer out of the field's range
+// names the key.
 //
 //   ConfigReader r(json, "map_server");
 //   r.get("resolution", cfg.resolution);
@@ -8,8 +9,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
+#include <limits>
 #include <set>
 #include <stdexcept>
+#include <type_traits>
 #include <string>
 
 namespace vsearch::core {
@@ -27,8 +31,27 @@ class ConfigReader {
   void get(const std::string& key, T& field) {
     seen_.insert(key);
     if (!j_.contains(key)) return;
+    const nlohmann::json& v = j_.at(key);
+    // nlohmann converts -1 to 18446744073709551615 for an unsigned field and 2.5 to 2 for an
+    // int one, silently: an integer field takes only an integer JSON number in its range.
+    if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+      if (!v.is_number_integer())
+        throw ConfigError(context_ + ": key '" + key + "': " + v.dump() + " is not an integer");
+      bool fits;
+      if (v.is_number_unsigned()) {
+        fits = v.get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<T>::max());
+      } else {
+        const std::int64_t x = v.get<std::int64_t>();
+        if constexpr (std::is_signed_v<T>)
+          fits = x >= static_cast<std::int64_t>(std::numeric_limits<T>::min()) &&
+                 x <= static_cast<std::int64_t>(std::numeric_limits<T>::max());
+        else
+          fits = x >= 0 && static_cast<std::uint64_t>(x) <= static_cast<std::uint64_t>(std::numeric_limits<T>::max());
+      }
+      if (!fits) throw ConfigError(context_ + ": key '" + key + "': " + v.dump() + " is out of range for this field");
+    }
     try {
-      field = j_.at(key).get<T>();
+      field = v.get<T>();
     } catch (const nlohmann::json::exception& e) {
       throw ConfigError(context_ + ": key '" + key + "': " + e.what());
     }
