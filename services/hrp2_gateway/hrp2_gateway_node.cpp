@@ -101,11 +101,41 @@ void GatewayNode::refuse(const msg::NextView& nv, const std::string& counter, co
   r.config(nv.config());
   r.refusal_reason(why);
   r.refusal_counter(counter);
-  reached_out_->write(r);
+  answer(r);
   status_.publish("running", why);
 }
 
+void GatewayNode::answer(const msg::ViewReached& r) {
+  reached_out_->write(r);
+  last_answer_ = r;
+  last_answer_at_ = std::chrono::system_clock::now();
+}
+
+bool GatewayNode::answered_again(const msg::NextView& nv) {
+  if (!last_answer_ || nv.decision_id() > last_answer_->decision_id()) return false;
+  if (nv.decision_id() < last_answer_->decision_id()) {
+    counters_.add("ignored.stale_next_view");
+    return true;
+  }
+  const auto sent = std::chrono::system_clock::time_point(
+      std::chrono::duration_cast<std::chrono::system_clock::duration>(std::chrono::seconds(nv.header().stamp().sec()) +
+                                                                      std::chrono::nanoseconds(nv.header().stamp().nanosec())));
+  if (sent <= last_answer_at_ || !last_answer_->reached()) {
+    counters_.add("next_views.answered_again");
+    core::log_info("decision ", nv.decision_id(), " sent again: answered again");
+    msg::ViewReached r = *last_answer_;
+    r.header().stamp(bus::now_stamp());
+    r.header().seq(++seq_);
+    reached_out_->write(r);
+    return true;
+  }
+  counters_.add("next_views.taken_again");
+  core::log_info("decision ", nv.decision_id(), " sent again after its answer: the view is taken again");
+  return false;
+}
+
 void GatewayNode::handle(const msg::NextView& nv) {
+  if (answered_again(nv)) return;
   counters_.add("next_views");
   const auto& g = nv.config();
   const core::SensorConfiguration goal{g.x(), g.y(), g.pan(), g.tilt()};
@@ -197,7 +227,7 @@ void GatewayNode::handle(const msg::NextView& nv) {
                                                      core::wrap_angle(r.stopped_at.yaw), st->pose.head_tilt}));
     out.refusal_reason(r.reason);
     out.refusal_counter(r.collision ? "driver.collision" : "driver.stopped");
-    reached_out_->write(out);
+    answer(out);
     status_.publish("running", r.reason);
     return;
   }
@@ -207,7 +237,7 @@ void GatewayNode::handle(const msg::NextView& nv) {
   out.reached(true);
   out.config(bus::to_msg(at));
   out.view_id(r.view_id);
-  reached_out_->write(out);
+  answer(out);
   core::log_info("decision ", nv.decision_id(), ": view ", r.view_id, " at (", at.x, ", ", at.y, ", pan ", at.pan,
                  ", tilt ", at.tilt, "): walked ", r.distance, " m, turned ", t.turning(), " rad, head ",
                  t.head_rotation(), " rad in ", r.duration, " s");

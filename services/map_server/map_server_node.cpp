@@ -153,6 +153,7 @@ MapServerNode::MapServerNode(const MapServerConfig& config)
     core::log_info("target probability: ", target_->grid().nx, " x ", target_->grid().ny, " x ", target_->grid().nz,
                    " voxels of ", config_.target.resolution, " m, detector range [", config_.target.detector.rmin, ", ",
                    config_.target.detector.rmax, "] m");
+    restore_target();
     probability_out_ = participant_.writer<msg::TargetProbabilityPubSubType>(bus::kTargetProbability);
     belief_out_ = participant_.writer<msg::TargetBeliefPubSubType>(bus::kTargetBelief);
     detections_in_ = participant_.reader<msg::DetectionsPubSubType>(bus::kDetections, [this](const msg::Detections& d) {
@@ -376,6 +377,7 @@ void MapServerNode::update_target(const msg::Detections& d) {
     return;
   }
   counters_.add(s.detected ? "target.detections" : "target.misses");
+  persist_target();
   publish_target();
   core::log_info("target probability version ", s.version, " after view ", d.view_id(), ": ",
                  s.detected ? "detected (likelihood " + std::to_string(s.likelihood) + ", " + std::to_string(s.inliers) + " inliers)"
@@ -488,6 +490,33 @@ void MapServerNode::restore() {
   } catch (const std::exception& e) {
     counters_.add("rejected.corrupt_state");
     core::log_error("cannot restore from ", config_.state_dir, ": ", e.what(), "; starting from an empty map");
+  }
+}
+
+// The target probability beside the map: target.bel, replaced atomically after each view's update.
+void MapServerNode::persist_target() {
+  if (config_.state_dir.empty() || !target_) return;
+  const fs::path dir(config_.state_dir);
+  try {
+    target_->save((dir / "target.bel.tmp").string());
+    fs::rename(dir / "target.bel.tmp", dir / "target.bel");
+  } catch (const std::exception& e) {
+    core::log_error("cannot persist the target probability: ", e.what());
+  }
+}
+
+void MapServerNode::restore_target() {
+  if (config_.state_dir.empty() || !target_) return;
+  const fs::path file = fs::path(config_.state_dir) / "target.bel";
+  if (!fs::exists(file)) return;
+  try {
+    target_->load(file.string());
+    counters_.add("restored.target");
+    core::log_info("restored the target probability version ", target_->summary().version, " (",
+                   target_->summary().detections, " detections) from ", file.string());
+  } catch (const std::exception& e) {
+    counters_.add("rejected.corrupt_state");
+    core::log_error("cannot restore the target probability: ", e.what(), "; starting from the prior");
   }
 }
 

@@ -72,6 +72,8 @@ class MapServerNode {
   void publish_snapshot();
   void publish_grid();
   void persist();
+  void persist_target();  // target.bel in state_dir (search)
+  void restore_target();
   void update_target(const msg::Detections& d);
   void publish_target();
   void restore();

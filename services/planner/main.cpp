@@ -8,5 +8,10 @@ int main(int argc, char** argv) {
   return core::service_main<planner::PlannerConfig, planner::PlannerNode>(
       argc, argv, "planner",
       "Chooses the next view: examines the visibility map's candidates, has the rating workers rate\n"
-      "them, and publishes the best one with an A* path on planner/next_view.");
+      "them, and publishes the best one with an A* path on planner/next_view. With --state-dir the\n"
+      "mission is persisted there, and a planner restarted on it goes on with the mission.",
+      [](core::Cli& cli) { cli.option("state-dir", "", "persist the mission here (mission.json); a restart goes on from it"); },
+      [](const core::Cli& cli, planner::PlannerConfig& cfg) {
+        if (cli.has("state-dir")) cfg.state_dir = cli.get("state-dir");
+      });
 }

@@ -38,6 +38,8 @@ void PlannerConfig::validate() const {
                          {"alpha_avg", alpha_avg}, {"alpha_err", alpha_err}, {"alpha_nf", alpha_nf},
                          {"alpha_p", alpha_p}, {"alpha_t", alpha_t}})
     core::require(std::isfinite(v) && v >= 0, c, name, v, "must be finite and >= 0");
+  core::require(std::isfinite(resend_after_s) && resend_after_s >= 1 && resend_after_s <= 3600, c, "resend_after_s",
+                resend_after_s, "must be in [1, 3600] s");
   for (auto [name, v] : {std::pair{"free_radius", free_radius}})
     core::require(std::isfinite(v) && v >= 0 && v <= 10, c, name, v, "must be in [0, 10] metres");
   core::require(std::isfinite(initial_tilt_deg) && std::abs(initial_tilt_deg) <= 90, c, "initial_tilt_deg",
@@ -109,6 +111,8 @@ PlannerConfig PlannerConfig::from_json(const nlohmann::json& j) {
   r.get("oracle_target", cfg.oracle_target);
   r.get("look_first_gain", cfg.look_first_gain);
   r.get("look_first_tilt_deg", cfg.look_first_tilt_deg);
+  r.get("state_dir", cfg.state_dir);
+  r.get("resend_after_s", cfg.resend_after_s);
   r.finish();
   cfg.validate();
   return cfg;
@@ -149,7 +153,9 @@ nlohmann::json PlannerConfig::to_json() const {
           {"look_ahead_m", look_ahead_m},
           {"oracle_target", oracle_target},
           {"look_first_gain", look_first_gain},
-          {"look_first_tilt_deg", look_first_tilt_deg}};
+          {"look_first_tilt_deg", look_first_tilt_deg},
+          {"state_dir", state_dir},
+          {"resend_after_s", resend_after_s}};
 }
 
 void PlannerConfig::apply_robot(const core::RobotDescription& r) { robot = r; }
@@ -207,6 +213,8 @@ PlannerNode::PlannerNode(const PlannerConfig& config)
   replier_ = std::make_unique<bus::Replier>(participant_, "planner", [this](const std::string& op, const std::string& b) {
     return on_request(op, b);
   });
+  monitor_ = std::make_unique<bus::StatusMonitor>(participant_);
+  if (restore_checkpoint()) update_mission_json();
 }
 
 void PlannerNode::run() {
@@ -231,13 +239,19 @@ void PlannerNode::run() {
       if (Clock::now() - decision_->started > std::chrono::duration<double, std::milli>(config_.decision_deadline_ms))
         finish("decision deadline");
     }
+    watch_restarts();
     check_mission_timeout();
     status_.tick("running");
   }
   status_.publish("stopping");
 }
 
-void PlannerNode::handle(const msg::Grid2D& g) { bus::update_obstacle_grid(g, grid_, grid_version_, counters_); }
+void PlannerNode::handle(const msg::Grid2D& g) {
+  const bool first = !grid_;
+  bus::update_obstacle_grid(g, grid_, grid_version_, counters_);
+  // Candidates that came before the map (a restarted planner) are decided on now.
+  if (first && grid_ && mission_.phase == Phase::kWaitCandidates && !decision_ && latest_) handle(msg::CandidateSet(*latest_));
+}
 
 void PlannerNode::handle(const msg::RobotState& r) {
   std::string why;
@@ -246,8 +260,11 @@ void PlannerNode::handle(const msg::RobotState& r) {
     core::log_warn("robot/state seq ", r.header().seq(), " rejected: ", why);
     return;
   }
+  const bool first = !robot_;
   robot_ = r;
   if (mission_.initial_pending && mission_active()) send_initial_view();
+  // Candidates that came before the robot's state (a restarted planner) are decided on now.
+  if (first && mission_.phase == Phase::kWaitCandidates && !decision_ && latest_) handle(msg::CandidateSet(*latest_));
 }
 
 void PlannerNode::handle(const msg::WorkerHeartbeat& h) {
@@ -750,7 +767,68 @@ void PlannerNode::send_next_view(const core::SensorConfiguration& c, const std::
   mission_.phase = Phase::kWaitView;
   mission_.phase_since = Clock::now();
   next_view_out_->write(nv);
+  in_flight_ = nv;
+  in_flight_sent_ = Clock::now();
+  resend_at_.reset();
   counters_.add("mission.next_views");
+  save_checkpoint();
+}
+
+// The services the view in flight goes through: a new incarnation of one (its status says it
+// started again) may have lost it, so it goes again once that service runs (and a second more,
+// for its readers to match). Without any restart, a view whose answer has not come for
+// resend_after_s goes again too (a message lost on a bad network).
+void PlannerNode::watch_restarts() {
+  const auto now = Clock::now();
+  std::vector<std::string> chain = {"hrp2_gateway", "sim_plant", "map_server"};
+  if (mission_.search) chain.push_back("recognizer");
+  for (const auto& name : chain) {
+    const std::uint64_t inc = monitor_->counter(name, "incarnation");
+    if (inc == 0) continue;
+    std::uint64_t& known = incarnations_[name];
+    if (known != 0 && inc != known) {
+      counters_.add("mission.restarts_seen");
+      core::log_warn("mission: ", name, " restarted", waits_for_view() ? ": the view in flight goes again when it runs" : "");
+      if (waits_for_view()) {
+        resend_at_ = now + std::chrono::seconds(1);
+        resend_waits_for_ = name;
+      }
+    }
+    known = inc;
+  }
+  if (!waits_for_view()) {
+    resend_at_.reset();
+    return;
+  }
+  if (!resend_at_ && now - in_flight_sent_ > std::chrono::duration<double>(config_.resend_after_s)) {
+    resend_view("no answer for " + std::to_string(static_cast<int>(config_.resend_after_s)) + " s");
+    return;
+  }
+  if (!resend_at_ || now < *resend_at_ || !robot_ || next_view_out_->matched() == 0) return;
+  // Restored: the mission's progress must reach whoever follows it (volatile: a sample written
+  // before the match is lost), unless nobody has for 3 s.
+  if (resend_waits_for_.empty() && progress_out_->matched() == 0 && now - started_ < std::chrono::seconds(3)) return;
+  if (!resend_waits_for_.empty()) {
+    const auto st = monitor_->latest(resend_waits_for_);
+    if (!st || st->state() != "running") return;
+  }
+  resend_view(resend_waits_for_.empty() ? std::string("the planner restarted") : resend_waits_for_ + " restarted");
+}
+
+// The view in flight once more, as it was sent (same decision id): the gateway answers it again
+// if it has answered it after this was stamped, and otherwise walks there (where the robot is
+// already, if it got there) and takes the view again.
+void PlannerNode::resend_view(const std::string& why) {
+  resend_at_.reset();
+  resend_waits_for_.clear();
+  if (!in_flight_ || !waits_for_view()) return;
+  in_flight_->header().stamp(bus::now_stamp());
+  in_flight_->header().seq(++seq_);
+  next_view_out_->write(*in_flight_);
+  in_flight_sent_ = Clock::now();
+  mission_.phase_since = Clock::now();
+  counters_.add("mission.resent");
+  core::log_warn("mission: the view in flight (decision ", in_flight_->decision_id(), ") sent again: ", why);
 }
 
 bool PlannerNode::send_next_option() {
@@ -950,6 +1028,25 @@ std::optional<PlannerNode::LookFirst> PlannerNode::look_first(const core::Sensor
 
 void PlannerNode::handle(const msg::ViewReached& v) {
   Mission& m = mission_;
+  // The view in flight taken again (it was sent again: its map version or belief may be lost):
+  // the new view's map version is awaited; it is the same view, counted once.
+  if (mission_active() && (m.phase == Phase::kWaitMapInfo || m.phase == Phase::kWaitBelief) &&
+      v.decision_id() == m.next_view_id && v.reached() && v.view_id() != m.awaited_view) {
+    counters_.add("mission.view_taken_again");
+    core::log_info("mission: view ", m.views, " taken again (view id ", v.view_id(), ", was ", m.awaited_view, ")");
+    m.awaited_view = v.view_id();
+    m.phase = Phase::kWaitMapInfo;
+    m.phase_since = Clock::now();
+    m.taken_again = true;
+    save_checkpoint();
+    for (const auto& info : early_info_)
+      if (info.view_id() == m.awaited_view) {
+        const msg::MapInfo copy = info;
+        handle(copy);
+        break;
+      }
+    return;
+  }
   if (!mission_active() || m.phase != Phase::kWaitView || v.decision_id() != m.next_view_id) {
     counters_.add("ignored.view_reached");
     return;
@@ -962,6 +1059,7 @@ void PlannerNode::handle(const msg::ViewReached& v) {
     m.awaited_view = v.view_id();
     m.phase = Phase::kWaitMapInfo;
     m.phase_since = Clock::now();
+    save_checkpoint();
     // The map server may have integrated the view before the gateway's answer came.
     for (const auto& info : early_info_)
       if (info.view_id() == m.awaited_view) {
@@ -985,6 +1083,14 @@ void PlannerNode::handle(const msg::ViewReached& v) {
     end_mission("failed", std::to_string(m.refused) + " next views refused by the gateway, the last: " + v.refusal_reason());
     return;
   }
+  if (m.options.empty() && m.views > 0) {  // a restored mission has no option list: decide again
+    m.phase = Phase::kWaitCandidates;
+    m.min_version = m.map_version;
+    m.phase_since = Clock::now();
+    save_checkpoint();
+    if (latest_) handle(msg::CandidateSet(*latest_));
+    return;
+  }
   if (!send_next_option())
     end_mission("done", "every candidate view was refused or had no path (last refusal: " + v.refusal_reason() + ")");
 }
@@ -1002,7 +1108,9 @@ void PlannerNode::handle(const msg::MapInfo& info) {
   m.last_observable_unknown = info.observable_unknown_percent();
   m.last_revealed = info.revealed();
   m.map_version = info.header().map_version();
-  if (info.revealed() < config_.min_revealed) {
+  if (m.taken_again) {  // the first take was integrated already: what it revealed is not known here
+    m.taken_again = false;
+  } else if (info.revealed() < config_.min_revealed) {
     ++m.nothing_new;
     ++m.stalls;
     ++m.stall_reasons["nothing_new"];
@@ -1071,6 +1179,7 @@ void PlannerNode::after_view() {
   m.phase = Phase::kWaitCandidates;
   m.min_version = m.map_version;
   m.phase_since = Clock::now();
+  save_checkpoint();
   // The candidates of this version may have come already.
   if (latest_) handle(msg::CandidateSet(*latest_));
 }
@@ -1138,6 +1247,8 @@ void PlannerNode::end_mission(const std::string& state, const std::string& reaso
   mission_.end_state = state;
   mission_.end_reason = reason;
   decision_.reset();
+  in_flight_.reset();
+  save_checkpoint();
   counters_.add("mission." + state);
   (state == "done" ? core::log_info("mission ", state, " after ", mission_.views, " views: ", reason)
                    : core::log_error("mission ", state, " after ", mission_.views, " views: ", reason));

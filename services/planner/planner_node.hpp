@@ -136,6 +136,11 @@ struct PlannerConfig {
   double look_ahead_m = 1.0;
   double look_first_gain = 2.0;       // ...when its RF is this many times the best goal with a seen way
   double look_first_tilt_deg = -60;
+  // Survival: the mission persisted here (mission.json, see mission_checkpoint.cpp; "" = not),
+  // and the view in flight sent again when its answer (the gateway's, its map version, its
+  // belief) has not come for this long, or when a service on its way restarted.
+  std::string state_dir;
+  double resend_after_s = 20;
   int domain = -1;
 
   void validate() const;
@@ -249,6 +254,12 @@ class PlannerNode {
   bus::Reply answer(const std::string& op);  // stats, redecide, mission
   void update_mission_json();                // the "mission" request's answer, on the planner's thread
   std::size_t outstanding(const std::string& worker) const;
+  // Survival (mission_checkpoint.cpp): the mission to and from state_dir; the view in flight again.
+  std::string checkpoint_path() const;
+  void save_checkpoint() const;
+  bool restore_checkpoint();
+  void watch_restarts();  // a new incarnation of a service on the view's way: send the view again
+  void resend_view(const std::string& why);
 
   PlannerConfig config_;
   std::unique_ptr<planning::Strategy> strategy_;  // by config_.strategy, anew for each mission
@@ -302,9 +313,13 @@ class PlannerNode {
     std::int64_t first_detection_view = -1;
     bool found = false;
     bool allow_repeats = false;           // a second pass over the options (searching)
+    bool taken_again = false;             // the view in flight was taken again (see resend_view)
   };
   Mission mission_;
   bool mission_active() const { return mission_.phase != Phase::kIdle && mission_.phase != Phase::kDone; }
+  bool waits_for_view() const {
+    return mission_.phase == Phase::kWaitView || mission_.phase == Phase::kWaitMapInfo || mission_.phase == Phase::kWaitBelief;
+  }
 
   bus::Participant participant_;
   bus::StatusReporter status_;
@@ -319,6 +334,13 @@ class PlannerNode {
   std::unique_ptr<bus::Reader<msg::WorkerHeartbeatPubSubType>> heartbeat_in_;
   std::unique_ptr<bus::Reader<msg::RatingResultPubSubType>> result_in_;
   std::unique_ptr<bus::Replier> replier_;
+  std::optional<msg::NextView> in_flight_;        // the view under way, as sent
+  Clock::time_point in_flight_sent_;              // when it was last sent
+  std::optional<Clock::time_point> resend_at_;    // send it again then (restored, or a restart seen)
+  std::string resend_waits_for_;                  // ...once this restarted service runs
+  std::map<std::string, std::uint64_t> incarnations_;  // of the services on the view's way
+  std::unique_ptr<bus::StatusMonitor> monitor_;
+  Clock::time_point started_ = Clock::now();
 };
 
 }  // namespace vsearch::planner

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
       .option("target", "", "the search's target x,y,z,yaw: its centre and yaw (with --target-size)")
       .option("target-size", "0.2,0.2,0.138", "the target box's size sx,sy,sz (metres)")
       .option("target-texture", "", "image file shown on the target's four vertical faces")
+      .option("state-dir", "", "persist the robot here (sim_plant.json); a restarted sim_plant goes on from it")
       .flag("images", "publish the left camera image with each view (sensor/image), for the recognizer");
   core::add_secure_option(cli);
   try {
@@ -40,6 +41,7 @@ int main(int argc, char** argv) {
     cfg.camera.noise_k = cli.get_double("noise-k");
     cfg.camera.seed = static_cast<std::uint64_t>(cli.get_int("seed"));
     cfg.images = cli.has("images");
+    cfg.state_dir = cli.get("state-dir");
     if (cli.has("target")) {
       const std::vector<double> t = core::parse_doubles(cli.get("target"), "--target");
       const std::vector<double> sz = core::parse_doubles(cli.get("target-size"), "--target-size");

@@ -5,12 +5,14 @@
 
 #include "vsearch/bus/convert.hpp"
 #include "vsearch/bus/convert_robot.hpp"
+#include "vsearch/core/config.hpp"
 #include "vsearch/core/geometry.hpp"
 #include "vsearch/core/log.hpp"
 #include "vsearch/core/signals.hpp"
 #include "vsearch/sim/collision.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <thread>
 
 namespace vsearch::sim_plant {
@@ -56,6 +58,7 @@ SimPlantNode::SimPlantNode(const SimPlantConfig& config)
   image_params_.depth_noise_k = config_.camera.noise_k;
   image_params_.seed = config_.camera.seed;
   pose_.body = {scene_.robot_start().x, scene_.robot_start().y, core::wrap_angle(scene_.robot_start().yaw)};
+  restore_state();
   state_out_ = participant_.writer<msg::RobotStatePubSubType>(bus::kRobotState);
   cloud_out_ = participant_.writer<msg::DepthCloudPubSubType>(bus::kSensorCloud);
   if (config_.images) image_out_ = participant_.writer<msg::CameraImagePubSubType>(bus::kSensorImage);
@@ -261,6 +264,7 @@ void SimPlantNode::handle(const msg::RobotCommand& c) {
 
 void SimPlantNode::capture(std::uint64_t command_id) {
   ++view_id_;
+  save_state();  // before the view goes out: a restart never reuses its id
   const core::SensorConfiguration sc{pose_.body.x, pose_.body.y, core::wrap_angle(pose_.body.yaw + pose_.head_pan),
                                      pose_.head_tilt};
   const Eigen::Isometry3d pose = core::sensor_pose(sc, config_.robot.visual_plane_height);
@@ -329,6 +333,56 @@ void SimPlantNode::publish_state(bool moving) {
   s.sim_time(sim_time_);
   s.motion_time(motion_time_);
   state_out_->write(s);
+  if (!moving) save_state();
+}
+
+void SimPlantNode::save_state() const {
+  if (config_.state_dir.empty()) return;
+  try {
+    core::write_json_file_atomic(
+        (std::filesystem::path(config_.state_dir) / "sim_plant.json").string(),
+        {{"x", pose_.body.x}, {"y", pose_.body.y}, {"yaw", pose_.body.yaw}, {"head_pan", pose_.head_pan},
+         {"head_tilt", pose_.head_tilt}, {"distance", distance_}, {"head_rotation", head_rotation_},
+         {"sim_time", sim_time_}, {"motion_time", motion_time_}, {"view_id", view_id_},
+         {"collisions", counters_.get("collisions")}, {"scene", config_.scene_path}});
+  } catch (const std::exception& e) {
+    core::log_error("cannot persist the robot: ", e.what());
+  }
+}
+
+bool SimPlantNode::restore_state() {
+  if (config_.state_dir.empty()) return false;
+  const auto file = std::filesystem::path(config_.state_dir) / "sim_plant.json";
+  std::filesystem::create_directories(config_.state_dir);
+  if (!std::filesystem::exists(file)) return false;
+  try {
+    const auto j = core::read_json_file(file.string());
+    if (j.at("scene").get<std::string>() != config_.scene_path)
+      throw std::runtime_error("it is of scene '" + j.at("scene").get<std::string>() + "'");
+    const robot::RobotPose p{{j.at("x").get<double>(), j.at("y").get<double>(), j.at("yaw").get<double>()},
+                             j.at("head_pan").get<double>(), j.at("head_tilt").get<double>()};
+    const double d = j.at("distance").get<double>(), hr = j.at("head_rotation").get<double>(),
+                 st = j.at("sim_time").get<double>(), mt = j.at("motion_time").get<double>();
+    for (double v : {p.body.x, p.body.y, p.body.yaw, p.head_pan, p.head_tilt, d, hr, st, mt})
+      if (!std::isfinite(v)) throw std::runtime_error("a value is not finite");
+    std::string counter, why;
+    if (!inside_scene(p.body.x, p.body.y, counter, why)) throw std::runtime_error(why);
+    pose_ = p;
+    distance_ = d;
+    head_rotation_ = hr;
+    sim_time_ = st;
+    motion_time_ = mt;
+    view_id_ = j.at("view_id").get<std::uint64_t>();
+    counters_.add("collisions", j.at("collisions").get<std::uint64_t>());
+    counters_.add("restored");
+    core::log_info("restored the robot from ", file.string(), ": at (", p.body.x, ", ", p.body.y, ", yaw ", p.body.yaw,
+                   "), robot time ", st, " s, last view ", view_id_);
+    return true;
+  } catch (const std::exception& e) {
+    counters_.add("rejected.corrupt_state");
+    core::log_error("cannot restore the robot from ", file.string(), ": ", e.what(), "; starting at the scene's start");
+    return false;
+  }
 }
 
 }  // namespace vsearch::sim_plant

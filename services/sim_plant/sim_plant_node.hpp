@@ -11,7 +11,9 @@
 // holds the target (a textured box added to the scene at a given placement: depth, collisions
 // and images see it) and with each view publishes the left camera image (sensor/image: grey,
 // twice the depth camera's resolution, the head's 640 x 480 cameras, with per-pixel depth) that
-// the recognizer looks for it in. Algorithms (scene,
+// the recognizer looks for it in. With a state directory it persists the robot after each command
+// and view, and a restarted sim_plant goes on from there (the same pose, clock and view ids).
+// Algorithms (scene,
 // depth rendering, collision, motion timing) live in common/sim and common/robot.
 #pragma once
 
@@ -47,6 +49,7 @@ struct SimPlantConfig {
   bool images = false;                 // publish camera images (sensor/image) with each view
   int image_scale = 2;                 // camera image size = the depth camera's times this
   int domain = -1;                     // DDS domain (-1: $VSEARCH_DOMAIN_ID or 0)
+  std::string state_dir;               // persisted robot (sim_plant.json): a restart keeps pose and clock
 };
 
 class SimPlantNode {
@@ -65,6 +68,10 @@ class SimPlantNode {
   void capture(std::uint64_t command_id);
   void publish_state(bool moving = false);
   void advance_idle();  // the robot's clock runs at wall speed while it stands
+  // The robot across a restart: pose, head, clock, distance, head rotation, collisions, the
+  // last view id (so view ids never repeat), written after each command and view.
+  void save_state() const;
+  bool restore_state();
 
   SimPlantConfig config_;
   sim::Scene scene_;

@@ -224,10 +224,10 @@ int mission_main(int argc, char** argv, bool search) {
   if (!dry) std::ofstream(planner_file) << planner_cfg.dump(2) << "\n";
 
   std::vector<ServiceLaunch> services = {
-      {"sim_plant", {"--scene", cli.get("scene"), "--robot", cli.get("robot")}},
+      {"sim_plant", {"--scene", cli.get("scene"), "--robot", cli.get("robot"), "--state-dir", (out / "state" / "sim_plant").string()}},
       {"map_server", {"--state-dir", (out / "state" / "map").string(), "--export-dir", out.string(), "--robot", cli.get("robot"), "--bounds", bounds}},
       {"visibility_map", {"--robot", cli.get("robot")}},
-      {"planner", {"--config", planner_file.string(), "--robot", cli.get("robot")}},
+      {"planner", {"--config", planner_file.string(), "--robot", cli.get("robot"), "--state-dir", (out / "state" / "planner").string()}},
       {"hrp2_gateway", {"--robot", cli.get("robot")}}};
   if (cli.has("realtime")) services[0].args.push_back("--realtime");
   if (search) {

@@ -72,7 +72,7 @@ int recompute(const record::McapFile& file, const core::Cli& cli) {
   const std::chrono::milliseconds timeout(static_cast<long>(cli.get_double("timeout") * 1000));
   const int domain = cli.get_int("domain") >= 0 ? cli.get_int("domain") : private_domain();
 
-  // The services that decide, as the mission ran them (its map state goes to a fresh directory).
+  // The services that decide, as the mission ran them (their state goes to fresh directories).
   std::vector<ServiceLaunch> services;
   int workers = 0;
   for (const auto& s : mission["services"]) {
@@ -81,7 +81,7 @@ int recompute(const record::McapFile& file, const core::Cli& cli) {
     const std::string exe = l.executable.empty() ? l.name : l.executable;
     if (exe == "sim_plant" || exe == "hrp2_gateway" || exe == "vsearch") continue;
     for (std::size_t i = 0; i + 1 < l.args.size(); ++i)
-      if (l.args[i] == "--state-dir") l.args[i + 1] = (out / "state" / "map").string();
+      if (l.args[i] == "--state-dir") l.args[i + 1] = (out / "state" / (exe == "map_server" ? "map" : l.name)).string();
       else if (l.args[i] == "--export-dir") l.args[i + 1] = out.string();
     if (exe == "rating_worker") ++workers;
     services.push_back(l);

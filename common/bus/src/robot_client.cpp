@@ -5,6 +5,7 @@
 #include "vsearch/core/log.hpp"
 
 #include <cmath>
+#include <thread>
 
 namespace vsearch::bus {
 
@@ -23,6 +24,11 @@ RobotClient::RobotClient(Participant& p) {
       return;
     }
     std::lock_guard<std::mutex> lock(mutex_);
+    // A driver that starts again numbers its states from 1 again.
+    if (state_ && s.header().seq() < state_->header().seq()) {
+      ++driver_restarts_;
+      cv_.notify_all();
+    }
     state_ = s;
   });
 }
@@ -40,8 +46,21 @@ std::optional<msg::RobotState> RobotClient::state() const {
 std::optional<msg::CommandResult> RobotClient::execute(const msg::RobotCommand& c, std::chrono::milliseconds timeout) {
   out_->write(c);
   std::unique_lock<std::mutex> lock(mutex_);
-  if (!cv_.wait_for(lock, timeout, [&] { return results_.count(c.command_id()) > 0; })) return std::nullopt;
-  return results_[c.command_id()];
+  auto deadline = std::chrono::steady_clock::now() + timeout;
+  std::uint64_t restarts = driver_restarts_;
+  while (cv_.wait_until(lock, deadline, [&] { return results_.count(c.command_id()) > 0 || driver_restarts_ != restarts; })) {
+    if (results_.count(c.command_id())) return results_[c.command_id()];
+    // The driver started again (from its persisted pose) and lost the command: once its readers
+    // had time to match, the command goes again, with the whole timeout.
+    restarts = driver_restarts_;
+    lock.unlock();
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    core::log_warn("robot/command ", c.command_id(), ": the driver restarted, the command goes again");
+    out_->write(c);
+    lock.lock();
+    deadline = std::chrono::steady_clock::now() + timeout;
+  }
+  return std::nullopt;
 }
 
 std::vector<msg::RobotCommand> look_around_commands(const msg::Pose2D& start, int azimuths,

@@ -6,7 +6,12 @@
 namespace vsearch::bus {
 
 StatusReporter::StatusReporter(Participant& p, std::string service, const core::Counters& counters)
-    : service_(std::move(service)), counters_(counters), bus_counters_(p.counters()) {
+    : service_(std::move(service)),
+      counters_(counters),
+      bus_counters_(p.counters()),
+      incarnation_(static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                                  std::chrono::system_clock::now().time_since_epoch())
+                                                  .count())) {
   out_ = p.writer<msg::ServiceStatusPubSubType>(kServiceStatus);
 }
 
@@ -27,6 +32,12 @@ void StatusReporter::publish(const std::string& state, const std::string& last_e
     c.value(value);
     cs.push_back(c);
     if (name == "processed") s.processed(value);
+  }
+  {
+    msg::Counter c;
+    c.name("incarnation");
+    c.value(incarnation_);
+    cs.push_back(c);
   }
   for (auto& t : tracked_) {
     t.last = t.matched();

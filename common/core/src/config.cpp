@@ -1,6 +1,7 @@
 // ConfigReader and JSON file loading (see config.hpp).
 #include "vsearch/core/config.hpp"
 
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -31,6 +32,17 @@ nlohmann::json read_json_file(const std::string& path) {
   } catch (const nlohmann::json::exception& e) {
     throw ConfigError("'" + path + "': " + e.what());
   }
+}
+
+void write_json_file_atomic(const std::string& path, const nlohmann::json& j) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    if (!out) throw ConfigError("cannot write '" + tmp + "'");
+    out << j.dump() << "\n";
+    if (!out.flush()) throw ConfigError("cannot write '" + tmp + "'");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw ConfigError("cannot rename '" + tmp + "' to '" + path + "'");
 }
 
 void require(bool ok, const std::string& context, const std::string& field, double value,

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <stdexcept>
 #include <string>
 
@@ -153,6 +155,121 @@ BeliefSummary TargetBelief::update(const ViewDetections& v, const world::Occupan
   ++summary_.version;
   summarise();
   return summary_;
+}
+
+namespace {
+constexpr char kBeliefMagic[8] = {'V', 'S', 'T', 'B', 'E', 'L', '0', '1'};
+
+struct Out {
+  std::ofstream& f;
+  template <typename T>
+  void put(const T& v) { f.write(reinterpret_cast<const char*>(&v), sizeof v); }
+  template <typename T>
+  void put_all(const std::vector<T>& v) {
+    put(static_cast<std::uint64_t>(v.size()));
+    f.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+  }
+};
+struct In {
+  std::ifstream& f;
+  const std::string& path;
+  std::uint64_t left;  // bytes
+  void need(std::uint64_t n, const char* what) {
+    if (n > left) throw std::runtime_error("'" + path + "' is truncated (in " + what + ")");
+    left -= n;
+  }
+  template <typename T>
+  T get(const char* what) {
+    T v;
+    need(sizeof v, what);
+    f.read(reinterpret_cast<char*>(&v), sizeof v);
+    return v;
+  }
+  template <typename T>
+  std::vector<T> get_all(const char* what) {
+    const auto n = get<std::uint64_t>(what);
+    if (n > left / sizeof(T)) throw std::runtime_error("'" + path + "' is truncated (in " + what + ")");
+    need(n * sizeof(T), what);
+    std::vector<T> v(n);
+    f.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+    return v;
+  }
+};
+}  // namespace
+
+void TargetBelief::save(const std::string& path) const {
+  std::ofstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error("cannot write '" + path + "'");
+  Out o{f};
+  f.write(kBeliefMagic, sizeof kBeliefMagic);
+  o.put(grid_.nx), o.put(grid_.ny), o.put(grid_.nz), o.put(grid_.resolution);
+  o.put(grid_.origin.x()), o.put(grid_.origin.y()), o.put(grid_.origin.z());
+  o.put_all(grid_.p);
+  o.put_all(pruned_);
+  std::vector<double> det;
+  for (const auto& d : detections_) det.insert(det.end(), {d.x(), d.y(), d.z()});
+  o.put_all(det);
+  o.put_all(detection_likelihood_);
+  o.put(resets_), o.put(unsupported_);
+  const auto& s = summary_;
+  o.put(s.version), o.put(s.view_id), o.put(static_cast<std::uint8_t>(s.detected)), o.put(s.detections);
+  o.put(static_cast<std::uint8_t>(s.has_position)), o.put(s.best.x()), o.put(s.best.y()), o.put(s.best.z());
+  o.put(s.confidence), o.put(s.max_voxel_p), o.put(s.detection_prior), o.put(s.likelihood), o.put(s.inliers);
+  if (!f.flush()) throw std::runtime_error("cannot write '" + path + "'");
+}
+
+void TargetBelief::load(const std::string& path) {
+  std::ifstream f(path, std::ios::binary | std::ios::ate);
+  if (!f) throw std::runtime_error("cannot open '" + path + "'");
+  const auto size = static_cast<std::uint64_t>(f.tellg());
+  f.seekg(0);
+  In in{f, path, size};
+  char magic[sizeof kBeliefMagic];
+  in.need(sizeof magic, "the header");
+  f.read(magic, sizeof magic);
+  if (std::memcmp(magic, kBeliefMagic, sizeof magic) != 0) throw std::runtime_error("'" + path + "' is not a target belief file");
+  const int nx = in.get<int>("the grid"), ny = in.get<int>("the grid"), nz = in.get<int>("the grid");
+  const double res = in.get<double>("the grid");
+  const Eigen::Vector3d origin(in.get<double>("the grid"), in.get<double>("the grid"), in.get<double>("the grid"));
+  if (nx != grid_.nx || ny != grid_.ny || nz != grid_.nz || std::abs(res - grid_.resolution) > 1e-12 ||
+      (origin - grid_.origin).norm() > 1e-9)
+    throw std::runtime_error("'" + path + "' holds a " + std::to_string(nx) + " x " + std::to_string(ny) + " x " +
+                             std::to_string(nz) + " grid of " + std::to_string(res) + " m, this belief's is " +
+                             std::to_string(grid_.nx) + " x " + std::to_string(grid_.ny) + " x " +
+                             std::to_string(grid_.nz) + " of " + std::to_string(grid_.resolution) + " m");
+  auto p = in.get_all<double>("p");
+  auto pruned = in.get_all<std::uint8_t>("the pruned voxels");
+  if (p.size() != grid_.p.size() || (!pruned.empty() && pruned.size() != grid_.p.size()))
+    throw std::runtime_error("'" + path + "' holds " + std::to_string(p.size()) + " voxels, the grid has " +
+                             std::to_string(grid_.p.size()));
+  for (double v : p)
+    if (!std::isfinite(v) || v < 0 || v > 1) throw std::runtime_error("'" + path + "' holds a p outside [0, 1]");
+  const auto det = in.get_all<double>("the detections");
+  auto lik = in.get_all<double>("the detections' likelihoods");
+  if (det.size() % 3 != 0 || det.size() / 3 != lik.size())
+    throw std::runtime_error("'" + path + "': the detections and their likelihoods do not match");
+  BeliefSummary s;
+  const auto resets = in.get<std::uint64_t>("the counts"), unsupported = in.get<std::uint64_t>("the counts");
+  s.version = in.get<std::uint64_t>("the summary");
+  s.view_id = in.get<std::uint64_t>("the summary");
+  s.detected = in.get<std::uint8_t>("the summary") != 0;
+  s.detections = in.get<std::uint32_t>("the summary");
+  s.has_position = in.get<std::uint8_t>("the summary") != 0;
+  s.best = {in.get<double>("the summary"), in.get<double>("the summary"), in.get<double>("the summary")};
+  s.confidence = in.get<double>("the summary");
+  s.max_voxel_p = in.get<double>("the summary");
+  s.detection_prior = in.get<double>("the summary");
+  s.likelihood = in.get<double>("the summary");
+  s.inliers = in.get<std::uint32_t>("the summary");
+  if (!f) throw std::runtime_error("cannot read '" + path + "'");
+  grid_.p = std::move(p);
+  pruned_ = std::move(pruned);
+  detections_.clear();
+  for (std::size_t i = 0; i < det.size(); i += 3) detections_.emplace_back(det[i], det[i + 1], det[i + 2]);
+  detection_likelihood_ = std::move(lik);
+  resets_ = resets;
+  unsupported_ = unsupported;
+  summary_ = s;
 }
 
 }  // namespace vsearch::probability

@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <stdexcept>
 
@@ -124,6 +126,53 @@ TEST(TargetBelief, DetectionsConcentrateTheMassAndConfirm) {
   EXPECT_GT(s2.confidence, 0.98);  // a second detection confirms it
   EXPECT_EQ(s2.detections, 2u);
   EXPECT_NEAR(b.grid().sum(), 1.0, 1e-9);
+}
+
+// A service restarted on its state directory goes on with the same belief: saved after a
+// detection, loaded into a fresh prior, then both take the same next view to the same p; a
+// truncated file, a foreign file and another grid's file are refused, the belief unchanged.
+TEST(TargetBelief, SavedAndLoadedItGoesOnAsBefore) {
+  const world::OccupancyMap map = seen_map();
+  TargetBelief b({0, 0, 0}, {4, 2, 2}, params());
+  ViewDetections v;
+  v.view_id = 1;
+  v.camera = {0.2, 1.0, 0.0, 0.0};
+  v.poses.push_back({Eigen::Vector3d(2.0, 1.0, 0.9), 0.999, 40});
+  b.update(v, map);
+  const std::string file = ::testing::TempDir() + "/belief.bel";
+  b.save(file);
+  TargetBelief c({0, 0, 0}, {4, 2, 2}, params());
+  c.load(file);
+  EXPECT_EQ(c.grid().p, b.grid().p);
+  EXPECT_EQ(c.summary().detections, 1u);
+  EXPECT_EQ(c.summary().version, b.summary().version);
+  EXPECT_NEAR(c.summary().confidence, b.summary().confidence, 0);
+  v.view_id = 2;
+  const BeliefSummary sb = b.update(v, map), sc = c.update(v, map);
+  EXPECT_EQ(c.grid().p, b.grid().p);
+  EXPECT_EQ(sc.detections, 2u);
+  EXPECT_EQ(sc.version, sb.version);
+  EXPECT_DOUBLE_EQ(sc.confidence, sb.confidence);
+
+  TargetBelief fresh({0, 0, 0}, {4, 2, 2}, params());
+  const std::vector<double> prior = fresh.grid().p;
+  {  // truncated: the first half of the file
+    std::ifstream in(file, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::ofstream(file + ".half", std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+    std::ofstream(file + ".foreign", std::ios::binary) << "not a belief at all";
+  }
+  for (const std::string& bad : {file + ".half", file + ".foreign", file + ".missing"}) {
+    EXPECT_THROW(fresh.load(bad), std::runtime_error) << bad;
+    EXPECT_EQ(fresh.grid().p, prior) << bad;
+  }
+  TargetBelief other({0, 0, 0}, {3, 2, 2}, params());  // another box: another grid
+  try {
+    other.load(file);
+    ADD_FAILURE() << "another grid's belief was loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("grid"), std::string::npos) << e.what();
+  }
 }
 
 // A table top at z = 0.71 (x in [1.5, 2.5], y in [0.5, 1.5]) seen from the camera at (0.2, 1, 1.4).

@@ -20,7 +20,8 @@ class RobotClient {
   // Waits until the driver's endpoints matched and its state arrived.
   bool wait_ready(std::chrono::milliseconds timeout);
   std::optional<msg::RobotState> state() const;
-  // Sends the command and waits for its result; nullopt when none came within timeout.
+  // Sends the command and waits for its result; nullopt when none came within timeout. A driver
+  // that restarts meanwhile (its state's sequence numbers start again) gets the command again.
   std::optional<msg::CommandResult> execute(const msg::RobotCommand& c, std::chrono::milliseconds timeout);
 
  private:
@@ -28,6 +29,7 @@ class RobotClient {
   std::condition_variable cv_;
   std::map<std::uint64_t, msg::CommandResult> results_;
   std::optional<msg::RobotState> state_;
+  std::uint64_t driver_restarts_ = 0;
   std::unique_ptr<Writer<msg::RobotCommandPubSubType>> out_;
   std::unique_ptr<Reader<msg::CommandResultPubSubType>> result_in_;
   std::unique_ptr<Reader<msg::RobotStatePubSubType>> state_in_;

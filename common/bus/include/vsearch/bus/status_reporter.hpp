@@ -1,6 +1,7 @@
 // Publishes a service's ServiceStatus (state, processed count, counters of rejected input by
 // reason, the participant's own among them (rejected.malformed_sample), last error, and
-// "matched.<topic>": how many writers each tracked reader matched) on the status topic: on every change the node reports, when a tracked match count changes, and
+// "matched.<topic>": how many writers each tracked reader matched, and "incarnation": when the
+// service started, in µs since the epoch, so that a restart is seen) on the status topic: on every change the node reports, when a tracked match count changes, and
 // every second otherwise. Launchers and tests read it to know a service is up, that its
 // readers see their publishers (a volatile reader misses what was written before it
 // matched), and what it refused.
@@ -34,6 +35,7 @@ class StatusReporter {
   const core::Counters& counters_;
   const core::Counters& bus_counters_;  // the participant's (malformed samples)
   std::uint64_t seq_ = 0;
+  std::uint64_t incarnation_;  // when this reporter was made (µs since the epoch): a restart changes it
   std::string last_error_;
   struct Tracked {
     std::string name;

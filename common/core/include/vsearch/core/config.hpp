@@ -71,6 +71,10 @@ class ConfigReader {
 // Reads a JSON file; throws ConfigError naming the file and the parse error.
 nlohmann::json read_json_file(const std::string& path);
 
+// Writes j to path atomically (path.tmp, then rename): a kill at any moment leaves the old file
+// or the new one, never a part. The services' persisted state (--state-dir) is written so.
+void write_json_file_atomic(const std::string& path, const nlohmann::json& j);
+
 // Throws ConfigError("<context>: <field> = <value>: <why>") unless ok.
 void require(bool ok, const std::string& context, const std::string& field, double value,
              const std::string& why);

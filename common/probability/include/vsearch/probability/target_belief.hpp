@@ -88,6 +88,13 @@ class TargetBelief {
   static bool supported(const world::OccupancyMap& map, const Eigen::Vector3d& q, double support_depth);
   std::uint64_t unsupported() const { return unsupported_; }  // voxels whose p went to 0 for lack of support
 
+  // The whole belief (p, the detections, the summary, the counts) to a file and back, for a
+  // service that must go on after a restart. load() throws std::runtime_error naming what is
+  // wrong (not a belief file, a truncated one, another grid than this belief's), leaving the
+  // belief as it was.
+  void save(const std::string& path) const;
+  void load(const std::string& path);
+
  private:
   void summarise();
 
