@@ -108,7 +108,6 @@ void GatewayNode::refuse(const msg::NextView& nv, const std::string& counter, co
 void GatewayNode::answer(const msg::ViewReached& r) {
   reached_out_->write(r);
   last_answer_ = r;
-  last_answer_at_ = std::chrono::system_clock::now();
 }
 
 bool GatewayNode::answered_again(const msg::NextView& nv) {
@@ -117,21 +116,13 @@ bool GatewayNode::answered_again(const msg::NextView& nv) {
     counters_.add("ignored.stale_next_view");
     return true;
   }
-  const auto sent = std::chrono::system_clock::time_point(
-      std::chrono::duration_cast<std::chrono::system_clock::duration>(std::chrono::seconds(nv.header().stamp().sec()) +
-                                                                      std::chrono::nanoseconds(nv.header().stamp().nanosec())));
-  if (sent <= last_answer_at_ || !last_answer_->reached()) {
-    counters_.add("next_views.answered_again");
-    core::log_info("decision ", nv.decision_id(), " sent again: answered again");
-    msg::ViewReached r = *last_answer_;
-    r.header().stamp(bus::now_stamp());
-    r.header().seq(++seq_);
-    reached_out_->write(r);
-    return true;
-  }
-  counters_.add("next_views.taken_again");
-  core::log_info("decision ", nv.decision_id(), " sent again after its answer: the view is taken again");
-  return false;
+  counters_.add("next_views.answered_again");
+  core::log_info("decision ", nv.decision_id(), " sent again: answered again");
+  msg::ViewReached r = *last_answer_;
+  r.header().stamp(bus::now_stamp());
+  r.header().seq(++seq_);
+  reached_out_->write(r);
+  return true;
 }
 
 void GatewayNode::handle(const msg::NextView& nv) {

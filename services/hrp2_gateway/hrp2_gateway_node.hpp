@@ -11,8 +11,8 @@
 //    reached with the view id, or refused / stopped with the reason and the counter it counts.
 // After a contact it retraces the last backoff_s of the motion (the way it came is free).
 // A next view sent again (the planner's view in flight, after a restart somewhere on its way) is
-// answered again if the answer went out after it was sent, and otherwise taken again (the walk is
-// empty where the robot stands already): a view is never walked twice, and never lost.
+// answered again, never walked twice; a view the planner takes again comes as a new decision where
+// the robot stands (no walk).
 // It accounts views reached and refused (by reason), collisions, distance walked, body turning,
 // head rotation and motion time (request "stats"). The driver is an interface (robot_driver.hpp);
 // SimDriver drives sim_plant over DDS.
@@ -65,8 +65,8 @@ class GatewayNode {
   void handle(const msg::Grid2D& g);
   void refuse(const msg::NextView& nv, const std::string& counter, const std::string& why);
   void answer(const msg::ViewReached& r);  // publishes gateway/view_reached and keeps it (last_answer_)
-  // A next view the planner sent again (the same decision id): true when it is answered here
-  // (answered already after it was sent, or an older decision), false when the view is taken again.
+  // A next view the planner sent again (the same decision id as the last answered: answered
+  // again) or an older one (ignored): true; false for a new decision.
   bool answered_again(const msg::NextView& nv);
   void back_off(const robot::Trajectory& t, double stopped_at);
   void escape();  // a side-step when there is nothing to retrace
@@ -82,7 +82,6 @@ class GatewayNode {
   double distance_ = 0, turning_ = 0, head_rotation_ = 0, motion_time_ = 0;
   std::vector<Eigen::Vector2d> contacts_;  // where the body touched the world (obstacles from then on)
   std::optional<msg::ViewReached> last_answer_;          // the last decision's answer...
-  std::chrono::system_clock::time_point last_answer_at_;  // ...and when it went out
   bus::Participant participant_;
   bus::StatusReporter status_;
   std::unique_ptr<RobotDriver> driver_;

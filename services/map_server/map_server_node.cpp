@@ -2,6 +2,7 @@
 #include "map_server_node.hpp"
 
 #include "vsearch/bus/convert.hpp"
+#include "vsearch/bus/convert_json.hpp"
 #include "vsearch/bus/convert_map.hpp"
 #include "vsearch/bus/convert_target.hpp"
 #include "vsearch/core/config.hpp"
@@ -320,7 +321,6 @@ void MapServerNode::publish_version(const world::MapDelta& delta, bool force_sna
   d.header().stamp(bus::now_stamp());
   d.header().seq(++seq_);
   delta_out_->write(d);
-  persist();
   if (force_snapshot || delta.version % static_cast<std::uint64_t>(config_.snapshot_every) == 0) publish_snapshot();
   publish_grid();
   msg::MapInfo info;
@@ -337,7 +337,13 @@ void MapServerNode::publish_version(const world::MapDelta& delta, bool force_sna
     info.bounds_voxels(coverage_.voxels());
     info.unknown_percent(coverage_.unknown_percent());
     info.observable_unknown_percent(coverage_.observable_unknown_percent());
+    info.occupied(map_.count(world::VoxelState::kOccupied));
+    info.free(map_.count(world::VoxelState::kFree));
+    // What the "view" request tells a planner that lost this (a restart): the last views' infos.
+    infos_[view_id] = info;
+    while (infos_.size() > 32) infos_.erase(infos_.begin());
   }
+  persist();  // with the info: a map server restarted on it still knows what this view revealed
   info_out_->write(info);
   status_.publish("running");
 }
@@ -398,8 +404,14 @@ void MapServerNode::publish_target() {
   m.version(s.version);
   m.view_id(s.view_id);
   probability_out_->write(m);
-  msg::TargetBelief b;
+  msg::TargetBelief b = belief_msg();
   b.header() = m.header();
+  belief_out_->write(b);
+}
+
+msg::TargetBelief MapServerNode::belief_msg() const {
+  const probability::BeliefSummary& s = target_->summary();
+  msg::TargetBelief b;
   b.version(s.version);
   b.view_id(s.view_id);
   b.detected(s.detected);
@@ -414,7 +426,7 @@ void MapServerNode::publish_target() {
   b.detection_prior(s.detection_prior);
   b.likelihood(s.likelihood);
   b.inliers(s.inliers);
-  belief_out_->write(b);
+  return b;
 }
 
 void MapServerNode::publish_snapshot() {
@@ -465,7 +477,9 @@ void MapServerNode::persist() {
   }
   {
     std::ofstream out(dir / "state.json.tmp");
-    out << nlohmann::json{{"version", map_.version()}, {"map", name}}.dump() << "\n";
+    nlohmann::json j{{"version", map_.version()}, {"map", name}};
+    if (!infos_.empty()) j["info"] = bus::to_json(infos_.rbegin()->second);
+    out << j.dump() << "\n";
   }
   fs::rename(dir / "state.json.tmp", dir / "state.json");
   if (!previous.empty() && previous != name) fs::remove(dir / previous);
@@ -485,6 +499,11 @@ void MapServerNode::restore() {
                                std::to_string(config_.map.resolution));
     m.set_version(version);
     map_ = std::move(m);
+    if (j.contains("info")) {
+      const msg::MapInfo info = bus::map_info_from_json(j.at("info"));
+      infos_[info.view_id()] = info;
+      last_view_ = info.view_id();
+    }
     counters_.add("restored");
     core::log_info("restored map version ", version, " from ", (dir / "state.json").string());
   } catch (const std::exception& e) {
@@ -553,6 +572,17 @@ bus::Reply MapServerNode::on_request(const std::string& op, const std::string& b
                            {"unknown_percent", coverage_.unknown_percent()},
                            {"observable_unknown_percent", coverage_.observable_unknown_percent()},
                            {"counters", counters}}.dump()};
+  }
+  if (op == "view") {  // {"view_id": V}: whether view V was integrated, its info, the belief now
+    const auto v = req.at("view_id").get<std::uint64_t>();
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    const auto it = infos_.find(v);
+    nlohmann::json j{{"view_id", v},
+                     {"integrated", it != infos_.end()},
+                     {"info", it != infos_.end() ? bus::to_json(it->second) : nlohmann::json(nullptr)},
+                     {"last_view", last_view_},
+                     {"belief", target_ ? bus::to_json(belief_msg()) : nlohmann::json(nullptr)}};
+    return {0, "ok", j.dump()};
   }
   if (op == "save") {
     // Any participant on the domain can ask: the file stays inside the export directory.

@@ -1,7 +1,8 @@
 // map_server: the map of record. Takes depth clouds with their sensor pose, checks them,
 // filters them (PCL voxel grid + outlier removal), integrates them into the occupancy octree,
 // versions the map, publishes each version's delta, a full snapshot that late joiners receive,
-// and the 2D projection of obstacles; persists the map and restores it on restart. Given the
+// and the 2D projection of obstacles; persists the map (with the last view's info and, searching,
+// the target probability) and restores it on restart. Given the
 // environment's box (bounds_min / bounds_max) it keeps how much of it is still unknown (and of a
 // mask of observable voxels, coverage_mask) and publishes it per version on map/info.
 // With target_search (and the box), it also keeps the target presence probability p(v, t)
@@ -9,7 +10,8 @@
 // integrated (occlusion comes from the map), published whole on map/target_probability (the
 // workers' DP) and summarised on map/target_belief (the planner's search strategy).
 // Requests (bus::Replier "map_server"): save {path}, load {path} (.ot: exact log-odds, else
-// .bt), stats, snapshot.
+// .bt), stats, snapshot, view {view_id} (whether that view was integrated, its map/info, and the
+// target belief now: what a restarted planner asks instead of taking the view again).
 #pragma once
 
 #include "vsearch/bus/participant.hpp"
@@ -29,6 +31,8 @@
 #include <vsearch/msg/world_mapPubSubTypes.h>
 
 #include <nlohmann/json.hpp>
+
+#include <map>
 
 namespace vsearch::map_server {
 
@@ -73,6 +77,7 @@ class MapServerNode {
   void publish_grid();
   void persist();
   void persist_target();  // target.bel in state_dir (search)
+  msg::TargetBelief belief_msg() const;  // the belief's summary as map/target_belief (header not set)
   void restore_target();
   void update_target(const msg::Detections& d);
   void publish_target();
@@ -91,6 +96,7 @@ class MapServerNode {
   std::mutex detections_mutex_;
   std::vector<msg::Detections> detections_;     // waiting for their view's cloud
   std::uint64_t last_view_ = 0;                 // the latest view integrated
+  std::map<std::uint64_t, msg::MapInfo> infos_;  // the last views' map/info, by view id (map_mutex_)
   std::uint64_t seq_ = 0;
   bus::Participant participant_;
   bus::StatusReporter status_;

@@ -1,3 +1,3 @@
-add_executable(planner main.cpp planner_node.cpp mission_checkpoint.cpp)
+add_executable(planner main.cpp planner_node.cpp mission_checkpoint.cpp view_recovery.cpp)
 target_link_libraries(planner PRIVATE vsearch_planning vsearch_navigation vsearch_world_model vsearch_bus vsearch_core)
 vsearch_warnings(planner)

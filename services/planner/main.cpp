@@ -1,4 +1,9 @@
 // planner: chooses the next view from the visibility map's candidates (see planner_node.hpp).
+// GCC 12 takes the inlined config's strings for maybe-uninitialized in service_main (a false
+// positive that comes and goes with PlannerNode's size); the config is value-initialised.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include "planner_node.hpp"
 
 #include "vsearch/core/service_main.hpp"

@@ -10,6 +10,7 @@
 #include "planner_node.hpp"
 
 #include "vsearch/bus/convert.hpp"
+#include "vsearch/bus/convert_json.hpp"
 #include "vsearch/core/config.hpp"
 #include "vsearch/core/log.hpp"
 
@@ -42,32 +43,6 @@ std::vector<core::SensorConfiguration> configs_from(const nlohmann::json& j) {
   return out;
 }
 
-nlohmann::json to_json(const msg::TargetBelief& b) {
-  return {{"version", b.version()},       {"view_id", b.view_id()},       {"detected", b.detected()},
-          {"detections", b.detections()}, {"has_position", b.has_position()}, {"best", {b.best_x(), b.best_y(), b.best_z()}},
-          {"confidence", b.confidence()}, {"confidence_radius", b.confidence_radius()},
-          {"max_voxel_p", b.max_voxel_p()}, {"detection_prior", b.detection_prior()}, {"likelihood", b.likelihood()},
-          {"inliers", b.inliers()}};
-}
-msg::TargetBelief belief_from(const nlohmann::json& j) {
-  msg::TargetBelief b;
-  b.version(j.at("version").get<std::uint64_t>());
-  b.view_id(j.at("view_id").get<std::uint64_t>());
-  b.detected(j.at("detected").get<bool>());
-  b.detections(j.at("detections").get<std::uint32_t>());
-  b.has_position(j.at("has_position").get<bool>());
-  b.best_x(j.at("best").at(0).get<double>());
-  b.best_y(j.at("best").at(1).get<double>());
-  b.best_z(j.at("best").at(2).get<double>());
-  b.confidence(j.at("confidence").get<double>());
-  b.confidence_radius(j.at("confidence_radius").get<double>());
-  b.max_voxel_p(j.at("max_voxel_p").get<double>());
-  b.detection_prior(j.at("detection_prior").get<double>());
-  b.likelihood(j.at("likelihood").get<double>());
-  b.inliers(j.at("inliers").get<std::uint32_t>());
-  return b;
-}
-
 }  // namespace
 
 std::string PlannerNode::checkpoint_path() const {
@@ -80,7 +55,7 @@ void PlannerNode::save_checkpoint() const {
   nlohmann::json contacts = nlohmann::json::array(), beliefs = nlohmann::json::array(),
                  stalls = nlohmann::json::object();
   for (const auto& c : m.contacts) contacts.push_back({c.x(), c.y()});
-  for (const auto& b : m.beliefs) beliefs.push_back(to_json(b));
+  for (const auto& b : m.beliefs) beliefs.push_back(bus::to_json(b));
   for (const auto& [k, v] : m.stall_reasons) stalls[k] = v;
   nlohmann::json j{{"format", kCheckpointFormat},
                    {"strategy", config_.strategy},
@@ -112,7 +87,7 @@ void PlannerNode::save_checkpoint() const {
                    {"exhausted", m.exhausted},
                    {"lambda_dp", m.lambda_dp},
                    {"lambda_ni", m.lambda_ni},
-                   {"belief", m.belief ? to_json(*m.belief) : nlohmann::json(nullptr)},
+                   {"belief", m.belief ? bus::to_json(*m.belief) : nlohmann::json(nullptr)},
                    {"beliefs", beliefs},
                    {"first_detection_view", m.first_detection_view},
                    {"found", m.found},
@@ -183,8 +158,8 @@ bool PlannerNode::restore_checkpoint() {
     m.exhausted = j.at("exhausted").get<bool>();
     m.lambda_dp = j.at("lambda_dp").get<double>();
     m.lambda_ni = j.at("lambda_ni").get<double>();
-    if (!j.at("belief").is_null()) m.belief = belief_from(j.at("belief"));
-    for (const auto& b : j.at("beliefs")) m.beliefs.push_back(belief_from(b));
+    if (!j.at("belief").is_null()) m.belief = bus::belief_from_json(j.at("belief"));
+    for (const auto& b : j.at("beliefs")) m.beliefs.push_back(bus::belief_from_json(b));
     m.first_detection_view = j.at("first_detection_view").get<std::int64_t>();
     m.found = j.at("found").get<bool>();
     m.allow_repeats = j.at("allow_repeats").get<bool>();
@@ -215,7 +190,8 @@ bool PlannerNode::restore_checkpoint() {
     mission_ = std::move(m);
     in_flight_ = in_flight;
     next_decision_ = std::max(next_decision_, j.at("next_decision").get<std::uint64_t>());
-    if (waits_for_view) resend_at_ = Clock::now();  // once the gateway hears the planner again
+    in_flight_sent_ = Clock::now();
+    if (waits_for_view) resend_at_ = Clock::now();  // recovered once the gateway hears the planner again
     counters_.add("restored");
     core::log_info("restored the mission from ", file, ": view ", mission_.views, " of ", mission_.budget, ", phase ",
                    phase, waits_for_view ? ", the view in flight (decision " + std::to_string(in_flight_->decision_id()) +

@@ -214,6 +214,7 @@ PlannerNode::PlannerNode(const PlannerConfig& config)
     return on_request(op, b);
   });
   monitor_ = std::make_unique<bus::StatusMonitor>(participant_);
+  requester_ = std::make_unique<bus::Requester>(participant_, "planner");
   if (restore_checkpoint()) update_mission_json();
 }
 
@@ -770,65 +771,11 @@ void PlannerNode::send_next_view(const core::SensorConfiguration& c, const std::
   in_flight_ = nv;
   in_flight_sent_ = Clock::now();
   resend_at_.reset();
+  // A planner just started (restored) may decide before the gateway hears it: a volatile sample
+  // written before the match is lost, so the view goes again once the match is there.
+  if (next_view_out_->matched() == 0) resend_at_ = Clock::now();
   counters_.add("mission.next_views");
   save_checkpoint();
-}
-
-// The services the view in flight goes through: a new incarnation of one (its status says it
-// started again) may have lost it, so it goes again once that service runs (and a second more,
-// for its readers to match). Without any restart, a view whose answer has not come for
-// resend_after_s goes again too (a message lost on a bad network).
-void PlannerNode::watch_restarts() {
-  const auto now = Clock::now();
-  std::vector<std::string> chain = {"hrp2_gateway", "sim_plant", "map_server"};
-  if (mission_.search) chain.push_back("recognizer");
-  for (const auto& name : chain) {
-    const std::uint64_t inc = monitor_->counter(name, "incarnation");
-    if (inc == 0) continue;
-    std::uint64_t& known = incarnations_[name];
-    if (known != 0 && inc != known) {
-      counters_.add("mission.restarts_seen");
-      core::log_warn("mission: ", name, " restarted", waits_for_view() ? ": the view in flight goes again when it runs" : "");
-      if (waits_for_view()) {
-        resend_at_ = now + std::chrono::seconds(1);
-        resend_waits_for_ = name;
-      }
-    }
-    known = inc;
-  }
-  if (!waits_for_view()) {
-    resend_at_.reset();
-    return;
-  }
-  if (!resend_at_ && now - in_flight_sent_ > std::chrono::duration<double>(config_.resend_after_s)) {
-    resend_view("no answer for " + std::to_string(static_cast<int>(config_.resend_after_s)) + " s");
-    return;
-  }
-  if (!resend_at_ || now < *resend_at_ || !robot_ || next_view_out_->matched() == 0) return;
-  // Restored: the mission's progress must reach whoever follows it (volatile: a sample written
-  // before the match is lost), unless nobody has for 3 s.
-  if (resend_waits_for_.empty() && progress_out_->matched() == 0 && now - started_ < std::chrono::seconds(3)) return;
-  if (!resend_waits_for_.empty()) {
-    const auto st = monitor_->latest(resend_waits_for_);
-    if (!st || st->state() != "running") return;
-  }
-  resend_view(resend_waits_for_.empty() ? std::string("the planner restarted") : resend_waits_for_ + " restarted");
-}
-
-// The view in flight once more, as it was sent (same decision id): the gateway answers it again
-// if it has answered it after this was stamped, and otherwise walks there (where the robot is
-// already, if it got there) and takes the view again.
-void PlannerNode::resend_view(const std::string& why) {
-  resend_at_.reset();
-  resend_waits_for_.clear();
-  if (!in_flight_ || !waits_for_view()) return;
-  in_flight_->header().stamp(bus::now_stamp());
-  in_flight_->header().seq(++seq_);
-  next_view_out_->write(*in_flight_);
-  in_flight_sent_ = Clock::now();
-  mission_.phase_since = Clock::now();
-  counters_.add("mission.resent");
-  core::log_warn("mission: the view in flight (decision ", in_flight_->decision_id(), ") sent again: ", why);
 }
 
 bool PlannerNode::send_next_option() {
@@ -1059,6 +1006,12 @@ void PlannerNode::handle(const msg::ViewReached& v) {
     m.awaited_view = v.view_id();
     m.phase = Phase::kWaitMapInfo;
     m.phase_since = Clock::now();
+    if (m.resent) {  // answered again: its map version may have gone out before; ask soon
+      m.resent = false;
+      resend_at_ = Clock::now() + std::chrono::milliseconds(500);
+      resend_waits_for_.clear();
+      resend_lost_ = false;
+    }
     save_checkpoint();
     // The map server may have integrated the view before the gateway's answer came.
     for (const auto& info : early_info_)
@@ -1098,6 +1051,9 @@ void PlannerNode::handle(const msg::ViewReached& v) {
 void PlannerNode::handle(const msg::MapInfo& info) {
   Mission& m = mission_;
   if (!mission_active() || m.phase != Phase::kWaitMapInfo || info.view_id() != m.awaited_view) {
+    if (m.phase == Phase::kWaitMapInfo)
+      core::log_info("map/info of view id ", info.view_id(), " (version ", info.header().map_version(), ") while view id ",
+                     m.awaited_view, "'s is awaited");
     if (mission_active() && info.view_id() > m.awaited_view) {  // its view's answer may still come
       early_info_.push_back(info);
       if (early_info_.size() > 8) early_info_.pop_front();
@@ -1186,6 +1142,10 @@ void PlannerNode::after_view() {
 
 void PlannerNode::publish_progress(const std::string& state, const std::string& reason) {
   const Mission& m = mission_;
+  // Just started (restored): whoever follows the mission must hear this view (volatile).
+  const auto since_start = Clock::now() - started_;
+  if (progress_out_->matched() == 0 && since_start < std::chrono::seconds(5))
+    progress_out_->wait_for_matched(1, std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::seconds(5) - since_start));
   msg::MissionProgress p;
   p.header().stamp(bus::now_stamp());
   p.header().seq(++seq_);

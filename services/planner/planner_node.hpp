@@ -258,8 +258,12 @@ class PlannerNode {
   std::string checkpoint_path() const;
   void save_checkpoint() const;
   bool restore_checkpoint();
-  void watch_restarts();  // a new incarnation of a service on the view's way: send the view again
-  void resend_view(const std::string& why);
+  // The view in flight across failures on its way (view_recovery.cpp): watches the services'
+  // incarnations and the answer's delay; recovers the view (sent again, its info asked of the map
+  // server, or, when lost says it may be lost and the map server lacks it, taken again).
+  void watch_restarts();
+  void recover_view(const std::string& why, bool lost);
+  void retake_view(const std::string& why);
 
   PlannerConfig config_;
   std::unique_ptr<planning::Strategy> strategy_;  // by config_.strategy, anew for each mission
@@ -313,7 +317,8 @@ class PlannerNode {
     std::int64_t first_detection_view = -1;
     bool found = false;
     bool allow_repeats = false;           // a second pass over the options (searching)
-    bool taken_again = false;             // the view in flight was taken again (see resend_view)
+    bool taken_again = false;             // the view in flight was taken again (view_recovery.cpp)
+    bool resent = false;                  // ...or its NextView sent again
   };
   Mission mission_;
   bool mission_active() const { return mission_.phase != Phase::kIdle && mission_.phase != Phase::kDone; }
@@ -338,6 +343,8 @@ class PlannerNode {
   Clock::time_point in_flight_sent_;              // when it was last sent
   std::optional<Clock::time_point> resend_at_;    // send it again then (restored, or a restart seen)
   std::string resend_waits_for_;                  // ...once this restarted service runs
+  bool resend_lost_ = false;                      // ...and what it saw may be lost there
+  std::unique_ptr<bus::Requester> requester_;     // asks the map server about a view
   std::map<std::string, std::uint64_t> incarnations_;  // of the services on the view's way
   std::unique_ptr<bus::StatusMonitor> monitor_;
   Clock::time_point started_ = Clock::now();

@@ -21,6 +21,19 @@ using namespace std::chrono_literals;
 
 namespace {
 constexpr double kStep = 0.05;                // metres between checked poses
+
+// The key a view's noise is drawn with: where the camera is (x, y to 1 mm, pan and tilt to
+// 0.1 mrad), not the view's number, so that a view taken again where it was (a lost view, see
+// the planner's view_recovery.cpp) renders as it did and the views after it as they would have.
+std::uint64_t noise_key(const core::SensorConfiguration& c) {
+  std::uint64_t h = 0x243F6A8885A308D3ULL;
+  for (double v : {c.x * 1e3, c.y * 1e3, core::wrap_angle(c.pan) * 1e4, c.tilt * 1e4}) {
+    h ^= static_cast<std::uint64_t>(std::llround(v)) + 0x9E3779B97F4A7C15ULL + (h << 6) + (h >> 2);
+    h *= 0xBF58476D1CE4E5B9ULL;
+    h ^= h >> 31;
+  }
+  return h;
+}
 constexpr double kAngleStep = 5 * M_PI / 180;  // radians of body turn between checked poses
 }  // namespace
 
@@ -268,7 +281,7 @@ void SimPlantNode::capture(std::uint64_t command_id) {
   const core::SensorConfiguration sc{pose_.body.x, pose_.body.y, core::wrap_angle(pose_.body.yaw + pose_.head_pan),
                                      pose_.head_tilt};
   const Eigen::Isometry3d pose = core::sensor_pose(sc, config_.robot.visual_plane_height);
-  const sim::DepthFrame f = sim::render_depth(scene_, pose, config_.camera, view_id_);
+  const sim::DepthFrame f = sim::render_depth(scene_, pose, config_.camera, noise_key(sc));
   msg::DepthCloud cloud;
   cloud.header().stamp(bus::now_stamp());
   cloud.header().seq(++seq_);
@@ -288,7 +301,7 @@ void SimPlantNode::capture(std::uint64_t command_id) {
   if (image_out_) {
     const auto t0 = std::chrono::steady_clock::now();
     const sim::ImageFrame im =
-        sim::render_image(scene_, pose, image_params_, target_solid_, target_solid_ ? &texture_ : nullptr, view_id_);
+        sim::render_image(scene_, pose, image_params_, target_solid_, target_solid_ ? &texture_ : nullptr, noise_key(sc));
     msg::CameraImage m;
     m.header() = cloud.header();
     m.header().seq(++seq_);

@@ -1,6 +1,6 @@
 # Multi-process tests: real services as processes, real DDS, on private domains
 # (bus_test 41, perception loop 42, bad input 43/44, visibility map 45/46, planner 47/48/49,
-# explore 50, gateway 51/52, search 53-55, record 63-67, security 68, multihost 72).
+# explore 50, gateway 51/52, search 53-55, record 63-67, security 68, multihost 72, survival 73/74).
 add_library(vsearch_test_harness STATIC harness.cpp)
 target_link_libraries(vsearch_test_harness PUBLIC vsearch_process vsearch_bus GTest::gtest)
 target_compile_definitions(vsearch_test_harness PRIVATE VSEARCH_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
@@ -54,3 +54,7 @@ set_tests_properties(security_test PROPERTIES RUN_SERIAL TRUE)
 # Several hosts (72): services over three network namespaces, a worker's link cut mid-mission.
 add_test(NAME multihost_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
 set_tests_properties(multihost_test PROPERTIES LABELS integration TIMEOUT 240 RUN_SERIAL TRUE)
+# Survival (73/74): services kill -9'd mid-mission and restarted, SIGINT, the recorder killed.
+add_test(NAME survival_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/survival_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+         ${CMAKE_SOURCE_DIR}/deploy/scenes)
+set_tests_properties(survival_test PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)

@@ -8,7 +8,7 @@
 set -u
 out=$1; mode=$2; at=$3; victims=$4; shift 4
 bin=${VSEARCH_BIN:-$(cd "$(dirname "$0")/../.." && pwd)/build/bin/vsearch}
-domain=${DOMAIN:-$((60 + RANDOM % 30))}
+domain=${DOMAIN:-$((120 + RANDOM % 60))}
 repeat=${KILL_REPEAT:-1}
 mkdir -p "$out"
 "$bin" "$mode" --out "$out" --domain "$domain" "$@" > "$out/stdout.log" 2> "$out/stderr.log" &
@@ -20,8 +20,10 @@ while kill -0 "$launcher" 2>/dev/null; do
     IFS=',' read -ra names <<< "$victims"
     for name in "${names[@]}"; do
       exe=${name%%-*}
-      if [ "$name" = "$exe" ]; then pid=$(pgrep -f "/$exe .*--domain $domain\$" | head -1)
-      else pid=$(pgrep -f "/$exe --id ${name#*-} .*--domain $domain\$" | head -1); fi
+      # the executable's path starts the command line (a path argument may hold its name too)
+      if [ "$name" = recorder ]; then pid=$(pgrep -f "^[^ ]*/vsearch record .*--domain $domain\$" | head -1)
+      elif [ "$name" = "$exe" ]; then pid=$(pgrep -f "^[^ ]*/$exe .*--domain $domain\$" | head -1)
+      else pid=$(pgrep -f "^[^ ]*/$exe --id ${name#*-} .*--domain $domain\$" | head -1); fi
       if [ -n "$pid" ]; then kill -9 -- "-$pid" 2>/dev/null || kill -9 "$pid"; echo "killed $name (pid $pid) at view $next" >> "$out/kills.log"
       else echo "no process for $name at view $next" >> "$out/kills.log"; fi
     done

@@ -127,7 +127,10 @@ nlohmann::json file_info(const record::McapFile& f) {
   }
   nlohmann::json meta = nlohmann::json::object();
   for (const auto& m : f.metadata) meta[m.name] = m.entries;
+  nlohmann::json recovered = nullptr;
+  if (f.recovered) recovered = {{"bytes", f.recovered_bytes}, {"stopped_at", f.recovery_note}};
   return {{"library", f.library},
+          {"recovered", recovered},
           {"messages", f.statistics.message_count},
           {"chunks", f.chunk_count},
           {"schemas", f.schemas.size()},
@@ -167,8 +170,19 @@ int replay_main(int argc, char** argv) {
   try {
     file = record::read_mcap(path);
   } catch (const record::McapError& e) {
-    core::log_error("refusing '", path, "': ", e.what(), "; nothing was published");
-    return 1;
+    // A recording whose recorder was killed has no summary: what it holds up to its last
+    // complete chunk is read without it (as `mcap recover` does), and said so.
+    try {
+      file = record::read_mcap(path, true);
+    } catch (const record::McapError&) {
+    }
+    if (file.messages.empty()) {
+      core::log_error("refusing '", path, "': ", e.what(), "; nothing was published");
+      return 1;
+    }
+    core::log_warn("'", path, "' is not whole (", e.what(), "): its recorder did not finish it; replaying the ",
+                   file.messages.size(), " messages of its first ", file.recovered_bytes, " bytes",
+                   file.recovery_note.empty() ? std::string() : " (reading stopped at: " + file.recovery_note + ")");
   }
   if (cli.has("info")) {
     std::cout << file_info(file).dump(2) << std::endl;

@@ -5,7 +5,14 @@
 
 namespace vsearch::bus {
 
-Requester::Requester(Participant& p, std::string requester_id) : id_(std::move(requester_id)) {
+// Correlation ids start at the time of the Requester's making (µs since the epoch), so that a
+// requester that restarts under the same name never reuses an id: a Replier answers a repeated
+// (requester, id) from its cache, and would give a restarted requester its predecessor's answer.
+Requester::Requester(Participant& p, std::string requester_id)
+    : id_(std::move(requester_id)),
+      next_id_(static_cast<std::uint64_t>(
+          std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch())
+              .count())) {
   out_ = p.writer<msg::ServiceRequestPubSubType>(kServiceRequest);
   in_ = p.reader<msg::ServiceReplyPubSubType>(kServiceReply,
                                               [this](const msg::ServiceReply& r) { on_reply(r); });

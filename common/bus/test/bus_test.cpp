@@ -158,6 +158,14 @@ TEST(Bus, MalformedSamplesAreRefusedCountedAndTheReaderGoesOn) {
   fdds::DataWriter* raw = a.publisher()->create_datawriter_with_profile(topic, "stream");
   ASSERT_NE(raw, nullptr);
   ASSERT_TRUE(reader->wait_for_matched(1, 5s));
+  // Both ends: a volatile writer drops what it writes before it has matched the reader.
+  ASSERT_TRUE(detail::wait_for(
+      [&] {
+        fdds::PublicationMatchedStatus st;
+        raw->get_publication_matched_status(st);
+        return st.current_count >= 1;
+      },
+      5s));
   msg::RobotState s;
   s.collisions(7);
   const auto still = record::encode<msg::RobotStatePubSubType>(s);

@@ -708,7 +708,7 @@ struct AttachmentInfo {
 
 class Parser {
  public:
-  Parser(const std::uint8_t* d, std::size_t size) : d_(d), size_(size) {}
+  Parser(const std::uint8_t* d, std::size_t size, bool recover = false) : d_(d), size_(size), recover_(recover) {}
 
   McapFile run() {
     if (size_ < sizeof kMagic || std::memcmp(d_, kMagic, sizeof kMagic) != 0) {
@@ -725,6 +725,10 @@ class Parser {
       f.finish();
     }
     pos = header.end;
+    if (recover_) {
+      recover_data_section(pos);
+      return std::move(out_);
+    }
     data_section(pos);
     summary_section(pos);
     return std::move(out_);
@@ -1064,6 +1068,59 @@ class Parser {
     }
   }
 
+  // As mcap recover does: the data section's records up to the first one that is cut or broken
+  // (a recorder killed mid-chunk), without the summary; that record and what follows are left
+  // out, the statistics are counted from what was read.
+  void recover_data_section(std::uint64_t pos) {
+    for (;;) {
+      const std::size_t n_messages = out_.messages.size(), n_schemas = out_.schemas.size(),
+                        n_channels = out_.channels.size(), n_metadata = out_.metadata.size(), n_chunks = out_.chunk_count;
+      try {
+        if (pos >= size_) break;
+        const Record r = next(pos, size_, "the file");
+        if (r.op == kDataEnd || r.op == kFooter) break;
+        if (r.op != kMessageIndex) open_chunk_ = nullptr;
+        switch (r.op) {
+          case kSchema: schema(r); break;
+          case kChannel: channel(r); break;
+          case kMessage: message(r); break;
+          case kChunk:
+            chunk(r);
+            open_chunk_ = &chunks_.at(r.offset);
+            ++out_.chunk_count;
+            break;
+          case kMessageIndex: message_index(r); break;
+          case kAttachment: attachment(r); break;
+          case kMetadata: metadata(r); break;
+          default: break;  // a summary record out of place: left as it is
+        }
+        pos = r.end;
+      } catch (const McapError& e) {
+        out_.messages.resize(n_messages);
+        out_.schemas.resize(n_schemas);
+        out_.channels.resize(n_channels);
+        out_.metadata.resize(n_metadata);
+        out_.chunk_count = n_chunks;
+        out_.recovery_note = e.what();
+        break;
+      }
+    }
+    out_.recovered = true;
+    out_.recovered_bytes = pos;
+    McapStatistics& st = out_.statistics;
+    st = McapStatistics{};
+    st.message_count = out_.messages.size();
+    st.schema_count = static_cast<std::uint16_t>(out_.schemas.size());
+    st.channel_count = static_cast<std::uint32_t>(out_.channels.size());
+    st.metadata_count = static_cast<std::uint32_t>(out_.metadata.size());
+    st.chunk_count = static_cast<std::uint32_t>(out_.chunk_count);
+    for (const auto& m : out_.messages) {
+      ++st.channel_message_counts[m.channel_id];
+      if (st.message_start_time == 0 || m.log_time < st.message_start_time) st.message_start_time = m.log_time;
+      st.message_end_time = std::max(st.message_end_time, m.log_time);
+    }
+  }
+
   void summary_section(std::uint64_t pos) {
     // Framing first: the records up to the Footer, the Footer, the trailing magic, the CRC.
     const std::uint64_t summary_first = pos;
@@ -1333,6 +1390,7 @@ class Parser {
 
   const std::uint8_t* d_;
   std::uint64_t size_;
+  bool recover_ = false;
   McapFile out_;
   std::map<std::uint64_t, ChunkInfo> chunks_;
   ChunkInfo* open_chunk_ = nullptr;  // the chunk whose Message Index records may follow
@@ -1345,8 +1403,9 @@ class Parser {
 }  // namespace
 
 McapFile parse_mcap(const std::uint8_t* bytes, std::size_t size) { return Parser(bytes, size).run(); }
+McapFile recover_mcap(const std::uint8_t* bytes, std::size_t size) { return Parser(bytes, size, true).run(); }
 
-McapFile read_mcap(const std::string& path) {
+McapFile read_mcap(const std::string& path, bool recover) {
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw McapError("cannot open " + path + ": " + std::strerror(errno), 0);
   const std::streamoff size = in.tellg();
@@ -1354,7 +1413,7 @@ McapFile read_mcap(const std::string& path) {
   std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
   in.seekg(0);
   if (!in.read(reinterpret_cast<char*>(bytes.data()), size)) throw McapError("cannot read " + path, 0);
-  return parse_mcap(bytes.data(), bytes.size());
+  return recover ? recover_mcap(bytes.data(), bytes.size()) : parse_mcap(bytes.data(), bytes.size());
 }
 
 }  // namespace vsearch::record

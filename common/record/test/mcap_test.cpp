@@ -984,5 +984,48 @@ TEST(McapCheckPy, AcceptsWrittenFileRejectsCorrupted) {
   std::remove(path.c_str());
 }
 
+// A recorder killed mid-file (kill -9) leaves magic, Header and the chunks written so far, the
+// last perhaps cut: the strict reader refuses every such prefix, recover_mcap reads each one up
+// to its last whole record: always a prefix of the messages, growing with the prefix, all of
+// them once the data section is whole; plain and zstd chunks.
+TEST(Mcap, AFileCutAnywhereIsRecoveredUpToItsLastWholeChunk) {
+  for (const std::string compression : {"", "zstd"}) {
+    const std::string path = temp_path("cut" + compression);
+    McapWriter::Options o;
+    o.chunk_size = 300;
+    o.compression = compression;
+    {
+      McapWriter w(path, o);
+      const auto s = w.add_schema("S", "omgidl", "struct S { long x; };");
+      const auto c = w.add_channel(s, "t", "cdr", {});
+      for (std::uint32_t i = 0; i < 60; ++i) w.write({c, i, 1000 + i, 1000 + i, payload("message-" + std::to_string(i) + "-padding")});
+      w.add_metadata({"vsearch.mission", {{"k", "v"}}});
+    }
+    std::ifstream in(path, std::ios::binary);
+    const Bytes bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const McapFile whole = parse_mcap(bytes.data(), bytes.size());
+    ASSERT_EQ(whole.messages.size(), 60u);
+    ASSERT_GT(whole.chunk_count, 5u) << compression;
+    std::size_t last = 0, cuts = 0;
+    for (std::size_t n = 40; n < bytes.size(); n += 7) {  // from just after magic and Header
+      EXPECT_THROW(parse_mcap(bytes.data(), n), McapError) << n;
+      const McapFile r = recover_mcap(bytes.data(), n);
+      EXPECT_TRUE(r.recovered);
+      EXPECT_LE(r.recovered_bytes, n);
+      ASSERT_LE(r.messages.size(), 60u);
+      EXPECT_GE(r.messages.size(), last) << n;  // more file, never fewer messages
+      for (std::size_t i = 0; i < r.messages.size(); ++i) ASSERT_EQ(r.messages[i].data, whole.messages[i].data) << n;
+      EXPECT_EQ(r.statistics.message_count, r.messages.size());
+      last = r.messages.size();
+      if (r.messages.size() > 0 && r.messages.size() < 60) ++cuts;
+    }
+    EXPECT_EQ(last, 60u) << "the whole data section is recovered whole";
+    EXPECT_GT(cuts, 10u);
+    EXPECT_EQ(recover_mcap(bytes.data(), bytes.size()).messages.size(), 60u);  // a whole file reads as well
+    EXPECT_THROW(recover_mcap(bytes.data(), 5), McapError);                     // no magic: nothing to recover
+    std::remove(path.c_str());
+  }
+}
+
 }  // namespace
 }  // namespace vsearch::record

@@ -140,11 +140,21 @@ struct McapFile {
   McapStatistics statistics;          // from the summary (checked against the data)
   std::uint64_t summary_start = 0, summary_offset_start = 0;
   std::size_t chunk_count = 0;
+  // recover_mcap only: read without the summary, up to recovered_bytes; why it stopped there
+  // (empty: the data section was whole up to its end).
+  bool recovered = false;
+  std::uint64_t recovered_bytes = 0;
+  std::string recovery_note;
 
   const McapChannel* channel(std::uint16_t id) const;
   const McapSchema* schema(std::uint16_t id) const;
 };
-McapFile read_mcap(const std::string& path);
+McapFile read_mcap(const std::string& path, bool recover = false);
 McapFile parse_mcap(const std::uint8_t* bytes, std::size_t size);
+// A file whose writer never finished it (killed): magic and Header must be whole, then every
+// record of the data section up to the first one that is cut or broken, as `mcap recover` reads
+// it; the summary is not needed (statistics counted from the messages read). Throws McapError
+// only when the magic or the Header is bad.
+McapFile recover_mcap(const std::uint8_t* bytes, std::size_t size);
 
 }  // namespace vsearch::record
