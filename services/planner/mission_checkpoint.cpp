@@ -93,6 +93,7 @@ void PlannerNode::save_checkpoint() const {
                    {"found", m.found},
                    {"allow_repeats", m.allow_repeats},
                    {"next_decision", next_decision_},
+                   {"incarnations", incarnations_},
                    {"in_flight", in_flight_ ? nlohmann::json{{"decision_id", in_flight_->decision_id()},
                                                              {"config", to_json(core::SensorConfiguration{in_flight_->config().x(), in_flight_->config().y(),
                                                                                                      in_flight_->config().pan(), in_flight_->config().tilt()})},
@@ -190,6 +191,9 @@ bool PlannerNode::restore_checkpoint() {
     mission_ = std::move(m);
     in_flight_ = in_flight;
     next_decision_ = std::max(next_decision_, j.at("next_decision").get<std::uint64_t>());
+    // The services' incarnations as the last planner knew them: one that restarted meanwhile (the
+    // same crash, say) is seen as restarted, and what it held of the view may be lost.
+    if (j.contains("incarnations")) incarnations_ = j.at("incarnations").get<std::map<std::string, std::uint64_t>>();
     in_flight_sent_ = Clock::now();
     if (waits_for_view) resend_at_ = Clock::now();  // recovered once the gateway hears the planner again
     counters_.add("restored");

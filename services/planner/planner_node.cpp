@@ -771,9 +771,11 @@ void PlannerNode::send_next_view(const core::SensorConfiguration& c, const std::
   in_flight_ = nv;
   in_flight_sent_ = Clock::now();
   resend_at_.reset();
+  followups_ = 0;
   // A planner just started (restored) may decide before the gateway hears it: a volatile sample
-  // written before the match is lost, so the view goes again once the match is there.
+  // written before both ends matched is lost, so the view goes again (answered again if it came).
   if (next_view_out_->matched() == 0) resend_at_ = Clock::now();
+  else if (Clock::now() - started_ < std::chrono::seconds(3)) resend_at_ = Clock::now() + std::chrono::seconds(2);
   counters_.add("mission.next_views");
   save_checkpoint();
 }

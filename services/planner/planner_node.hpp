@@ -344,6 +344,7 @@ class PlannerNode {
   std::optional<Clock::time_point> resend_at_;    // send it again then (restored, or a restart seen)
   std::string resend_waits_for_;                  // ...once this restarted service runs
   bool resend_lost_ = false;                      // ...and what it saw may be lost there
+  int followups_ = 0;                             // resends of the view in flight since it was sent
   std::unique_ptr<bus::Requester> requester_;     // asks the map server about a view
   std::map<std::string, std::uint64_t> incarnations_;  // of the services on the view's way
   std::unique_ptr<bus::StatusMonitor> monitor_;

@@ -78,6 +78,9 @@ void PlannerNode::recover_view(const std::string& why, bool lost) {
     m.resent = true;
     counters_.add("mission.resent");
     core::log_warn("mission: the view in flight (decision ", in_flight_->decision_id(), ") sent again: ", why);
+    // Once more in 2 s if no answer came: a just matched gateway may miss it (both ends must
+    // have matched); a gateway that has it answers a repeat again.
+    if (++followups_ <= 5) resend_at_ = Clock::now() + std::chrono::seconds(2);
     return;
   }
   // The view was reached: what became of it at the map server?

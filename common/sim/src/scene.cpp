@@ -265,12 +265,6 @@ inline bool slab_impl(const Eigen::Vector3d& p, const Eigen::Vector3d& q, const 
   return true;
 }
 
-inline bool slab(const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& h,
-                 double& t_hit) {
-  int unused = 0;
-  return slab_impl<false>(p, q, h, t_hit, unused);
-}
-
 // Ray against one solid, in world coordinates; t_hit is the entry distance (0 from inside).
 // With kFace, face is the RayHit::Face entered (box: in its own frame), -1 from inside.
 template <bool kFace>

@@ -33,7 +33,8 @@ inline constexpr TopicSpec kRatingHeartbeat{"rating/heartbeat", "stream"};
 inline constexpr TopicSpec kNextView{"planner/next_view", "stream"};
 inline constexpr TopicSpec kViewReached{"gateway/view_reached", "stream"};
 inline constexpr TopicSpec kDetections{"recognizer/detections", "stream"};
-inline constexpr TopicSpec kMissionProgress{"mission/progress", "stream"};
+// "delta": a launcher that matches a restarted planner late still gets its views' progress.
+inline constexpr TopicSpec kMissionProgress{"mission/progress", "delta"};
 inline constexpr TopicSpec kServiceStatus{"vsearch/status", "status"};
 inline constexpr TopicSpec kServiceRequest{"vsearch/request", "stream"};
 inline constexpr TopicSpec kServiceReply{"vsearch/reply", "stream"};
