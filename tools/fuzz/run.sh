@@ -14,13 +14,14 @@ shift || true
 targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=(fuzz_idl fuzz_map_file fuzz_mcap fuzz_json)
 command -v clang++-14 > /dev/null || { echo "fuzz: clang++-14 is needed (apt-get install clang-14)" >&2; exit 2; }
+mkdir -p build-fuzz
 if [ ! -f build-fuzz/build.ninja ]; then
   cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang-14 \
     -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_CXX_COMPILER_LAUNCHER="$(command -v ccache || true)" \
-    -DVSEARCH_FUZZ=ON -DVSEARCH_SANITIZE=ON -DVSEARCH_BUILD_TESTS=OFF -DVSEARCH_BUILD_BENCH=OFF > build-fuzz.log 2>&1 \
-    || { echo "fuzz: cmake failed, see build-fuzz.log" >&2; exit 2; }
+    -DVSEARCH_FUZZ=ON -DVSEARCH_SANITIZE=ON -DVSEARCH_BUILD_TESTS=OFF -DVSEARCH_BUILD_BENCH=OFF > build-fuzz/build.log 2>&1 \
+    || { echo "fuzz: cmake failed, see build-fuzz/build.log" >&2; exit 2; }
 fi
-ninja -C build-fuzz "${targets[@]}" >> build-fuzz.log 2>&1 || { echo "fuzz: the build failed, see build-fuzz.log" >&2; tail -20 build-fuzz.log >&2; exit 2; }
+ninja -C build-fuzz "${targets[@]}" >> build-fuzz/build.log 2>&1 || { echo "fuzz: the build failed, see build-fuzz/build.log" >&2; tail -20 build-fuzz/build.log >&2; exit 2; }
 status=0
 for t in "${targets[@]}"; do
   work=build-fuzz/corpus/$t crashes=build-fuzz/crashes/$t
