@@ -9,6 +9,8 @@
 #    "interrupted", and the recording finished (`vsearch replay --info` reads it whole).
 # 3. The recorder kill -9'd mid-mission: its file is not whole, and `vsearch replay --info` still
 #    reads it up to its last complete chunk ("recovered").
+# 4. A lossy network: every participant over Fast DDS's test UDP transport dropping 10 % of the
+#    DATA messages (--drop-percent 10): the mission makes its whole budget.
 #   tests/integration/survival_test.sh BIN_DIR SCENES_DIR
 set -uo pipefail
 bin=${1:?usage: survival_test.sh BIN_DIR SCENES_DIR}
@@ -94,3 +96,14 @@ wait "$launcher"; rc=$?; launcher=
 python3 -c "import json,sys; i=json.load(open(sys.argv[1])); assert i['recovered'] is not None and i['messages'] > 0, i" "$out/info.json" \
   || fail "the killed recorder's file was not recovered"
 echo "recorder killed: its file replays from $(python3 -c "import json,sys; i=json.load(open(sys.argv[1])); print(i['messages'], 'messages of', i['recovered']['bytes'], 'bytes')" "$out/info.json")"
+
+# 4. A lossy network.
+out=$tmp/lossy
+mkdir -p "$out"
+"$bin/vsearch" explore --scene "$scenes/small_room.json" --views 8 --domain 73 --no-observable --drop-percent 10 \
+  --out "$out" > "$out/stdout.log" 2> "$out/stderr.log"
+rc=$?
+[ "$rc" -eq 0 ] || fail "the lossy mission exited $rc"
+[ "$(metric 'm["views"]' "$out")" -eq 8 ] || fail "the lossy mission made $(metric 'm["views"]' "$out") views of 8"
+[ "$(metric 'm["drop_percent"]' "$out")" -eq 10 ] || fail "the report does not say the network dropped 10 %"
+echo "10 % of DATA dropped: 8 views of 8 in $(metric 'm["mission_wall_s"]' "$out") s"

@@ -43,6 +43,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -112,6 +113,7 @@ int mission_main(int argc, char** argv, bool search) {
       .option("remote-workers", "0", "rating workers started elsewhere on --domain (other hosts): wait for them too")
       .flag("attach", "the services run already on --domain (containers, other hosts): start none, wait for them")
       .flag("print-services", "print the services this run would start (JSON: name, executable, args) and exit")
+      .option("drop-percent", "0", "a lossy network: every participant (the services' too) sends over Fast DDS's test UDP transport, which drops this percentage of DATA messages (0..90)")
       .option("max-restarts", "5", "a service that dies is restarted with backoff, at most this many times a minute; past that the mission fails (0: any death fails it)")
       .option("record", "", "record the mission's DDS traffic to this MCAP file (default: DIR/mission.mcap)")
       .flag("no-record", "do not record the mission");
@@ -131,6 +133,9 @@ int mission_main(int argc, char** argv, bool search) {
     return 0;
   }
   core::apply_secure_option(cli);  // before any participant: the services inherit it
+  const int drop_percent = cli.get_int("drop-percent");
+  if (drop_percent < 0 || drop_percent > 90) throw core::CliError("--drop-percent must be in 0..90");
+  if (drop_percent > 0) ::setenv("VSEARCH_DROP_PERCENT", std::to_string(drop_percent).c_str(), 1);
   // Ctrl-C / SIGTERM end the mission, not the launcher: the planner stops, the report is written
   // with end_state "interrupted", the services stop in order and the recording is finished.
   // (The services are process group leaders: a terminal's SIGINT reaches only the launcher.)
@@ -485,6 +490,7 @@ int mission_main(int argc, char** argv, bool search) {
       {"end_state", ended ? ended->first : final_progress ? final_progress->state() : "interrupted"},
       {"end_reason", ended ? ended->second : final_progress ? final_progress->reason() : "interrupted"},
       {"restarts", supervision.report()},
+      {"drop_percent", drop_percent},
       {"refused", mission.value("refused", 0)},
       {"stalls", mission.value("stalls", 0)},
       {"stall_reasons", mission.value("stall_reasons", nlohmann::json::object())},

@@ -4,6 +4,7 @@
 #include "vsearch/core/log.hpp"
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/rtps/transport/test_UDPv4TransportDescriptor.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -42,6 +43,13 @@ BusOptions BusOptions::from(int domain, const std::string& name) {
   if (const char* env = std::getenv("VSEARCH_PARTICIPANT_PROFILE"); env && *env) o.participant_profile = env;
   if (const char* env = std::getenv("VSEARCH_SECURITY_DIR"); env && *env) o.security_dir = env;
   if (const char* env = std::getenv("VSEARCH_SECURITY_IDENTITY"); env && *env) o.identity = env;
+  if (const char* env = std::getenv("VSEARCH_DROP_PERCENT"); env && *env) {
+    char* end = nullptr;
+    const long v = std::strtol(env, &end, 10);
+    if (*end != '\0' || v < 0 || v > 90)
+      throw BusError(std::string("VSEARCH_DROP_PERCENT='") + env + "' must be a whole number in 0..90");
+    o.drop_percent = static_cast<int>(v);
+  }
   return o;
 }
 
@@ -103,6 +111,17 @@ Participant::Participant(const BusOptions& options) : options_(options) {
                    options_.profiles_file + "'");
   qos.name(options_.name.empty() ? "vsearch" : options_.name);
   if (!options_.security_dir.empty()) add_security(qos, options_);
+  if (options_.drop_percent > 0) {
+    // A lossy network: Fast DDS's test transport (UDPv4) alone, dropping that share of the DATA
+    // and DATA_FRAG messages; reliable topics must recover what it drops.
+    auto lossy = std::make_shared<eprosima::fastdds::rtps::test_UDPv4TransportDescriptor>();
+    lossy->dropDataMessagesPercentage = static_cast<std::uint8_t>(options_.drop_percent);
+    lossy->dropDataFragMessagesPercentage = static_cast<std::uint8_t>(options_.drop_percent);
+    lossy->sendBufferSize = lossy->receiveBufferSize = 4 * 1024 * 1024;  // as the profile's UDP transport
+    qos.transport().use_builtin_transports = false;
+    qos.transport().user_transports.clear();
+    qos.transport().user_transports.push_back(lossy);
+  }
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain_id), qos, options_.listener,
                                              options_.listener ? fdds::StatusMask::none() : fdds::StatusMask::all());
   if (!participant_)

@@ -30,6 +30,7 @@ RobotClient::RobotClient(Participant& p) {
       cv_.notify_all();
     }
     state_ = s;
+    cv_.notify_all();
   });
 }
 
@@ -49,7 +50,17 @@ std::optional<msg::CommandResult> RobotClient::execute(const msg::RobotCommand& 
   auto deadline = std::chrono::steady_clock::now() + timeout;
   std::uint64_t restarts = driver_restarts_;
   while (cv_.wait_until(lock, deadline, [&] { return results_.count(c.command_id()) > 0 || driver_restarts_ != restarts; })) {
-    if (results_.count(c.command_id())) return results_[c.command_id()];
+    if (results_.count(c.command_id())) {
+      // The driver publishes the robot standing where the command ended before its result; on a
+      // lossy network that state may come later (a repair): wait for it (up to 5 s), so that the
+      // next command is planned from where the robot is, not from where it was.
+      const auto sent = std::make_pair(c.header().stamp().sec(), c.header().stamp().nanosec());
+      cv_.wait_for(lock, std::chrono::seconds(5), [&] {
+        return state_ && !state_->moving() &&
+               std::make_pair(state_->header().stamp().sec(), state_->header().stamp().nanosec()) >= sent;
+      });
+      return results_[c.command_id()];
+    }
     // The driver started again (from its persisted pose) and lost the command: once its readers
     // had time to match, the command goes again, with the whole timeout.
     restarts = driver_restarts_;

@@ -54,6 +54,10 @@ struct BusOptions {
   // (rating_worker-w1 -> rating_worker). From $VSEARCH_SECURITY_DIR, $VSEARCH_SECURITY_IDENTITY.
   std::string security_dir;
   std::string identity;
+  // A lossy network (tests, experiments): > 0 replaces the transports with Fast DDS's test
+  // UDPv4 transport dropping this percentage of DATA and DATA_FRAG messages. From
+  // $VSEARCH_DROP_PERCENT (0..90; the launcher's --drop-percent sets it for every service).
+  int drop_percent = 0;
   // Optional: told of discovered endpoints (the recorder); must outlive the participant.
   fdds::DomainParticipantListener* listener = nullptr;
 
