@@ -15,6 +15,7 @@ case "$what" in
     ;;
   test)
     tools/setup.sh
+    tools/fuzz/run.sh --build   # the libFuzzer targets (clang) that fuzz_bounded runs
     status=0
     ctest --test-dir build -L 'unit|component|integration' --output-on-failure -j 2 --timeout 300 || status=$?
     exit $status

@@ -11,6 +11,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   iproute2 procps openssl zlib1g-dev libzstd-dev python3 python3-zstandard
   docker-compose
+  clang-14 libclang-rt-14-dev   # the fuzz targets (tools/fuzz/run.sh, the suite's fuzz_bounded)
 )
 
 missing=()

@@ -4,8 +4,8 @@
 # - in every build, fuzz_<target>_corpus runs it on its seed corpus (tests/fuzz/corpus/<target>,
 #   where every crash found and fixed is kept), a test in the suite;
 # - with VSEARCH_FUZZ=ON (clang, tools/fuzz/run.sh builds build-fuzz so) it is a libFuzzer binary
-#   bin/<target> with ASan and UBSan, run for a bounded time by fuzz_bounded_test.sh (in the
-#   suite, when build-fuzz is there) or for as long as one likes by hand.
+#   bin/<target> with ASan and UBSan, run for 5 s each by the test fuzz_bounded (in the suite;
+#   tools/run.sh test builds build-fuzz first) or for as long as one likes by hand.
 set(VSEARCH_FUZZ_TARGETS fuzz_idl fuzz_map_file fuzz_mcap fuzz_json)
 set(fuzz_idl_DEPS vsearch_bus)
 set(fuzz_map_file_DEPS vsearch_world_model)
@@ -26,6 +26,9 @@ foreach(t ${VSEARCH_FUZZ_TARGETS})
   target_link_libraries(${exe} PRIVATE ${${t}_DEPS})
 endforeach()
 if(NOT VSEARCH_FUZZ)
+  # The bounded libFuzzer run (5 s a target, from the seeds; builds build-fuzz if it is not there).
+  add_test(NAME fuzz_bounded COMMAND ${CMAKE_SOURCE_DIR}/tools/fuzz/run.sh 5)
+  set_tests_properties(fuzz_bounded PROPERTIES LABELS unit TIMEOUT 600 RUN_SERIAL TRUE)
   add_executable(fuzz_make_seeds make_seeds.cpp)
   target_link_libraries(fuzz_make_seeds PRIVATE vsearch_bus vsearch_record vsearch_world_model)
 endif()

@@ -6,11 +6,14 @@
 # in build-fuzz/crashes/<target>/: reproduce with build-fuzz/bin/<target> FILE, fix, and keep the
 # input in tests/fuzz/corpus/<target>/ so the suite replays it).
 #   tools/fuzz/run.sh [SECONDS] [TARGET...]     e.g. tools/fuzz/run.sh 600 fuzz_mcap
-# The suite runs it for a few seconds per target (tests/fuzz/fuzz_bounded_test.sh).
+#   tools/fuzz/run.sh --build                   only build them (tools/run.sh test does, before the suite)
+# The suite runs it for 5 s per target (the test fuzz_bounded).
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 seconds=${1:-60}
 shift || true
+build_only=
+[ "$seconds" = --build ] && build_only=1
 targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=(fuzz_idl fuzz_map_file fuzz_mcap fuzz_json)
 command -v clang++-14 > /dev/null || { echo "fuzz: clang++-14 is needed (apt-get install clang-14)" >&2; exit 2; }
@@ -22,6 +25,7 @@ if [ ! -f build-fuzz/build.ninja ]; then
     || { echo "fuzz: cmake failed, see build-fuzz/build.log" >&2; exit 2; }
 fi
 ninja -C build-fuzz "${targets[@]}" >> build-fuzz/build.log 2>&1 || { echo "fuzz: the build failed, see build-fuzz/build.log" >&2; tail -20 build-fuzz/build.log >&2; exit 2; }
+[ -n "$build_only" ] && { echo "fuzz targets built in build-fuzz/bin"; exit 0; }
 status=0
 for t in "${targets[@]}"; do
   work=build-fuzz/corpus/$t crashes=build-fuzz/crashes/$t
