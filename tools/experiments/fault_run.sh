@@ -8,7 +8,7 @@
 set -u
 out=$1; mode=$2; at=$3; victims=$4; shift 4
 bin=${VSEARCH_BIN:-$(cd "$(dirname "$0")/../.." && pwd)/build/bin/vsearch}
-domain=${DOMAIN:-$((120 + RANDOM % 60))}
+domain=${DOMAIN:-$((75 + RANDOM % 25))}
 repeat=${KILL_REPEAT:-1}
 mkdir -p "$out"
 "$bin" "$mode" --out "$out" --domain "$domain" "$@" > "$out/stdout.log" 2> "$out/stderr.log" &

@@ -29,7 +29,7 @@ run() {  # name victims repeat
   rm -rf "$dir"
   if [ "$2" = none ]; then
     mkdir -p "$dir"
-    "${VSEARCH_BIN:-build/bin/vsearch}" "$mode" --out "$dir" --domain $((120 + RANDOM % 60)) "${extra[@]}" > "$dir/stdout.log" 2> "$dir/stderr.log"
+    "${VSEARCH_BIN:-build/bin/vsearch}" "$mode" --out "$dir" --domain $((75 + RANDOM % 25)) "${extra[@]}" > "$dir/stdout.log" 2> "$dir/stderr.log"
   else
     KILL_REPEAT=$3 "$here/fault_run.sh" "$dir" "$mode" "$at" "$2" "${extra[@]}" > /dev/null 2>&1
   fi
