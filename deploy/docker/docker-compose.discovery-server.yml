@@ -3,7 +3,9 @@
 # vsearch_discovery_client_compose: server 172.29.56.2:11811). Standalone, not an override; the
 # same services, settings and report as docker-compose.yml (see deploy/README.md). From this folder:
 #   docker-compose -f docker-compose.discovery-server.yml build
-#   VSEARCH_WORKERS=3 docker-compose -f docker-compose.discovery-server.yml up --scale rating_worker=3 --exit-code-from mission
+#   VSEARCH_WORKERS=3 docker-compose -f docker-compose.discovery-server.yml up -d --scale rating_worker=3 \
+#       discovery sim_plant map_server visibility_map planner hrp2_gateway rating_worker
+#   VSEARCH_WORKERS=3 docker-compose -f docker-compose.discovery-server.yml run --rm mission
 #   docker-compose -f docker-compose.discovery-server.yml down
 # The subnet and the server's address are fixed because the client profile holds the address
 # (Fast DDS 2.9 XML has no variables): change both here and in the profile together.
@@ -37,7 +39,9 @@ services:
 
   sim_plant:
     <<: *vsearch
+    restart: on-failure
     command: ["sim_plant",
+              "--state-dir", "/var/lib/vsearch/sim_plant",
               "--scene", "${VSEARCH_SCENE:-/opt/vsearch/deploy/scenes/lab.json}",
               "--robot", "/opt/vsearch/deploy/robots/hrp2.json",
               "--domain", "${VSEARCH_DOMAIN:-7}"]
@@ -53,18 +57,22 @@ services:
 
   visibility_map:
     <<: *vsearch
+    restart: on-failure
     command: ["visibility_map",
               "--robot", "/opt/vsearch/deploy/robots/hrp2.json",
               "--domain", "${VSEARCH_DOMAIN:-7}"]
 
   planner:
     <<: *vsearch
+    restart: on-failure
     command: ["planner",
+              "--state-dir", "/var/lib/vsearch/planner",
               "--robot", "/opt/vsearch/deploy/robots/hrp2.json",
               "--domain", "${VSEARCH_DOMAIN:-7}"]
 
   hrp2_gateway:
     <<: *vsearch
+    restart: on-failure
     command: ["hrp2_gateway",
               "--robot", "/opt/vsearch/deploy/robots/hrp2.json",
               "--domain", "${VSEARCH_DOMAIN:-7}"]

@@ -2,8 +2,12 @@
 # multicast discovery), the exploration mission (`vsearch explore --attach`) started last.
 # See deploy/README.md. From this folder:
 #   docker-compose build
-#   VSEARCH_WORKERS=3 docker-compose up --scale rating_worker=3 --exit-code-from mission
-#   docker-compose down            # a next mission needs fresh containers (the map server's state)
+#   VSEARCH_WORKERS=3 docker-compose up -d --scale rating_worker=3 sim_plant map_server \
+#       visibility_map planner hrp2_gateway rating_worker     # the services, restarted on failure
+#   VSEARCH_WORKERS=3 docker-compose run --rm mission          # the mission; exits with its status
+#   docker-compose down            # a next mission needs fresh containers (the services' state)
+# (`up --exit-code-from mission` implies --abort-on-container-exit: any service's death, even a
+# worker's, would tear the whole deployment down.)
 # Settings (environment or an .env file here): VSEARCH_DOMAIN (7), VSEARCH_WORKERS (2: how many
 # rating workers the mission waits for; match --scale), VSEARCH_VIEWS (100), VSEARCH_SCENE and
 # VSEARCH_BOUNDS (together: the map server's box is the scene's), VSEARCH_OUT (where /out lives:
@@ -26,7 +30,9 @@ x-vsearch: &vsearch
 services:
   sim_plant:
     <<: *vsearch
+    restart: on-failure
     command: ["sim_plant",
+              "--state-dir", "/var/lib/vsearch/sim_plant",
               "--scene", "${VSEARCH_SCENE:-/opt/vsearch/deploy/scenes/lab.json}",
               "--robot", "/opt/vsearch/deploy/robots/hrp2.json",
               "--domain", "${VSEARCH_DOMAIN:-7}"]
@@ -44,19 +50,23 @@ services:
 
   visibility_map:
     <<: *vsearch
+    restart: on-failure
     command: ["visibility_map",
               "--robot", "/opt/vsearch/deploy/robots/hrp2.json",
               "--domain", "${VSEARCH_DOMAIN:-7}"]
 
   planner:
     <<: *vsearch
+    restart: on-failure
     # Its default config: the paper's exploration weights (lambda NI 1000, lambda MC 0.1).
     command: ["planner",
+              "--state-dir", "/var/lib/vsearch/planner",
               "--robot", "/opt/vsearch/deploy/robots/hrp2.json",
               "--domain", "${VSEARCH_DOMAIN:-7}"]
 
   hrp2_gateway:
     <<: *vsearch
+    restart: on-failure
     command: ["hrp2_gateway",
               "--robot", "/opt/vsearch/deploy/robots/hrp2.json",
               "--domain", "${VSEARCH_DOMAIN:-7}"]

@@ -341,7 +341,7 @@ int mission_main(int argc, char** argv, bool search) {
     wait_for_services(monitor, names, timeout);
   } else {
     started.insert(started.end(), services.begin(), services.end());
-    start_services(sup, monitor, domain, started, timeout);
+    start_services(sup, monitor, domain, started, timeout, 2);
   }
 
   // Volatile topics lose what is written before both ends match: start once everyone sees everyone.
@@ -354,7 +354,7 @@ int mission_main(int argc, char** argv, bool search) {
     matches.insert(matches.end(), {{"recognizer", bus::kSensorImage.name, 1},
                                    {"map_server", bus::kDetections.name, 1},
                                    {"planner", bus::kTargetBelief.name, 1}});
-  wait_for_matches(monitor, matches, timeout);
+  wait_for_matches(monitor, matches, timeout, attach ? nullptr : &sup, attach ? 0 : 3);
   if (!progress_in->wait_for_matched(1, timeout)) throw std::runtime_error("the planner's mission/progress did not match");
   wait_for_workers(monitor, workers + remote_workers, timeout);
 

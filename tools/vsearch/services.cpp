@@ -52,7 +52,7 @@ bool running_on_bus(const bus::StatusMonitor& monitor, const std::string& name) 
 }  // namespace
 
 void start_services(process::Supervisor& sup, bus::StatusMonitor& monitor, int domain,
-                    const std::vector<ServiceLaunch>& services, std::chrono::milliseconds timeout) {
+                    const std::vector<ServiceLaunch>& services, std::chrono::milliseconds timeout, int retries) {
   for (const auto& s : services) {
     process::ProcessSpec spec;
     spec.name = s.name;
@@ -63,8 +63,16 @@ void start_services(process::Supervisor& sup, bus::StatusMonitor& monitor, int d
     sup.start(spec);
   }
   for (const auto& s : services) {
-    const bool up = process::Supervisor::wait_until(
+    bool up = process::Supervisor::wait_until(
         [&] { return running_on_bus(monitor, s.name) || !sup.running(s.name); }, timeout);
+    for (int attempt = 1; attempt <= retries && sup.running(s.name) && !running_on_bus(monitor, s.name); ++attempt) {
+      core::log_warn(s.name, " runs but is not heard on the bus after ", timeout.count() / 1000,
+                     " s: restarting it (", attempt, " of ", retries, ")");
+      sup.stop(s.name, std::chrono::seconds(1));
+      sup.restart(s.name);
+      up = process::Supervisor::wait_until(
+          [&] { return running_on_bus(monitor, s.name) || !sup.running(s.name); }, timeout);
+    }
     if (!up || !running_on_bus(monitor, s.name)) {
       std::string log = sup.read_log(s.name);
       if (log.size() > 2000) log = log.substr(log.size() - 2000);
@@ -86,10 +94,25 @@ void wait_for_services(bus::StatusMonitor& monitor, const std::vector<std::strin
 }
 
 void wait_for_matches(const bus::StatusMonitor& monitor, const std::vector<Match>& matches,
-                      std::chrono::milliseconds timeout) {
-  for (const auto& m : matches)
-    if (!monitor.wait_for_matched(m.service, m.topic, m.n, timeout))
-      throw std::runtime_error(std::string(m.service) + " did not match " + m.topic);
+                      std::chrono::milliseconds timeout, process::Supervisor* sup, int retries) {
+  for (int attempt = 0;; ++attempt) {
+    const bool last = !sup || attempt >= retries;
+    const auto wait = last ? timeout : std::min(timeout, std::chrono::milliseconds(15000));
+    const Match* missing = nullptr;
+    for (const auto& m : matches)
+      if (!monitor.wait_for_matched(m.service, m.topic, m.n, wait)) {
+        missing = &m;
+        break;
+      }
+    if (!missing) return;
+    if (last) throw std::runtime_error(std::string(missing->service) + " did not match " + missing->topic);
+    core::log_warn(missing->service, " did not match ", missing->topic, " in ", wait.count() / 1000,
+                   " s: restarting it (", attempt + 1, " of ", retries, ")");
+    sup->stop(missing->service, std::chrono::seconds(1));
+    sup->restart(missing->service);
+    if (!process::Supervisor::wait_until([&] { return running_on_bus(monitor, missing->service); }, timeout))
+      throw std::runtime_error(std::string(missing->service) + " did not come up again after a restart");
+  }
 }
 
 void wait_for_workers(const bus::StatusMonitor& monitor, int n, std::chrono::milliseconds timeout) {

@@ -30,9 +30,12 @@ struct ServiceLaunch {
 nlohmann::json services_json(const std::vector<ServiceLaunch>& services, int domain);
 
 // Starts each service with --domain, waits until all report "running"; throws naming the
-// service that did not, with the tail of its log.
+// service that did not, with the tail of its log. A service that runs but is not heard on the
+// bus (an endpoint match that never comes: Fast DDS 2.9.1 with DDS security) is restarted, up to
+// retries times, before that.
 void start_services(process::Supervisor& sup, bus::StatusMonitor& monitor, int domain,
-                    const std::vector<ServiceLaunch>& services, std::chrono::milliseconds timeout);
+                    const std::vector<ServiceLaunch>& services, std::chrono::milliseconds timeout,
+                    int retries = 0);
 
 // Waits until each named service reports "running" on the bus (services started elsewhere:
 // containers, other hosts); throws naming the first that did not.
@@ -46,8 +49,11 @@ struct Match {
   int n = 1;
 };
 // Waits until every match is seen in the services' status; throws naming the first that is not.
+// With sup, a service that lacks its match within 15 s (or timeout, if shorter) is restarted
+// (a new participant: a new discovery and, secure, a new handshake), up to retries times in all,
+// and every match is waited for again.
 void wait_for_matches(const bus::StatusMonitor& monitor, const std::vector<Match>& matches,
-                      std::chrono::milliseconds timeout);
+                      std::chrono::milliseconds timeout, process::Supervisor* sup = nullptr, int retries = 0);
 // Waits until the planner counts n rating workers joined (their heartbeats); throws otherwise.
 void wait_for_workers(const bus::StatusMonitor& monitor, int n, std::chrono::milliseconds timeout);
 
