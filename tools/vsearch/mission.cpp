@@ -349,7 +349,12 @@ int mission_main(int argc, char** argv, bool search) {
                                       {"sim_plant", bus::kRobotCommand.name, 1},      {"hrp2_gateway", bus::kNextView.name, 1},
                                       {"hrp2_gateway", bus::kViewReached.name, 1},    {"planner", bus::kViewReached.name, 1},
                                       {"planner", bus::kMapInfo.name, 1},             {"planner", bus::kCandidates.name, 1},
-                                      {"planner", bus::kNextView.name, 1}};
+                                      {"planner", bus::kNextView.name, 1},
+                                      // state topics too: a late sample comes, but a match that
+                                      // never comes (DDS security, Fast DDS 2.9.1) must be seen
+                                      {"planner", bus::kRobotState.name, 1},       {"planner", bus::kMapGrid2D.name, 1},
+                                      {"visibility_map", bus::kRobotState.name, 1}, {"visibility_map", bus::kMapSnapshot.name, 1},
+                                      {"visibility_map", bus::kCandidates.name, 1}};
   if (search)
     matches.insert(matches.end(), {{"recognizer", bus::kSensorImage.name, 1},
                                    {"map_server", bus::kDetections.name, 1},
