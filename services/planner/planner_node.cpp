@@ -986,6 +986,7 @@ void PlannerNode::handle(const msg::ViewReached& v) {
     m.awaited_view = v.view_id();
     m.phase = Phase::kWaitMapInfo;
     m.phase_since = Clock::now();
+    reached_at_ = Clock::now();
     m.taken_again = true;
     save_checkpoint();
     for (const auto& info : early_info_)
@@ -1008,6 +1009,7 @@ void PlannerNode::handle(const msg::ViewReached& v) {
     m.awaited_view = v.view_id();
     m.phase = Phase::kWaitMapInfo;
     m.phase_since = Clock::now();
+    reached_at_ = Clock::now();
     if (m.resent) {  // answered again: its map version may have gone out before; ask soon
       m.resent = false;
       resend_at_ = Clock::now() + std::chrono::milliseconds(500);

@@ -345,6 +345,7 @@ class PlannerNode {
   std::string resend_waits_for_;                  // ...once this restarted service runs
   bool resend_lost_ = false;                      // ...and what it saw may be lost there
   int followups_ = 0;                             // resends of the view in flight since it was sent
+  Clock::time_point reached_at_ = Clock::now();   // when the view in flight was reached (or taken again)
   std::unique_ptr<bus::Requester> requester_;     // asks the map server about a view
   std::map<std::string, std::uint64_t> incarnations_;  // of the services on the view's way
   std::unique_ptr<bus::StatusMonitor> monitor_;

@@ -118,6 +118,13 @@ void PlannerNode::recover_view(const std::string& why, bool lost) {
     core::log_warn("mission: the map server's answer about view id ", view, " is not usable: ", e.what());
   }
   if (!lost || !waits_for_view() || m.awaited_view != view) return;  // it went on, or may still come
+  // Reached just now (by a restarted driver, say): its cloud and image may still be on their way.
+  const auto settle = std::chrono::seconds(5);
+  if (Clock::now() - reached_at_ < settle) {
+    resend_at_ = reached_at_ + settle;
+    resend_lost_ = true;
+    return;
+  }
   retake_view(why + ": view id " + std::to_string(view) +
               (m.phase == Phase::kWaitMapInfo ? " was not integrated" : " has no belief (its detections were lost)"));
 }
