@@ -44,6 +44,7 @@ services:
     restart: on-failure
     command: ["map_server",
               "--state-dir", "/var/lib/vsearch/map_server",
+              "--export-dir", "/out",
               "--robot", "/opt/vsearch/deploy/robots/hrp2.json",
               "--bounds", "${VSEARCH_BOUNDS:-0,0,0,12,6,3}",
               "--domain", "${VSEARCH_DOMAIN:-7}"]
