@@ -60,6 +60,7 @@ services:
     <<: *vsearch
     restart: on-failure
     command: ["visibility_map",
+              "--export-dir", "/out",
               "--robot", "/opt/vsearch/deploy/robots/hrp2.json",
               "--domain", "${VSEARCH_DOMAIN:-7}"]
 

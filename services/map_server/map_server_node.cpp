@@ -545,13 +545,8 @@ bool MapServerNode::inside_export_dir(const std::string& asked, std::string& pat
     why = "this map server has no export directory (--export-dir or --state-dir)";
     return false;
   }
-  const fs::path base = fs::weakly_canonical(fs::absolute(dir));
-  const fs::path p = fs::weakly_canonical(fs::absolute(base / asked));  // an absolute `asked` replaces base
-  const auto rel = p.lexically_relative(base);
-  if (rel.empty() || *rel.begin() == ".." || rel == ".") {
-    why = "it is outside the export directory " + base.string();
-    return false;
-  }
+  if (!core::inside_directory(dir, asked, path, why)) return false;
+  const fs::path p(path);
   if (!fs::is_directory(p.parent_path())) {
     why = "directory " + p.parent_path().string() + " does not exist";
     return false;

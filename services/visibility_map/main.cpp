@@ -8,5 +8,7 @@ int main(int argc, char** argv) {
   return core::service_main<visibility_map::VisibilityMapConfig, visibility_map::VisibilityMapNode>(
       argc, argv, "visibility_map",
       "The visibility map over the head's configurations: publishes its local maxima over the\n"
-      "reachable area as candidate views, for each map version and each robot move.");
+      "reachable area as candidate views, for each map version and each robot move.",
+      [](core::Cli& cli) { cli.option("export-dir", "", "the request \"pictures\" writes only inside this directory (default: refused)"); },
+      [](const core::Cli& cli, visibility_map::VisibilityMapConfig& cfg) { cfg.export_dir = cli.get("export-dir"); });
 }

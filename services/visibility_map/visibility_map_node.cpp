@@ -446,7 +446,13 @@ bus::Reply VisibilityMapNode::on_request(const std::string& op, const std::strin
     if (!req.is_object() || !req.contains("dir") || !req.at("dir").is_string() ||
         req.at("dir").get<std::string>().empty())
       return {1, "pictures needs a body {\"dir\": \"<directory>\"}", ""};
-    const std::string dir = req.at("dir").get<std::string>();
+    // Any participant on the domain can ask: the files stay inside the export directory.
+    std::string dir, why;
+    if (!core::inside_directory(config_.export_dir, req.at("dir").get<std::string>(), dir, why)) {
+      counters_.add("rejected.bad_pictures_path");
+      core::log_warn("pictures into '", req.at("dir").get<std::string>(), "' refused: ", why);
+      return {4, "pictures into '" + req.at("dir").get<std::string>() + "' refused: " + why + " (--export-dir)", ""};
+    }
     std::lock_guard<std::mutex> lock(results_mutex_);
     if (!vm_ || !results_.have_candidates || results_.reachable.mask.size() != vm_->grid().cells())
       return {2, "no candidates computed yet (needs a map and the robot state)", ""};

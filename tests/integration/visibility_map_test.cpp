@@ -90,7 +90,7 @@ TEST(VisibilityMap, LookAroundGivesCandidatesOfTheCurrentMapAndPictures) {
   CandidateWatch watch(h.participant);
   h.start("map_server", {});
   h.start("sim_plant", {"--scene", scene_path});
-  h.start("visibility_map", {});
+  h.start("visibility_map", {"--export-dir", tmp.path.string()});
   wait_matched(h, "map_server", bus::kSensorCloud.name);
   wait_matched(h, "sim_plant", bus::kSensorCloud.name);
   for (const char* t : {bus::kMapSnapshot.name, bus::kMapDelta.name, bus::kRobotState.name})
@@ -155,6 +155,16 @@ TEST(VisibilityMap, LookAroundGivesCandidatesOfTheCurrentMapAndPictures) {
   ASSERT_TRUE(r.has_value());
   EXPECT_NE(r->error_code, 0);
   EXPECT_NE(r->message.find("dir"), std::string::npos) << r->message;
+  // Nor anywhere outside its export directory (any participant can ask).
+  const auto outside = tmp.path.parent_path() / ("not-" + tmp.path.filename().string());
+  for (const std::string& asked : {outside.string(), (tmp.path / ".." / "elsewhere").string()}) {
+    r = h.requester.call("visibility_map", "pictures", nlohmann::json{{"dir", asked}}.dump(), 10s);
+    ASSERT_TRUE(r.has_value());
+    EXPECT_EQ(r->error_code, 4) << asked << ": " << r->message;
+    EXPECT_NE(r->message.find("outside the export directory"), std::string::npos) << r->message;
+  }
+  EXPECT_FALSE(std::filesystem::exists(outside));
+  EXPECT_EQ(stats(h, "visibility_map")["counters"].value("rejected.bad_pictures_path", 0), 2);
   EXPECT_TRUE(h.supervisor.running("visibility_map"));
   std::cout << "counters: " << stats(h, "visibility_map")["counters"].dump() << std::endl;
 

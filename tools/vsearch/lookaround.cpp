@@ -62,7 +62,7 @@ int lookaround_main(int argc, char** argv) {
   start_services(sup, monitor, domain,
                  {{"sim_plant", {"--scene", cli.get("scene")}},
                   {"map_server", {"--state-dir", (out / "state").string(), "--export-dir", out.string()}},
-                  {"visibility_map", {}}},
+                  {"visibility_map", {"--export-dir", out.string()}}},
                  timeout);
   // The latest candidate set (vismap/candidates keeps the latest for late joiners too).
   std::mutex candidates_mutex;

@@ -231,7 +231,7 @@ int mission_main(int argc, char** argv, bool search) {
   std::vector<ServiceLaunch> services = {
       {"sim_plant", {"--scene", cli.get("scene"), "--robot", cli.get("robot"), "--state-dir", (out / "state" / "sim_plant").string()}},
       {"map_server", {"--state-dir", (out / "state" / "map").string(), "--export-dir", out.string(), "--robot", cli.get("robot"), "--bounds", bounds}},
-      {"visibility_map", {"--robot", cli.get("robot")}},
+      {"visibility_map", {"--robot", cli.get("robot"), "--export-dir", out.string()}},
       {"planner", {"--config", planner_file.string(), "--robot", cli.get("robot"), "--state-dir", (out / "state" / "planner").string()}},
       {"hrp2_gateway", {"--robot", cli.get("robot")}}};
   if (cli.has("realtime")) services[0].args.push_back("--realtime");

@@ -2,6 +2,7 @@
 #include "vsearch/core/config.hpp"
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -43,6 +44,23 @@ void write_json_file_atomic(const std::string& path, const nlohmann::json& j) {
     if (!out.flush()) throw ConfigError("cannot write '" + tmp + "'");
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) throw ConfigError("cannot rename '" + tmp + "' to '" + path + "'");
+}
+
+bool inside_directory(const std::string& dir, const std::string& asked, std::string& path, std::string& why) {
+  namespace fs = std::filesystem;
+  if (dir.empty()) {
+    why = "no export directory is set";
+    return false;
+  }
+  const fs::path base = fs::weakly_canonical(fs::absolute(dir));
+  const fs::path p = fs::weakly_canonical(fs::absolute(base / asked));  // an absolute `asked` replaces base
+  const auto rel = p.lexically_relative(base);
+  if (rel.empty() || *rel.begin() == ".." || rel == ".") {
+    why = "it is outside the export directory " + base.string();
+    return false;
+  }
+  path = p.string();
+  return true;
 }
 
 void require(bool ok, const std::string& context, const std::string& field, double value,

@@ -75,6 +75,11 @@ nlohmann::json read_json_file(const std::string& path);
 // or the new one, never a part. The services' persisted state (--state-dir) is written so.
 void write_json_file_atomic(const std::string& path, const nlohmann::json& j);
 
+// Where a request may write: asked (relative to dir, or absolute) resolved, symbolic links and
+// ".." included, must lie strictly inside dir. True with path set; false with why set ("it is
+// outside the export directory ..."; an empty dir: "no export directory").
+bool inside_directory(const std::string& dir, const std::string& asked, std::string& path, std::string& why);
+
 // Throws ConfigError("<context>: <field> = <value>: <why>") unless ok.
 void require(bool ok, const std::string& context, const std::string& field, double value,
              const std::string& why);
