@@ -250,8 +250,7 @@ void PlannerNode::run() {
 void PlannerNode::handle(const msg::Grid2D& g) {
   const bool first = !grid_;
   bus::update_obstacle_grid(g, grid_, grid_version_, counters_);
-  // Candidates that came before the map (a restarted planner) are decided on now.
-  if (first && grid_ && mission_.phase == Phase::kWaitCandidates && !decision_ && latest_) handle(msg::CandidateSet(*latest_));
+  if (first) decide_on_early_candidates();
 }
 
 void PlannerNode::handle(const msg::RobotState& r) {
@@ -264,8 +263,7 @@ void PlannerNode::handle(const msg::RobotState& r) {
   const bool first = !robot_;
   robot_ = r;
   if (mission_.initial_pending && mission_active()) send_initial_view();
-  // Candidates that came before the robot's state (a restarted planner) are decided on now.
-  if (first && mission_.phase == Phase::kWaitCandidates && !decision_ && latest_) handle(msg::CandidateSet(*latest_));
+  if (first) decide_on_early_candidates();
 }
 
 void PlannerNode::handle(const msg::WorkerHeartbeat& h) {
@@ -983,18 +981,8 @@ void PlannerNode::handle(const msg::ViewReached& v) {
       v.decision_id() == m.next_view_id && v.reached() && v.view_id() != m.awaited_view) {
     counters_.add("mission.view_taken_again");
     core::log_info("mission: view ", m.views, " taken again (view id ", v.view_id(), ", was ", m.awaited_view, ")");
-    m.awaited_view = v.view_id();
-    m.phase = Phase::kWaitMapInfo;
-    m.phase_since = Clock::now();
-    reached_at_ = Clock::now();
     m.taken_again = true;
-    save_checkpoint();
-    for (const auto& info : early_info_)
-      if (info.view_id() == m.awaited_view) {
-        const msg::MapInfo copy = info;
-        handle(copy);
-        break;
-      }
+    await_map_info(v.view_id());
     return;
   }
   if (!mission_active() || m.phase != Phase::kWaitView || v.decision_id() != m.next_view_id) {
@@ -1006,24 +994,13 @@ void PlannerNode::handle(const msg::ViewReached& v) {
     const auto& c = v.config();
     m.pending = {c.x(), c.y(), c.pan(), c.tilt()};
     m.taken.push_back(m.pending);
-    m.awaited_view = v.view_id();
-    m.phase = Phase::kWaitMapInfo;
-    m.phase_since = Clock::now();
-    reached_at_ = Clock::now();
     if (m.resent) {  // answered again: its map version may have gone out before; ask soon
       m.resent = false;
       resend_at_ = Clock::now() + std::chrono::milliseconds(500);
       resend_waits_for_.clear();
       resend_lost_ = false;
     }
-    save_checkpoint();
-    // The map server may have integrated the view before the gateway's answer came.
-    for (const auto& info : early_info_)
-      if (info.view_id() == m.awaited_view) {
-        const msg::MapInfo copy = info;
-        handle(copy);
-        break;
-      }
+    await_map_info(v.view_id());
     return;
   }
   ++m.refused;
@@ -1041,15 +1018,28 @@ void PlannerNode::handle(const msg::ViewReached& v) {
     return;
   }
   if (m.options.empty() && m.views > 0) {  // a restored mission has no option list: decide again
-    m.phase = Phase::kWaitCandidates;
-    m.min_version = m.map_version;
-    m.phase_since = Clock::now();
-    save_checkpoint();
-    if (latest_) handle(msg::CandidateSet(*latest_));
+    wait_for_candidates();
     return;
   }
   if (!send_next_option())
     end_mission("done", "every candidate view was refused or had no path (last refusal: " + v.refusal_reason() + ")");
+}
+
+// View view_id was taken: its map version is awaited (persisted first). The map server may have
+// integrated it before the gateway's answer came.
+void PlannerNode::await_map_info(std::uint64_t view_id) {
+  Mission& m = mission_;
+  m.awaited_view = view_id;
+  m.phase = Phase::kWaitMapInfo;
+  m.phase_since = Clock::now();
+  reached_at_ = Clock::now();
+  save_checkpoint();
+  for (const auto& info : early_info_)
+    if (info.view_id() == m.awaited_view) {
+      const msg::MapInfo copy = info;
+      handle(copy);
+      break;
+    }
 }
 
 void PlannerNode::handle(const msg::MapInfo& info) {
@@ -1136,12 +1126,25 @@ void PlannerNode::after_view() {
     end_mission("done", std::to_string(m.nothing_new) + " views in a row revealed nothing new");
     return;
   }
+  wait_for_candidates();
+}
+
+// The next decision, on the first candidate set of the current map version; it may have come
+// already.
+void PlannerNode::wait_for_candidates() {
+  Mission& m = mission_;
   m.phase = Phase::kWaitCandidates;
   m.min_version = m.map_version;
   m.phase_since = Clock::now();
   save_checkpoint();
-  // The candidates of this version may have come already.
   if (latest_) handle(msg::CandidateSet(*latest_));
+}
+
+// Candidates that came before the robot's state or the map (a restarted planner) are decided on
+// once both are there.
+void PlannerNode::decide_on_early_candidates() {
+  if (robot_ && grid_ && mission_.phase == Phase::kWaitCandidates && !decision_ && latest_)
+    handle(msg::CandidateSet(*latest_));
 }
 
 void PlannerNode::publish_progress(const std::string& state, const std::string& reason) {

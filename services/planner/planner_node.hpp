@@ -214,6 +214,9 @@ class PlannerNode {
   void handle(const msg::ViewReached& v);
   void handle(const msg::MapInfo& m);
   void handle(const msg::TargetBelief& b);
+  void await_map_info(std::uint64_t view_id);  // a view taken: wait for its map version
+  void wait_for_candidates();         // the view is done: wait for the next decision's candidates
+  void decide_on_early_candidates();  // candidates that waited for the robot's state or the map
   void after_view();  // the view's map version (and belief, searching) came: end or decide
   // The mission's options after a decision: candidate index and RF, best first.
   struct Option {

@@ -46,12 +46,7 @@ void PlannerNode::watch_restarts() {
     recover_view("no answer for " + std::to_string(static_cast<int>(config_.resend_after_s)) + " s", true);
     return;
   }
-  if (!resend_at_ || now < *resend_at_) return;
-  if (!robot_ || next_view_out_->matched() == 0) {
-    if (now - *resend_at_ > std::chrono::seconds(2) && now - *resend_at_ < std::chrono::milliseconds(2050))
-      core::log_warn("mission: the view in flight waits for ", !robot_ ? "the robot's state" : "the gateway to hear the planner");
-    return;
-  }
+  if (!resend_at_ || now < *resend_at_ || !robot_ || next_view_out_->matched() == 0) return;
   // Restored: the mission's progress must reach whoever follows it (volatile: a sample written
   // before the match is lost), unless nobody has for 3 s.
   if (resend_waits_for_.empty() && progress_out_->matched() == 0 && now - started_ < std::chrono::seconds(3)) return;

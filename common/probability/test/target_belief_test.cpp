@@ -87,13 +87,19 @@ TEST(TargetBelief, AMissLowersOnlyWhatTheCameraSaw) {
   EXPECT_NEAR(at(0.05, 0.05, 0.05), before_behind / n, 1e-15);
 }
 
+// The camera's view along +x with one detection at (2, 1, 0.9), likelihood 0.999, 40 inliers.
+ViewDetections detection_view(std::uint64_t id) {
+  ViewDetections v;
+  v.view_id = id;
+  v.camera = {0.2, 1.0, 0.0, 0.0};
+  v.poses.push_back({Eigen::Vector3d(2.0, 1.0, 0.9), 0.999, 40});
+  return v;
+}
+
 TEST(TargetBelief, DetectionsConcentrateTheMassAndConfirm) {
   const world::OccupancyMap map = seen_map();
   TargetBelief b({0, 0, 0}, {4, 2, 2}, params());
-  ViewDetections v;
-  v.view_id = 1;
-  v.camera = {0.2, 1.0, 0.0, 0.0};
-  v.poses.push_back({Eigen::Vector3d(2.0, 1.0, 0.9), 0.999, 40});
+  ViewDetections v = detection_view(1);
   const BeliefSummary s1 = b.update(v, map);
   EXPECT_TRUE(s1.detected);
   EXPECT_TRUE(s1.has_position);
@@ -134,10 +140,7 @@ TEST(TargetBelief, DetectionsConcentrateTheMassAndConfirm) {
 TEST(TargetBelief, SavedAndLoadedItGoesOnAsBefore) {
   const world::OccupancyMap map = seen_map();
   TargetBelief b({0, 0, 0}, {4, 2, 2}, params());
-  ViewDetections v;
-  v.view_id = 1;
-  v.camera = {0.2, 1.0, 0.0, 0.0};
-  v.poses.push_back({Eigen::Vector3d(2.0, 1.0, 0.9), 0.999, 40});
+  ViewDetections v = detection_view(1);
   b.update(v, map);
   const std::string file = ::testing::TempDir() + "/belief.bel";
   b.save(file);
