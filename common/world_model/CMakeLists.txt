@@ -3,7 +3,7 @@
 # headers are only included by src/cloud_filter.cpp).
 vsearch_library(vsearch_world_model
   SOURCES src/occupancy_map.cpp src/bt_io.cpp src/dense_view.cpp src/projection.cpp
-          src/cloud_filter.cpp src/coverage.cpp
+          src/cloud_filter.cpp src/coverage.cpp src/ground.cpp
   DEPS ${OCTOMAP_LIBRARIES} Eigen3::Eigen
   PRIVATE_DEPS ${PCL_LIBRARIES})
 target_include_directories(vsearch_world_model SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})

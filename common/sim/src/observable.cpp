@@ -3,9 +3,14 @@
 // dense voxel bitset, turned into an OcTree at the end.
 #include "vsearch/sim/observable.hpp"
 
+#include "vsearch/world_model/ground.hpp"
+
 #include <algorithm>
 #include <array>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <thread>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -108,13 +113,14 @@ void block_solids(const Scene& scene, double z_lo, double z_hi, CellGrid& grid) 
 // Occupied leaves of a .bt truth meeting the column: their cells (those whose centres the leaf's
 // footprint covers, or the one under a leaf smaller than a cell) are obstacles, each blocking
 // as a cell-sized square.
-void block_voxels(const octomap::OcTree& tree, const Grid& g, double z_lo, double z_hi, CellGrid& grid) {
+void block_voxels(const Scene& scene, const Grid& g, double z_lo, double z_hi, CellGrid& grid) {
+  const octomap::OcTree& tree = *scene.octree();
   std::vector<std::uint8_t> obstacle(grid.cells(), 0);
   const double eps = 1e-9;
   for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
     if (!(it->getOccupancy() > 0.5)) continue;
     const double h = 0.5 * it.getSize();
-    const double z = it.getZ();
+    const double z = it.getZ() - scene.floor_at(it.getX(), it.getY());  // above the floor under it
     if (z + h <= z_lo + eps || z - h >= z_hi - eps) continue;
     int i0, i1, k0, k1;
     grid.range(0, it.getX() - h, it.getX() + h, i0, i1);
@@ -130,6 +136,14 @@ void block_voxels(const octomap::OcTree& tree, const Grid& g, double z_lo, doubl
       for (int k = k0; k <= k1; ++k) obstacle[grid.index(i, k)] = 1;
     }
   }
+  // Steps the robot cannot climb (the ground model's) are obstacles too.
+  const world::GroundModel& ground = *scene.ground();
+  for (int i = 0; i < g.n[0]; ++i)
+    for (int k = 0; k < g.n[1]; ++k) {
+      int gx, gy;
+      if (ground.cell_of(g.centre(0, i), g.centre(1, k), gx, gy) && ground.kind(gx, gy) == world::GroundModel::Kind::kStep)
+        obstacle[grid.index(i, k)] = 1;
+    }
   for (int i = 0; i < g.n[0]; ++i) {
     for (int k = 0; k < g.n[1]; ++k) {
       if (obstacle[grid.index(i, k)])
@@ -235,6 +249,10 @@ class VoxelMask {
     }
   }
 
+  void merge(const VoxelMask& other) {
+    for (std::size_t i = 0; i < bits_.size(); ++i) bits_[i] |= other.bits_[i];
+  }
+
   // Calls f(ix, iy, iz) (voxel indices) for every marked voxel.
   template <typename F>
   void for_each(F f) const {
@@ -284,14 +302,13 @@ std::vector<std::uint8_t> truth_reachable(const Scene& scene, const core::RobotD
                                           const ObservableParams& params, const Grid& g, CellGrid& cells,
                                           std::size_t& count) {
   const double res = params.resolution;
-  const double floor = scene.bounds_min().z();
-  const double head = floor + robot.visual_plane_height;
   if (scene.octree()) {
-    // The bottom voxel layer of a .bt truth is its floor.
-    const double z_lo = floor + std::max(params.z_floor, scene.octree()->getResolution());
-    block_voxels(*scene.octree(), g, z_lo, head, cells);
+    // Relative to the floor under each voxel; the floor's own voxels lie below it.
+    block_voxels(scene, g, std::max(params.z_floor, 0.5 * scene.octree()->getResolution()), robot.visual_plane_height,
+                 cells);
   } else {
-    block_solids(scene, floor + params.z_floor, head, cells);
+    const double floor = scene.bounds_min().z();
+    block_solids(scene, floor + params.z_floor, floor + robot.visual_plane_height, cells);
   }
   const RobotStart& start = scene.robot_start();
   const int si = std::clamp(static_cast<int>(std::floor(start.x / res)) - g.lo[0], 0, g.n[0] - 1);
@@ -323,41 +340,88 @@ Observable observable_voxels(const Scene& scene, const core::RobotDescription& r
   out.voxels = std::make_shared<octomap::OcTree>(res);
   const Grid g = make_grid(scene, res);
   if (g.empty()) return out;
+  const double voxels = static_cast<double>(g.n[0]) * g.n[1] * g.n[2];
+  const unsigned want = params.threads ? params.threads : std::max(1u, std::thread::hardware_concurrency());
+  if (voxels / 8.0 * want > params.max_mask_bytes) {
+    throw std::runtime_error("the observable voxels of a " + std::to_string(g.n[0]) + " x " + std::to_string(g.n[1]) +
+                             " x " + std::to_string(g.n[2]) + " voxel box need " +
+                             std::to_string(static_cast<long long>(voxels / 8.0 * want / 1e6)) + " MB (at most " +
+                             std::to_string(static_cast<long long>(params.max_mask_bytes / 1e6)) +
+                             "): give a smaller region (--bounds) or --no-observable");
+  }
 
   // Reachable area.
-  const double floor = scene.bounds_min().z();
-  const double head = floor + robot.visual_plane_height;
   CellGrid cells(g, robot.footprint_radius() + robot.safety_margin);
   const std::vector<std::uint8_t> reach = truth_reachable(scene, robot, params, g, cells, out.reachable_cells);
   const RobotStart& start = scene.robot_start();
 
-  // Sensor positions: the start, then the lattice.
-  std::vector<Eigen::Vector3d> positions{{start.x, start.y, head}};
+  // Sensor positions: the start, then the lattice; the head above the floor under each.
+  auto head = [&](double x, double y) { return scene.floor_at(x, y) + robot.visual_plane_height; };
+  std::vector<Eigen::Vector3d> positions{{start.x, start.y, head(start.x, start.y)}};
   const int stride = std::max(1, static_cast<int>(std::lround(params.position_step / res)));
   for (int i = stride / 2; i < g.n[0]; i += stride) {
     for (int k = stride / 2; k < g.n[1]; k += stride) {
-      if (reach[cells.index(i, k)]) positions.emplace_back(g.centre(0, i), g.centre(1, k), head);
+      if (reach[cells.index(i, k)])
+        positions.emplace_back(g.centre(0, i), g.centre(1, k), head(g.centre(0, i), g.centre(1, k)));
     }
   }
   out.positions = positions.size();
 
-  // Rays.
+  // Rays, the positions shared among threads (each its own mask, merged at the end).
   const std::vector<Eigen::Vector3d> dirs = ray_directions(robot, params.angle_step_deg);
-  VoxelMask mask(g);
+  const unsigned threads = std::max(1u, std::min<unsigned>(params.threads ? params.threads : std::thread::hardware_concurrency(),
+                                                           static_cast<unsigned>(positions.size())));
+  std::vector<VoxelMask> masks;
+  masks.reserve(threads);
+  for (unsigned t = 0; t < threads; ++t) masks.emplace_back(g);
   const double past = 1e-4 * res;
   const double golden = 0.5 * (std::sqrt(5.0) - 1.0);
-  for (std::size_t p = 0; p < positions.size(); ++p) {
-    const Eigen::Vector3d& o = positions[p];
-    const double turn = 2.0 * M_PI * std::fmod(golden * static_cast<double>(p), 1.0);
-    const double c = std::cos(turn), s = std::sin(turn);
-    for (const Eigen::Vector3d& d0 : dirs) {
-      const Eigen::Vector3d d(c * d0.x() - s * d0.y(), s * d0.x() + c * d0.y(), d0.z());
-      const std::optional<double> t = scene.raycast(o, d, robot.max_range);
-      // A hit: just past the surface, so that the voxel behind a face on a voxel boundary is
-      // entered despite rounding.
-      mask.mark_ray(o, d, t ? *t + past : robot.max_range);
+  std::atomic<std::size_t> next{0}, done{0};
+  std::atomic<bool> over_time{false};
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  auto work = [&](unsigned t) {
+    for (std::size_t p; !over_time && (p = next++) < positions.size();) {
+      const Eigen::Vector3d& o = positions[p];
+      const double turn = 2.0 * M_PI * std::fmod(golden * static_cast<double>(p), 1.0);
+      const double c = std::cos(turn), s = std::sin(turn);
+      for (const Eigen::Vector3d& d0 : dirs) {
+        const Eigen::Vector3d d(c * d0.x() - s * d0.y(), s * d0.x() + c * d0.y(), d0.z());
+        const std::optional<double> hit = scene.raycast(o, d, robot.max_range);
+        // A hit: just past the surface, so that the voxel behind a face on a voxel boundary is
+        // entered despite rounding.
+        masks[t].mark_ray(o, d, hit ? *hit + past : robot.max_range);
+      }
+      ++done;
+      if (params.max_seconds > 0 && elapsed() > params.max_seconds) over_time = true;
     }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work, t);
+  if (params.progress) {
+    std::thread watcher([&] {
+      double last = 0.0;
+      while (done < positions.size() && !over_time) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        if (elapsed() - last >= params.progress_every_s) {
+          last = elapsed();
+          params.progress(done, positions.size(), last);
+        }
+      }
+    });
+    work(0);
+    watcher.join();
+  } else {
+    work(0);
   }
+  for (auto& th : pool) th.join();
+  if (over_time) {
+    throw std::runtime_error("the observable voxels took longer than " + std::to_string(params.max_seconds) + " s (" +
+                             std::to_string(done.load()) + " of " + std::to_string(positions.size()) +
+                             " positions): give a smaller region (--bounds) or --no-observable");
+  }
+  for (unsigned t = 1; t < threads; ++t) masks[0].merge(masks[t]);
+  const VoxelMask& mask = masks[0];
 
   // The tree: one occupied leaf per marked voxel, inner nodes updated once at the end.
   octomap::OcTree& tree = *out.voxels;

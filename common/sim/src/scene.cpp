@@ -3,6 +3,7 @@
 #include "vsearch/sim/scene.hpp"
 
 #include "vsearch/core/config.hpp"
+#include "vsearch/world_model/ground.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -530,36 +531,8 @@ Scene Scene::from_octree(std::shared_ptr<const octomap::OcTree> truth) {
   scene.bounds_max_ = Eigen::Vector3d(x1, y1, z1);
   scene.truth_ = std::move(truth);
 
-  // robot_start: the column (x, y) nearest the bounds' centre, on the voxel grid, with no occupied
-  // voxel from one voxel above the bottom of the bounds (the floor) up to 1.6 m above it.
-  const octomap::OcTree& t = *scene.truth_;
-  const double res = t.getResolution();
-  const int nx = std::max(1, static_cast<int>(std::floor((x1 - x0) / res)));
-  const int ny = std::max(1, static_cast<int>(std::floor((y1 - y0) / res)));
-  const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
-  const double z_lo = z0 + 1.5 * res, z_hi = std::min(z1, z0 + 1.6);
-  std::vector<std::pair<double, std::pair<int, int>>> cells;
-  cells.reserve(static_cast<std::size_t>(nx) * ny);
-  for (int i = 0; i < nx; ++i) {
-    for (int k = 0; k < ny; ++k) {
-      const double x = x0 + (i + 0.5) * res, y = y0 + (k + 0.5) * res;
-      cells.push_back({std::hypot(x - cx, y - cy), {i, k}});
-    }
-  }
-  std::sort(cells.begin(), cells.end());
-  scene.robot_start_ = {0.0, 0.0, 0.0};
-  for (const auto& cell : cells) {
-    const double x = x0 + (cell.second.first + 0.5) * res, y = y0 + (cell.second.second + 0.5) * res;
-    bool free = true;
-    for (double z = z_lo; z <= z_hi && free; z += res) {
-      const octomap::OcTreeNode* n = t.search(x, y, z);
-      if (n && t.isNodeOccupied(n)) free = false;
-    }
-    if (free) {
-      scene.robot_start_ = {x, y, 0.0};
-      break;
-    }
-  }
+  // robot_start: the bounds' centre until sim::choose_start (start.hpp) picks one where the body fits.
+  scene.robot_start_ = {0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0};
   return scene;
 }
 
@@ -715,6 +688,61 @@ std::uint32_t Scene::add_solid(const Solid& solid) {
   solids_.push_back(solid);
   prepare();
   return static_cast<std::uint32_t>(solids_.size() - 1);
+}
+
+void Scene::restrict_to(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  if (!lo.allFinite() || !hi.allFinite()) throw std::invalid_argument("the region's bounds must be finite");
+  const Eigen::Vector3d a = bounds_min_.cwiseMax(lo), b = bounds_max_.cwiseMin(hi);
+  if ((b.array() <= a.array()).any()) {
+    std::ostringstream why;
+    why << "the region [" << lo.transpose() << "] .. [" << hi.transpose() << "] does not meet the map's bounds ["
+        << bounds_min_.transpose() << "] .. [" << bounds_max_.transpose() << "]";
+    throw std::invalid_argument(why.str());
+  }
+  bounds_min_ = a;
+  bounds_max_ = b;
+  ground_ = std::make_shared<GroundOnce>();  // found again, in the region
+  if (robot_start_.x < a.x() || robot_start_.x > b.x() || robot_start_.y < a.y() || robot_start_.y > b.y())
+    robot_start_ = {0.5 * (a.x() + b.x()), 0.5 * (a.y() + b.y()), robot_start_.yaw};
+}
+
+const world::GroundModel* Scene::ground() const {
+  if (!truth_) return nullptr;
+  std::call_once(ground_->once, [this] {
+    const world::Surfaces s = world::surfaces_of(*truth_, bounds_min_.x(), bounds_min_.y(), bounds_min_.z(),
+                                                 bounds_max_.x(), bounds_max_.y(), bounds_max_.z());
+    world::GroundParams p;
+    p.step_max = step_max_;
+    auto g = std::make_shared<world::GroundModel>(world::GroundModel::largest(s, p));
+    ground_->median = g->median_floor();
+    ground_->model = std::move(g);
+  });
+  if (!ground_->model || ground_->model->empty() || !std::isfinite(ground_->median))
+    throw std::runtime_error("'" + name_ + "': no floor in the map (no occupied voxel with free space above it)");
+  return ground_->model.get();
+}
+
+double Scene::floor_at(double x, double y) const {
+  if (!truth_) return bounds_min_.z();
+  const world::GroundModel* g = ground();
+  if (const auto h = g->height_at(x, y)) return *h;
+  return ground_->median;
+}
+
+double Scene::floor_under(double x, double y, double r) const {
+  if (!truth_) return bounds_min_.z();
+  const world::GroundModel* g = ground();
+  double best = -std::numeric_limits<double>::infinity();
+  const double res = g->resolution();
+  for (double u = x - r; u <= x + r + 1e-9; u += res)
+    for (double v = y - r; v <= y + r + 1e-9; v += res) {
+      int ix, iy;
+      if (!g->cell_of(u, v, ix, iy)) continue;
+      const auto k = g->kind(ix, iy);
+      if (k == world::GroundModel::Kind::kFloor || k == world::GroundModel::Kind::kInferred)
+        best = std::max(best, static_cast<double>(g->height(ix, iy)));
+    }
+  return std::isfinite(best) ? best : floor_at(x, y);
 }
 
 bool Scene::occupied(const Eigen::Vector3d& p) const {

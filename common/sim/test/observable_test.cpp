@@ -2,6 +2,7 @@
 // the bounds, finer rays see more), a .bt truth's reachable area, and a timing run on the lab
 // (disabled: --gtest_also_run_disabled_tests).
 #include "vsearch/sim/observable.hpp"
+#include "vsearch/sim/start.hpp"
 
 #include <gtest/gtest.h>
 
@@ -108,8 +109,9 @@ TEST(Observable, OctreeTruth) {
   }
   for (int m = 1; m < 20; ++m) tree->updateNode(tree->coordToKey(1.55, 1.55, 0.05 + 0.1 * m), true);
   tree->updateNode(tree->coordToKey(2.95, 2.95, 1.95), false);
-  const Scene s = Scene::from_octree(tree);
+  Scene s = Scene::from_octree(tree);
   const core::RobotDescription robot;
+  s.set_robot_start(choose_start(s, robot).start);  // not the bounds' centre: the pillar stands there
   ObservableParams p = coarse(6.0);
   p.resolution = 0.1;
   const Observable o = observable_voxels(s, robot, p);

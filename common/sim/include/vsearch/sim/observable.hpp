@@ -9,6 +9,7 @@
 #include <octomap/OcTree.h>
 
 #include <cstddef>
+#include <functional>
 #include <memory>
 
 namespace vsearch::sim {
@@ -18,8 +19,18 @@ struct ObservableParams {
   double position_step = 0.5;   // metres between sampled sensor positions in the reachable area
   double angle_step_deg = 2.0;  // ray spacing in azimuth and elevation at each position
   // The 2D projection of obstacles for the reachable area spans [z_floor, visual_plane_height]
-  // above the floor (bounds_min.z).
+  // above the floor (Scene::floor_at).
   double z_floor = 0.05;
+  // Threads for the rays (0: one per core), and limits: past max_seconds (0: none) or a mask of
+  // more than max_mask_bytes (one bit per voxel of the bounds, per thread) it stops with a
+  // std::runtime_error that says so and suggests a region.
+  unsigned threads = 0;
+  double max_seconds = 0.0;
+  double max_mask_bytes = 2e9;
+  // Called about every progress_every_s seconds with the positions done, their number and the
+  // seconds so far.
+  std::function<void(std::size_t, std::size_t, double)> progress;
+  double progress_every_s = 5.0;
 };
 
 struct Observable {
@@ -36,15 +47,15 @@ struct Observable {
 // Reachable area: the cells of a 2D grid (at resolution, aligned with the voxel columns inside
 // the bounds) joined by an 8-connected flood fill to the robot's start cell, where a cell is
 // free when no solid meets the column [floor + z_floor, floor + visual_plane_height] within
-// footprint_radius() + safety_margin of the cell's centre (floor = bounds_min.z). For a .bt
-// truth the solids are the occupied leaves (occupancy > 0.5), the tree's bottom voxel layer is
-// the floor (the column starts at least one tree voxel up), and an occupied voxel blocks as the
-// grid cell(s) under it. The start cell counts even when blocked; then the fill also starts
+// footprint_radius() + safety_margin of the cell's centre (floor: Scene::floor_at, the room's
+// floor of a JSON scene, the ground model's of a .bt truth). For a .bt truth the solids are the
+// occupied leaves (occupancy > 0.5) above the floor under them (from at least half a voxel up),
+// and the ground model's steps; an occupied voxel blocks as the grid cell(s) under it. The start cell counts even when blocked; then the fill also starts
 // from the free cell nearest to it within 2 (footprint_radius() + safety_margin), since the
 // robot can step out of its margin.
 //
 // Sensor positions: the robot's start and the reachable cells on a lattice of position_step
-// (rounded to whole cells), at z = floor + visual_plane_height. From each, rays up to max_range
+// (rounded to whole cells), at z = floor + visual_plane_height (the floor under each). From each, rays up to max_range
 // (Scene::raycast) in elevation every angle_step_deg over [tilt_min - vfov/2, tilt_max + vfov/2]
 // clamped to [-90, 90] deg (both ends included), and in azimuth over 360 deg every
 // angle_step_deg / cos(elevation) (so neighbouring rays stay about angle_step_deg apart on the

@@ -10,9 +10,14 @@
 
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
+
+namespace vsearch::world {
+class GroundModel;
+}
 
 namespace vsearch::sim {
 
@@ -75,6 +80,26 @@ class Scene {
   const Eigen::Vector3d& bounds_max() const { return bounds_max_; }
   const std::vector<Solid>& solids() const { return solids_; }
   const RobotStart& robot_start() const { return robot_start_; }
+  // The start chosen elsewhere (--start, sim::choose_start); the caller checks it (start_contact).
+  void set_robot_start(const RobotStart& start) { robot_start_ = start; }
+
+  // A region of interest of a large map: the bounds become their intersection with [lo, hi]
+  // (throws std::invalid_argument when it is empty or not finite). For a .bt truth the ground
+  // model is then found in the region only.
+  void restrict_to(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
+
+  // The floor's height under (x, y): a JSON scene's room floor (bounds_min.z); for a .bt truth
+  // the ground model's (world_model/ground.hpp), found on first use over the bounds, and outside
+  // it the median floor height. step_max: the robot's, set before the first use.
+  double floor_at(double x, double y) const;
+  // The highest floor under the square of half-size r about (x, y): where a body standing there
+  // starts (on a slope its uphill edge is higher than its centre).
+  double floor_under(double x, double y, double r) const;
+  // The .bt truth's ground model (null for JSON scenes). Throws std::length_error for bounds too
+  // large for a grid at the tree's resolution (the message suggests --bounds), std::runtime_error
+  // when the tree has no floor (no occupied voxel with free space above).
+  const world::GroundModel* ground() const;
+  void set_step_max(double step_max) { step_max_ = step_max; }
 
   // Distance along a unit direction from origin to the first surface, if one is within max_range.
   std::optional<double> raycast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
@@ -122,6 +147,14 @@ class Scene {
   std::vector<Solid> solids_;
   RobotStart robot_start_;
   std::shared_ptr<const octomap::OcTree> truth_;  // set for .bt scenes
+  double step_max_ = 0.10;
+  // The .bt truth's ground, found once on first use (shared by copies).
+  struct GroundOnce {
+    std::once_flag once;
+    std::shared_ptr<const world::GroundModel> model;
+    double median = 0.0;
+  };
+  std::shared_ptr<GroundOnce> ground_ = std::make_shared<GroundOnce>();
   std::vector<detail::SolidGeom> geom_;           // parallel to solids_
 };
 

@@ -1,0 +1,115 @@
+// The ground model: a floor below z = 0 and tilted, stray voxels under it, a table, a crate, a
+// wall, unseen gaps; from an octree (truth) and from a dense view (the robot's map).
+#include "test_util.hpp"
+#include "vsearch/world_model/ground.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace vsearch::world {
+namespace {
+
+constexpr double kRes = 0.1;
+
+// A 6 x 4 m floor whose top is at -0.3 + 0.02 x (a slope of about 1 degree), one voxel thick;
+// a table top at 0.7 m above it over x in [1, 2), a 0.4 m crate at x in [3, 3.5), y in [1, 1.5),
+// a 2.5 m wall at x in [5, 5.1), stray voxels 1 m below the floor, a hole of unseen floor.
+octomap::OcTree scene_tree() {
+  octomap::OcTree t(kRes);
+  auto floor_top = [](double x) { return -0.3 + 0.02 * x; };
+  auto occ = [&](double x, double y, double z) { t.updateNode(octomap::point3d(x, y, z), true); };
+  for (double x = 0.05; x < 6.0; x += kRes)
+    for (double y = 0.05; y < 4.0; y += kRes) {
+      const bool hole = x > 2.5 && x < 2.8 && y > 2.0 && y < 2.6;
+      if (!hole) occ(x, y, floor_top(x) - 0.05);
+      if (x > 1.0 && x < 2.0 && y > 1.0 && y < 2.0) occ(x, y, floor_top(x) + 0.65);
+      if (x > 3.0 && x < 3.5 && y > 1.0 && y < 1.5)
+        for (double z = 0.05; z < 0.4; z += kRes) occ(x, y, floor_top(x) + z);
+      if (x > 5.0 && x < 5.1)
+        for (double z = 0.05; z < 2.5; z += kRes) occ(x, y, floor_top(x) + z);
+    }
+  for (int i = 0; i < 20; ++i) occ(0.35 + 0.27 * i, 0.45 + 0.13 * i, -1.35);
+  return t;
+}
+
+TEST(Ground, LargestFloorOfATruthIgnoresStraysTablesAndFindsSteps) {
+  const octomap::OcTree t = scene_tree();
+  const Surfaces s = surfaces_of(t, 0.0, 0.0, -2.0, 5.99, 3.99, 3.0);
+  ASSERT_EQ(s.nx, 60);
+  ASSERT_EQ(s.ny, 40);
+  const GroundModel g = GroundModel::largest(s);
+  ASSERT_FALSE(g.empty());
+  auto floor_top = [](double x) { return -0.3 + 0.02 * x; };
+  int checked = 0;
+  for (double x = 0.15; x < 4.9; x += 0.3)
+    for (double y = 0.15; y < 3.9; y += 0.3) {
+      const bool crate = x > 2.9 && x < 3.6 && y > 0.9 && y < 1.6;
+      if (crate) continue;
+      const auto h = g.height_at(x, y);
+      ASSERT_TRUE(h.has_value()) << x << ", " << y;
+      EXPECT_NEAR(*h, floor_top(x), kRes + 1e-6) << x << ", " << y;  // not the table top, not a stray
+      ++checked;
+    }
+  EXPECT_GT(checked, 150);
+  // The crate's rim is a step of the floor, its top a floor of its own (region 1, not joined);
+  // the hole inferred at the floor's height; under the table the floor.
+  int ix, iy;
+  ASSERT_TRUE(g.cell_of(3.05, 1.25, ix, iy));
+  EXPECT_EQ(g.kind(ix, iy), GroundModel::Kind::kStep);
+  EXPECT_EQ(g.region(ix, iy), 0);
+  ASSERT_TRUE(g.cell_of(3.25, 1.25, ix, iy));
+  EXPECT_NE(g.region(ix, iy), 0);
+  EXPECT_NEAR(g.height(ix, iy), floor_top(3.25) + 0.4, kRes + 1e-6);
+  ASSERT_TRUE(g.cell_of(2.65, 2.35, ix, iy));
+  EXPECT_EQ(g.kind(ix, iy), GroundModel::Kind::kInferred);
+  EXPECT_NEAR(g.height(ix, iy), floor_top(2.65), 2 * kRes);
+  ASSERT_TRUE(g.cell_of(1.5, 1.5, ix, iy));
+  EXPECT_EQ(g.kind(ix, iy), GroundModel::Kind::kFloor);
+  EXPECT_EQ(g.region(ix, iy), 0);
+  // Beyond the wall the floor goes on (the wall is walked under as far as the ground goes: its
+  // top is out of reach; the band of the projection makes it an obstacle).
+  const auto beyond = g.height_at(5.55, 2.0);
+  ASSERT_TRUE(beyond.has_value());
+  EXPECT_NEAR(*beyond, floor_top(5.55), kRes + 1e-6);
+  EXPECT_NEAR(g.median_floor(), floor_top(3.0), 0.1);
+}
+
+TEST(Ground, GrowFromTheRobotsFeetOnADenseView) {
+  OccupancyMap map(MapParams{kRes});
+  std::vector<test::VoxelSet> voxels;
+  // Floor voxels at z index -4 (top at -0.3), free above, with a 1 m unseen gap at x 20..29
+  // where the floor then continues 0.1 m higher (a slope seen again), and a stray at z -14.
+  for (int x = 0; x < 50; ++x)
+    for (int y = 0; y < 10; ++y) {
+      if (x >= 20 && x < 30) continue;
+      const int zf = x >= 30 ? -3 : -4;
+      voxels.push_back({x, y, zf, VoxelState::kOccupied});
+      for (int z = zf + 1; z < zf + 10; ++z) voxels.push_back({x, y, z, VoxelState::kFree});
+    }
+  voxels.push_back({25, 5, -14, VoxelState::kOccupied});
+  test::set_voxels(map, voxels);
+  const DenseView v = DenseView::of(map, Box{{0.0, 0.0, -2.0}, {5.0, 1.0, 1.0}});
+  const Surfaces s = surfaces_of(v);
+  const GroundModel g = GroundModel::grow(s, 0.55, 0.55, -0.3);
+  ASSERT_FALSE(g.empty());
+  EXPECT_NEAR(*g.height_at(0.55, 0.55), -0.3, 1e-5);
+  EXPECT_NEAR(*g.height_at(2.55, 0.55), -0.3, 1e-5);  // inferred over the gap, not the stray
+  int ix, iy;
+  ASSERT_TRUE(g.cell_of(2.55, 0.55, ix, iy));
+  EXPECT_EQ(g.kind(ix, iy), GroundModel::Kind::kInferred);
+  EXPECT_NEAR(*g.height_at(4.05, 0.55), -0.2, 1e-5);  // the floor seen again, 0.1 higher
+  ASSERT_TRUE(g.cell_of(4.05, 0.55, ix, iy));
+  EXPECT_EQ(g.kind(ix, iy), GroundModel::Kind::kFloor);
+  // A seed outside the grid: empty.
+  EXPECT_TRUE(GroundModel::grow(s, 50.0, 0.5, 0.0).empty());
+}
+
+TEST(Ground, AGridTooLargeIsRefusedByName) {
+  octomap::OcTree t(0.05);
+  t.updateNode(octomap::point3d(0, 0, 0), true);
+  EXPECT_THROW(surfaces_of(t, -500, -500, -1, 500, 500, 1, 1'000'000), std::length_error);
+}
+
+}  // namespace
+}  // namespace vsearch::world
