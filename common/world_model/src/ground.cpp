@@ -239,6 +239,60 @@ std::size_t GroundModel::spread(const Surfaces& s, const GroundParams& p, std::v
   return floors;
 }
 
+void GroundModel::settle(const Surfaces& s, const GroundParams& p) {
+  // Tiles of 1 m (4 cells at least): the 20th percentile of each tile's floor heights, then the
+  // lowest of the 3 x 3 tiles about each (a tile all desk tops still has floor beside it).
+  const int t = std::max(4, static_cast<int>(std::lround(1.0 / resolution_)));
+  const int tx = (nx_ + t - 1) / t, ty = (ny_ + t - 1) / t;
+  std::vector<std::vector<float>> samples(static_cast<std::size_t>(tx) * ty);
+  for (int y = 0; y < ny_; ++y)
+    for (int x = 0; x < nx_; ++x) {
+      const std::size_t i = index(x, y);
+      if (region_[i] == 0 && kind_[i] == static_cast<std::uint8_t>(Kind::kFloor))
+        samples[static_cast<std::size_t>(y / t) * tx + x / t].push_back(height_[i]);
+    }
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::vector<float> low(samples.size(), nan), ref(samples.size(), nan);
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    auto& v = samples[i];
+    if (v.size() < 5) continue;
+    const auto k = static_cast<std::ptrdiff_t>(v.size() / 5);
+    std::nth_element(v.begin(), v.begin() + k, v.end());
+    low[i] = v[static_cast<std::size_t>(k)];
+  }
+  for (int y = 0; y < ty; ++y)
+    for (int x = 0; x < tx; ++x) {
+      float m = nan;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int a = x + dx, b = y + dy;
+          if (a < 0 || b < 0 || a >= tx || b >= ty) continue;
+          const float l = low[static_cast<std::size_t>(b) * tx + a];
+          if (std::isfinite(l) && !(m <= l)) m = l;
+        }
+      ref[static_cast<std::size_t>(y) * tx + x] = m;
+    }
+  // Cells standing higher than the reference allows (a slope over 1.5 m gives slope_max x 1.5):
+  // the surface nearest to the reference, else inferred at it.
+  const double tol = p.step_max + 1.5 * p.slope_max;
+  for (int y = 0; y < ny_; ++y)
+    for (int x = 0; x < nx_; ++x) {
+      const std::size_t i = index(x, y);
+      if (region_[i] != 0) continue;
+      const auto k = static_cast<Kind>(kind_[i]);
+      if (k != Kind::kFloor && k != Kind::kInferred) continue;
+      const float r = ref[static_cast<std::size_t>(y / t) * tx + x / t];
+      if (!std::isfinite(r) || height_[i] <= r + tol) continue;
+      if (const auto f = nearest_surface(s, i, r, tol)) {
+        kind_[i] = static_cast<std::uint8_t>(Kind::kFloor);
+        height_[i] = *f;
+      } else {
+        kind_[i] = static_cast<std::uint8_t>(Kind::kInferred);
+        height_[i] = r;
+      }
+    }
+}
+
 GroundModel GroundModel::grow(const Surfaces& s, double x, double y, double z, const GroundParams& p) {
   GroundModel g;
   g.init(s);
@@ -254,6 +308,7 @@ GroundModel GroundModel::grow(const Surfaces& s, double x, double y, double z, c
   g.region_[c] = 0;
   std::vector<std::uint32_t> queue{static_cast<std::uint32_t>(c)};
   g.spread(s, p, queue, 0, std::numeric_limits<double>::infinity());
+  g.settle(s, p);
   return g;
 }
 
@@ -305,6 +360,7 @@ GroundModel GroundModel::largest(const Surfaces& s, const GroundParams& p) {
     ++id;
   };
   from(seed, seed_h);
+  g.settle(s, p);
   for (std::size_t c = 0; c < n; ++c)
     if (s.begin[c] != s.begin[c + 1] && g.kind_[c] == static_cast<std::uint8_t>(Kind::kNone) && g.region_[c] < 0)
       from(c, s.heights[s.begin[c]]);

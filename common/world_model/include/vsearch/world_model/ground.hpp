@@ -19,6 +19,9 @@
 //   kStep      surfaces, none within the step allowed from any neighbour: an obstacle (a wall,
 //              a kerb, a step the robot cannot climb);
 //   kNone      not reached.
+// Growing by small steps can still climb a cluttered scan (boxes, seats, desks in a row): a last
+// pass brings every cell down to within step_max + 1.5 slope_max of its neighbourhood's low
+// floor (see settle()).
 #pragma once
 
 #include "vsearch/world_model/dense_view.hpp"
@@ -96,6 +99,10 @@ class GroundModel {
 
  private:
   void init(const Surfaces& s);
+  // Region 0's cells standing higher than the local low floor allows (furniture tops reached by
+  // chains of small steps in a cluttered scan) come down to it: per tile of 1 m the 20th
+  // percentile of its floor heights, the lowest of the 3 x 3 tiles about a cell its reference.
+  void settle(const Surfaces& s, const GroundParams& p);
   // Grows region `id` from the queue's cells (already set), inferring across at most gap_max
   // metres of unseen cells; returns its kFloor cells.
   std::size_t spread(const Surfaces& s, const GroundParams& p, std::vector<std::uint32_t>& queue, int id,
