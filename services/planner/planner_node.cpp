@@ -344,7 +344,7 @@ void PlannerNode::handle(const msg::CandidateSet& c) {
       return;
     }
     if (c.candidates().empty()) {
-      end_mission("done", "no candidate view left: nothing reachable left to see");
+      end_stuck("no candidate view left: nothing reachable left to see");
       return;
     }
   }
@@ -631,7 +631,7 @@ void PlannerNode::finish(const char* why) {
                               std::to_string(config_.min_expected_voxels) + ")");
       return;
     }
-    if (!send_next_option()) end_mission("done", "no candidate view left with a path (" + reason + ")");
+    if (!send_next_option()) end_stuck("no candidate view left with a path (" + reason + ")");
     status_.publish("running");
     return;
   }
@@ -1022,7 +1022,7 @@ void PlannerNode::handle(const msg::ViewReached& v) {
     return;
   }
   if (!send_next_option())
-    end_mission("done", "every candidate view was refused or had no path (last refusal: " + v.refusal_reason() + ")");
+    end_stuck("every candidate view was refused or had no path (last refusal: " + v.refusal_reason() + ")");
 }
 
 // View view_id was taken: its map version is awaited (persisted first). The map server may have
@@ -1209,7 +1209,19 @@ void PlannerNode::update_mission_json() {
   mission_json_ = std::move(j);
 }
 
-void PlannerNode::end_mission(const std::string& state, const std::string& reason) {
+void PlannerNode::end_stuck(const std::string& reason) {
+  if (mission_.views * 2 < mission_.budget)
+    end_mission("failed", "stuck after " + std::to_string(mission_.views) + " of " + std::to_string(mission_.budget) +
+                              " views (less than half the budget): " + reason);
+  else
+    end_mission("done", reason);
+}
+
+void PlannerNode::end_mission(const std::string& state_in, const std::string& reason_in) {
+  // A mission that took no view did nothing: whatever ended it, it failed.
+  const bool none = state_in == "done" && mission_.views == 0;
+  const std::string state = none ? "failed" : state_in;
+  const std::string reason = none ? "no view taken: " + reason_in : reason_in;
   mission_.phase = Phase::kDone;
   mission_.end_state = state;
   mission_.end_reason = reason;

@@ -246,7 +246,11 @@ class PlannerNode {
   void send_next_view(const core::SensorConfiguration& c, const std::vector<Eigen::Vector2d>& path, double rating,
                       const std::string& reason, std::uint64_t map_version);
   void send_initial_view();
+  // Ends the mission; "done" with no view taken becomes "failed" ("no view taken: ...").
   void end_mission(const std::string& state, const std::string& reason);
+  // No candidate, or every one refused or without a path: "failed" before half the view budget
+  // ("stuck after N of B views ..."), else "done".
+  void end_stuck(const std::string& reason);
   void publish_progress(const std::string& state, const std::string& reason);
   void check_mission_timeout();
   void check_workers();

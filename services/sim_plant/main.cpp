@@ -24,6 +24,8 @@ int main(int argc, char** argv) {
       .option("target-size", "0.2,0.2,0.138", "the target box's size sx,sy,sz (metres)")
       .option("target-texture", "", "image file shown on the target's four vertical faces")
       .option("state-dir", "", "persist the robot here (sim_plant.json); a restarted sim_plant goes on from it")
+      .option("bounds", "", "a region of a large map xmin,ymin,zmin,xmax,ymax,zmax (the launcher's --bounds): the scene's box, where its floor is found")
+      .option("start", "", "the robot's start x,y,yaw (metres, radians; default: a JSON scene's robot_start, or for a .bt where the whole body fits on the largest connected floor)")
       .flag("images", "publish the left camera image with each view (sensor/image), for the recognizer");
   core::add_secure_option(cli);
   try {
@@ -42,6 +44,16 @@ int main(int argc, char** argv) {
     cfg.camera.seed = static_cast<std::uint64_t>(cli.get_int("seed"));
     cfg.images = cli.has("images");
     cfg.state_dir = cli.get("state-dir");
+    if (cli.has("bounds")) {
+      const std::vector<double> b = core::parse_doubles(cli.get("bounds"), "--bounds");
+      if (b.size() != 6) throw core::CliError("--bounds needs 6 numbers: xmin,ymin,zmin,xmax,ymax,zmax");
+      cfg.bounds = std::make_pair(Eigen::Vector3d(b[0], b[1], b[2]), Eigen::Vector3d(b[3], b[4], b[5]));
+    }
+    if (cli.has("start")) {
+      const std::vector<double> st = core::parse_doubles(cli.get("start"), "--start");
+      if (st.size() != 3) throw core::CliError("--start needs 3 numbers: x,y,yaw");
+      cfg.start = sim::RobotStart{st[0], st[1], st[2]};
+    }
     if (cli.has("target")) {
       const std::vector<double> t = core::parse_doubles(cli.get("target"), "--target");
       const std::vector<double> sz = core::parse_doubles(cli.get("target-size"), "--target-size");

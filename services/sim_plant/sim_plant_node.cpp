@@ -1,6 +1,8 @@
 // sim_plant node: DDS wiring around common/sim and common/robot (see sim_plant_node.hpp).
 #include "sim_plant_node.hpp"
 
+#include "vsearch/sim/start.hpp"
+
 #include "vsearch/recognition/object_model.hpp"
 
 #include "vsearch/bus/convert.hpp"
@@ -70,8 +72,18 @@ SimPlantNode::SimPlantNode(const SimPlantConfig& config)
   image_params_.min_range = config_.camera.min_range;
   image_params_.depth_noise_k = config_.camera.noise_k;
   image_params_.seed = config_.camera.seed;
+  scene_.set_step_max(config_.robot.step_max);
+  if (config_.bounds) scene_.restrict_to(config_.bounds->first, config_.bounds->second);
+  scene_.set_robot_start(config_.start ? *config_.start : sim::choose_start(scene_, config_.robot).start);
   pose_.body = {scene_.robot_start().x, scene_.robot_start().y, core::wrap_angle(scene_.robot_start().yaw)};
-  restore_state();
+  if (!restore_state()) {
+    if (auto c = sim::body_contact(scene_, config_.robot, pose_.body.x, pose_.body.y, pose_.body.yaw, config_.body_z_min))
+      throw std::runtime_error("the start (" + std::to_string(pose_.body.x) + ", " + std::to_string(pose_.body.y) +
+                               ", yaw " + std::to_string(pose_.body.yaw) + ") puts the body in contact with " +
+                               (c->solid.empty() ? std::string("the map") : "'" + c->solid + "'") + " at (" +
+                               std::to_string(c->point.x()) + ", " + std::to_string(c->point.y()) + ", " +
+                               std::to_string(c->point.z()) + ")");
+  }
   state_out_ = participant_.writer<msg::RobotStatePubSubType>(bus::kRobotState);
   cloud_out_ = participant_.writer<msg::DepthCloudPubSubType>(bus::kSensorCloud);
   if (config_.images) image_out_ = participant_.writer<msg::CameraImagePubSubType>(bus::kSensorImage);
@@ -85,9 +97,8 @@ SimPlantNode::SimPlantNode(const SimPlantConfig& config)
   status_.track(*command_in_, bus::kRobotCommand.name);
   status_.track(*capture_in_, bus::kCaptureRequest.name);
   status_.track(*cloud_out_, bus::kSensorCloud.name);  // its writer: a map server reads the views
-  if (auto c = sim::body_collision(scene_, pose_.body.x, pose_.body.y, pose_.body.yaw, config_.robot.half_length,
-                                   config_.robot.half_width, config_.body_z_min, config_.robot.body_height))
-    core::log_warn("the robot starts in contact with '", c->solid, "' at (", c->point.x(), ", ", c->point.y(), ")");
+  if (auto c = sim::body_contact(scene_, config_.robot, pose_.body.x, pose_.body.y, pose_.body.yaw, config_.body_z_min))
+    core::log_warn("the robot goes on in contact with '", c->solid, "' at (", c->point.x(), ", ", c->point.y(), ")");
   core::log_info("scene '", scene_.name(), "' from ", config.scene_path, ", ", scene_.solids().size(),
                  " solids; robot '", config_.robot.name, "' at (", pose_.body.x, ", ", pose_.body.y, ", yaw ",
                  pose_.body.yaw, ")", config_.realtime ? ", real-time pacing" : "");
@@ -226,8 +237,7 @@ void SimPlantNode::handle(const msg::RobotCommand& c) {
   for (int k = 1; k <= steps && duration > 0; ++k) {
     const double tk = std::min(duration, k * duration / steps);
     const robot::RobotPose p = t.at(tk);
-    contact = sim::body_collision(scene_, p.body.x, p.body.y, p.body.yaw, r.half_length, r.half_width,
-                                  config_.body_z_min, r.body_height);
+    contact = sim::body_contact(scene_, r, p.body.x, p.body.y, p.body.yaw, config_.body_z_min);
     if (contact) {
       t_stop = (k - 1) * duration / steps;
       break;
@@ -280,7 +290,7 @@ void SimPlantNode::capture(std::uint64_t command_id) {
   save_state();  // before the view goes out: a restart never reuses its id
   const core::SensorConfiguration sc{pose_.body.x, pose_.body.y, core::wrap_angle(pose_.body.yaw + pose_.head_pan),
                                      pose_.head_tilt};
-  const Eigen::Isometry3d pose = core::sensor_pose(sc, config_.robot.visual_plane_height);
+  const Eigen::Isometry3d pose = core::sensor_pose(sc, head_height());
   const sim::DepthFrame f = sim::render_depth(scene_, pose, config_.camera, noise_key(sc));
   msg::DepthCloud cloud;
   cloud.header().stamp(bus::now_stamp());
@@ -329,6 +339,10 @@ void SimPlantNode::capture(std::uint64_t command_id) {
                  ") pan ", sc.pan, " tilt ", sc.tilt);
 }
 
+double SimPlantNode::head_height() const {
+  return scene_.floor_at(pose_.body.x, pose_.body.y) + config_.robot.visual_plane_height;
+}
+
 void SimPlantNode::publish_state(bool moving) {
   if (!moving) advance_idle();
   msg::RobotState s;
@@ -338,7 +352,7 @@ void SimPlantNode::publish_state(bool moving) {
   s.body(bus::to_msg(pose_.body));
   s.head_pan(pose_.head_pan);
   s.head_tilt(pose_.head_tilt);
-  s.head_height(config_.robot.visual_plane_height);
+  s.head_height(head_height());
   s.moving(moving);
   s.distance_walked(distance_);
   s.head_rotation(head_rotation_);

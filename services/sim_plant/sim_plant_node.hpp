@@ -43,7 +43,9 @@ struct SimPlantConfig {
   core::RobotDescription robot;        // visual plane, camera, footprint, limits, speeds
   sim::DepthCameraParams camera;       // noise and seed; size, fov and range from robot
   bool realtime = false;               // pace motions in real time (demonstrations)
-  double body_z_min = 0.05;            // the body's box starts this high (the floor is no collision)
+  double body_z_min = 0.05;            // the body's box starts this high above the floor (the floor is no collision)
+  std::optional<sim::RobotStart> start;
+  std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> bounds;  // --bounds: the scene restricted to it  // --start; default: sim::choose_start (a JSON scene's own)
   std::optional<sim::TargetPlacement> target;  // the search's target
   std::string target_texture;          // the image on its four vertical faces (any image file)
   bool images = false;                 // publish camera images (sensor/image) with each view
@@ -54,6 +56,8 @@ struct SimPlantConfig {
 
 class SimPlantNode {
  public:
+  // Throws std::runtime_error when the start puts the body in contact with the scene (a fresh
+  // start, not one restored from --state-dir), naming what it meets.
   explicit SimPlantNode(const SimPlantConfig& config);
   void run();  // until core::stop_requested()
 
@@ -67,6 +71,8 @@ class SimPlantNode {
   bool trajectory_of(const msg::RobotCommand& c, robot::Trajectory& t, std::string& counter, std::string& why) const;
   void capture(std::uint64_t command_id);
   void publish_state(bool moving = false);
+  // The camera's height: the visual plane above the floor under the body (Scene::floor_at).
+  double head_height() const;
   void advance_idle();  // the robot's clock runs at wall speed while it stands
   // The robot across a restart: pose, head, clock, distance, head rotation, collisions, the
   // last view id (so view ids never repeat), written after each command and view.

@@ -33,6 +33,7 @@
 #include "vsearch/recognition/object_model.hpp"
 #include "vsearch/report/pictures.hpp"
 #include "vsearch/sim/observable.hpp"
+#include "vsearch/sim/start.hpp"
 #include "vsearch/sim/scene.hpp"
 #include "vsearch/sim/target.hpp"
 
@@ -65,15 +66,79 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 
 // The observable mask of a scene: computed once and kept beside the run (or given).
 std::string observable_mask(const sim::Scene& scene, const core::RobotDescription& robot, const fs::path& path,
-                            nlohmann::json& info) {
+                            double resolution, double limit_s, nlohmann::json& info) {
   const auto t0 = std::chrono::steady_clock::now();
-  const sim::Observable obs = sim::observable_voxels(scene, robot);
+  sim::ObservableParams params;
+  params.resolution = resolution;
+  params.max_seconds = limit_s;
+  params.progress = [](std::size_t done, std::size_t total, double s) {
+    core::log_info("observable voxels: ", done, " of ", total, " positions in ", static_cast<long>(s), " s");
+  };
+  core::log_info("computing the voxels observable from the reachable area (", std::thread::hardware_concurrency(),
+                 " threads, at most ", limit_s, " s; --no-observable skips it)");
+  const sim::Observable obs = sim::observable_voxels(scene, robot, params);
   obs.voxels->writeBinary(path.string());
   info = {{"voxels", obs.voxel_count}, {"positions", obs.positions}, {"reachable_cells", obs.reachable_cells},
           {"seconds", seconds_since(t0)}, {"file", path.string()}};
   core::log_info("observable from the reachable area: ", obs.voxel_count, " voxels from ", obs.positions,
                  " positions in ", seconds_since(t0), " s -> ", path.string());
   return path.string();
+}
+
+// The region of a large map (--bounds: xmin,ymin,xmax,ymax or xmin,ymin,zmin,xmax,ymax,zmax).
+void restrict_scene(sim::Scene& scene, const std::string& text) {
+  const std::vector<double> b = core::parse_doubles(text, "--bounds");
+  Eigen::Vector3d lo, hi;
+  if (b.size() == 4) {
+    lo = {b[0], b[1], -1e9};
+    hi = {b[2], b[3], 1e9};
+  } else if (b.size() == 6) {
+    lo = {b[0], b[1], b[2]};
+    hi = {b[3], b[4], b[5]};
+  } else {
+    throw core::CliError("--bounds needs xmin,ymin,xmax,ymax or xmin,ymin,zmin,xmax,ymax,zmax");
+  }
+  try {
+    scene.restrict_to(lo, hi);
+  } catch (const std::invalid_argument& e) {
+    throw core::CliError(std::string("--bounds: ") + e.what());
+  }
+}
+
+// The robot's start: --start, else the scene's (sim::choose_start); refused when the body
+// would touch anything there. Returns "x,y,yaw" for sim_plant.
+std::string settle_start(sim::Scene& scene, const core::RobotDescription& robot, const core::Cli& cli, nlohmann::json& info) {
+  if (cli.has("start")) {
+    const std::vector<double> st = core::parse_doubles(cli.get("start"), "--start");
+    if (st.size() != 3) throw core::CliError("--start needs 3 numbers: x,y,yaw (metres, radians)");
+    scene.set_robot_start({st[0], st[1], st[2]});
+    info = {{"chosen", false}};
+  } else {
+    const auto t0 = std::chrono::steady_clock::now();
+    const sim::StartChoice c = sim::choose_start(scene, robot);
+    scene.set_robot_start(c.start);
+    info = {{"chosen", scene.octree() != nullptr}, {"floor_cells", c.floor_cells}, {"clearance_m", c.clearance},
+            {"seconds", seconds_since(t0)}};
+  }
+  const sim::RobotStart& s = scene.robot_start();
+  const double floor = scene.floor_at(s.x, s.y);
+  info["x"] = s.x;
+  info["y"] = s.y;
+  info["yaw"] = s.yaw;
+  info["floor_z"] = floor;
+  if (s.x < scene.bounds_min().x() || s.x > scene.bounds_max().x() || s.y < scene.bounds_min().y() ||
+      s.y > scene.bounds_max().y())
+    throw core::CliError("the start (" + std::to_string(s.x) + ", " + std::to_string(s.y) + ") is outside the scene's box");
+  if (const auto c = sim::body_contact(scene, robot, s.x, s.y, s.yaw))
+    throw core::CliError("the start (" + std::to_string(s.x) + ", " + std::to_string(s.y) + ", yaw " + std::to_string(s.yaw) +
+                         ") puts the robot's body in contact with " + (c->solid.empty() ? std::string("the map") : "'" + c->solid + "'") +
+                         " at (" + std::to_string(c->point.x()) + ", " + std::to_string(c->point.y()) + ", " +
+                         std::to_string(c->point.z()) + "); give another --start");
+  core::log_info("start (", s.x, ", ", s.y, ", yaw ", s.yaw, ") on the floor at z = ", floor,
+                 info.value("chosen", false) ? " (chosen: where the whole body fits on the largest connected floor)" : "");
+  char text[128];
+  std::snprintf(text, sizeof text, "%.9g,%.9g,%.9g", s.x, s.y, s.yaw);
+  return text;
 }
 
 // The search's object: the model the recognizer loads (given, or built from the image the
@@ -106,6 +171,10 @@ int mission_main(int argc, char** argv, bool search) {
       .option("lambda-ni", "", "new information weight (default: the planner's, 1000)")
       .option("planner-config", "", "planner config file (JSON; --lambda-* override its weights)")
       .option("observable", "", "a .bt of the voxels observable from the reachable area (default: computed)")
+      .option("observable-limit", "600", "seconds the observable voxels may take before the run stops with a message (0: no limit)")
+      .option("start", "", "the robot's start x,y,yaw (metres, radians; default: a JSON scene's robot_start, for a .bt where the whole body fits on the largest connected floor); a start in contact is refused")
+      .option("bounds", "", "a region of interest of a large map: xmin,ymin,xmax,ymax or xmin,ymin,zmin,xmax,ymax,zmax (metres); every service with a box gets it")
+      .option("resolution", "", "the robot's map resolution (metres; default: a .bt truth's own, within [0.05, 0.5], else 0.05); the planning grids follow it")
       .flag("no-observable", "do not compute the observable voxels (observable unknown % is then -1)")
       .flag("realtime", "pace the robot's motions in real time (demonstrations)")
       .option("domain", "-1", "DDS domain id (-1: a private one for this run)")
@@ -168,6 +237,16 @@ int mission_main(int argc, char** argv, bool search) {
 
   const core::RobotDescription robot = core::RobotDescription::load(cli.get("robot"));
   sim::Scene scene = sim::Scene::load(cli.get("scene"));
+  scene.set_step_max(robot.step_max);
+  if (cli.has("bounds")) restrict_scene(scene, cli.get("bounds"));
+  const double resolution = cli.has("resolution") ? cli.get_double("resolution")
+                            : scene.octree() ? std::clamp(scene.octree()->getResolution(), 0.05, 0.5)
+                                             : 0.05;
+  if (!(resolution >= 0.01 && resolution <= 1.0)) throw core::CliError("--resolution must be in [0.01, 1] metres");
+  const double observable_limit = cli.get_double("observable-limit");
+  if (!(observable_limit >= 0)) throw core::CliError("--observable-limit must be >= 0 seconds");
+  nlohmann::json start_info;
+  const std::string start_arg = attach ? std::string() : settle_start(scene, robot, cli, start_info);
   SearchSetup ss;
   if (search) {
     const std::vector<double> size = core::parse_doubles(cli.get("object-size"), "--object-size");
@@ -192,10 +271,18 @@ int mission_main(int argc, char** argv, bool search) {
       if (!dry) recognition::save_model(ss.model, ss.model_path);
     }
     const auto seed = static_cast<std::uint64_t>(cli.get_int("seed"));
-    const auto placed = sim::place_target(scene, Eigen::Vector3d(size[0], size[1], size[2]), seed);
-    if (!placed) throw std::runtime_error("no place for the target in " + cli.get("scene") + " (seed " + std::to_string(seed) + ")");
-    ss.target = *placed;
-    sim::add_target(scene, ss.target);  // the ground truth the observable voxels come from
+    // A placement the robot stands on is drawn again (from seed + 1000 k): the body must be free at its start.
+    for (std::uint64_t k = 0;; ++k) {
+      const auto placed = sim::place_target(scene, Eigen::Vector3d(size[0], size[1], size[2]), seed + 1000 * k);
+      if (!placed) throw std::runtime_error("no place for the target in " + cli.get("scene") + " (seed " + std::to_string(seed) + ")");
+      sim::Scene with = scene;
+      sim::add_target(with, *placed);
+      const sim::RobotStart& st = scene.robot_start();
+      if (sim::body_contact(with, robot, st.x, st.y, st.yaw) && k < 10) continue;
+      ss.target = *placed;
+      scene = with;  // the ground truth the observable voxels come from
+      break;
+    }
     core::log_info("target (seed ", seed, ") at (", ss.target.center.x(), ", ", ss.target.center.y(), ", ",
                    ss.target.center.z(), ") on '", ss.target.support, "'");
   }
@@ -205,10 +292,12 @@ int mission_main(int argc, char** argv, bool search) {
     mask = cli.get("observable");
     observable = {{"file", mask}};
   } else if (!cli.has("no-observable") && !attach && !dry) {
-    mask = observable_mask(scene, robot, out / "state" / "observable.bt", observable);
+    mask = observable_mask(scene, robot, out / "state" / "observable.bt", resolution, observable_limit, observable);
   }
   // The cells where the body truly fits, joined to the start: the reachable area's reference.
-  const std::size_t truth_reachable = attach || dry ? 0 : sim::reachable_cells(scene, robot);
+  sim::ObservableParams reach_params;
+  reach_params.resolution = resolution;
+  const std::size_t truth_reachable = attach || dry ? 0 : sim::reachable_cells(scene, robot, reach_params);
   const auto& lo = scene.bounds_min();
   const auto& hi = scene.bounds_max();
   char bounds[256];
@@ -228,9 +317,14 @@ int mission_main(int argc, char** argv, bool search) {
   const fs::path planner_file = out / "state" / "planner.json";
   if (!dry) std::ofstream(planner_file) << planner_cfg.dump(2) << "\n";
 
+  // The map server's resolution (the planning grids follow the map's).
+  const fs::path map_file = out / "state" / "map_server.json";
+  if (!dry) std::ofstream(map_file) << nlohmann::json{{"resolution", resolution}}.dump() << "\n";
   std::vector<ServiceLaunch> services = {
-      {"sim_plant", {"--scene", cli.get("scene"), "--robot", cli.get("robot"), "--state-dir", (out / "state" / "sim_plant").string()}},
-      {"map_server", {"--state-dir", (out / "state" / "map").string(), "--export-dir", out.string(), "--robot", cli.get("robot"), "--bounds", bounds}},
+      {"sim_plant", {"--scene", cli.get("scene"), "--robot", cli.get("robot"), "--state-dir", (out / "state" / "sim_plant").string(),
+                     "--start", start_arg, "--bounds", bounds}},
+      {"map_server", {"--config", map_file.string(), "--state-dir", (out / "state" / "map").string(), "--export-dir", out.string(),
+                      "--robot", cli.get("robot"), "--bounds", bounds}},
       {"visibility_map", {"--robot", cli.get("robot"), "--export-dir", out.string()}},
       {"planner", {"--config", planner_file.string(), "--robot", cli.get("robot"), "--state-dir", (out / "state" / "planner").string()}},
       {"hrp2_gateway", {"--robot", cli.get("robot")}}};
@@ -508,6 +602,9 @@ int mission_main(int argc, char** argv, bool search) {
       {"robot", robot.to_json()},
       {"domain", domain},
       {"observable", observable},
+      {"start", start_info},
+      {"bounds", {{"min", {lo.x(), lo.y(), lo.z()}}, {"max", {hi.x(), hi.y(), hi.z()}}}},
+      {"map_resolution", resolution},
       {"map", map_stats},
       {"gateway", gateway},
       {"planner", planner},

@@ -58,8 +58,8 @@ bool check_state(const msg::RobotState& s, std::string& why) {
       why = std::string(name) + " = " + std::to_string(v) + " is not finite";
       return false;
     }
-  if (!(s.head_height() > 0 && s.head_height() <= 10)) {
-    why = "head_height = " + std::to_string(s.head_height()) + " m is not in (0, 10]";
+  if (!(std::abs(s.head_height()) <= 1e4)) {  // a world z: the floor is anywhere (below z = 0 too)
+    why = "head_height = " + std::to_string(s.head_height()) + " m is not in [-10000, 10000]";
     return false;
   }
   const std::pair<const char*, double> non_negative[] = {{"distance_walked", s.distance_walked()},

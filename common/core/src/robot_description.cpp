@@ -78,6 +78,7 @@ void RobotDescription::validate() const {
   finite("safety_margin", safety_margin, safety_margin >= 0 && safety_margin <= 2, "must be in [0, 2] metres");
   finite("walking.speed", walking_speed, walking_speed > 0 && walking_speed <= 10, "must be in (0, 10] m/s");
   finite("walking.turning_speed_deg_s", turning_speed / kDeg, turning_speed > 0, "must be > 0");
+  finite("walking.step_max", step_max, step_max >= 0 && step_max <= 1, "must be in [0, 1] metres");
 }
 
 RobotDescription RobotDescription::from_json(const nlohmann::json& j) {
@@ -115,6 +116,7 @@ RobotDescription RobotDescription::from_json(const nlohmann::json& j) {
     Strict w(top.child("walking"), "robot.walking");
     w.get("speed", d.walking_speed);
     w.deg("turning_speed_deg_s", d.turning_speed);
+    if (top.child("walking").contains("step_max")) w.get("step_max", d.step_max);
     w.finish();
   }
   top.finish();
@@ -147,7 +149,7 @@ nlohmann::json RobotDescription::to_json() const {
             {"max_range", max_range}}},
           {"footprint", {{"half_length", half_length}, {"half_width", half_width}, {"height", body_height}}},
           {"safety_margin", safety_margin},
-          {"walking", {{"speed", walking_speed}, {"turning_speed_deg_s", turning_speed / kDeg}}}};
+          {"walking", {{"speed", walking_speed}, {"turning_speed_deg_s", turning_speed / kDeg}, {"step_max", step_max}}}};
 }
 
 }  // namespace vsearch::core

@@ -161,7 +161,8 @@ std::optional<Contact> body_collision(const Scene& scene, double x, double y, do
   body.u = Vec2(std::cos(yaw), std::sin(yaw));
   body.hx = std::max(0.0, half_length);
   body.hy = std::max(0.0, half_width);
-  if (scene.octree()) return octree_collision(*scene.octree(), body, z_min, z_max);
+  if (scene.octree())
+    if (auto c = octree_collision(*scene.octree(), body, z_min, z_max)) return c;
   return solids_collision(scene, body, z_min, z_max);
 }
 

@@ -43,7 +43,7 @@ Pinhole pinhole(const DepthCameraParams& p) {
 
 void tile_solids(const Scene& scene, const Eigen::Isometry3d& sensor_pose, const Pinhole& cam, int u0, int v0, int u1,
                  int v1, double max_range, std::vector<std::uint32_t>& out) {
-  if (scene.octree()) return;
+  if (scene.solids().empty()) return;
   const Eigen::Matrix3d rot = sensor_pose.linear();
   auto optical = [&](double u, double v) { return Eigen::Vector3d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0); };
   // The cone about the tile's centre ray through its corner pixels holds all its rays.

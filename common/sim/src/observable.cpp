@@ -102,9 +102,11 @@ class CellGrid {
   std::vector<std::uint8_t> blocked_;
 };
 
+// Solids meeting [z_lo, z_hi] above the floor under their centre (Scene::floor_at).
 void block_solids(const Scene& scene, double z_lo, double z_hi, CellGrid& grid) {
   for (const Solid& s : scene.solids()) {
-    if (s.center.z() + s.half_size.z() < z_lo || s.center.z() - s.half_size.z() > z_hi) continue;
+    const double floor = scene.floor_at(s.center.x(), s.center.y());
+    if (s.center.z() + s.half_size.z() < floor + z_lo || s.center.z() - s.half_size.z() > floor + z_hi) continue;
     grid.block(s.center.x(), s.center.y(), s.yaw, s.half_size.x(), s.half_size.y(),
                s.kind == Solid::Kind::kCylinder);
   }
@@ -136,14 +138,6 @@ void block_voxels(const Scene& scene, const Grid& g, double z_lo, double z_hi, C
       for (int k = k0; k <= k1; ++k) obstacle[grid.index(i, k)] = 1;
     }
   }
-  // Steps the robot cannot climb (the ground model's) are obstacles too.
-  const world::GroundModel& ground = *scene.ground();
-  for (int i = 0; i < g.n[0]; ++i)
-    for (int k = 0; k < g.n[1]; ++k) {
-      int gx, gy;
-      if (ground.cell_of(g.centre(0, i), g.centre(1, k), gx, gy) && ground.kind(gx, gy) == world::GroundModel::Kind::kStep)
-        obstacle[grid.index(i, k)] = 1;
-    }
   for (int i = 0; i < g.n[0]; ++i) {
     for (int k = 0; k < g.n[1]; ++k) {
       if (obstacle[grid.index(i, k)])
@@ -303,13 +297,13 @@ std::vector<std::uint8_t> truth_reachable(const Scene& scene, const core::RobotD
                                           std::size_t& count) {
   const double res = params.resolution;
   if (scene.octree()) {
-    // Relative to the floor under each voxel; the floor's own voxels lie below it.
-    block_voxels(scene, g, std::max(params.z_floor, 0.5 * scene.octree()->getResolution()), robot.visual_plane_height,
-                 cells);
-  } else {
-    const double floor = scene.bounds_min().z();
-    block_solids(scene, floor + params.z_floor, floor + robot.visual_plane_height, cells);
+    // Relative to the floor under each voxel, from the robot's step height up (it steps over what
+    // is lower: a scanned floor's voxels a few centimetres high among them; a step it cannot
+    // climb has voxels above that).
+    block_voxels(scene, g, std::max({params.z_floor, robot.step_max, 0.5 * scene.octree()->getResolution()}),
+                 robot.visual_plane_height, cells);
   }
+  block_solids(scene, params.z_floor, robot.visual_plane_height, cells);
   const RobotStart& start = scene.robot_start();
   const int si = std::clamp(static_cast<int>(std::floor(start.x / res)) - g.lo[0], 0, g.n[0] - 1);
   const int sk = std::clamp(static_cast<int>(std::floor(start.y / res)) - g.lo[1], 0, g.n[1] - 1);

@@ -536,6 +536,30 @@ Scene Scene::from_octree(std::shared_ptr<const octomap::OcTree> truth) {
   return scene;
 }
 
+std::size_t Scene::remove_isolated_voxels(octomap::OcTree& tree) {
+  // Finest occupied leaves without an occupied 26-neighbour (a pruned block is never alone).
+  std::vector<octomap::OcTreeKey> lone;
+  const unsigned depth = tree.getTreeDepth();
+  for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
+    if (it.getDepth() != depth || !tree.isNodeOccupied(*it)) continue;
+    const octomap::OcTreeKey k = it.getKey();
+    bool alone = true;
+    for (int dx = -1; dx <= 1 && alone; ++dx)
+      for (int dy = -1; dy <= 1 && alone; ++dy)
+        for (int dz = -1; dz <= 1 && alone; ++dz) {
+          if (!dx && !dy && !dz) continue;
+          const octomap::OcTreeKey q(static_cast<octomap::key_type>(k[0] + dx), static_cast<octomap::key_type>(k[1] + dy),
+                                     static_cast<octomap::key_type>(k[2] + dz));
+          const octomap::OcTreeNode* n = tree.search(q);
+          alone = !(n && tree.isNodeOccupied(n));
+        }
+    if (alone) lone.push_back(k);
+  }
+  // Set free (octomap asserts when deleting leaves of an unpruned tree this way).
+  for (const auto& k : lone) tree.setNodeValue(k, tree.getClampingThresMinLog());
+  return lone.size();
+}
+
 Scene Scene::load(const std::string& path) {
   const std::string ext = extension(path);
   if (ext == ".json") {
@@ -554,7 +578,9 @@ Scene Scene::load(const std::string& path) {
       throw std::runtime_error("'" + path + "': cannot read an OctoMap binary tree (.bt)");
     }
     if (tree->size() == 0) throw std::runtime_error("'" + path + "': the tree has no nodes");
+    const std::size_t removed = remove_isolated_voxels(*tree);
     Scene s = from_octree(std::move(tree));
+    s.isolated_removed_ = removed;
     s.name_ = stem(path);
     return s;
   }
@@ -609,30 +635,41 @@ std::optional<Nearest> nearest_hit(const Eigen::Vector3d& origin, const Eigen::V
 std::optional<double> Scene::raycast_among(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
                                            double max_range,
                                            const std::vector<std::uint32_t>& candidates) const {
-  if (truth_) return raycast(origin, dir, max_range);
   if (!(max_range > 0.0)) return std::nullopt;
-  const auto n = nearest_hit(origin, dir, max_range, [&](auto&& visit) {
+  double best = max_range;
+  bool hit = false;
+  if (truth_) {  // the tree, then the solids added to it (a search's target) nearer than its hit
+    int face = 0;
+    Eigen::Vector3d normal;
+    double t = 0.0;
+    if (octree_cast(*truth_, origin, dir, max_range, t, face, normal)) {
+      best = t;
+      hit = true;
+    }
+  }
+  const auto n = nearest_hit(origin, dir, best, [&](auto&& visit) {
     for (const std::uint32_t i : candidates) visit(i, geom_[i]);
   });
-  if (!n) return std::nullopt;
-  return n->t;
+  if (n) return n->t;
+  if (hit) return best;
+  return std::nullopt;
 }
 
 std::optional<double> Scene::raycast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
                                      double max_range) const {
-  if (!(max_range > 0.0)) return std::nullopt;
-  if (truth_) {
-    double t = 0.0;
-    int face = 0;
-    Eigen::Vector3d normal;
-    if (!octree_cast(*truth_, origin, dir, max_range, t, face, normal)) return std::nullopt;
-    return t;
+  std::vector<std::uint32_t> all(geom_.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<std::uint32_t>(i);
+  if (all.empty() || !truth_) {
+    if (!(max_range > 0.0)) return std::nullopt;
+    if (truth_) {
+      double t = 0.0;
+      int face = 0;
+      Eigen::Vector3d normal;
+      if (!octree_cast(*truth_, origin, dir, max_range, t, face, normal)) return std::nullopt;
+      return t;
+    }
   }
-  const auto n = nearest_hit(origin, dir, max_range, [&](auto&& visit) {
-    for (std::size_t i = 0; i < geom_.size(); ++i) visit(static_cast<std::uint32_t>(i), geom_[i]);
-  });
-  if (!n) return std::nullopt;
-  return n->t;
+  return raycast_among(origin, dir, max_range, all);
 }
 
 std::optional<RayHit> Scene::raycast_hit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
@@ -640,18 +677,21 @@ std::optional<RayHit> Scene::raycast_hit(const Eigen::Vector3d& origin, const Ei
                                          const std::vector<std::uint32_t>& candidates) const {
   if (!(max_range > 0.0)) return std::nullopt;
   RayHit hit;
-  if (truth_) {
-    if (!octree_cast(*truth_, origin, dir, max_range, hit.distance, hit.face, hit.normal)) {
-      return std::nullopt;
-    }
+  double best = max_range;
+  bool tree_hit = false;
+  if (truth_ && octree_cast(*truth_, origin, dir, max_range, hit.distance, hit.face, hit.normal)) {
     hit.solid = RayHit::kNoSolid;
     hit.local = origin + hit.distance * dir;
-    return hit;
+    best = hit.distance;
+    tree_hit = true;
   }
-  const auto n = nearest_hit(origin, dir, max_range, [&](auto&& visit) {
+  const auto n = nearest_hit(origin, dir, best, [&](auto&& visit) {
     for (const std::uint32_t i : candidates) visit(i, geom_[i]);
   });
-  if (!n) return std::nullopt;
+  if (!n) {
+    if (tree_hit) return hit;
+    return std::nullopt;
+  }
   hit.distance = n->t;
   hit.solid = n->index;
   describe(geom_[n->index], origin, dir, hit);
@@ -660,16 +700,12 @@ std::optional<RayHit> Scene::raycast_hit(const Eigen::Vector3d& origin, const Ei
 
 std::optional<RayHit> Scene::raycast_hit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
                                          double max_range) const {
-  std::vector<std::uint32_t> all;
-  if (!truth_) {
-    all.resize(geom_.size());
-    for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<std::uint32_t>(i);
-  }
+  std::vector<std::uint32_t> all(geom_.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<std::uint32_t>(i);
   return raycast_hit(origin, dir, max_range, all);
 }
 
 std::uint32_t Scene::add_solid(const Solid& solid) {
-  if (truth_) throw std::logic_error("Scene::add_solid: a .bt scene's truth is its tree; it takes no solids");
   auto finite_positive = [](double x) { return std::isfinite(x) && x > 0.0; };
   if (!solid.center.allFinite() || !std::isfinite(solid.yaw)) {
     throw std::invalid_argument("Scene::add_solid: '" + solid.name + "': centre and yaw must be finite");
@@ -709,17 +745,24 @@ void Scene::restrict_to(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
 const world::GroundModel* Scene::ground() const {
   if (!truth_) return nullptr;
   std::call_once(ground_->once, [this] {
-    const world::Surfaces s = world::surfaces_of(*truth_, bounds_min_.x(), bounds_min_.y(), bounds_min_.z(),
-                                                 bounds_max_.x(), bounds_max_.y(), bounds_max_.z());
+    auto s = std::make_shared<world::Surfaces>(world::surfaces_of(
+        *truth_, bounds_min_.x(), bounds_min_.y(), bounds_min_.z(), bounds_max_.x(), bounds_max_.y(), bounds_max_.z()));
     world::GroundParams p;
     p.step_max = step_max_;
-    auto g = std::make_shared<world::GroundModel>(world::GroundModel::largest(s, p));
+    auto g = std::make_shared<world::GroundModel>(world::GroundModel::largest(*s, p));
+    ground_->surfaces = std::move(s);
     ground_->median = g->median_floor();
     ground_->model = std::move(g);
   });
   if (!ground_->model || ground_->model->empty() || !std::isfinite(ground_->median))
     throw std::runtime_error("'" + name_ + "': no floor in the map (no occupied voxel with free space above it)");
   return ground_->model.get();
+}
+
+const world::Surfaces* Scene::surfaces() const {
+  if (!truth_) return nullptr;
+  ground();
+  return ground_->surfaces.get();
 }
 
 double Scene::floor_at(double x, double y) const {
@@ -748,7 +791,7 @@ double Scene::floor_under(double x, double y, double r) const {
 bool Scene::occupied(const Eigen::Vector3d& p) const {
   if (truth_) {
     const octomap::OcTreeNode* n = truth_->search(p.x(), p.y(), p.z());
-    return n && truth_->isNodeOccupied(n);
+    if (n && truth_->isNodeOccupied(n)) return true;
   }
   for (const detail::SolidGeom& g : geom_) {
     if (inside(g, p)) return true;

@@ -15,8 +15,8 @@ namespace vsearch::sim {
 std::optional<Contact> body_contact(const Scene& scene, const core::RobotDescription& robot, double x, double y,
                                     double yaw, double body_z_min) {
   const double floor = scene.floor_under(x, y, robot.footprint_radius());
-  return body_collision(scene, x, y, yaw, robot.half_length, robot.half_width, floor + body_z_min,
-                        floor + robot.body_height);
+  return body_collision(scene, x, y, yaw, robot.half_length, robot.half_width,
+                        floor + std::max(body_z_min, robot.step_max), floor + robot.body_height);
 }
 
 StartChoice choose_start(const Scene& scene, const core::RobotDescription& robot, double body_z_min) {
@@ -54,7 +54,7 @@ StartChoice choose_start(const Scene& scene, const core::RobotDescription& robot
         if (!g.cell_of(u, v, ix, iy)) continue;
         const double f = g.height(ix, iy);
         if (!std::isfinite(f)) continue;
-        if (it.getZ() + h > f + body_z_min + 1e-9 && it.getZ() - h < f + robot.body_height - 1e-9)
+        if (it.getZ() + h > f + std::max(body_z_min, robot.step_max) + 1e-9 && it.getZ() - h < f + robot.body_height - 1e-9)
           blocked[g.index(ix, iy)] = 1;
       }
   }

@@ -2,9 +2,12 @@
 // clearance check by scene.occupied on a grid, and the target added as a box solid (target.hpp).
 #include "vsearch/sim/target.hpp"
 
+#include "vsearch/world_model/ground.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <random>  // std::mt19937_64
 #include <stdexcept>
 
@@ -73,6 +76,65 @@ bool clear(const Scene& scene, const TargetPlacement& t, double clearance) {
   return true;
 }
 
+// A .bt truth: the surfaces of the scene's ground model (top faces with free space above, within
+// [z_min, z_max] above the floor there) as supports; a draw takes one uniformly, a position in
+// its cell and a yaw, and is accepted where every column under the footprint holds a surface
+// within one voxel of it and the box is clear.
+std::optional<TargetPlacement> place_on_tree(const Scene& scene, const Eigen::Vector3d& half, std::uint64_t seed,
+                                             double clearance, double z_min, double z_max) {
+  const world::Surfaces& s = *scene.surfaces();
+  const world::GroundModel& g = *scene.ground();
+  const double res = s.resolution;
+  const double median = g.median_floor();  // the floor under surfaces off the main floor
+  std::vector<std::pair<std::uint32_t, float>> tops;  // (column, height)
+  for (int y = 0; y < s.ny; ++y)
+    for (int x = 0; x < s.nx; ++x) {
+      const auto c = static_cast<std::uint32_t>(y * s.nx + x);
+      const double floor = g.region(x, y) == 0 ? g.height(x, y) : median;
+      if (!std::isfinite(floor)) continue;
+      for (std::uint32_t j = s.begin[c]; j < s.begin[c + 1]; ++j) {
+        const double above = s.heights[j] - floor;
+        if (above >= z_min - res && above <= z_max) tops.emplace_back(c, s.heights[j]);
+      }
+    }
+  if (tops.empty()) return std::nullopt;
+  std::mt19937_64 rng(seed);
+  auto uni = [&rng] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+  auto flat = [&](const TargetPlacement& t, double h) {
+    const double c = std::cos(t.yaw), sn = std::sin(t.yaw);
+    for (double lx = -t.half_size.x(); lx <= t.half_size.x() + 1e-9; lx += kGridStep)
+      for (double ly = -t.half_size.y(); ly <= t.half_size.y() + 1e-9; ly += kGridStep) {
+        const double px = t.center.x() + c * lx - sn * ly, py = t.center.y() + sn * lx + c * ly;
+        const double fx = std::floor((px - s.origin_x) / res), fy = std::floor((py - s.origin_y) / res);
+        if (fx < 0 || fy < 0 || fx >= s.nx || fy >= s.ny) return false;
+        const auto col = static_cast<std::size_t>(fy) * s.nx + static_cast<std::size_t>(fx);
+        bool found = false;
+        for (std::uint32_t j = s.begin[col]; j < s.begin[col + 1] && !found; ++j)
+          found = std::abs(s.heights[j] - h) <= res + 1e-6;
+        if (!found) return false;
+      }
+    return true;
+  };
+  for (int draw = 0; draw < kDraws; ++draw) {
+    const double yaw = -M_PI + 2.0 * M_PI * uni();
+    const auto& top = tops[std::min(tops.size() - 1, static_cast<std::size_t>(uni() * static_cast<double>(tops.size())))];
+    const int x = static_cast<int>(top.first % static_cast<std::uint32_t>(s.nx)),
+              y = static_cast<int>(top.first / static_cast<std::uint32_t>(s.nx));
+    TargetPlacement t;
+    t.center = Eigen::Vector3d(s.origin_x + (x + uni()) * res, s.origin_y + (y + uni()) * res, top.second + half.z());
+    t.half_size = half;
+    t.yaw = yaw;
+    const bool main_floor = g.region(x, y) == 0;
+    const double above = top.second - (main_floor ? g.height(x, y) : median);
+    char name[64];
+    std::snprintf(name, sizeof name, "surface %.2f m above the floor", above);
+    t.support = main_floor && std::abs(above) <= 2 * res ? "floor" : name;
+    if (!flat(t, top.second) || !inside_bounds(scene, t) || !clear(scene, t, clearance)) continue;
+    return t;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 std::vector<Support> supports(const Scene& scene, double z_min, double z_max) {
@@ -106,9 +168,10 @@ std::optional<TargetPlacement> place_target(const Scene& scene, const Eigen::Vec
   if (!std::isfinite(clearance) || !(clearance >= 0.0)) {
     throw std::invalid_argument("place_target: clearance must be finite and >= 0");
   }
+  const Eigen::Vector3d half = 0.5 * size;
+  if (scene.octree()) return place_on_tree(scene, half, seed, clearance, 0.0, 1.8);
   const std::vector<Support> sups = supports(scene);
   if (sups.empty()) return std::nullopt;
-  const Eigen::Vector3d half = 0.5 * size;
 
   // Uniform [0, 1) from the generator's top 53 bits (not std::uniform_real_distribution, whose
   // algorithm the standard leaves open): the same placements with every standard library.

@@ -241,6 +241,8 @@ TEST(Scene, OctreeTruth) {
   // Free along x from the first voxel, occupied at the voxel centred on x = 2.05.
   tree.insertRay(octomap::point3d(0.05f, 0.05f, 0.05f), octomap::point3d(2.05f, 0.05f, 0.05f));
   ASSERT_TRUE(tree.isNodeOccupied(tree.search(2.05, 0.05, 0.05)));
+  tree.updateNode(octomap::point3d(2.15f, 0.05f, 0.05f), true);  // a surface is never one voxel alone...
+  tree.updateNode(octomap::point3d(0.55f, 1.55f, 0.55f), true);  // ...a stray return is: load() removes it
   const std::string path = temp_path("truth.bt");
   ASSERT_TRUE(tree.writeBinary(path));
   const Scene s = Scene::load(path);
@@ -255,6 +257,8 @@ TEST(Scene, OctreeTruth) {
   EXPECT_FALSE(s.raycast({0.05, 0.05, 0.05}, -Eigen::Vector3d::UnitX(), 10).has_value());
   EXPECT_TRUE(s.occupied({2.05, 0.05, 0.05}));
   EXPECT_FALSE(s.occupied({1.05, 0.05, 0.05}));
+  EXPECT_EQ(s.isolated_removed(), 1u);
+  EXPECT_FALSE(s.occupied({0.55, 1.55, 0.55}));
   EXPECT_LE(s.bounds_min().x(), 0.0 + 1e-6);
   EXPECT_GE(s.bounds_max().x(), 2.1 - 1e-6);
   const RobotStart& st = s.robot_start();

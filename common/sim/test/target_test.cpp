@@ -210,13 +210,42 @@ TEST(Target, BadArgumentsThrow) {
   EXPECT_THROW(place_target(s, kSize, 0, inf), std::invalid_argument);
 }
 
-TEST(Target, OctreeSceneHasNoSupports) {
-  octomap::OcTree tree(0.1);
-  tree.updateNode(octomap::point3d(0.05f, 0.05f, 0.05f), true);
-  tree.updateNode(octomap::point3d(2.05f, 2.05f, 2.05f), false);
-  const Scene s = Scene::from_octree(std::make_shared<const octomap::OcTree>(tree));
-  EXPECT_TRUE(supports(s).empty());
-  EXPECT_FALSE(place_target(s, kSize, 0));
+TEST(Target, OnATreeItStandsOnTheFloorTheGroundModelFinds) {
+  // A 4 x 4 m scanned floor 0.4 m below z = 0 (free space above it up to 2 m) and a 0.8 m high
+  // block: the target stands on the floor or on the block's top, clear of it, and a .bt scene
+  // with the target added sees it in ray casts, occupied() and collisions.
+  auto tree = std::make_shared<octomap::OcTree>(0.05);
+  for (double x = 0.025; x < 4.0; x += 0.05)
+    for (double y = 0.025; y < 4.0; y += 0.05) {
+      tree->updateNode(octomap::point3d(x, y, -0.425), true);
+      const bool block = x > 3.0 && y > 3.0;
+      for (double z = -0.375; z < 1.6; z += 0.05) tree->updateNode(octomap::point3d(x, y, z), block && z < 0.4);
+    }
+  Scene s = Scene::from_octree(tree);
+  EXPECT_TRUE(supports(s).empty());  // no solids
+  int on_floor = 0, on_block = 0;
+  for (std::uint64_t seed = 0; seed < 12; ++seed) {
+    const auto t = place_target(s, kSize, seed);
+    ASSERT_TRUE(t) << seed;
+    const double bottom = t->center.z() - t->half_size.z();
+    if (t->support == "floor") {
+      EXPECT_NEAR(bottom, -0.4, 1e-6);
+      ++on_floor;
+    } else {
+      EXPECT_NEAR(bottom, 0.4, 1e-6) << t->support;
+      ++on_block;
+    }
+    EXPECT_FALSE(s.occupied(t->center));
+  }
+  EXPECT_GT(on_floor, 0);
+  const auto t = place_target(s, kSize, 1);
+  add_target(s, *t);
+  EXPECT_TRUE(s.occupied(t->center));
+  const Eigen::Vector3d from = t->center + Eigen::Vector3d(0.0, 0.0, 1.0);
+  const auto d = s.raycast(from, -Eigen::Vector3d::UnitZ(), 3.0);
+  ASSERT_TRUE(d);
+  EXPECT_NEAR(*d, 1.0 - t->half_size.z(), 1e-6);  // the target's top, not the floor below it
+  (void)on_block;
 }
 
 TEST(Target, AddTargetJoinsTheScene) {

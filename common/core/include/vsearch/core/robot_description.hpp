@@ -10,10 +10,11 @@
 //    "camera": {"hfov_deg": 33, "vfov_deg": 33, "width": 320, "height": 240, "max_range": 6},
 //    "footprint": {"half_length": 0.30, "half_width": 0.25, "height": 1.55},
 //    "safety_margin": 0.10,
-//    "walking": {"speed": 0.25, "turning_speed_deg_s": 30}}
+//    "walking": {"speed": 0.25, "turning_speed_deg_s": 30, "step_max": 0.10}}
 //
-// Every key is required (a description is a whole robot); a missing or unknown key, a wrong
-// type, a non-finite or out-of-range value throws core::ConfigError naming the key.
+// Every key is required (a description is a whole robot) but walking.step_max (default 0.10 m,
+// for descriptions written before it); a missing or unknown key, a wrong type, a non-finite or
+// out-of-range value throws core::ConfigError naming the key.
 #pragma once
 
 #include <nlohmann/json_fwd.hpp>
@@ -41,6 +42,9 @@ struct RobotDescription {
   double safety_margin = 0.10;
   double walking_speed = 0.25;           // m/s
   double turning_speed = M_PI / 6;       // rad/s, turning on the spot
+  // The highest floor step (metres, between neighbouring cells of the ground model) the robot
+  // walks over; higher steps are obstacles (world_model/ground.hpp).
+  double step_max = 0.10;
 
   // The footprint's circumscribed radius: hypot(half_length, half_width).
   double footprint_radius() const;

@@ -49,8 +49,9 @@ struct Observable {
 // free when no solid meets the column [floor + z_floor, floor + visual_plane_height] within
 // footprint_radius() + safety_margin of the cell's centre (floor: Scene::floor_at, the room's
 // floor of a JSON scene, the ground model's of a .bt truth). For a .bt truth the solids are the
-// occupied leaves (occupancy > 0.5) above the floor under them (from at least half a voxel up),
-// and the ground model's steps; an occupied voxel blocks as the grid cell(s) under it. The start cell counts even when blocked; then the fill also starts
+// occupied leaves (occupancy > 0.5) above the floor under them, from the robot's step_max up
+// (it steps over lower things; a step it cannot climb has voxels above that), and an occupied
+// voxel blocks as the grid cell(s) under it. The start cell counts even when blocked; then the fill also starts
 // from the free cell nearest to it within 2 (footprint_radius() + safety_margin), since the
 // robot can step out of its margin.
 //

@@ -17,6 +17,7 @@
 
 namespace vsearch::world {
 class GroundModel;
+struct Surfaces;
 }
 
 namespace vsearch::sim {
@@ -68,11 +69,17 @@ struct SolidGeom {
 
 class Scene {
  public:
-  // JSON scene (see deploy/scenes/README.md) or .bt truth, by the file's extension.
+  // JSON scene (see deploy/scenes/README.md) or .bt truth, by the file's extension. A .bt's
+  // isolated occupied voxels (no occupied 26-neighbour: a scanner's stray returns, no surface
+  // is one voxel alone) become free: a robot walks through them.
   // Throws std::runtime_error naming the file and what was wrong.
   static Scene load(const std::string& path);
   static Scene from_json(const nlohmann::json& j);
   static Scene from_octree(std::shared_ptr<const octomap::OcTree> truth);
+  // Sets free the finest occupied voxels without an occupied 26-neighbour; returns how many.
+  static std::size_t remove_isolated_voxels(octomap::OcTree& tree);
+  // How many load() removed.
+  std::size_t isolated_removed() const { return isolated_removed_; }
 
   const std::string& name() const { return name_; }
   // The environment's bounding box (room inside walls for JSON scenes, tree bounds for .bt).
@@ -99,6 +106,8 @@ class Scene {
   // large for a grid at the tree's resolution (the message suggests --bounds), std::runtime_error
   // when the tree has no floor (no occupied voxel with free space above).
   const world::GroundModel* ground() const;
+  // The surfaces the ground model was found from (where a target can stand), null for JSON.
+  const world::Surfaces* surfaces() const;
   void set_step_max(double step_max) { step_max_ = step_max; }
 
   // Distance along a unit direction from origin to the first surface, if one is within max_range.
@@ -109,7 +118,8 @@ class Scene {
 
   // raycast_among() that also says what was hit: the same distance (the same nearest solid
   // among the candidates), the solid's index, the face, its normal and the local hit point.
-  // .bt scenes ignore the list and give solid = RayHit::kNoSolid with the hit voxel's face.
+  // .bt scenes: the tree's voxel (solid = RayHit::kNoSolid, the voxel's face) unless a listed
+  // solid added to it (a search's target) is nearer.
   std::optional<RayHit> raycast_hit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
                                     double max_range, const std::vector<std::uint32_t>& candidates) const;
   // The same against every solid (as raycast()); builds the index list per call: for tests and
@@ -121,8 +131,8 @@ class Scene {
   // its index in solids(); ray casts, occupied() and solids_in_cone() include it from then on.
   // Indices do not move: candidate lists taken before stay valid (without the new solid).
   // Throws std::invalid_argument for a solid with a non-finite centre or yaw or half sizes not
-  // finite > 0 (a cylinder needs half_size.x == half_size.y), std::logic_error for .bt scenes
-  // (their truth is the tree alone).
+  // finite > 0 (a cylinder needs half_size.x == half_size.y). A .bt truth takes solids too (a
+  // search's target): ray casts, occupied() and collisions see the tree and them.
   std::uint32_t add_solid(const Solid& solid);
 
   // The .bt truth, null for JSON scenes.
@@ -132,7 +142,8 @@ class Scene {
   // bounding sphere meets the cone (apex, unit axis, half_angle < pi/2) within max_range.
   void solids_in_cone(const Eigen::Vector3d& apex, const Eigen::Vector3d& axis, double half_angle,
                       double max_range, std::vector<std::uint32_t>& out) const;
-  // raycast() among the given solids only (indices into solids()); .bt scenes ignore the list.
+  // raycast() among the given solids only (indices into solids()); for .bt scenes the tree and
+  // the listed solids.
   std::optional<double> raycast_among(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
                                       double max_range,
                                       const std::vector<std::uint32_t>& candidates) const;
@@ -148,10 +159,12 @@ class Scene {
   RobotStart robot_start_;
   std::shared_ptr<const octomap::OcTree> truth_;  // set for .bt scenes
   double step_max_ = 0.10;
+  std::size_t isolated_removed_ = 0;
   // The .bt truth's ground, found once on first use (shared by copies).
   struct GroundOnce {
     std::once_flag once;
     std::shared_ptr<const world::GroundModel> model;
+    std::shared_ptr<const world::Surfaces> surfaces;
     double median = 0.0;
   };
   std::shared_ptr<GroundOnce> ground_ = std::make_shared<GroundOnce>();

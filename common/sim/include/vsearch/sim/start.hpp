@@ -11,8 +11,9 @@
 
 namespace vsearch::sim {
 
-// The body box at a pose: the footprint turned by yaw, from body_z_min above the floor under it
-// (Scene::floor_under) to the robot's body height above that. What it meets first, if anything.
+// The body box at a pose: the footprint turned by yaw, from max(body_z_min, the robot's
+// step_max) above the floor under it (Scene::floor_under; the robot steps over what is lower)
+// to the robot's body height above that. What it meets first, if anything.
 std::optional<Contact> body_contact(const Scene& scene, const core::RobotDescription& robot, double x, double y,
                                     double yaw, double body_z_min = 0.05);
 
@@ -24,8 +25,8 @@ struct StartChoice {
 
 // JSON scenes: their own robot_start. A .bt truth: the cells of the ground model's floor
 // (region 0) that the scan mapped (two of the voxels 0.5, 1.0 and 1.4 m above the floor known
-// free, when the tree holds free space) where no occupied voxel lies from body_z_min above the floor to the body's
-// height within footprint_radius + safety_margin (a square, so any yaw fits); of their largest
+// free, when the tree holds free space) where no occupied voxel lies from max(body_z_min, step_max) above the floor to the
+// body's height within footprint_radius + safety_margin (a square, so any yaw fits); of their largest
 // 8-connected set, the cell farthest from its edge (capped at 1 m), the nearest to the set's
 // centroid among equals; yaw 0. Throws std::runtime_error naming the scene when no cell fits.
 StartChoice choose_start(const Scene& scene, const core::RobotDescription& robot, double body_z_min = 0.05);

@@ -52,12 +52,17 @@ std::vector<Support> supports(const Scene& scene, double z_min = 0.0, double z_m
 // the position, uniform over the part of that support's top where the footprint keeps its
 // 2 cm; uniform numbers are the generator's top 53 bits, so placements do not depend on the
 // standard library. The returned center.z is the support's top_z + size.z / 2.
+// A .bt truth has no solids to stand on: its supports are the ground model's surfaces (top faces
+// of occupied voxels with free space above, 0 to 1.8 m above the floor there); a draw takes one
+// uniformly, a position in its cell and a yaw, and is accepted where every column under the
+// footprint holds a surface within one voxel of it, the box is clear and inside the bounds;
+// support is "floor" or "surface H m above the floor".
 std::optional<TargetPlacement> place_target(const Scene& scene, const Eigen::Vector3d& size, std::uint64_t seed,
                                             double clearance = 0.05);
 
 // The scene with the target added as a box solid named "target" (last in solids()); the scene's
 // ray casts, occupied() and solids_in_cone() include it. Returns its index in solids().
-// Scene::add_solid's exceptions (half sizes not > 0, .bt scenes).
+// Scene::add_solid's exceptions (half sizes not > 0).
 std::uint32_t add_target(Scene& scene, const TargetPlacement& t);
 
 }  // namespace vsearch::sim
