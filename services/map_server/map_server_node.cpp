@@ -109,6 +109,8 @@ nlohmann::json MapServerConfig::to_json() const {
 
 void MapServerConfig::apply_robot(const core::RobotDescription& robot) {
   z_head = robot.body_height;
+  visual_plane_height = robot.visual_plane_height;
+  step_max = robot.step_max;
   target.detector.hfov = robot.hfov;
   target.detector.vfov = robot.vfov;
   target.detector.z_head = robot.visual_plane_height;
@@ -224,9 +226,10 @@ bool MapServerNode::check(const msg::DepthCloud& c, std::string& why, std::strin
     return false;
   }
   const std::size_t n = c.xyz().size() / 3 + c.free_xyz().size() / 3;
-  if (c.xyz().empty()) {
+  // No hit but free ends (the sky, open ground beyond the range: outdoors) is a view too.
+  if (c.xyz().empty() && c.free_xyz().empty()) {
     counter = "rejected.empty_cloud";
-    why = "the cloud has no points";
+    why = "the cloud has no points and no free ends";
     return false;
   }
   if (n > config_.max_points) {
@@ -284,6 +287,10 @@ void MapServerNode::integrate(const msg::DepthCloud& c) {
   }
   const auto t0 = std::chrono::steady_clock::now();
   const Eigen::Vector3d origin = bus::from_msg(c.sensor_pose()).translation();
+  {
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    feet_ = origin - Eigen::Vector3d(0.0, 0.0, config_.visual_plane_height);
+  }
   const Eigen::Vector3f o = origin.cast<float>();
   const float min2 = static_cast<float>(config_.min_range * config_.min_range);
   std::vector<Eigen::Vector3f> pts, free_ends(c.free_xyz().size() / 3);
@@ -362,6 +369,7 @@ void MapServerNode::update_target(const msg::Detections& d) {
     const Eigen::Vector3d axis = cam.linear().col(2);  // the optical axis
     v.camera = {cam.translation().x(), cam.translation().y(), std::atan2(axis.y(), axis.x()),
                 std::asin(std::clamp(axis.z(), -1.0, 1.0))};
+    v.camera_z = cam.translation().z();
     for (const auto& p : d.poses()) {
       const auto& q = p.pose();
       v.poses.push_back({Eigen::Vector3d(q.x(), q.y(), q.z()), p.likelihood(), p.inliers()});
@@ -448,9 +456,19 @@ void MapServerNode::publish_grid() {
     version = map_.version();
     Eigen::Vector3d lo, hi;
     if (!map_.known_bounds(lo, hi)) return;
-    world::Box box{{lo.x(), lo.y(), config_.z_floor}, {hi.x(), hi.y(), config_.z_head}};
-    g = world::project_obstacles(world::DenseView::of(map_, box), config_.z_floor, config_.z_head, true,
-                                 world::PartlySeen{config_.walkable_known_fraction});
+    if (feet_) {  // above the floor found from where the robot stands
+      world::GroundProjection where;
+      where.x = feet_->x();
+      where.y = feet_->y();
+      where.floor_z = feet_->z();
+      where.ground.step_max = config_.step_max;
+      g = world::project_on_ground(map_, lo.x(), lo.y(), hi.x(), hi.y(), config_.z_floor, config_.z_head, where, true,
+                                   world::PartlySeen{config_.walkable_known_fraction});
+    } else {
+      world::Box box{{lo.x(), lo.y(), config_.z_floor}, {hi.x(), hi.y(), config_.z_head}};
+      g = world::project_obstacles(world::DenseView::of(map_, box), config_.z_floor, config_.z_head, true,
+                                   world::PartlySeen{config_.walkable_known_fraction});
+    }
   }
   msg::Grid2D m = bus::to_msg(g, msg::GRID_OBSTACLES);
   m.header().stamp(bus::now_stamp());

@@ -33,6 +33,7 @@
 #include <nlohmann/json.hpp>
 
 #include <map>
+#include <optional>
 
 namespace vsearch::map_server {
 
@@ -46,7 +47,11 @@ struct MapServerConfig {
                                         // occupied) is free: world::PartlySeen
   double z_floor = 0.10;                // 2D projection from this height (below the top of a box of 0.14 m on
                                         // the floor, the target itself: the robot must not kick it)...
-  double z_head = 1.55;                 // ...up to the top of the robot's head (robot description: footprint.height)
+  double z_head = 1.55;                 // ...up to the top of the robot's head (robot description: footprint.height),
+                                        // both above the floor the ground model finds (world_model/ground.hpp)
+  double visual_plane_height = 1.4;     // the camera above the robot's feet: a view's sensor origin less this is
+                                        // where the robot stands, the ground model's seed (robot description)
+  double step_max = 0.10;               // robot description: walking.step_max
   int snapshot_every = 5;               // publish a full snapshot every N versions (and on request)
   std::string state_dir;                // persistence (map + version); empty: none
   std::string export_dir;               // where a "save" request may write (empty: state_dir; both empty: nowhere)
@@ -89,6 +94,7 @@ class MapServerNode {
   MapServerConfig config_;
   core::Counters counters_;
   std::mutex map_mutex_;  // the map is read by request handlers on DDS threads
+  std::optional<Eigen::Vector3d> feet_;  // where the robot stood at the last view (map_mutex_)
   world::OccupancyMap map_;
   world::Coverage coverage_;
   core::WorkQueue<msg::DepthCloud> queue_{64};  // clouds waiting; more are dropped and counted

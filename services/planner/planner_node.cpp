@@ -459,6 +459,7 @@ void PlannerNode::send(std::uint64_t job_id, Job& job, const std::string& worker
   m.candidates(std::move(cs));
   m.candidate_index(job.indices);
   m.probability_version(search && mission_.belief ? mission_.belief->version() : 0);
+  m.head_height(robot_ ? robot_->head_height() : 0.0);  // the visual plane the candidates are rated at
   if (!job.given_to.empty()) {
     ++d.reissued;
     counters_.add("jobs.reissued");
@@ -619,16 +620,16 @@ void PlannerNode::finish(const char* why) {
     core::log_info("decision ", d.id, " at map version ", d.map_version, " in ", ms, " ms: ", reason, ", best Imax ",
                    best_imax);
     decision_.reset();
-    if (mission_.search && rated > 0 && best_imax < config_.min_expected_voxels && !mission_.exhausted) {
+    if (mission_.search && rated > 0 && best_imax < voxels(config_.min_expected_voxels) && !mission_.exhausted) {
       // Searching, nothing unknown is left in reach: the search goes on over what is known, by DP.
       mission_.exhausted = true;
       core::log_info("mission: the unknown space in reach is exhausted (best Imax ", best_imax,
                      "); the search goes on by DP");
     }
-    if (!mission_.search && rated > 0 && best_imax < config_.min_expected_voxels) {
+    if (!mission_.search && rated > 0 && best_imax < voxels(config_.min_expected_voxels)) {
       end_mission("done", "the unknown space reachable from the robot is exhausted: the best candidate would see " +
                               std::to_string(best_imax) + " unknown voxels (< " +
-                              std::to_string(config_.min_expected_voxels) + ")");
+                              std::to_string(voxels(config_.min_expected_voxels)) + ")");
       return;
     }
     if (!send_next_option()) end_stuck("no candidate view left with a path (" + reason + ")");
@@ -817,7 +818,7 @@ bool PlannerNode::send_next_option() {
     const core::SensorConfiguration c{s.x(), s.y(), s.pan(), s.tilt()};
     // NI's Imin / Imax term rates a view with a handful of unknown voxels, all in sight, as high
     // as one that reveals a room: a view must be able to reveal min_expected_voxels to be worth it.
-    if (o.rated && o.i_max < config_.min_expected_voxels && !(m.search && (m.mode != "wide" || m.exhausted))) {
+    if (o.rated && o.i_max < voxels(config_.min_expected_voxels) && !(m.search && (m.mode != "wide" || m.exhausted))) {
       counters_.add("mission.low_information");
       continue;
     }
@@ -921,7 +922,7 @@ std::optional<PlannerNode::LookFirst> PlannerNode::confirm_view(const Eigen::Vec
   if (m.safe_nf.distance.empty()) m.safe_nf = navigation::navigation_function(m.grid, m.blocked, body.x(), body.y());
   const planning::RingView* best = nullptr;
   double best_cost = 0;
-  const auto rings = planning::ring_views(t, config_.robot.visual_plane_height, config_.robot.tilt_min, config_.robot.tilt_max);
+  const auto rings = planning::ring_views(t, robot_ ? robot_->head_height() : config_.robot.visual_plane_height, config_.robot.tilt_min, config_.robot.tilt_max);
   for (const auto& r : rings) {
     if (best && r.ring != best->ring) break;  // the preferred distance first
     const float nf = m.safe_nf.at(r.view.x, r.view.y);
@@ -1060,12 +1061,12 @@ void PlannerNode::handle(const msg::MapInfo& info) {
   m.map_version = info.header().map_version();
   if (m.taken_again) {  // the first take was integrated already: what it revealed is not known here
     m.taken_again = false;
-  } else if (info.revealed() < config_.min_revealed) {
+  } else if (info.revealed() < voxels(config_.min_revealed)) {
     ++m.nothing_new;
     ++m.stalls;
     ++m.stall_reasons["nothing_new"];
     counters_.add("mission.stall.nothing_new");
-    core::log_warn("mission: view ", m.views, " revealed ", info.revealed(), " voxels (< ", config_.min_revealed,
+    core::log_warn("mission: view ", m.views, " revealed ", info.revealed(), " voxels (< ", voxels(config_.min_revealed),
                    "): nothing new");
   } else {
     m.nothing_new = 0;
@@ -1207,6 +1208,11 @@ void PlannerNode::update_mission_json() {
   }
   std::lock_guard<std::mutex> lock(stats_mutex_);
   mission_json_ = std::move(j);
+}
+
+double PlannerNode::voxels(double at_5cm) const {
+  const double res = grid_ && grid_->resolution > 0 ? grid_->resolution : 0.05;
+  return std::max(1.0, std::round(at_5cm * std::pow(0.05 / res, 3)));
 }
 
 void PlannerNode::end_stuck(const std::string& reason) {

@@ -111,6 +111,8 @@ struct PlannerConfig {
   double free_radius = 0.4;           // unknown floor this near the robot is walkable: under its body (as the gateway's)
   // the mission
   double initial_tilt_deg = -20;      // the initial view, where the robot stands
+  // Voxel counts below are of 5 cm voxels: a map of another resolution scales them to the same
+  // volume (PlannerNode::voxels).
   std::uint64_t min_revealed = 200;   // a view revealing fewer voxels revealed nothing new...
   int max_nothing_new = 3;            // ...this many in a row end the mission
   std::uint32_t min_expected_voxels = 200;  // a candidate whose Imax is below this is not worth a view;
@@ -251,6 +253,8 @@ class PlannerNode {
   // No candidate, or every one refused or without a path: "failed" before half the view budget
   // ("stuck after N of B views ..."), else "done".
   void end_stuck(const std::string& reason);
+  // A count of 5 cm voxels in the map's own (the obstacle grid's resolution): the same volume.
+  double voxels(double at_5cm) const;
   void publish_progress(const std::string& state, const std::string& reason);
   void check_mission_timeout();
   void check_workers();

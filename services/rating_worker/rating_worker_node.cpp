@@ -226,9 +226,14 @@ void RatingWorkerNode::serve_pending() {
   }
 }
 
-void RatingWorkerNode::refresh_view(std::uint64_t probability_version) {
+void RatingWorkerNode::refresh_view(std::uint64_t probability_version, double plane) {
   const std::uint64_t pv = probability_version == 0 || !target_ ? 0 : target_version_;
-  if (view_ && view_version_ == replica_->version() && probability_version_ == pv) return;
+  rating::RatingParams params = config_.rating_params();
+  params.z_head = plane;
+  if (view_ && view_version_ == replica_->version() && probability_version_ == pv) {
+    if (rater_ && rater_->params().z_head != plane) rater_ = std::make_unique<rating::Rater>(*view_, probability_, params);
+    return;
+  }
   rater_.reset();
   if (!view_ || view_version_ != replica_->version())
     view_ = std::make_unique<world::DenseView>(world::DenseView::of_known(replica_->map()));
@@ -246,7 +251,7 @@ void RatingWorkerNode::refresh_view(std::uint64_t probability_version) {
         for (int x = 0; x < d.x(); ++x)
           if (const auto i = t.voxel_at(view_->center(x, y, z)))
             probability_[view_->index(x, y, z)] = static_cast<float>(t.p[*i] * share);
-    rater_ = std::make_unique<rating::Rater>(*view_, probability_, config_.rating_params());
+    rater_ = std::make_unique<rating::Rater>(*view_, probability_, params);
     return;
   }
   // Uniform target probability over the voxels that can hold it (not occupied).
@@ -258,14 +263,17 @@ void RatingWorkerNode::refresh_view(std::uint64_t probability_version) {
     for (std::size_t i = 0; i < cells.size(); ++i)
       if (static_cast<world::VoxelState>(cells[i]) != world::VoxelState::kOccupied) probability_[i] = p;
   }
-  rater_ = std::make_unique<rating::Rater>(*view_, probability_, config_.rating_params());
+  rater_ = std::make_unique<rating::Rater>(*view_, probability_, params);
 }
 
 void RatingWorkerNode::rate(const msg::RatingJob& j) {
   const auto t0 = std::chrono::steady_clock::now();
   if (config_.job_delay_ms > 0)  // heartbeats go on meanwhile (their own thread): only the work is slow
     std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(config_.job_delay_ms));
-  refresh_view(j.probability_version());
+  // The visual plane: the robot's head height the planner rates at (0: this worker's own, from
+  // the robot description: a floor at z = 0).
+  const double plane = j.head_height() != 0.0 && std::isfinite(j.head_height()) ? j.head_height() : config_.z_head;
+  refresh_view(j.probability_version(), plane);
   msg::RatingResult r = result_for(j);
   const auto& w = j.weights();
   std::vector<msg::CandidateRating> out(j.candidates().size());

@@ -82,7 +82,7 @@ class RatingWorkerNode {
   void refuse(const msg::RatingJob& j, int code, const std::string& why, const char* counter);
   msg::RatingResult result_for(const msg::RatingJob& j);
   void heartbeat();  // on heartbeat_thread_
-  void refresh_view(std::uint64_t probability_version);
+  void refresh_view(std::uint64_t probability_version, double plane);
 
   RatingWorkerConfig config_;
   std::string id_;

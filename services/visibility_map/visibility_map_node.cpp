@@ -109,6 +109,7 @@ void VisibilityMapConfig::apply_robot(const core::RobotDescription& robot) {
   vfov_deg = robot.vfov * 180.0 / kPi;
   z_head = robot.visual_plane_height;
   body_top = robot.body_height;
+  step_max = robot.step_max;
   footprint_radius = robot.footprint_radius();
   safety_margin = robot.safety_margin;
 }
@@ -277,6 +278,14 @@ void VisibilityMapNode::handle(const msg::RobotState& r, Batch& b) {
     return;
   }
   robot_ = r;
+  // The visual plane is the robot's head height (the floor under it plus the robot's
+  // visual_plane_height): where it changes by half a voxel (a slope, a scan's uneven floor), the
+  // visibility map is computed again on the new plane.
+  if (std::abs(r.head_height() - vparams_.z_head) > 0.5 * map().resolution()) {
+    vparams_.z_head = r.head_height();
+    b.plane_changed = true;
+    b.full = true;
+  }
   const auto& p = r.body();
   if (!evaluated_at_ ||
       std::hypot(p.x() - evaluated_at_->first, p.y() - evaluated_at_->second) > config_.robot_move_threshold)
@@ -303,7 +312,7 @@ void VisibilityMapNode::update_visibility(Batch& b) {
   }
   const auto t0 = std::chrono::steady_clock::now();
   const auto grid = config_grid(lo, hi);
-  if (!vm_ || vm_->grid().resolution != grid.resolution) {
+  if (!vm_ || vm_->grid().resolution != grid.resolution || b.plane_changed) {
     vm_.reset();  // free the old one first: both can be large
     vm_ = std::make_unique<visibility::VisibilityMap>(vparams_, grid);
   } else if (vm_->grid() != grid) {
@@ -339,14 +348,21 @@ void VisibilityMapNode::evaluate(const Batch& b) {
   // The 2D projection over the configuration grid (its margin is unknown space), once per map
   // version and grid: a robot move alone reuses it.
   const visibility::ConfigGrid& cg = vm_->grid();
-  if (projection_version_ != version || projection_grid_ != cg) {
+  if (projection_version_ != version || projection_grid_ != cg || projection_plane_ != vparams_.z_head) {
     const double h = cg.resolution / 2;
-    projection_ = world::project_obstacles(
-        world::DenseView::of(map(), world::Box{{cg.x_of(0) - h, cg.y_of(0) - h, config_.z_floor},
-                                                  {cg.x_of(cg.nx - 1) + h, cg.y_of(cg.ny - 1) + h, config_.body_top}}),
-        config_.z_floor, config_.body_top, true, world::PartlySeen{config_.walkable_known_fraction, 0.6, config_.walkable_low_fraction});
+    // Above the floor the ground model finds from the robot's feet (its head height less the
+    // camera's height above them).
+    world::GroundProjection where;
+    where.x = rx;
+    where.y = ry;
+    where.floor_z = robot_->head_height() - config_.z_head;
+    where.ground.step_max = config_.step_max;
+    projection_ = world::project_on_ground(map(), cg.x_of(0) - h, cg.y_of(0) - h, cg.x_of(cg.nx - 1) + h,
+                                           cg.y_of(cg.ny - 1) + h, config_.z_floor, config_.body_top, where, true,
+                                           world::PartlySeen{config_.walkable_known_fraction, 0.6, config_.walkable_low_fraction});
     projection_version_ = version;
     projection_grid_ = cg;
+    projection_plane_ = vparams_.z_head;
   }
   const world::Grid2D& obstacles = projection_;
   const double projection_ms = ms_since(t0);

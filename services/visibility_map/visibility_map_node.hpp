@@ -47,9 +47,11 @@ struct VisibilityMapConfig {
   double vfov_deg = 33.0;
   int n_pan = 0;                       // pan bins (0: from hfov, bins of half the field of view)
   int n_tilt = 0;                      // tilt bins (0: from vfov)
-  double z_head = 1.4;                 // the visual plane
+  double z_head = 1.4;                 // the visual plane above the robot's feet (the plane itself: its head height)
   double z_floor = 0.10;               // the 2D projection from here (as the map server's)...
-  double body_top = 1.55;              // ...up to the top of the robot (robot description)
+  double body_top = 1.55;              // ...up to the top of the robot (robot description), both above the floor
+                                       // the ground model finds from the robot's feet (world_model/ground.hpp)
+  double step_max = 0.10;              // robot description: walking.step_max
   // The candidates' reachable area: a column this much seen free, its low band (0.6 m) this much,
   // nothing occupied, is free (world::PartlySeen). Floor merely shadowed (seen over furniture from
   // afar, its foot not) does not close the way: the planner's walk keeps the body on the map
@@ -93,6 +95,7 @@ class VisibilityMapNode {
     std::size_t added = 0, removed = 0;
     bool full = false;                // the visibility map must be recomputed from scratch
     bool robot_moved = false;
+    bool plane_changed = false;       // the robot's head height moved the visual plane
   };
 
   void enqueue(Work w, const char* topic);
@@ -122,6 +125,7 @@ class VisibilityMapNode {
   world::Grid2D projection_;                               // the 2D projection of...
   std::uint64_t projection_version_ = ~std::uint64_t{0};   // ...this map version...
   visibility::ConfigGrid projection_grid_;                 // ...over this grid
+  double projection_plane_ = 0.0;                          // ...with the robot's head at this height
   std::uint64_t seq_ = 0;
 
   mutable std::mutex results_mutex_;

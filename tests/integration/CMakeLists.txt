@@ -1,6 +1,7 @@
 # Multi-process tests: real services as processes, real DDS, on private domains
 # (bus_test 41, perception loop 42, bad input 43/44, visibility map 45/46, planner 47/48/49,
-# explore 50, gateway 51/52, search 53-55, record 63-67, security 68, multihost 72, survival 73/74).
+# explore 50, gateway 51/52, search 53-55, record 63-67, security 68, multihost 72, survival 73/74,
+# real maps 75).
 add_library(vsearch_test_harness STATIC harness.cpp)
 target_link_libraries(vsearch_test_harness PUBLIC vsearch_process vsearch_bus GTest::gtest)
 target_compile_definitions(vsearch_test_harness PRIVATE VSEARCH_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
@@ -58,3 +59,8 @@ set_tests_properties(multihost_test PROPERTIES LABELS integration TIMEOUT 240 RU
 add_test(NAME survival_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/survival_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
          ${CMAKE_SOURCE_DIR}/deploy/scenes)
 set_tests_properties(survival_test PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
+# Real maps (75): a variant of fr_079.bt moved down with strays below its floor, a synthetic
+# outdoor map in a region, and the refusals (a start in contact, no floor, no room, huge bounds).
+add_test(NAME real_map_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/real_map_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+         ${VSEARCH_DATA_DIR} ${CMAKE_SOURCE_DIR}/deploy/scenes)
+set_tests_properties(real_map_test PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)

@@ -127,6 +127,28 @@ MapPtr new_map(double resolution) {
   return MapPtr(new OcTree(resolution));
 }
 
+MapPtr make_bad(const std::string& kind, double resolution) {
+  MapPtr t = new_map(resolution);
+  const double r = resolution;
+  if (kind == "no-floor") {  // a scan of free space only: nothing to stand on
+    for (double x = r / 2; x < 4.0; x += r)
+      for (double y = r / 2; y < 4.0; y += r)
+        for (double z = r / 2; z < 2.0; z += r) t->updateNode(octomap::point3d(x, y, z), false);
+  } else if (kind == "no-free") {  // a solid block filling its bounds: no room for a body
+    for (double x = r / 2; x < 4.0; x += r)
+      for (double y = r / 2; y < 4.0; y += r)
+        for (double z = r / 2; z < 2.0; z += r) t->updateNode(octomap::point3d(x, y, z), true);
+  } else if (kind == "huge") {  // two patches of floor 4 km apart: bounds no grid can hold at this resolution
+    for (double c : {-2000.0, 2000.0})
+      for (double x = c; x < c + 2.0; x += r)
+        for (double y = c; y < c + 2.0; y += r) t->updateNode(octomap::point3d(x, y, -r / 2), true);
+  } else {
+    throw MapError("unknown kind '" + kind + "' (no-floor, no-free, huge)");
+  }
+  t->updateInnerOccupancy();
+  return t;
+}
+
 MapPtr read_map(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw MapError(path + ": no such file");
@@ -325,7 +347,8 @@ std::size_t add_stray(octomap::OcTree& tree, int n, double depth, std::mt19937_6
   return placed;
 }
 
-MapPtr make_uneven(const octomap::OcTree& tree, double amp, double patch, std::mt19937_64& rng, std::string* what) {
+MapPtr make_uneven(const octomap::OcTree& tree, double amp, double patch, std::mt19937_64& rng, std::string* what,
+                   bool smooth) {
   const double res = tree.getResolution();
   if (!(amp >= 0)) throw MapError("--uneven " + fmt("%g", amp) + " must be >= 0");
   if (!(patch >= res)) throw MapError("--patch " + fmt("%g", patch) + " must be at least the resolution " + fmt("%g", res) + " m");
@@ -344,20 +367,43 @@ MapPtr make_uneven(const octomap::OcTree& tree, double amp, double patch, std::m
     lo = std::min(lo, o);
     hi = std::max(hi, o);
   }
+  // Smooth: the offsets belong to the tiles' corners and are interpolated bilinearly in between
+  // (rounded to whole voxels per column): a continuous floor, no step higher than a voxel.
+  std::vector<double> corner;
+  if (smooth) {
+    corner.resize(static_cast<std::size_t>(nx + 1) * static_cast<std::size_t>(ny + 1));
+    for (auto& c : corner) c = std::clamp(u(rng) / res, -static_cast<double>(max_steps), static_cast<double>(max_steps));
+  }
+  auto smooth_offset = [&](double x, double y) {
+    const double fx = std::clamp((x - x0) / patch, 0.0, static_cast<double>(nx)), fy = std::clamp((y - y0) / patch, 0.0, static_cast<double>(ny));
+    const int ix = std::min(nx - 1, static_cast<int>(fx)), iy = std::min(ny - 1, static_cast<int>(fy));
+    const double ax = fx - ix, ay = fy - iy;
+    auto c = [&](int a, int b) { return corner[static_cast<std::size_t>(b) * (nx + 1) + a]; };
+    return static_cast<int>(std::lround((1 - ay) * ((1 - ax) * c(ix, iy) + ax * c(ix + 1, iy)) +
+                                        ay * ((1 - ax) * c(ix, iy + 1) + ax * c(ix + 1, iy + 1))));
+  };
   std::uint64_t dropped = 0;
   MapPtr out = remap(
       tree,
       [&](const OcTreeKey& k, OcTreeKey& d) {
+        d = k;
+        if (smooth) return add_key(k[2], smooth_offset(tree.keyToCoord(k[0]), tree.keyToCoord(k[1])), d[2]);
         const int tx = std::clamp(static_cast<int>(std::floor((tree.keyToCoord(k[0]) - x0) / patch)), 0, nx - 1);
         const int ty = std::clamp(static_cast<int>(std::floor((tree.keyToCoord(k[1]) - y0) / patch)), 0, ny - 1);
-        d = k;
         return add_key(k[2], offset[static_cast<std::size_t>(ty) * nx + tx], d[2]);
       },
       nullptr, &dropped);
+  if (smooth) {
+    lo = hi = 0;
+    for (const double c : corner) {
+      lo = std::min(lo, static_cast<int>(std::lround(c)));
+      hi = std::max(hi, static_cast<int>(std::lround(c)));
+    }
+  }
   if (what) {
     char buf[200];
-    std::snprintf(buf, sizeof buf, "uneven floor: %g m tiles (%d x %d) moved by %.3f .. %.3f m in whole voxels", patch, nx, ny,
-                  lo * res, hi * res);
+    std::snprintf(buf, sizeof buf, "uneven floor%s: %g m tiles (%d x %d) moved by %.3f .. %.3f m in whole voxels",
+                  smooth ? " (smooth: corners interpolated)" : "", patch, nx, ny, lo * res, hi * res);
     *what = buf + dropped_note(dropped);
   }
   return out;

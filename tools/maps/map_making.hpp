@@ -33,6 +33,9 @@ struct MapDeleter {
 using MapPtr = std::unique_ptr<octomap::OcTree, MapDeleter>;
 
 MapPtr new_map(double resolution);
+// Bad maps for tests of the refusals: "no-floor" (free space only), "no-free" (a solid block
+// filling its bounds), "huge" (two floor patches 4 km apart). MapError for another kind.
+MapPtr make_bad(const std::string& kind, double resolution);
 // Reads a .bt (checks the header line first; OctoMap's own chatter on stderr is kept off).
 MapPtr read_map(const std::string& path);
 // Writes a .bt (OctoMap converts the tree to maximum likelihood and prunes it first).
@@ -71,8 +74,10 @@ std::size_t add_stray(octomap::OcTree& tree, int n, double depth, std::mt19937_6
 // voxel (occupied and free) of a tile moved in z by that tile's offset, uniform in [-amp, amp]
 // rounded to whole voxels (and kept within amp). Tiles are independent, so the steps at tile
 // edges (up to 2 amp) exceed a robot's step limit and the edges become obstacles.
+// smooth: the random offsets are the tiles' corners', interpolated bilinearly in between (a
+// continuous floor whose neighbouring columns differ by at most a voxel: walkable slopes).
 MapPtr make_uneven(const octomap::OcTree& tree, double amp, double patch, std::mt19937_64& rng,
-                   std::string* what = nullptr);
+                   std::string* what = nullptr, bool smooth = false);
 // Deletes every voxel (occupied and free, all heights) whose centre lies within r of (x, y) in x, y.
 MapPtr empty_region(const octomap::OcTree& tree, double x, double y, double r, std::string* what = nullptr);
 // The centre of the map's x, y bounds.

@@ -26,10 +26,11 @@ namespace {
 constexpr const char* kUsage =
     "usage: vsearch_maps info IN.bt\n"
     "       vsearch_maps variant IN.bt OUT.bt [--shift-z DZ] [--tilt-deg A] [--stray N [--stray-depth D]]\n"
-    "                    [--uneven AMP [--patch SIZE]] [--empty-region X,Y[,R]|centre] [--seed S]\n"
+    "                    [--uneven AMP [--patch SIZE] [--smooth]] [--empty-region X,Y[,R]|centre] [--seed S]\n"
     "       vsearch_maps outdoor OUT.bt [--size X,Y,Z] [--resolution R] [--seed S] [--buildings N] [--trees N]\n"
     "                    [--hills AMP]\n"
-    "       vsearch_maps [info|variant|outdoor] --help\n"
+    "       vsearch_maps bad no-floor|no-free|huge OUT.bt [--resolution R]\n"
+    "       vsearch_maps [info|variant|outdoor|bad] --help\n"
     "Writes test maps as OctoMap binary trees (.bt, occupied/free only): hard variants of a real map and a\n"
     "large synthetic outdoor map; prints a map's facts.\n";
 
@@ -111,7 +112,9 @@ int variant(int argc, char** argv) {
               "--tilt-deg, --stray, --uneven, --empty-region. Every voxel keeps its state (occupied or free) and\n"
               "the input's resolution; voxels moved onto one voxel: occupied wins. --uneven's tiles are\n"
               "independent, so the steps at tile edges (up to 2 AMP) exceed a robot's step limit and become\n"
-              "obstacles. Each random part has its own stream from --seed (std::mt19937_64, deterministic).");
+              "obstacles; with --smooth the offsets are the tiles' corners', interpolated in between: a\n"
+              "continuous floor (at most a voxel between neighbouring columns) that a robot walks.\n"
+              "Each random part has its own stream from --seed (std::mt19937_64, deterministic).");
   cli.option("shift-z", "", "move the whole map by DZ metres in z (rounded to whole voxels; e.g. -0.5)")
       .option("tilt-deg", "", "rotate the whole map by A degrees about the y axis through its centre (|A| <= 45; "
                               "A > 0: a floor falls towards +x)")
@@ -121,6 +124,7 @@ int variant(int argc, char** argv) {
       .option("uneven", "", "move every voxel of each SIZE x SIZE m tile in z by the tile's own offset, uniform in "
                             "[-AMP, AMP] metres rounded to whole voxels")
       .option("patch", "2.0", "SIZE for --uneven, metres")
+      .flag("smooth", "--uneven with the offsets at the tiles' corners, interpolated bilinearly in between")
       .option("empty-region", "", "delete every voxel (occupied and free, all heights) within R of (X, Y) in x, y: "
                                   "X,Y[,R] (R default 1.5) or 'centre' (the centre of the map's x, y bounds)")
       .option("seed", "1", "seed of the random parts (--stray, --uneven)");
@@ -184,7 +188,7 @@ int variant(int argc, char** argv) {
     }
     if (uneven) {
       auto rng = stream(seed, 2);
-      map = vm::make_uneven(*map, amp, patch, rng, &what);
+      map = vm::make_uneven(*map, amp, patch, rng, &what, cli.has("smooth"));
       done.push_back(what);
     }
     if (empty) {
@@ -264,6 +268,26 @@ int outdoor(int argc, char** argv) {
   return 0;
 }
 
+int bad(int argc, char** argv) {
+  const std::string program = "vsearch_maps bad";
+  vc::Cli cli("vsearch_maps bad KIND OUT.bt",
+              "Writes a map that a mission must refuse with one clear line: no-floor (free space only), no-free (a\n"
+              "solid block filling its bounds), huge (two floor patches 4 km apart: no grid holds them).");
+  cli.option("resolution", "0.1", "voxel size in metres");
+  cli.parse(argc, argv, 2);
+  if (cli.help_requested()) {
+    std::cout << cli.help();
+    return 0;
+  }
+  const auto& pos = cli.positional();
+  if (pos.size() != 2) throw BadInput(program + ": KIND and OUT.bt are required");
+  check_output(program, pos[1]);
+  vm::MapPtr map = vm::make_bad(pos[0], cli.get_double("resolution"));
+  write_output(program, map, pos[1]);
+  std::printf("wrote %s: %s, %s\n", pos[1].c_str(), pos[0].c_str(), vm::summary_line(vm::map_info(*map)).c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -272,6 +296,7 @@ int main(int argc, char** argv) {
     if (cmd == "info") return info(argc, argv);
     if (cmd == "variant") return variant(argc, argv);
     if (cmd == "outdoor") return outdoor(argc, argv);
+    if (cmd == "bad") return bad(argc, argv);
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       std::cout << kUsage;
       return 0;

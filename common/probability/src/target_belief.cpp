@@ -113,9 +113,11 @@ BeliefSummary TargetBelief::update(const ViewDetections& v, const world::Occupan
   summary_.inliers = 0;
   summary_.detection_prior = 0;
   if (v.poses.empty()) {
-    const Eigen::Vector3d origin = core::sensor_pose(c, params_.detector.z_head).translation();
+    DetectorModel detector = params_.detector;  // at the camera's own height, where the view says it
+    if (std::isfinite(v.camera_z)) detector.z_head = v.camera_z;
+    const Eigen::Vector3d origin = core::sensor_pose(c, detector.z_head).translation();
     try {
-      summary_.detection_prior = update_miss(grid_, params_.detector, c, [&](std::size_t i) {
+      summary_.detection_prior = update_miss(grid_, detector, c, [&](std::size_t i) {
         return visible(map, origin, grid_.centre(i));
       });
     } catch (const std::domain_error&) {

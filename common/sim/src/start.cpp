@@ -67,6 +67,7 @@ StartChoice choose_start(const Scene& scene, const core::RobotDescription& robot
       const std::size_t i = g.index(x, y);
       const Kind k = g.kind(x, y);
       if (blocked[i] || (k != Kind::kFloor && k != Kind::kInferred)) continue;
+      if (g.height(x, y) + robot.body_height > hi_z) continue;  // the body inside the map's box
       if (has_free) {
         int known = 0;
         const double cx = g.origin_x() + (x + 0.5) * res, cy = g.origin_y() + (y + 0.5) * res;

@@ -121,7 +121,9 @@ std::optional<TargetPlacement> place_on_tree(const Scene& scene, const Eigen::Ve
     const int x = static_cast<int>(top.first % static_cast<std::uint32_t>(s.nx)),
               y = static_cast<int>(top.first / static_cast<std::uint32_t>(s.nx));
     TargetPlacement t;
-    t.center = Eigen::Vector3d(s.origin_x + (x + uni()) * res, s.origin_y + (y + uni()) * res, top.second + half.z());
+    // On the support voxel's top face (a surface's height is its voxel's centre).
+    t.center = Eigen::Vector3d(s.origin_x + (x + uni()) * res, s.origin_y + (y + uni()) * res,
+                               top.second + 0.5 * res + half.z());
     t.half_size = half;
     t.yaw = yaw;
     const bool main_floor = g.region(x, y) == 0;

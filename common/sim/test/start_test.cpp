@@ -38,7 +38,7 @@ std::shared_ptr<octomap::OcTree> two_rooms() {
 TEST(Start, ChosenWhereTheBodyFitsOnTheLargestFloor) {
   Scene s = Scene::from_octree(two_rooms());
   const core::RobotDescription robot;
-  EXPECT_NEAR(s.floor_at(2.0, 2.0), -0.5, 1e-6);
+  EXPECT_NEAR(s.floor_at(2.0, 2.0), -0.55, 1e-6);  // the floor voxel's centre
   // The bounds' centre (5, 2) is under the table: in contact.
   EXPECT_TRUE(body_contact(s, robot, 5.0, 2.0, 0.0).has_value());
   const StartChoice c = choose_start(s, robot);

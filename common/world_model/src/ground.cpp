@@ -31,9 +31,18 @@ Surfaces surfaces_of(const DenseView& view) {
   const auto occ = static_cast<std::uint8_t>(VoxelState::kOccupied);
   const auto free = static_cast<std::uint8_t>(VoxelState::kFree);
   // A top face with a known free voxel above: where the robot's camera saw the surface from above.
+  // Not a lone voxel either (no occupied 26-neighbour: a stereo mismatch, as the projection's
+  // ignore_isolated).
   auto top = [&](std::size_t i, int z) {
-    return cells[static_cast<std::size_t>(z) * plane + i] == occ && z + 1 < nz &&
-           cells[static_cast<std::size_t>(z + 1) * plane + i] == free;
+    if (cells[static_cast<std::size_t>(z) * plane + i] != occ || z + 1 >= nz ||
+        cells[static_cast<std::size_t>(z + 1) * plane + i] != free)
+      return false;
+    const int x = static_cast<int>(i % static_cast<std::size_t>(s.nx)), y = static_cast<int>(i / static_cast<std::size_t>(s.nx));
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx)
+          if ((dx || dy || dz) && view.at(x + dx, y + dy, z + dz) == VoxelState::kOccupied) return true;
+    return false;
   };
   for (int z = 0; z < nz; ++z)
     for (std::size_t i = 0; i < plane; ++i)
@@ -42,7 +51,7 @@ Surfaces surfaces_of(const DenseView& view) {
   s.heights.resize(s.begin[plane]);
   std::vector<std::uint32_t> next(s.begin.begin(), s.begin.end() - 1);
   for (int z = 0; z < nz; ++z) {
-    const auto h = static_cast<float>(o.z() + (z + 1) * s.resolution);
+    const auto h = static_cast<float>(o.z() + (z + 0.5) * s.resolution);  // the top voxel's centre
     for (std::size_t i = 0; i < plane; ++i)
       if (top(i, z)) s.heights[next[i]++] = h;
   }
@@ -113,7 +122,7 @@ Surfaces surfaces_of(const octomap::OcTree& tree, double min_x, double min_y, do
       if (!node || tree.isNodeOccupied(node)) continue;
     }
     tops.emplace_back(occupied[i].first,
-                      static_cast<float>((static_cast<long>(occupied[i].second) - kKeyCenter + 1) * res));
+                      static_cast<float>((static_cast<long>(occupied[i].second) - kKeyCenter + 0.5) * res));
     ++s.begin[occupied[i].first + 1];
   }
   for (std::size_t i = 0; i < plane; ++i) s.begin[i + 1] += s.begin[i];

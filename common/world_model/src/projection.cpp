@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace vsearch::world {
 
@@ -18,7 +19,7 @@ bool isolated(const DenseView& v, int x, int y, int z) {
 }  // namespace
 
 Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool ignore_isolated,
-                         const PartlySeen& partly) {
+                         const PartlySeen& partly, const GroundModel* ground) {
   Grid2D g;
   g.resolution = view.resolution();
   const Eigen::Vector3d o = view.origin();
@@ -29,26 +30,58 @@ Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool
   g.z_min = z_min;
   g.z_max = z_max;
   const std::size_t plane = static_cast<std::size_t>(std::max(0, g.width)) * std::max(0, g.height);
+  if (ground && (ground->nx() != g.width || ground->ny() != g.height)) ground = nullptr;  // not this view's grid
   // rank: free 0 < unknown 1 < occupied 2; a column takes its voxels' highest
   std::vector<std::uint8_t> rank(plane, 1);
   const int nz = view.dims().z();
   if (plane > 0 && nz > 0 && g.resolution > 0.0 && z_min <= z_max) {
-    const double eps = 1e-9;
-    // voxel z's centre: o.z + (z + 0.5) res
-    const int zlo = std::max(0, static_cast<int>(std::ceil((z_min - o.z()) / g.resolution - 0.5 - eps)));
-    const int zhi =
-        std::min(nz - 1, static_cast<int>(std::floor((z_max - o.z()) / g.resolution - 0.5 + eps)));
-    if (zlo <= zhi) {
+    // voxel z's centre: o.z + (z + 0.5) res; per column, above its floor (0 without ground). A
+    // thousandth of a voxel of tolerance: floors are voxel centres in floats, a band edge on a
+    // centre must not flip a layer.
+    const double eps = ground ? 1e-3 : 1e-9;
+    auto layer_lo = [&](double base) {
+      return std::max(0, static_cast<int>(std::ceil((base + z_min - o.z()) / g.resolution - 0.5 - eps)));
+    };
+    auto layer_hi = [&](double base, double top) {
+      return std::min(nz - 1, static_cast<int>(std::floor((base + top - o.z()) / g.resolution - 0.5 + eps)));
+    };
+    std::vector<int> zlo(plane), zhi(plane), zlow(plane);
+    int z_first = nz, z_last = -1;
+    std::vector<std::uint8_t> step(plane, 0);
+    for (std::size_t i = 0; i < plane; ++i) {
+      double base = 0.0;
+      if (ground) {
+        const int x = static_cast<int>(i % g.width), y = static_cast<int>(i / g.width);
+        const auto k = ground->kind(x, y);
+        const float h = ground->height(x, y);
+        if (k == GroundModel::Kind::kStep) step[i] = 1;
+        base = std::isfinite(h) ? h : 0.0;
+        if (k == GroundModel::Kind::kNone) base = std::numeric_limits<double>::quiet_NaN();
+      }
+      if (!std::isfinite(base)) {  // no floor: nothing taken part, unknown
+        zlo[i] = nz;
+        zhi[i] = -1;
+        zlow[i] = -1;
+        continue;
+      }
+      zlo[i] = layer_lo(base);
+      zhi[i] = layer_hi(base, z_max);
+      zlow[i] = std::min(zhi[i], layer_hi(base, z_min + partly.low_band));
+      if (zlo[i] <= zhi[i]) {
+        z_first = std::min(z_first, zlo[i]);
+        z_last = std::max(z_last, zhi[i]);
+      }
+    }
+    if (z_first <= z_last) {
       static constexpr std::uint8_t kRank[3] = {1, 0, 2};  // by VoxelState: unknown, free, occupied
       const std::uint8_t* cells = view.cells().data();
       std::fill(rank.begin(), rank.end(), 0);
       const bool partial = partly.min_known_free < 1.0;
       std::vector<std::uint16_t> known_free(partial ? plane : 0, 0), low_free(partial ? plane : 0, 0);
-      // The low band: voxels whose centre is below z_min + low_band.
-      const int zlow = std::min(zhi, static_cast<int>(std::floor((z_min + partly.low_band - o.z()) / g.resolution - 0.5 + eps)));
-      for (int z = zlo; z <= zhi; ++z) {
+      for (int z = z_first; z <= z_last; ++z) {
         const std::uint8_t* slice = cells + static_cast<std::size_t>(z) * plane;
         for (std::size_t i = 0; i < plane; ++i) {
+          if (z < zlo[i] || z > zhi[i]) continue;
           std::uint8_t r = kRank[slice[i] % 3];
           if (r == 2 && ignore_isolated &&
               isolated(view, static_cast<int>(i % g.width), static_cast<int>(i / g.width), z))
@@ -56,16 +89,19 @@ Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool
           rank[i] = std::max(rank[i], r);
           if (partial && r == 0) {
             ++known_free[i];
-            if (z <= zlow) ++low_free[i];
+            if (z <= zlow[i]) ++low_free[i];
           }
         }
       }
-      // Partly seen columns: free when enough of them was seen free and nothing occupied.
-      if (partial) {
-        const double need = partly.min_known_free * (zhi - zlo + 1) - 1e-9;
-        const double need_low = partly.low_min_known_free * std::max(0, zlow - zlo + 1) - 1e-9;
-        for (std::size_t i = 0; i < plane; ++i)
-          if (rank[i] == 1 && known_free[i] >= need && low_free[i] >= need_low) rank[i] = 0;
+      for (std::size_t i = 0; i < plane; ++i) {
+        if (zlo[i] > zhi[i]) rank[i] = 1;  // no voxel in the band: unknown
+        // Partly seen columns: free when enough of them was seen free and nothing occupied.
+        if (partial && rank[i] == 1 && zlo[i] <= zhi[i]) {
+          const double need = partly.min_known_free * (zhi[i] - zlo[i] + 1) - 1e-9;
+          const double need_low = partly.low_min_known_free * std::max(0, zlow[i] - zlo[i] + 1) - 1e-9;
+          if (known_free[i] >= need && low_free[i] >= need_low) rank[i] = 0;
+        }
+        if (step[i]) rank[i] = 2;  // a step the robot cannot climb
       }
     }
   }
@@ -74,6 +110,21 @@ Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool
                                             static_cast<std::uint8_t>(Cell2D::kOccupied)};
   g.cells.resize(plane);
   for (std::size_t i = 0; i < plane; ++i) g.cells[i] = kCell[rank[i]];
+  return g;
+}
+
+Grid2D project_on_ground(const OccupancyMap& map, double lo_x, double lo_y, double hi_x, double hi_y, double z_min,
+                         double z_max, const GroundProjection& where, bool ignore_isolated, const PartlySeen& partly,
+                         GroundModel* ground) {
+  const DenseView view = DenseView::of(
+      map, Box{{lo_x, lo_y, where.floor_z - where.ground_range}, {hi_x, hi_y, where.floor_z + where.ground_range + z_max}});
+  const GroundModel model = GroundModel::grow(surfaces_of(view), where.x, where.y, where.floor_z, where.ground);
+  Grid2D g = project_obstacles(view, z_min, z_max, ignore_isolated, partly, model.empty() ? nullptr : &model);
+  if (model.empty()) {  // the robot outside the box: relative to its floor everywhere
+    const DenseView flat = DenseView::of(map, Box{{lo_x, lo_y, where.floor_z + z_min}, {hi_x, hi_y, where.floor_z + z_max}});
+    g = project_obstacles(flat, where.floor_z + z_min, where.floor_z + z_max, ignore_isolated, partly);
+  }
+  if (ground) *ground = model;
   return g;
 }
 

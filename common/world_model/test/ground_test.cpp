@@ -78,7 +78,7 @@ TEST(Ground, LargestFloorOfATruthIgnoresStraysTablesAndFindsSteps) {
 TEST(Ground, GrowFromTheRobotsFeetOnADenseView) {
   OccupancyMap map(MapParams{kRes});
   std::vector<test::VoxelSet> voxels;
-  // Floor voxels at z index -4 (top at -0.3), free above, with a 1 m unseen gap at x 20..29
+  // Floor voxels at z index -4 (centre -0.35, its top face -0.3), free above, with a 1 m unseen gap at x 20..29
   // where the floor then continues 0.1 m higher (a slope seen again), and a stray at z -14.
   for (int x = 0; x < 50; ++x)
     for (int y = 0; y < 10; ++y) {
@@ -93,12 +93,12 @@ TEST(Ground, GrowFromTheRobotsFeetOnADenseView) {
   const Surfaces s = surfaces_of(v);
   const GroundModel g = GroundModel::grow(s, 0.55, 0.55, -0.3);
   ASSERT_FALSE(g.empty());
-  EXPECT_NEAR(*g.height_at(0.55, 0.55), -0.3, 1e-5);
-  EXPECT_NEAR(*g.height_at(2.55, 0.55), -0.3, 1e-5);  // inferred over the gap, not the stray
+  EXPECT_NEAR(*g.height_at(0.55, 0.55), -0.35, 1e-5);  // the floor voxel's centre
+  EXPECT_NEAR(*g.height_at(2.55, 0.55), -0.35, 1e-5);  // inferred over the gap, not the stray
   int ix, iy;
   ASSERT_TRUE(g.cell_of(2.55, 0.55, ix, iy));
   EXPECT_EQ(g.kind(ix, iy), GroundModel::Kind::kInferred);
-  EXPECT_NEAR(*g.height_at(4.05, 0.55), -0.2, 1e-5);  // the floor seen again, 0.1 higher
+  EXPECT_NEAR(*g.height_at(4.05, 0.55), -0.25, 1e-5);  // the floor seen again, 0.1 higher
   ASSERT_TRUE(g.cell_of(4.05, 0.55, ix, iy));
   EXPECT_EQ(g.kind(ix, iy), GroundModel::Kind::kFloor);
   // A seed outside the grid: empty.

@@ -22,6 +22,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <limits>
 #include <vector>
 
 namespace vsearch::probability {
@@ -40,6 +41,7 @@ struct TargetBeliefParams {
 struct ViewDetections {
   std::uint64_t view_id = 0;
   core::SensorConfiguration camera;  // where the view was taken from (x, y, pan, tilt)
+  double camera_z = std::numeric_limits<double>::quiet_NaN();  // its height (NaN: the detector model's z_head)
   struct Pose {
     Eigen::Vector3d position;        // the object's centre, world frame
     double likelihood;

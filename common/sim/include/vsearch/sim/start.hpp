@@ -26,7 +26,7 @@ struct StartChoice {
 // JSON scenes: their own robot_start. A .bt truth: the cells of the ground model's floor
 // (region 0) that the scan mapped (two of the voxels 0.5, 1.0 and 1.4 m above the floor known
 // free, when the tree holds free space) where no occupied voxel lies from max(body_z_min, step_max) above the floor to the
-// body's height within footprint_radius + safety_margin (a square, so any yaw fits); of their largest
+// body's height (which must end inside the bounds) within footprint_radius + safety_margin (a square, so any yaw fits); of their largest
 // 8-connected set, the cell farthest from its edge (capped at 1 m), the nearest to the set's
 // centroid among equals; yaw 0. Throws std::runtime_error naming the scene when no cell fits.
 StartChoice choose_start(const Scene& scene, const core::RobotDescription& robot, double body_z_min = 0.05);

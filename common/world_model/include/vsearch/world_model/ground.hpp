@@ -3,10 +3,13 @@
 // The obstacle band of the 2D projection, the body box of collisions, the reachable area and
 // the visual plane are taken relative to it.
 //
-// Surfaces: in each column, the top face of every occupied voxel whose voxel above is known
+// Surfaces: in each column, every occupied voxel whose voxel above is known
 // free (in a tree of occupied voxels, with fewer free ones than a tenth of them: not
 // occupied): where something could stand, seen from
-// above (a ceiling's top, seen only from below, is none). A floor is a surface joined to its
+// above (a ceiling's top, seen only from below, is none). Its height is the voxel's centre: the
+// surface lies somewhere in it (a floor at z = 0 seen with noise fills the voxels on both sides
+// of 0), so heights are half a voxel below a top face; the obstacle band above it then starts
+// as it would above a flat floor at z = 0. A floor is a surface joined to its
 // neighbours by steps no higher than step_max; growing it from a seed (the robot's feet, or
 // the largest such region of a ground truth) picks in each cell the surface nearest to the
 // height it came from, so that stray voxels below the floor, a table top above it and a wall's
@@ -44,10 +47,11 @@ struct Surfaces {
   int nx = 0;
   int ny = 0;
   std::vector<std::uint32_t> begin;  // nx * ny + 1 entries
-  std::vector<float> heights;        // top faces, metres
+  std::vector<float> heights;        // the top voxels' centres, metres
 };
 
-// The columns of a dense view (the robot's map): its x, y grid.
+// The columns of a dense view (the robot's map): its x, y grid; a lone occupied voxel (no occupied
+// 26-neighbour, a stereo mismatch) is no surface.
 Surfaces surfaces_of(const DenseView& view);
 
 // The columns of an octree (a ground truth) over [min_x, max_x] x [min_y, max_y] at the tree's

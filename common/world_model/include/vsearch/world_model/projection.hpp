@@ -1,10 +1,12 @@
 // The 2D projection of the map on the floor plane (paper §II-A, §III-F): a column between
 // z_min (floor) and z_max (head) is occupied if any voxel in it is occupied, else unknown if
-// any is unknown, else free. The humanoid's head never goes over obstacles, so this is the map
+// any is unknown, else free. On a real map the heights are taken above the floor that the
+// ground model (ground.hpp) finds in each column (project_on_ground). The humanoid's head never goes over obstacles, so this is the map
 // the reachable area, the navigation function and A* work on.
 #pragma once
 
 #include "vsearch/world_model/dense_view.hpp"
+#include "vsearch/world_model/ground.hpp"
 
 #include <cstdint>
 #include <vector>
@@ -43,7 +45,23 @@ struct PartlySeen {
   double low_band = 0.6;        // metres above z_min
   double low_min_known_free = 0.9;
 };
+// With a ground model over the view's x, y grid (surfaces_of(view)), z_min and z_max are heights
+// above each column's floor, and the ground model's steps are obstacles.
 Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool ignore_isolated = true,
-                         const PartlySeen& partly = {});
+                         const PartlySeen& partly = {}, const GroundModel* ground = nullptr);
+
+// The projection of a real map whose floor is not at z = 0 nor flat: over [lo_x, hi_x] x
+// [lo_y, hi_y] of the map, a dense view from ground_range below the robot's floor to ground_range
+// plus z_max above it, the ground model grown from the robot's feet (x, y, floor_z: where it
+// stands, which it knows), the obstacles between z_min and z_max above the floor of each column.
+// ground, if given, receives the ground model.
+struct GroundProjection {
+  double x = 0.0, y = 0.0, floor_z = 0.0;  // the robot's feet
+  GroundParams ground;
+  double ground_range = 1.0;  // metres below and above floor_z where the floor is looked for
+};
+Grid2D project_on_ground(const OccupancyMap& map, double lo_x, double lo_y, double hi_x, double hi_y, double z_min,
+                         double z_max, const GroundProjection& where, bool ignore_isolated = true,
+                         const PartlySeen& partly = {}, GroundModel* ground = nullptr);
 
 }  // namespace vsearch::world
