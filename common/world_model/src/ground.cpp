@@ -177,12 +177,13 @@ double GroundModel::median_floor() const {
 
 namespace {
 
-// The surface of column i nearest to h within tol, if any.
-std::optional<float> nearest_surface(const Surfaces& s, std::size_t i, double h, double tol) {
+// The surface of column i nearest to h, at most up above it and down below it, if any.
+std::optional<float> nearest_surface(const Surfaces& s, std::size_t i, double h, double up, double down) {
   std::optional<float> best;
-  double best_d = tol;
+  double best_d = std::max(up, down);
   for (std::uint32_t j = s.begin[i]; j < s.begin[i + 1]; ++j) {
     const double d = std::abs(s.heights[j] - h);
+    if (s.heights[j] > h + up || s.heights[j] < h - down) continue;
     if (d <= best_d) {
       best_d = d;
       best = s.heights[j];
@@ -219,13 +220,15 @@ std::size_t GroundModel::spread(const Surfaces& s, const GroundParams& p, std::v
       if (kind_[n] != static_cast<std::uint8_t>(Kind::kNone)) continue;
       const double d = (k < 4 ? 1.0 : M_SQRT2) * resolution_;
       const double gap = gap_[c] + d;
+      // Down a slope seen again after a gap the step allowed grows; up, never (what stands a step
+      // higher after a gap may be an obstacle's top, and taking it for the floor would hide it).
       const double allow = p.step_max + std::min(p.slope_max * gap, p.gap_step_max);
-      if (const auto f = nearest_surface(s, n, h, allow)) {
+      if (const auto f = nearest_surface(s, n, h, p.step_max, allow)) {
         kind_[n] = static_cast<std::uint8_t>(Kind::kFloor);
         height_[n] = *f;
         gap_[n] = 0.0f;
         ++floors;
-      } else if (blocks(s, n, h, allow, kHeadroom)) {
+      } else if (blocks(s, n, h, p.step_max, kHeadroom)) {
         if (region_[n] < 0) {  // a step (unless reached another way): remember the height it faced
           region_[n] = id;
           height_[n] = static_cast<float>(h);
@@ -292,7 +295,7 @@ void GroundModel::settle(const Surfaces& s, const GroundParams& p) {
       if (k != Kind::kFloor && k != Kind::kInferred) continue;
       const float r = ref[static_cast<std::size_t>(y / t) * tx + x / t];
       if (!std::isfinite(r) || height_[i] <= r + tol) continue;
-      if (const auto f = nearest_surface(s, i, r, tol)) {
+      if (const auto f = nearest_surface(s, i, r, tol, tol)) {
         kind_[i] = static_cast<std::uint8_t>(Kind::kFloor);
         height_[i] = *f;
       } else {
@@ -311,7 +314,7 @@ GroundModel GroundModel::grow(const Surfaces& s, double x, double y, double z, c
     return g;
   }
   const std::size_t c = g.index(ix, iy);
-  const auto f = nearest_surface(s, c, z, p.step_max);
+  const auto f = nearest_surface(s, c, z, p.step_max, p.step_max);
   g.kind_[c] = static_cast<std::uint8_t>(f ? Kind::kFloor : Kind::kInferred);
   g.height_[c] = f ? *f : static_cast<float>(z);
   g.region_[c] = 0;
@@ -348,7 +351,7 @@ GroundModel GroundModel::largest(const Surfaces& s, const GroundParams& p) {
         int neighbours = 0;
         for (int dy = -1; dy <= 1; ++dy)
           for (int dx = -1; dx <= 1; ++dx)
-            if ((dx || dy) && nearest_surface(s, g.index(x + dx, y + dy), h, p.step_max)) ++neighbours;
+            if ((dx || dy) && nearest_surface(s, g.index(x + dx, y + dy), h, p.step_max, p.step_max)) ++neighbours;
         if (neighbours > best_neighbours) {
           best_neighbours = neighbours;
           seed = c;

@@ -16,9 +16,10 @@
 // top are never taken for it.
 //   kFloor     a surface joined to the seed;
 //   kInferred  no surface seen (unknown, or only surfaces far below): the height carried from
-//              the nearest floor, and the step allowed from it grows with the distance crossed
-//              (slope_max per metre, gap_step_max at most), so that a slope seen again after a
-//              gap still joins;
+//              the nearest floor, and the step allowed down from it grows with the distance
+//              crossed (slope_max per metre, gap_step_max at most), so that a slope seen again
+//              after a gap still joins; up it stays step_max (a surface a step higher after a gap
+//              may be an obstacle's top: taken for the floor, it would hide the obstacle);
 //   kStep      surfaces, none within the step allowed from any neighbour: an obstacle (a wall,
 //              a kerb, a step the robot cannot climb);
 //   kNone      not reached.
