@@ -26,7 +26,9 @@
 // the best one would see fewer than min_expected_voxels unknown voxels (candidates below that are
 // skipped: NI's Imin / Imax term alone rates a nearly known view highly; the unknown space
 // reachable from the robot is exhausted), when max_nothing_new views in a row revealed fewer
-// than min_revealed voxels, or when every candidate is refused. It never stalls silently: a goal
+// than min_revealed voxels, or when every candidate is refused. Ended with no view taken, or with
+// no candidate left or every one refused before half the budget, the mission "failed" (the
+// launcher then exits 1); otherwise "done". It never stalls silently: a goal
 // near a view already taken (repeat_distance, repeat_angle_deg) or one that oscillates between
 // two places is skipped for the next candidate and counted as a stall; a goal the gateway
 // refuses is counted and the next candidate goes. A goal's way is planned on the open mask (floor

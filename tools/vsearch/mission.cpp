@@ -644,8 +644,12 @@ int mission_main(int argc, char** argv, bool search) {
   std::ofstream(out / "metrics.json") << metrics.dump(2) << "\n";
   report::TopViewStyle style;
   style.hfov = robot.hfov;
-  report::write_top_view((out / "pictures" / "top_view.png").string(), grid ? bus::from_msg(*grid) : world::Grid2D{},
-                         records, path, style);
+  world::Grid2D top = grid ? bus::from_msg(*grid) : world::Grid2D{};
+  if (top.cells.empty() && !attach) {  // the map is empty: what there is, the ground truth's outline
+    top = sim::truth_outline(scene, robot, resolution);
+    style.caption = "no map: the ground truth's outline";
+  }
+  report::write_top_view((out / "pictures" / "top_view.png").string(), top, records, path, style);
   report::write_progress_plot((out / "pictures" / "progress.png").string(), records);
   report::write_progress_csv((out / "progress.csv").string(), records);
   if (search)

@@ -212,6 +212,10 @@ void write_top_view(const std::string& png_path, const world::Grid2D& grid,
       centred_text(img, std::to_string(v.view), at, scale, cv::Scalar(0, 0, 0), 1);
     }
   }
+  if (!style.caption.empty()) {
+    cv::putText(img, style.caption, {6, 16}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 3, cv::LINE_AA);
+    cv::putText(img, style.caption, {6, 16}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 160), 1, cv::LINE_AA);
+  }
   write_png(png_path, img);
 }
 

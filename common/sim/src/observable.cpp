@@ -4,6 +4,7 @@
 #include "vsearch/sim/observable.hpp"
 
 #include "vsearch/world_model/ground.hpp"
+#include "vsearch/world_model/projection.hpp"
 
 #include <algorithm>
 #include <array>
@@ -118,7 +119,7 @@ void block_solids(const Scene& scene, double z_lo, double z_hi, CellGrid& grid) 
 void block_voxels(const Scene& scene, const Grid& g, double z_lo, double z_hi, CellGrid& grid) {
   const octomap::OcTree& tree = *scene.octree();
   std::vector<std::uint8_t> obstacle(grid.cells(), 0);
-  const double eps = 1e-9;
+  const double eps = 1e-3 * tree.getResolution();  // floors are float voxel centres (as start.cpp)
   for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
     if (!(it->getOccupancy() > 0.5)) continue;
     const double h = 0.5 * it.getSize();
@@ -312,6 +313,34 @@ std::vector<std::uint8_t> truth_reachable(const Scene& scene, const core::RobotD
 }
 
 }  // namespace
+
+world::Grid2D truth_outline(const Scene& scene, const core::RobotDescription& robot, double resolution) {
+  if (!(resolution > 0.0)) throw std::invalid_argument("truth_outline: resolution must be positive");
+  const Grid g = make_grid(scene, resolution);
+  world::Grid2D out;
+  out.resolution = resolution;
+  out.origin_x = g.lo[0] * resolution;
+  out.origin_y = g.lo[1] * resolution;
+  out.width = g.n[0];
+  out.height = g.n[1];
+  out.z_min = 0.05;
+  out.z_max = robot.visual_plane_height;
+  if (g.empty() || static_cast<double>(g.n[0]) * g.n[1] > 1e8) {
+    out.width = out.height = 0;
+    return out;
+  }
+  CellGrid cells(g, 0.0);
+  if (scene.octree())
+    block_voxels(scene, g, std::max({0.05, robot.step_max, 0.5 * scene.octree()->getResolution()}),
+                 robot.visual_plane_height, cells);
+  block_solids(scene, 0.05, robot.visual_plane_height, cells);
+  out.cells.resize(static_cast<std::size_t>(g.n[0]) * g.n[1]);
+  for (int i = 0; i < g.n[0]; ++i)
+    for (int k = 0; k < g.n[1]; ++k)
+      out.cells[static_cast<std::size_t>(k) * g.n[0] + i] =
+          static_cast<std::uint8_t>(cells.blocked(i, k) ? world::Cell2D::kOccupied : world::Cell2D::kFree);
+  return out;
+}
 
 std::size_t reachable_cells(const Scene& scene, const core::RobotDescription& robot, const ObservableParams& params) {
   if (!(params.resolution > 0.0)) throw std::invalid_argument("reachable_cells: resolution must be positive");

@@ -776,11 +776,12 @@ double Scene::floor_under(double x, double y, double r) const {
   if (!truth_) return bounds_min_.z();
   const world::GroundModel* g = ground();
   double best = -std::numeric_limits<double>::infinity();
+  // Every cell the square touches.
   const double res = g->resolution();
-  for (double u = x - r; u <= x + r + 1e-9; u += res)
-    for (double v = y - r; v <= y + r + 1e-9; v += res) {
-      int ix, iy;
-      if (!g->cell_of(u, v, ix, iy)) continue;
+  const int x0 = static_cast<int>(std::floor((x - r - g->origin_x()) / res)), x1 = static_cast<int>(std::floor((x + r - g->origin_x()) / res));
+  const int y0 = static_cast<int>(std::floor((y - r - g->origin_y()) / res)), y1 = static_cast<int>(std::floor((y + r - g->origin_y()) / res));
+  for (int ix = std::max(0, x0); ix <= std::min(g->nx() - 1, x1); ++ix)
+    for (int iy = std::max(0, y0); iy <= std::min(g->ny() - 1, y1); ++iy) {
       const auto k = g->kind(ix, iy);
       if (k == world::GroundModel::Kind::kFloor || k == world::GroundModel::Kind::kInferred)
         best = std::max(best, static_cast<double>(g->height(ix, iy)));

@@ -14,9 +14,11 @@ namespace vsearch::sim {
 
 std::optional<Contact> body_contact(const Scene& scene, const core::RobotDescription& robot, double x, double y,
                                     double yaw, double body_z_min) {
+  // (A micrometre above: floors are float voxel centres, a body starting on a voxel's top face
+  // must not meet it by rounding.)
   const double floor = scene.floor_under(x, y, robot.footprint_radius());
   return body_collision(scene, x, y, yaw, robot.half_length, robot.half_width,
-                        floor + std::max(body_z_min, robot.step_max), floor + robot.body_height);
+                        floor + std::max(body_z_min, robot.step_max) + 1e-6, floor + robot.body_height);
 }
 
 StartChoice choose_start(const Scene& scene, const core::RobotDescription& robot, double body_z_min) {
@@ -54,7 +56,10 @@ StartChoice choose_start(const Scene& scene, const core::RobotDescription& robot
         if (!g.cell_of(u, v, ix, iy)) continue;
         const double f = g.height(ix, iy);
         if (!std::isfinite(f)) continue;
-        if (it.getZ() + h > f + std::max(body_z_min, robot.step_max) + 1e-9 && it.getZ() - h < f + robot.body_height - 1e-9)
+        // A thousandth of a voxel of tolerance: floors are float voxel centres, and a map moved by
+        // whole voxels must give the same start.
+        const double tol = 1e-3 * res;
+        if (it.getZ() + h > f + std::max(body_z_min, robot.step_max) + tol && it.getZ() - h < f + robot.body_height - tol)
           blocked[g.index(ix, iy)] = 1;
       }
   }

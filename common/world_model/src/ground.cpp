@@ -2,6 +2,8 @@
 // floor over 8-connected cells.
 #include "vsearch/world_model/ground.hpp"
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -252,60 +254,84 @@ std::size_t GroundModel::spread(const Surfaces& s, const GroundParams& p, std::v
 }
 
 void GroundModel::settle(const Surfaces& s, const GroundParams& p) {
-  // Tiles of 1 m (4 cells at least): the 20th percentile of each tile's floor heights, then the
-  // lowest of the 3 x 3 tiles about each (a tile all desk tops still has floor beside it).
+  // Tiles of 1 m (4 cells at least). Each tile's reference is a plane fitted to the floor cells
+  // within 0.5 m of it, least squares, then again to those not more than 5 cm above the last
+  // plane (four times): furniture tops, a minority, drop out, and the plane settles on the floor
+  // however it slopes.
   const int t = std::max(4, static_cast<int>(std::lround(1.0 / resolution_)));
+  const int halo = std::max(1, t / 2);
   const int tx = (nx_ + t - 1) / t, ty = (ny_ + t - 1) / t;
-  std::vector<std::vector<float>> samples(static_cast<std::size_t>(tx) * ty);
-  for (int y = 0; y < ny_; ++y)
-    for (int x = 0; x < nx_; ++x) {
-      const std::size_t i = index(x, y);
-      if (region_[i] == 0 && kind_[i] == static_cast<std::uint8_t>(Kind::kFloor))
-        samples[static_cast<std::size_t>(y / t) * tx + x / t].push_back(height_[i]);
-    }
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  std::vector<float> low(samples.size(), nan), ref(samples.size(), nan);
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    auto& v = samples[i];
-    if (v.size() < 5) continue;
-    const auto k = static_cast<std::ptrdiff_t>(v.size() / 5);
-    std::nth_element(v.begin(), v.begin() + k, v.end());
-    low[i] = v[static_cast<std::size_t>(k)];
-  }
-  for (int y = 0; y < ty; ++y)
-    for (int x = 0; x < tx; ++x) {
-      float m = nan;
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int a = x + dx, b = y + dy;
-          if (a < 0 || b < 0 || a >= tx || b >= ty) continue;
-          const float l = low[static_cast<std::size_t>(b) * tx + a];
-          if (std::isfinite(l) && !(m <= l)) m = l;
+  struct Plane {
+    double a = 0, b = 0, c = 0;  // z = a + b (x - x0) + c (y - y0), cells
+    bool ok = false;
+  };
+  std::vector<Plane> planes(static_cast<std::size_t>(tx) * ty);
+  std::vector<Eigen::Vector3d> pts, kept;
+  for (int ty0 = 0; ty0 < ty; ++ty0)
+    for (int tx0 = 0; tx0 < tx; ++tx0) {
+      const int x0 = tx0 * t, y0 = ty0 * t;
+      pts.clear();
+      for (int y = std::max(0, y0 - halo); y < std::min(ny_, y0 + t + halo); ++y)
+        for (int x = std::max(0, x0 - halo); x < std::min(nx_, x0 + t + halo); ++x) {
+          const std::size_t i = index(x, y);
+          if (region_[i] == 0 && kind_[i] == static_cast<std::uint8_t>(Kind::kFloor))
+            pts.emplace_back(x - x0, y - y0, height_[i]);
         }
-      ref[static_cast<std::size_t>(y) * tx + x] = m;
+      if (pts.size() < 10) continue;
+      Plane pl;
+      kept = pts;
+      for (int iter = 0; iter < 5 && kept.size() >= 3; ++iter) {
+        Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+        Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+        for (const auto& q : kept) {
+          const Eigen::Vector3d r(1.0, q.x(), q.y());
+          A += r * r.transpose();
+          rhs += r * q.z();
+        }
+        const Eigen::Vector3d sol = A.ldlt().solve(rhs);
+        if (!sol.allFinite()) break;
+        pl = {sol[0], sol[1], sol[2], true};
+        if (iter == 4) break;
+        kept.clear();
+        for (const auto& q : pts)
+          if (q.z() <= pl.a + pl.b * q.x() + pl.c * q.y() + 0.05) kept.push_back(q);
+      }
+      planes[static_cast<std::size_t>(ty0) * tx + tx0] = pl;
     }
-  // Cells standing higher than the reference allows (a slope over 1.5 m gives slope_max x 1.5):
-  // the surface nearest to the reference, else inferred at it.
-  const double tol = p.step_max + 1.5 * p.slope_max;
+  // Cells standing higher above their tile's plane than step_max + 2 slope_max: the surface
+  // nearest to the plane, else inferred at it.
+  const double tol = p.step_max + 2.0 * p.slope_max;
   for (int y = 0; y < ny_; ++y)
     for (int x = 0; x < nx_; ++x) {
       const std::size_t i = index(x, y);
       if (region_[i] != 0) continue;
       const auto k = static_cast<Kind>(kind_[i]);
       if (k != Kind::kFloor && k != Kind::kInferred) continue;
-      const float r = ref[static_cast<std::size_t>(y / t) * tx + x / t];
+      const Plane& pl = planes[static_cast<std::size_t>(y / t) * tx + x / t];
+      if (!pl.ok) continue;
+      const double r = pl.a + pl.b * (x - (x / t) * t) + pl.c * (y - (y / t) * t);
       if (!std::isfinite(r) || height_[i] <= r + tol) continue;
       if (const auto f = nearest_surface(s, i, r, tol, tol)) {
         kind_[i] = static_cast<std::uint8_t>(Kind::kFloor);
         height_[i] = *f;
       } else {
         kind_[i] = static_cast<std::uint8_t>(Kind::kInferred);
-        height_[i] = r;
+        height_[i] = static_cast<float>(r);
       }
     }
 }
 
-GroundModel GroundModel::grow(const Surfaces& s, double x, double y, double z, const GroundParams& p) {
+namespace {
+// A step of one voxel between neighbouring columns is what any slope looks like at that
+// resolution: the step allowed is never less than a voxel.
+GroundParams at_resolution(GroundParams p, double resolution) {
+  p.step_max = std::max(p.step_max, 1.001 * resolution);
+  return p;
+}
+}  // namespace
+
+GroundModel GroundModel::grow(const Surfaces& s, double x, double y, double z, const GroundParams& params) {
+  const GroundParams p = at_resolution(params, s.resolution);
   GroundModel g;
   g.init(s);
   int ix, iy;
@@ -324,7 +350,8 @@ GroundModel GroundModel::grow(const Surfaces& s, double x, double y, double z, c
   return g;
 }
 
-GroundModel GroundModel::largest(const Surfaces& s, const GroundParams& p) {
+GroundModel GroundModel::largest(const Surfaces& s, const GroundParams& params) {
+  const GroundParams p = at_resolution(params, s.resolution);
   // The seed: a floor is the largest level surface, so the most common surface height (in bins
   // of step_max) is on it, however tilted or uneven the floor is elsewhere; there, the first cell
   // whose 8 neighbours all hold a surface within step_max (a patch of floor, not a stray voxel).

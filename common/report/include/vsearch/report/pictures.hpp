@@ -37,6 +37,7 @@ struct TopViewStyle {
   double frustum_length = 1.0;      // metres, the wedge's length
   int pixels_per_cell = 2;          // clamped to [1, 32]
   bool number_views = true;         // write each view's number next to its apex
+  std::string caption;              // written at the top left when not empty (what the map is)
 };
 
 // Top view of the final map: free cells light, occupied dark, unknown mid grey, pixels_per_cell

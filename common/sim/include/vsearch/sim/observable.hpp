@@ -8,6 +8,10 @@
 
 #include <octomap/OcTree.h>
 
+namespace vsearch::world {
+struct Grid2D;
+}
+
 #include <cstddef>
 #include <functional>
 #include <memory>
@@ -73,6 +77,11 @@ struct Observable {
 // or bounds too large for an OcTree at that resolution.
 Observable observable_voxels(const Scene& scene, const core::RobotDescription& robot,
                              const ObservableParams& params = {});
+
+// The ground truth's outline for pictures: over the bounds at resolution, a cell occupied where a
+// solid or an occupied voxel meets [0.05, visual_plane_height] above the floor there (obstacles
+// not inflated), else free. Empty (no cells) for bounds over 1e8 cells.
+world::Grid2D truth_outline(const Scene& scene, const core::RobotDescription& robot, double resolution);
 
 // The count of cells of the truth's reachable area (observable_voxels' rule, without the rays):
 // where the body truly fits, joined to the start.

@@ -24,8 +24,8 @@
 //              a kerb, a step the robot cannot climb);
 //   kNone      not reached.
 // Growing by small steps can still climb a cluttered scan (boxes, seats, desks in a row): a last
-// pass brings every cell down to within step_max + 1.5 slope_max of its neighbourhood's low
-// floor (see settle()).
+// pass brings every cell down to within step_max + 2 slope_max of a plane fitted to its
+// neighbourhood's floor from below (see settle()).
 #pragma once
 
 #include "vsearch/world_model/dense_view.hpp"
@@ -63,7 +63,9 @@ Surfaces surfaces_of(const octomap::OcTree& tree, double min_x, double min_y, do
                      double max_y, double max_z, std::size_t max_cells = 100'000'000);
 
 struct GroundParams {
-  double step_max = 0.10;   // metres: the highest step between neighbouring cells the robot walks
+  // metres: the highest step between neighbouring cells the robot walks; at least a voxel (a
+  // slope is steps of one voxel at any resolution: at 0.2 m a 0.15 m kerb is one too)
+  double step_max = 0.10;
   double slope_max = 0.05;  // metres per metre: the step allowed grows by this across inferred cells...
   double gap_step_max = 0.2;  // ...by this much at most (a desk top seen after a gap is no floor)
 };
@@ -104,9 +106,10 @@ class GroundModel {
 
  private:
   void init(const Surfaces& s);
-  // Region 0's cells standing higher than the local low floor allows (furniture tops reached by
-  // chains of small steps in a cluttered scan) come down to it: per tile of 1 m the 20th
-  // percentile of its floor heights, the lowest of the 3 x 3 tiles about a cell its reference.
+  // Region 0's cells standing higher than the local floor allows (furniture tops reached by
+  // chains of small steps in a cluttered scan) come down to it: per tile of 1 m a plane fitted to
+  // the floor cells within 0.5 m, refitted to those not above it (furniture drops out, slopes
+  // stay), is the reference; step_max + 2 slope_max above it is too high.
   void settle(const Surfaces& s, const GroundParams& p);
   // Grows region `id` from the queue's cells (already set), inferring across at most gap_max
   // metres of unseen cells; returns its kFloor cells.
