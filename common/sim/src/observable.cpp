@@ -401,6 +401,7 @@ Observable observable_voxels(const Scene& scene, const core::RobotDescription& r
   const double golden = 0.5 * (std::sqrt(5.0) - 1.0);
   std::atomic<std::size_t> next{0}, done{0};
   std::atomic<bool> over_time{false};
+  double projected_s = 0.0;  // set by the thread that stops the others
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   auto work = [&](unsigned t) {
@@ -415,8 +416,15 @@ Observable observable_voxels(const Scene& scene, const core::RobotDescription& r
         // entered despite rounding.
         masks[t].mark_ray(o, d, hit ? *hit + past : robot.max_range);
       }
-      ++done;
-      if (params.max_seconds > 0 && elapsed() > params.max_seconds) over_time = true;
+      const std::size_t d = ++done;
+      if (params.max_seconds > 0) {
+        // Past the limit, or bound to pass it by the rate so far (after 5 s): stop now.
+        const double e = elapsed();
+        const double projected = e * static_cast<double>(positions.size()) / static_cast<double>(d);
+        if (e > params.max_seconds || (e > 5.0 && projected > params.max_seconds)) {
+          if (!over_time.exchange(true)) projected_s = projected;
+        }
+      }
     }
   };
   std::vector<std::thread> pool;
@@ -439,9 +447,11 @@ Observable observable_voxels(const Scene& scene, const core::RobotDescription& r
   }
   for (auto& th : pool) th.join();
   if (over_time) {
-    throw std::runtime_error("the observable voxels took longer than " + std::to_string(params.max_seconds) + " s (" +
-                             std::to_string(done.load()) + " of " + std::to_string(positions.size()) +
-                             " positions): give a smaller region (--bounds) or --no-observable");
+    throw std::runtime_error("the observable voxels would take about " + std::to_string(std::lround(projected_s)) +
+                             " s, over the limit of " + std::to_string(std::lround(params.max_seconds)) + " s (" +
+                             std::to_string(done.load()) + " of " + std::to_string(positions.size()) + " positions in " +
+                             std::to_string(std::lround(elapsed())) +
+                             " s): give a smaller region (--bounds), a longer --observable-limit or --no-observable");
   }
   for (unsigned t = 1; t < threads; ++t) masks[0].merge(masks[t]);
   const VoxelMask& mask = masks[0];

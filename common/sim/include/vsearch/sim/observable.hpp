@@ -25,9 +25,10 @@ struct ObservableParams {
   // The 2D projection of obstacles for the reachable area spans [z_floor, visual_plane_height]
   // above the floor (Scene::floor_at).
   double z_floor = 0.05;
-  // Threads for the rays (0: one per core), and limits: past max_seconds (0: none) or a mask of
-  // more than max_mask_bytes (one bit per voxel of the bounds, per thread) it stops with a
-  // std::runtime_error that says so and suggests a region.
+  // Threads for the rays (0: one per core), and limits: past max_seconds (0: none), or after 5 s
+  // when the rate so far says it would take longer, or for a mask of more than
+  // max_mask_bytes (one bit per voxel of the bounds, per thread) it stops with a
+  // std::runtime_error that says so (with the time it would take) and suggests a region.
   unsigned threads = 0;
   double max_seconds = 0.0;
   double max_mask_bytes = 2e9;
