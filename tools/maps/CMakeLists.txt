@@ -15,6 +15,7 @@ vsearch_warnings(vsearch_maps)
 
 if(VSEARCH_BUILD_TESTS)
   vsearch_test(map_tool_test LABEL unit SOURCES test/map_tool_test.cpp DEPS vsearch_map_making)
+  target_include_directories(map_tool_test PRIVATE ${CMAKE_SOURCE_DIR}/tools/test)
   target_compile_definitions(map_tool_test PRIVATE VSEARCH_MAPS_BIN="$<TARGET_FILE:vsearch_maps>")
   add_dependencies(map_tool_test vsearch_maps)
 endif()

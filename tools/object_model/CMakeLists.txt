@@ -14,5 +14,6 @@ vsearch_warnings(vsearch_pose_bench)
 
 if(VSEARCH_BUILD_TESTS)
   vsearch_test(model_tool_test LABEL unit SOURCES test/model_tool_test.cpp DEPS vsearch_recognition)
+  target_include_directories(model_tool_test PRIVATE ${CMAKE_SOURCE_DIR}/tools/test)
   add_dependencies(model_tool_test vsearch_model)
 endif()

@@ -6,6 +6,8 @@
 
 #include <octomap/OcTree.h>
 
+#include "tool_run.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -21,8 +23,6 @@
 #include <tuple>
 #include <vector>
 
-#include <sys/wait.h>
-#include <unistd.h>
 
 namespace fs = std::filesystem;
 namespace vm = vsearch::maps;
@@ -110,29 +110,11 @@ double floor_slope(const OcTree& t) {
   return (n * sxz - sx * sz) / (n * sxx - sx * sx);
 }
 
-struct Result {
-  int code = -1;
-  std::string out;  // stdout and stderr together
-};
+using vsearch::tool_test::Result;
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string(VSEARCH_MAPS_BIN) + " " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int st = pclose(p);
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+Result run(const std::string& args) { return vsearch::tool_test::run(std::string(VSEARCH_MAPS_BIN), args); }
 
-fs::path temp_dir() {
-  const fs::path d = fs::temp_directory_path() / ("vsearch_map_tool_test_" + std::to_string(::getpid()));
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir() { return vsearch::tool_test::temp_dir("vsearch_map_tool_test"); }
 
 TEST(MapInfo, CountsTheSmallMap) {
   const auto t = small_map();

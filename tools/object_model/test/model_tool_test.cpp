@@ -3,6 +3,8 @@
 // and the bad-input exits (code 2, the message naming the argument or the file).
 #include "vsearch/recognition/object_model.hpp"
 
+#include "tool_run.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,37 +17,17 @@
 #include <string>
 #include <vector>
 
-#include <sys/wait.h>
-#include <unistd.h>
 
 namespace fs = std::filesystem;
 namespace vr = vsearch::recognition;
 
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string out;  // stdout and stderr together
-};
+using vsearch::tool_test::Result;
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string(VSEARCH_BIN_DIR) + "/vsearch_model " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int st = pclose(p);
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+Result run(const std::string& args) { return vsearch::tool_test::run(std::string(VSEARCH_BIN_DIR) + "/vsearch_model", args); }
 
-fs::path temp_dir() {
-  const fs::path d = fs::temp_directory_path() / ("vsearch_model_tool_test_" + std::to_string(::getpid()));
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir() { return vsearch::tool_test::temp_dir("vsearch_model_tool_test"); }
 
 // A 320 x 200 binary PGM of random rectangles: a face with plenty of SIFT features.
 fs::path write_face(const fs::path& dir) {
