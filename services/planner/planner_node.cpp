@@ -263,7 +263,10 @@ void PlannerNode::handle(const msg::RobotState& r) {
   const bool first = !robot_;
   robot_ = r;
   if (mission_.initial_pending && mission_active()) send_initial_view();
-  if (first) decide_on_early_candidates();
+  // Candidates that came before the state of where the robot now stands (a sample repaired late
+  // on a lossy network) were ignored as computed elsewhere: they are decided on now.
+  const bool here = latest_ && std::hypot(latest_->robot().x() - r.body().x(), latest_->robot().y() - r.body().y()) <= 0.1;
+  if (first || here) decide_on_early_candidates();
 }
 
 void PlannerNode::handle(const msg::WorkerHeartbeat& h) {
@@ -1141,8 +1144,8 @@ void PlannerNode::wait_for_candidates() {
   if (latest_) handle(msg::CandidateSet(*latest_));
 }
 
-// Candidates that came before the robot's state or the map (a restarted planner) are decided on
-// once both are there.
+// Candidates that came before the robot's state or the map (a restarted planner), or before the
+// state of where the robot stands (a late sample), are decided on once both are there.
 void PlannerNode::decide_on_early_candidates() {
   if (robot_ && grid_ && mission_.phase == Phase::kWaitCandidates && !decision_ && latest_)
     handle(msg::CandidateSet(*latest_));
