@@ -233,6 +233,7 @@ void SimPlantNode::handle(const msg::RobotCommand& c) {
   double t_stop = duration;
   double walked = 0;
   std::optional<sim::Contact> contact;
+  bool halted = false;
   auto last_state = Clock::now();
   for (int k = 1; k <= steps && duration > 0; ++k) {
     const double tk = std::min(duration, k * duration / steps);
@@ -247,6 +248,11 @@ void SimPlantNode::handle(const msg::RobotCommand& c) {
     last = p;
     pose_ = p;
     if (config_.realtime) {
+      if (core::stop_requested()) {  // asked to stop mid-motion (SIGTERM): the robot halts where it is
+        t_stop = tk;
+        halted = true;
+        break;
+      }
       std::this_thread::sleep_until(wall_start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(tk)));
       if (Clock::now() - last_state > 100ms) {
         publish_state(true);
@@ -277,6 +283,11 @@ void SimPlantNode::handle(const msg::RobotCommand& c) {
     return answer();
   }
   publish_state();
+  if (halted) {
+    result.reached(false);
+    result.reason("halted: sim_plant is stopping");
+    return answer();
+  }
   if (c.capture_on_arrival()) {
     capture(c.command_id());
     result.view_id(view_id_);

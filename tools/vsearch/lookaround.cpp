@@ -55,6 +55,9 @@ int lookaround_main(int argc, char** argv) {
   if (azimuths < 1 || tilts.empty()) throw core::CliError("need at least one azimuth and one tilt");
   std::filesystem::remove_all(out / "state");
 
+  // The services stop when sup goes, after the launcher's DDS entities (declared after it): a
+  // participant that watches the others leave can trip Fast DDS 2.9's liveliness assertion
+  // (PDP::check_remote_participant_liveliness) and abort the launcher after its report.
   process::Supervisor sup((out / "logs").string());
   bus::Participant participant(bus::BusOptions::from(domain, "vsearch"));
   bus::StatusMonitor monitor(participant);
@@ -138,7 +141,6 @@ int lookaround_main(int argc, char** argv) {
             << " free voxels -> " << (out / "map.bt").string() << std::endl;
   std::cout << n_candidates << " candidate views of " << summary["configurations"] << " configurations ("
             << summary["boundary_voxels"] << " boundary voxels) -> " << (out / "pictures").string() << std::endl;
-  sup.stop_all();
   return 0;
 }
 

@@ -366,6 +366,9 @@ int mission_main(int argc, char** argv, bool search) {
     std::cout << services_json(services, domain).dump(2) << std::endl;
     return 0;
   }
+  // The services stop when sup goes, after the launcher's DDS entities (declared after it): a
+  // participant that watches the others leave can trip Fast DDS 2.9's liveliness assertion
+  // (PDP::check_remote_participant_liveliness) and abort the launcher after its report.
   process::Supervisor sup((out / "logs").string());
   bus::Participant participant(bus::BusOptions::from(domain, "vsearch"));
   bus::StatusMonitor monitor(participant);
@@ -665,7 +668,6 @@ int mission_main(int argc, char** argv, bool search) {
             << (records.empty() ? -1.0 : records.back().observable_unknown_percent) << " % of the observable), walked "
             << metrics["distance_m"].get<double>() << " m, " << metrics["collisions"] << " collisions, "
             << metrics["sim_s"].get<double>() << " s robot time, " << wall_s << " s wall -> " << out.string() << std::endl;
-  sup.stop_all();
   if (interrupted) return 130;  // 128 + SIGINT, as a shell reports an interrupted command
   return metrics["end_state"] == "failed" ? 1 : 0;
 }

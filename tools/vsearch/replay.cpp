@@ -100,6 +100,9 @@ int recompute(const record::McapFile& file, const core::Cli& cli) {
   }
   if (recorded.empty()) throw std::runtime_error("the recording has no planner/next_view: nothing to compare");
 
+  // The services stop when sup goes, after the launcher's DDS entities (declared after it): a
+  // participant that watches the others leave can trip Fast DDS 2.9's liveliness assertion
+  // (PDP::check_remote_participant_liveliness) and abort the launcher after its report.
   process::Supervisor sup((out / "logs").string());
   bus::Participant participant(bus::BusOptions::from(domain, "vsearch-replay"));
   bus::StatusMonitor monitor(participant);
@@ -177,7 +180,6 @@ int recompute(const record::McapFile& file, const core::Cli& cli) {
             << live.size() << " live decisions); replayed " << st.published << " sensor-side messages in " << st.seconds
             << " s -> " << (out / "replay.json").string() << std::endl;
   for (const auto& d : differed) std::cout << "  differed at " << d["index"] << ": " << d["why"].get<std::string>() << "\n";
-  sup.stop_all();
   return differed.empty() ? 0 : 3;
 }
 

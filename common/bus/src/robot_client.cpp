@@ -3,6 +3,7 @@
 
 #include "vsearch/bus/convert_robot.hpp"
 #include "vsearch/core/log.hpp"
+#include "vsearch/core/signals.hpp"
 
 #include <cmath>
 #include <thread>
@@ -47,15 +48,23 @@ std::optional<msg::RobotState> RobotClient::state() const {
 std::optional<msg::CommandResult> RobotClient::execute(const msg::RobotCommand& c, std::chrono::milliseconds timeout) {
   out_->write(c);
   std::unique_lock<std::mutex> lock(mutex_);
+  // Waits in slices so that a service asked to stop (SIGTERM) does not sit out a long walk.
+  auto wait = [&](std::chrono::steady_clock::time_point deadline, const auto& pred) {
+    while (!pred()) {
+      if (core::stop_requested() || std::chrono::steady_clock::now() >= deadline) return false;
+      cv_.wait_until(lock, std::min(deadline, std::chrono::steady_clock::now() + std::chrono::milliseconds(100)));
+    }
+    return true;
+  };
   auto deadline = std::chrono::steady_clock::now() + timeout;
   std::uint64_t restarts = driver_restarts_;
-  while (cv_.wait_until(lock, deadline, [&] { return results_.count(c.command_id()) > 0 || driver_restarts_ != restarts; })) {
+  while (wait(deadline, [&] { return results_.count(c.command_id()) > 0 || driver_restarts_ != restarts; })) {
     if (results_.count(c.command_id())) {
       // The driver publishes the robot standing where the command ended before its result; on a
       // lossy network that state may come later (a repair): wait for it (up to 5 s), so that the
       // next command is planned from where the robot is, not from where it was.
       const auto sent = std::make_pair(c.header().stamp().sec(), c.header().stamp().nanosec());
-      cv_.wait_for(lock, std::chrono::seconds(5), [&] {
+      wait(std::chrono::steady_clock::now() + std::chrono::seconds(5), [&] {
         return state_ && !state_->moving() &&
                std::make_pair(state_->header().stamp().sec(), state_->header().stamp().nanosec()) >= sent;
       });

@@ -354,7 +354,7 @@ Supervisor::Supervisor(std::string log_dir) : log_dir_(std::move(log_dir)) {
 
 Supervisor::~Supervisor() {
   try {
-    stop_all(std::chrono::seconds(2));
+    stop_all();
   } catch (...) {
   }
 }

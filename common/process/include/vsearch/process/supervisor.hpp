@@ -41,7 +41,7 @@ class Supervisor {
  public:
   // Creates log_dir (and its parents).
   explicit Supervisor(std::string log_dir);
-  ~Supervisor();  // stop_all(2s)
+  ~Supervisor();  // stop_all()
   Supervisor(const Supervisor&) = delete;
   Supervisor& operator=(const Supervisor&) = delete;
 
