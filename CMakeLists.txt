@@ -40,6 +40,7 @@ find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
 find_package(PCL 1.13 REQUIRED COMPONENTS common filters kdtree sample_consensus)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
+find_package(OpenSSL REQUIRED)  # sha256 and base64 of the files a recording carries
 
 # Where the launcher and the tests find deploy/ (QoS profiles, scenes) and the shared data.
 set(VSEARCH_DEPLOY_DIR ${CMAKE_SOURCE_DIR}/deploy)

@@ -9,7 +9,7 @@ PACKAGES=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libeigen3-dev liboctomap-dev libopencv-dev libpcl-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  iproute2 procps openssl zlib1g-dev libzstd-dev python3 python3-zstandard
+  iproute2 procps openssl libssl-dev zlib1g-dev libzstd-dev python3 python3-zstandard
   docker-compose
   clang-14 libclang-rt-14-dev   # the fuzz targets (tools/fuzz/run.sh, the suite's fuzz_bounded)
 )

@@ -242,13 +242,20 @@ TEST(Replay, RefusesACorruptOrTruncatedFileWithTheOffsetAndPublishesNothing) {
 TEST(Replay, AMissionsSensorSideMakesTheSameNextViewsAgain) {
   TempDir tmp("replay_mission");
   const fs::path out = tmp.path / "explore";
+  // The robot description from a folder that is gone when the recording is replayed (as a
+  // container's /opt/vsearch is, on the host): the recording carries it.
+  const fs::path robot = tmp.path / "elsewhere" / "hrp2.json";
+  fs::create_directories(robot.parent_path());
+  fs::copy_file(fs::path(VSEARCH_SOURCE_DIR) / "deploy" / "robots" / "hrp2.json", robot);
   const auto run = process::run_command({kBin + "/vsearch", "explore", "--views", "5", "--workers", "2", "--no-observable",
-                                         "--out", out.string(), "--domain", "66"},
+                                         "--robot", robot.string(), "--out", out.string(), "--domain", "66"},
                                         180s);
   ASSERT_FALSE(run.timed_out) << run.output;
   ASSERT_EQ(run.status.code, 0) << run.output;
   const fs::path file = out / "mission.mcap";
   ASSERT_TRUE(fs::exists(file)) << run.output;
+  fs::remove_all(robot.parent_path());
+  fs::remove_all(out / "state");  // the services' configs the launcher wrote
   EXPECT_EQ(python_check(file), 0);
   const record::McapFile f = record::read_mcap(file.string());
   std::map<std::string, int> count;
@@ -276,6 +283,17 @@ TEST(Replay, AMissionsSensorSideMakesTheSameNextViewsAgain) {
   EXPECT_EQ(report.at("same").get<int>(), count["planner/next_view"]) << report.at("differed").dump(2);
   EXPECT_EQ(report.at("live_next_views").get<int>(), count["planner/next_view"]);
   EXPECT_EQ(report.at("refused_messages").get<int>(), 0);
+  EXPECT_NE(replay.output.find(robot.string() + ": the recording's copy (not on this machine)"), std::string::npos)
+      << replay.output;
+
+  // A file given in its place that is not there either: said, by name, before anything starts.
+  const auto missing = process::run_command({kBin + "/vsearch", "replay", file.string(), "--recompute", "--out",
+                                             (tmp.path / "replay2").string(), "--domain", "67", "--file",
+                                             robot.string() + "=/nonexistent/robot.json"},
+                                            60s);
+  EXPECT_EQ(missing.status.code, 1) << missing.output;
+  EXPECT_NE(missing.output.find(robot.string() + " (given as /nonexistent/robot.json: no such file)"), std::string::npos)
+      << missing.output;
 }
 
 }  // namespace

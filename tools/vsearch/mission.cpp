@@ -19,6 +19,7 @@
 //   logs/<service>.log   each service's log
 #include "mission.hpp"
 
+#include "mission_files.hpp"
 #include "services.hpp"
 #include "supervision.hpp"
 
@@ -425,7 +426,10 @@ int mission_main(int argc, char** argv, bool search) {
     // What vsearch replay --recompute needs to run the deciding services again.
     const nlohmann::json list = services_json(services, -1);
     const fs::path meta = out / "state" / "mission.json";
-    std::ofstream(meta) << nlohmann::json{{"services", list}, {"start", start}, {"search", search}, {"domain", domain}}.dump(2)
+    // The files the services read travel with it (mission_files.hpp): replay runs anywhere.
+    std::ofstream(meta) << nlohmann::json{{"services", list}, {"start", start},           {"search", search},
+                                          {"domain", domain},  {"files", embed_files(list)}}
+                               .dump(2)
                         << "\n";
     started.push_back({"recorder", {"record", "--out", file, "--name", "recorder", "--metadata", "vsearch.mission=" + meta.string()},
                        "vsearch"});

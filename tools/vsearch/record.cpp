@@ -160,7 +160,11 @@ int replay_main(int argc, char** argv) {
       .flag("info", "check the file, print what it holds (JSON) and exit")
       .flag("recompute", "start fresh services, feed them the sensor side, compare their next views")
       .option("out", "out/replay", "with --recompute: directory for replay.json and the services' logs")
-      .option("timeout", "60", "with --recompute: seconds allowed for start-up and for each decision");
+      .option("timeout", "60", "with --recompute: seconds allowed for start-up and for each decision")
+      .option("file", "",
+              "with --recompute: RECORDED=LOCAL[,...]: run the services with LOCAL where the mission read RECORDED\n"
+              "(by default a file is taken from this machine if it holds the recorded bytes, else from the\n"
+              "recording's own copy)");
   if (!parse_subcommand(cli, argc, argv)) return 0;
   if (cli.positional().size() != 1) throw core::CliError("vsearch replay: give one MCAP file (see --help)");
   const std::string path = cli.positional()[0];

@@ -6,6 +6,7 @@
 // Then it compares the live next views with the recorded ones and writes DIR/replay.json.
 #include "record.hpp"
 
+#include "mission_files.hpp"
 #include "services.hpp"
 
 #include "vsearch/bus/participant.hpp"
@@ -28,6 +29,7 @@
 #include <fstream>
 #include <iostream>
 #include <mutex>
+#include <sstream>
 
 namespace vsearch::launcher {
 
@@ -56,6 +58,14 @@ std::string difference(const msg::NextView& a, const msg::NextView& b) {
   return d;
 }
 
+std::vector<std::string> split_commas(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  for (std::string part; std::getline(in, part, ',');)
+    if (!part.empty()) out.push_back(part);
+  return out;
+}
+
 }  // namespace
 
 int recompute(const record::McapFile& file, const core::Cli& cli) {
@@ -72,14 +82,24 @@ int recompute(const record::McapFile& file, const core::Cli& cli) {
   const std::chrono::milliseconds timeout(static_cast<long>(cli.get_double("timeout") * 1000));
   const int domain = cli.get_int("domain") >= 0 ? cli.get_int("domain") : private_domain();
 
-  // The services that decide, as the mission ran them (their state goes to fresh directories).
+  // The services that decide, as the mission ran them (their state goes to fresh directories),
+  // each file they read taken from this machine if it holds the same bytes, else from the
+  // recording (a mission in containers names /opt/vsearch/...).
+  nlohmann::json deciding = nlohmann::json::array();
+  for (const auto& s : mission["services"]) {
+    const std::string exe = s.value("executable", s.value("name", std::string()));
+    if (exe != "sim_plant" && exe != "hrp2_gateway" && exe != "vsearch") deciding.push_back(s);
+  }
+  std::vector<std::string> notes;
+  deciding = resolve_files(deciding, mission.value("files", nlohmann::json::object()), out / "state" / "files",
+                           split_commas(cli.get("file")), &notes);
+  for (const auto& n : notes) core::log_info("file ", n);
   std::vector<ServiceLaunch> services;
   int workers = 0;
-  for (const auto& s : mission["services"]) {
+  for (const auto& s : deciding) {
     ServiceLaunch l{s.at("name").get<std::string>(), s.at("args").get<std::vector<std::string>>(),
                     s.value("executable", std::string())};
     const std::string exe = l.executable.empty() ? l.name : l.executable;
-    if (exe == "sim_plant" || exe == "hrp2_gateway" || exe == "vsearch") continue;
     for (std::size_t i = 0; i + 1 < l.args.size(); ++i)
       if (l.args[i] == "--state-dir") l.args[i + 1] = (out / "state" / (exe == "map_server" ? "map" : l.name)).string();
       else if (l.args[i] == "--export-dir") l.args[i + 1] = out.string();
