@@ -31,5 +31,5 @@ file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/idl_text.cpp CONTENT
   @ONLY)
 
 vsearch_library(vsearch_record
-  SOURCES src/raw_type.cpp src/schemas.cpp src/recorder.cpp src/replayer.cpp ${CMAKE_CURRENT_BINARY_DIR}/idl_text.cpp
+  SOURCES src/raw_type.cpp src/schemas.cpp src/topic_tap.cpp src/recorder.cpp src/replayer.cpp ${CMAKE_CURRENT_BINARY_DIR}/idl_text.cpp
   DEPS vsearch_record_mcap vsearch_bus vsearch_core fastrtps fastcdr)

@@ -1,5 +1,5 @@
-// The recorder: subscribes to every topic a running vsearch system publishes (found by DDS
-// discovery, not from a list, so rating/job/<id> and topics of other programs come too) and
+// The recorder: subscribes to every topic a running vsearch system publishes (a TopicTap:
+// found by DDS discovery, so rating/job/<id> and topics of other programs come too) and
 // writes MCAP: one channel per topic with its DDS type and QoS in the channel's metadata, the
 // samples' CDR bytes as they came, and the IDL as "omgidl" schemas, so that MCAP readers and
 // Foxglove open the file.
