@@ -12,8 +12,9 @@
 #   recognition  object models (SIFT features, Rmin / Rmax) and their detection with RANSAC
 #   probability  the target probability p(v, t) and its Bayesian update after a view (§III-H)
 #   bus          DDS plumbing: participants, QoS profiles, typed endpoints, request/reply
-#   record       MCAP files; the recorder and replayer of the bus (raw CDR, IDL schemas)
-foreach(lib core world_model sim visibility navigation rating planning robot report recognition probability process bus record)
+#   record       MCAP files; the recorder and replayer of the bus (raw CDR, IDL schemas), the topic tap
+#   live         the live view for Foxglove: a Foxglove WebSocket server and the channels it serves
+foreach(lib core world_model sim visibility navigation rating planning robot report recognition probability process bus record live)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
     add_subdirectory(${lib})
   endif()

@@ -8,6 +8,7 @@ PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libeigen3-dev liboctomap-dev libopencv-dev libpcl-dev nlohmann-json3-dev
+  libwebsocketpp-dev libasio-dev   # the live view's Foxglove WebSocket server (common/live)
   libgtest-dev libgmock-dev libbenchmark-dev
   iproute2 procps openssl libssl-dev zlib1g-dev libzstd-dev python3 python3-zstandard
   docker-compose
@@ -29,3 +30,16 @@ fi
 JOBS=${VSEARCH_JOBS:-$(nproc)}
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=${VSEARCH_BUILD_TYPE:-Release} >/dev/null
 cmake --build build -j "$JOBS" ${VSEARCH_TARGETS:+--target $VSEARCH_TARGETS}
+
+# The live view's test client (tests/live: Foxglove's @foxglove/ws-protocol and OMG IDL decoder,
+# pinned by its package-lock.json): for the test suite only, not for an image (VSEARCH_TARGETS).
+if [ -z "${VSEARCH_TARGETS:-}" ]; then
+  if ! command -v npm > /dev/null; then
+    echo "setup: installing nodejs npm"
+    SUDO=""
+    [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+    $SUDO apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends nodejs npm
+  fi
+  [ -d tests/live/node_modules/@foxglove/ws-protocol ] || npm ci --prefix tests/live --no-audit --no-fund --loglevel=error
+fi

@@ -10,5 +10,8 @@ vsearch_library(vsearch_visibility
 target_include_directories(vsearch_visibility SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 if(VSEARCH_BUILD_TESTS)
   file(GLOB VISIBILITY_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/*_test.cpp)
-  vsearch_test(visibility_test LABEL unit SOURCES ${VISIBILITY_TESTS} DEPS vsearch_visibility)
+  # The pictures test reads its PNGs back (OpenCV, as the library's own src/ does).
+  vsearch_test(visibility_test LABEL unit SOURCES ${VISIBILITY_TESTS}
+               DEPS vsearch_visibility opencv_core opencv_imgcodecs)
+  target_include_directories(visibility_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()

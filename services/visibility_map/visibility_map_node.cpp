@@ -11,6 +11,7 @@
 #include "vsearch/visibility/pictures.hpp"
 #include "vsearch/world_model/dense_view.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -155,6 +156,7 @@ VisibilityMapNode::VisibilityMapNode(const VisibilityMapConfig& config)
                                                bus::MapReplica::Listener{[this] { replaced(); },
                                                                          [this](const world::MapDelta& d) { applied(d); }});
   candidates_out_ = participant_.writer<msg::CandidateSetPubSubType>(bus::kCandidates);
+  heat_out_ = participant_.writer<msg::VisibilityHeatPubSubType>(bus::kVisibilityHeat);
   snapshot_in_ = participant_.reader<msg::MapSnapshotPubSubType>(
       bus::kMapSnapshot, [this](const msg::MapSnapshot& s) { enqueue(s, bus::kMapSnapshot.name); });
   delta_in_ = participant_.reader<msg::MapDeltaPubSubType>(
@@ -407,6 +409,7 @@ void VisibilityMapNode::evaluate(const Batch& b) {
   cs.candidates(std::move(out));
   candidates_out_->write(cs);
   counters_.add("published");
+  if (heat_out_->matched() > 0) publish_heat(reach.mask, version);
 
   results_.reachable_error.clear();
   results_.candidates_version = version;
@@ -430,6 +433,33 @@ void VisibilityMapNode::evaluate(const Batch& b) {
 }
 
 // Runs on a DDS receive thread; waits for the worker to finish a pass (results_mutex_).
+void VisibilityMapNode::publish_heat(const std::vector<std::uint8_t>& reachable, std::uint64_t version) {
+  const visibility::ConfigGrid& g = vm_->grid();
+  const auto& v = vm_->values();
+  const int n = vm_->orientations();
+  std::vector<float> heat(static_cast<std::size_t>(g.nx) * g.ny, 0.0f);
+  float top = 0.0f;
+  for (std::size_t c = 0; c < heat.size(); ++c) {
+    if (c >= reachable.size() || !reachable[c]) continue;
+    const std::uint32_t* row = v.data() + c * n;
+    heat[c] = static_cast<float>(*std::max_element(row, row + n));
+    top = std::max(top, heat[c]);
+  }
+  msg::VisibilityHeat h;
+  h.header().stamp(bus::now_stamp());
+  h.header().seq(seq_);
+  h.header().frame_id("world");
+  h.header().map_version(version);
+  h.resolution(g.resolution);
+  h.origin_x(g.x_of(0) - 0.5 * g.resolution);
+  h.origin_y(g.y_of(0) - 0.5 * g.resolution);
+  h.nx(static_cast<std::uint32_t>(g.nx));
+  h.ny(static_cast<std::uint32_t>(g.ny));
+  h.max(top);
+  h.value(std::move(heat));
+  heat_out_->write(h);
+}
+
 bus::Reply VisibilityMapNode::on_request(const std::string& op, const std::string& body) {
   const nlohmann::json req = body.empty() ? nlohmann::json::object() : nlohmann::json::parse(body);
   if (op == "stats") {

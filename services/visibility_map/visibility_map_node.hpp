@@ -108,6 +108,8 @@ class VisibilityMapNode {
   visibility::ConfigGrid config_grid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const;
   void update_visibility(Batch& b);
   void evaluate(const Batch& b);
+  // vismap/heat: the largest visibility over the orientations per reachable cell.
+  void publish_heat(const std::vector<std::uint8_t>& reachable, std::uint64_t version);
   bus::Reply on_request(const std::string& op, const std::string& body);
 
   VisibilityMapConfig config_;
@@ -148,6 +150,7 @@ class VisibilityMapNode {
   bus::StatusReporter status_;
   std::unique_ptr<bus::Requester> requester_;
   std::unique_ptr<bus::Writer<msg::CandidateSetPubSubType>> candidates_out_;
+  std::unique_ptr<bus::Writer<msg::VisibilityHeatPubSubType>> heat_out_;  // vismap/heat, when someone reads it
   std::unique_ptr<bus::Reader<msg::MapSnapshotPubSubType>> snapshot_in_;
   std::unique_ptr<bus::Reader<msg::MapDeltaPubSubType>> delta_in_;
   std::unique_ptr<bus::Reader<msg::RobotStatePubSubType>> robot_in_;

@@ -64,3 +64,7 @@ set_tests_properties(survival_test PROPERTIES LABELS integration TIMEOUT 300 RUN
 add_test(NAME real_map_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/real_map_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
          ${VSEARCH_DATA_DIR} ${CMAKE_SOURCE_DIR}/deploy/scenes)
 set_tests_properties(real_map_test PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
+# The live view for Foxglove, checked with Foxglove's own client from npm (tests/live/).
+add_test(NAME live_test COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/live_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+         ${CMAKE_SOURCE_DIR}/deploy/scenes ${CMAKE_SOURCE_DIR}/tests/live)
+set_tests_properties(live_test PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)

@@ -3,7 +3,8 @@
 // mission promises: the recognizer finds the box in the simulator's images, the target
 // probability concentrates on it, the mission ends "found" within the budget, the reported
 // position is the ground truth's (which the test recomputes from the seed), and the report holds
-// the search's keys. Needs the real object photo (shared/data/images/box.png): skipped, saying
+// the search's keys and pictures, which `vsearch replay --pictures` draws again, the same, from the
+// mission's recording. Needs the real object photo (shared/data/images/box.png): skipped, saying
 // so, without it.
 #include "harness.hpp"
 
@@ -14,6 +15,8 @@
 
 #include <cmath>
 #include <fstream>
+#include <iterator>
+#include <string>
 
 namespace vsearch::testing {
 namespace {
@@ -63,6 +66,34 @@ TEST(Search, FindsTheBoxInTheSmallRoom) {
   EXPECT_EQ(m.at("recognizer").at("counters").at("processed").get<int>(), views);
   for (const char* f : {"logs/recognizer.log", "state/object.vsmodel", "pictures/top_view.png"})
     EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+
+  // The target probability at the end and at the first detection (it was found: there was one),
+  // named in metrics.json beside the other pictures.
+  const auto& files = m.at("files");
+  EXPECT_EQ(files.at("top_view"), "pictures/top_view.png");
+  EXPECT_EQ(files.at("target_probability"), "pictures/target_probability.png");
+  EXPECT_EQ(files.at("target_probability_first_detection"),
+            "pictures/target_probability_first_detection.png");
+  // `vsearch replay --pictures` draws the same pictures again from the mission's recording alone
+  // (no service, no DDS): the same maps, path, views, probabilities and truth give the same bytes.
+  const auto bytes = [](const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  const auto again = tmp.path / "replay_pictures";
+  const auto replay = process::run_command({std::string(VSEARCH_BIN_DIR) + "/vsearch", "replay",
+                                            (out / "mission.mcap").string(), "--pictures", again.string()},
+                                           60s);
+  ASSERT_FALSE(replay.timed_out) << replay.output;
+  ASSERT_EQ(replay.status.code, 0) << replay.output;
+  for (const char* f :
+       {"top_view.png", "progress.png", "target_probability.png", "target_probability_first_detection.png"}) {
+    ASSERT_TRUE(std::filesystem::exists(again / f)) << f << "\n" << replay.output;
+    const std::string drawn = bytes(out / "pictures" / f);
+    EXPECT_GT(drawn.size(), 1000u) << f;
+    EXPECT_TRUE(drawn == bytes(again / f)) << f << " differs from the mission's";
+  }
+  EXPECT_FALSE(std::filesystem::exists(again / "clusters.png"));  // the visibility map's: its service's
 }
 
 }  // namespace

@@ -5,7 +5,9 @@
 //   vsearch explore [--scene FILE] [--views N] [--out DIR] ...
 //   vsearch search [--scene FILE] [--object MODEL] [--seed N] [--views N] [--out DIR] ...
 //   vsearch record [--out FILE] [--domain N] ...
-//   vsearch replay FILE [--speed F] [--sensor-only | --recompute] ...
+//   vsearch replay FILE [--speed F] [--sensor-only | --recompute | --pictures DIR] ...
+//   vsearch live [--port P] [--domain N] ...
+#include "live.hpp"
 #include "mission.hpp"
 #include "record.hpp"
 #include "lookaround.hpp"
@@ -36,7 +38,10 @@ const char* kUsage =
     "               traffic to DIR/mission.mcap\n"
     "  record       record a running system's topics to an MCAP file (omgidl schemas, CDR payloads)\n"
     "  replay       check an MCAP recording and publish it again with its timing (a speed factor, only\n"
-    "               the sensor side, or --recompute: fresh services decide again, compared with the record)\n"
+    "               the sensor side, or --recompute: fresh services decide again, compared with the record;\n"
+    "               --pictures DIR: the mission's pictures again, from the recording alone)\n"
+    "  live         serve a running system to Foxglove (its WebSocket protocol): every topic, and the\n"
+    "               robot, path, views, maps, heat maps and progress in Foxglove's own schemas\n"
     "\n"
     "Run 'vsearch <subcommand> --help' for its options.\n";
 }
@@ -55,6 +60,7 @@ int main(int argc, char** argv) {
     if (sub == "search") return launcher::search_main(argc, argv);
     if (sub == "record") return launcher::record_main(argc, argv);
     if (sub == "replay") return launcher::replay_main(argc, argv);
+    if (sub == "live") return launcher::live_main(argc, argv);
   } catch (const std::exception& e) {
     core::log_error(e.what());
     return 1;

@@ -14,7 +14,8 @@
 //   metrics.json         views, unknown_percent per view, distance_m, collisions, wall_s, sim_s, ...
 //   final_map.bt         the final map (OctoMap binary, opens in octovis)
 //   pictures/            top_view.png (map, path, frustums), progress.png (unknown %, distance
-//                        against views), the visibility map's clusters.png and candidates.png
+//                        against views), the visibility map's clusters.png and candidates.png;
+//                        a search's target_probability.png and _first_detection.png
 //   progress.csv         one line per view
 //   logs/<service>.log   each service's log
 #include "mission.hpp"
@@ -22,6 +23,7 @@
 #include "mission_files.hpp"
 #include "services.hpp"
 #include "supervision.hpp"
+#include "target_pictures.hpp"
 
 #include "vsearch/bus/convert_map.hpp"
 #include "vsearch/bus/participant.hpp"
@@ -186,7 +188,8 @@ int mission_main(int argc, char** argv, bool search) {
       .option("drop-percent", "0", "a lossy network: every participant (the services' too) sends over Fast DDS's test UDP transport, which drops this percentage of DATA messages (0..90)")
       .option("max-restarts", "5", "a service that dies is restarted with backoff, at most this many times a minute; past that the mission fails (0: any death fails it)")
       .option("record", "", "record the mission's DDS traffic to this MCAP file (default: DIR/mission.mcap)")
-      .flag("no-record", "do not record the mission");
+      .flag("no-record", "do not record the mission")
+      .option("live", "", "PORT: serve the mission live to Foxglove on ws://HOST:PORT (vsearch live; its counts in DIR/live.json)");
   core::add_secure_option(cli);
   if (search)
     cli.option("object", "", "object model file (vsearch_model build; default: built from --object-image)")
@@ -403,16 +406,22 @@ int mission_main(int argc, char** argv, bool search) {
     robot_state = s;
   });
   std::vector<msg::TargetBelief> beliefs;
+  TargetProbabilityKeeper target_keeper;  // the report's target probability pictures
   std::unique_ptr<bus::Reader<msg::TargetBeliefPubSubType>> belief_in;
   if (search)
     belief_in = participant.reader<msg::TargetBeliefPubSubType>(bus::kTargetBelief, [&](const msg::TargetBelief& b) {
       std::lock_guard<std::mutex> lock(mutex);
       beliefs.push_back(b);
+      target_keeper.on_belief(b);
       if (b.detected())
         std::printf("view %3llu: detected (likelihood %.4f, %u inliers), confidence %.3f at (%.2f, %.2f, %.2f)\n",
                     static_cast<unsigned long long>(b.view_id()), b.likelihood(), b.inliers(), b.confidence(), b.best_x(),
                     b.best_y(), b.best_z());
     });
+  std::unique_ptr<bus::Reader<msg::TargetProbabilityPubSubType>> probability_in;
+  if (search)
+    probability_in = participant.reader<msg::TargetProbabilityPubSubType>(
+        bus::kTargetProbability, [&](const msg::TargetProbability& p) { target_keeper.on_probability(p); });
   auto grid_in = participant.reader<msg::Grid2DPubSubType>(bus::kMapGrid2D, [&](const msg::Grid2D& g) {
     std::lock_guard<std::mutex> lock(mutex);
     if (g.kind() == msg::GRID_OBSTACLES) grid = g;
@@ -423,15 +432,26 @@ int mission_main(int argc, char** argv, bool search) {
   std::vector<ServiceLaunch> started;
   if (!cli.has("no-record")) {
     const std::string file = cli.has("record") ? cli.get("record") : (out / "mission.mcap").string();
-    // What vsearch replay --recompute needs to run the deciding services again.
+    // What vsearch replay --recompute needs to run the deciding services again (and --pictures,
+    // the truth's reachable cells for the progress plot).
     const nlohmann::json list = services_json(services, -1);
     const fs::path meta = out / "state" / "mission.json";
     // The files the services read travel with it (mission_files.hpp): replay runs anywhere.
     std::ofstream(meta) << nlohmann::json{{"services", list}, {"start", start},           {"search", search},
-                                          {"domain", domain},  {"files", embed_files(list)}}
+                                          {"domain", domain},  {"files", embed_files(list)},
+                                          {"truth_reachable_cells", truth_reachable}}
                                .dump(2)
                         << "\n";
     started.push_back({"recorder", {"record", "--out", file, "--name", "recorder", "--metadata", "vsearch.mission=" + meta.string()},
+                       "vsearch"});
+  }
+  // The live view next: Foxglove sees the mission from its first message.
+  if (cli.has("live")) {
+    const int port = cli.get_int("live");
+    if (port <= 0 || port > 65535) throw core::CliError("--live must be a TCP port in 1..65535");
+    started.push_back({"live",
+                       {"live", "--port", std::to_string(port), "--robot", cli.get("robot"), "--name", "live", "--stats",
+                        (out / "live.json").string()},
                        "vsearch"});
   }
   if (attach) {
@@ -475,7 +495,8 @@ int mission_main(int argc, char** argv, bool search) {
   for (const auto& s : started) supervised.push_back(s.name);
   process::RestartLimits limits;
   limits.max_restarts = max_restarts;
-  Supervision supervision(sup, supervised, limits, {"recorder"});
+  // The recorder and the live view are not restarted: the mission goes on without them.
+  Supervision supervision(sup, supervised, limits, {"recorder", "live"});
   std::optional<std::pair<std::string, std::string>> ended;  // the launcher's end: state, reason
   std::size_t seen = 0;
   auto last_change = std::chrono::steady_clock::now();
@@ -604,6 +625,7 @@ int mission_main(int argc, char** argv, bool search) {
       {"workers", workers},
       {"remote_workers", remote_workers},
       {"attached", attach},
+      {"live", cli.has("live") ? nlohmann::json{{"port", cli.get_int("live")}, {"stats", "live.json"}} : nlohmann::json(nullptr)},
       {"recording", started.empty() || started[0].name != "recorder" ? nlohmann::json(nullptr) : nlohmann::json(started[0].args[2])},
       {"scene", cli.get("scene")},
       {"robot", robot.to_json()},
@@ -647,10 +669,26 @@ int mission_main(int argc, char** argv, bool search) {
                          {"rmin_rule", ss.model.rmin}, {"rmax_rule", ss.model.rmax}};
     metrics["beliefs"] = sj.value("beliefs", nlohmann::json::array());
     metrics["recognizer"] = recognizer;
+    // The target probability at the end and at the first detection (metrics.json names them).
+    TargetPictureInputs pictures;
+    pictures.top = grid ? bus::from_msg(*grid) : world::Grid2D{};
+    pictures.truth = Eigen::Vector2d(t.center.x(), t.center.y());
+    if (found)
+      pictures.found = Eigen::Vector2d(sj["best_position"][0].get<double>(), sj["best_position"][1].get<double>());
+    for (const auto& r : records)
+      if (r.view == sj.value("first_detection_view", -1)) pictures.detecting_view = r;
+    pictures.hfov = robot.hfov;
+    metrics["files"].update(write_target_pictures(out / "pictures", target_keeper, pictures));
   }
   std::ofstream(out / "metrics.json") << metrics.dump(2) << "\n";
   report::TopViewStyle style;
   style.hfov = robot.hfov;
+  if (search) {  // the target's true position, and where it was found
+    style.target = Eigen::Vector2d(ss.target.center.x(), ss.target.center.y());
+    if (metrics["found"].get<bool>())
+      style.found =
+          Eigen::Vector2d(metrics["found_position"][0].get<double>(), metrics["found_position"][1].get<double>());
+  }
   world::Grid2D top = grid ? bus::from_msg(*grid) : world::Grid2D{};
   if (top.cells.empty() && !attach) {  // the map is empty: what there is, the ground truth's outline
     top = sim::truth_outline(scene, robot, resolution);

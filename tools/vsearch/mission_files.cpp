@@ -1,6 +1,8 @@
 // A mission's files carried in its recording (see mission_files.hpp).
 #include "mission_files.hpp"
 
+#include "vsearch/core/base64.hpp"
+
 #include <openssl/evp.h>
 
 #include <fstream>
@@ -22,24 +24,6 @@ std::string read_all(const fs::path& p) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-std::string base64(const std::string& bytes) {
-  std::string out(4 * ((bytes.size() + 2) / 3), '\0');
-  const int n = EVP_EncodeBlock(reinterpret_cast<unsigned char*>(out.data()),
-                                reinterpret_cast<const unsigned char*>(bytes.data()), static_cast<int>(bytes.size()));
-  out.resize(static_cast<std::size_t>(n));
-  return out;
-}
-
-std::string unbase64(const std::string& text, std::size_t bytes) {
-  if (text.size() % 4 != 0) throw std::runtime_error("base64 of length " + std::to_string(text.size()));
-  std::string out(3 * text.size() / 4, '\0');
-  const int n = EVP_DecodeBlock(reinterpret_cast<unsigned char*>(out.data()),
-                                reinterpret_cast<const unsigned char*>(text.data()), static_cast<int>(text.size()));
-  if (n < 0 || static_cast<std::size_t>(n) < bytes) throw std::runtime_error("the base64 does not decode");
-  out.resize(bytes);  // EVP_DecodeBlock keeps the padding's zero bytes
-  return out;
 }
 
 // The values worth checking: what a service reads from a path (contains '/' and has an extension).
@@ -71,7 +55,7 @@ nlohmann::json embed_files(const nlohmann::json& services, std::size_t max_bytes
       if (files.contains(path) || !fs::is_regular_file(path, ec)) continue;
       const std::string bytes = read_all(path);
       nlohmann::json f = {{"sha256", sha256_hex(bytes)}, {"bytes", bytes.size()}};
-      if (bytes.size() <= max_bytes) f["base64"] = base64(bytes);
+      if (bytes.size() <= max_bytes) f["base64"] = core::base64_encode(bytes);
       files[path] = f;
     }
   return files;
@@ -108,7 +92,7 @@ nlohmann::json resolve_files(const nlohmann::json& services, const nlohmann::jso
       } else if (f.contains("base64")) {
         const fs::path copy = dir / (want.substr(0, 12) + "-" + fs::path(path).filename().string());
         fs::create_directories(dir);
-        std::ofstream(copy, std::ios::binary) << unbase64(f["base64"].get<std::string>(), f.value("bytes", 0ul));
+        std::ofstream(copy, std::ios::binary) << core::base64_decode(f["base64"].get<std::string>());
         if (sha256_hex(read_all(copy)) != want) throw std::runtime_error(path + ": the embedded copy is corrupt");
         local = copy.string();
         note(path + ": the recording's copy (" + (here ? "the local file differs" : "not on this machine") + ") -> " +

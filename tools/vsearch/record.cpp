@@ -2,7 +2,8 @@
 // vsearch replay FILE: checks a recording and publishes it again with its timing (record::Replayer),
 // all of it or only the sensor side; with --recompute it starts fresh services, feeds them the
 // recorded sensor side in lockstep with their decisions and compares their next views with the
-// recorded ones (replay.cpp).
+// recorded ones (replay.cpp); with --pictures DIR it draws the mission's pictures from the
+// recording alone (replay_pictures.cpp).
 #include "record.hpp"
 
 #include "services.hpp"
@@ -150,7 +151,10 @@ int replay_main(int argc, char** argv) {
                 "sensor/image, gateway/view_reached) is published, for live services to recompute the rest.\n"
                 "With --recompute it starts fresh services itself (map_server, visibility_map, planner, rating\n"
                 "workers, recognizer, as the mission ran them), feeds them the sensor side in lockstep with\n"
-                "their decisions, and compares their next views with the recorded ones (DIR/replay.json).");
+                "their decisions, and compares their next views with the recorded ones (DIR/replay.json).\n"
+                "With --pictures DIR it draws the mission's pictures again from the recording alone (no\n"
+                "service, nothing published): top_view.png, progress.png and, for a search,\n"
+                "target_probability.png and target_probability_first_detection.png.");
   cli.option("domain", "-1", "DDS domain id (-1: $VSEARCH_DOMAIN_ID, else 0; with --recompute: a private one)")
       .option("speed", "1", "speed factor on the recorded timing (2: twice as fast; 0: as fast as possible)")
       .option("topics", "", "replay only these topics (comma separated; a name ending in '/' is a prefix)")
@@ -159,6 +163,7 @@ int replay_main(int argc, char** argv) {
       .option("readers", "1", "readers each topic waits for (up to --wait)")
       .flag("info", "check the file, print what it holds (JSON) and exit")
       .flag("recompute", "start fresh services, feed them the sensor side, compare their next views")
+      .option("pictures", "", "draw the mission's pictures from the recording into this directory and exit")
       .option("out", "out/replay", "with --recompute: directory for replay.json and the services' logs")
       .option("timeout", "60", "with --recompute: seconds allowed for start-up and for each decision")
       .option("file", "",
@@ -192,6 +197,7 @@ int replay_main(int argc, char** argv) {
     std::cout << file_info(file).dump(2) << std::endl;
     return 0;
   }
+  if (cli.has("pictures")) return replay_pictures(file, cli);
   if (cli.has("recompute")) return recompute(file, cli);
   core::install_stop_handler();
 

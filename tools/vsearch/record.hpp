@@ -13,6 +13,8 @@ int record_main(int argc, char** argv);
 int replay_main(int argc, char** argv);
 // vsearch replay FILE --recompute: fresh services, the recorded sensor side, decisions compared.
 int recompute(const record::McapFile& file, const core::Cli& cli);
+// vsearch replay FILE --pictures DIR: the mission's pictures from the recording (replay_pictures.cpp).
+int replay_pictures(const record::McapFile& file, const core::Cli& cli);
 std::vector<std::string> split_topics(const std::string& list);
 // Parses a subcommand's options (with --secure, applied); false when --help was printed.
 bool parse_subcommand(core::Cli& cli, int argc, char** argv);

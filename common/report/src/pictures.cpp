@@ -1,10 +1,13 @@
 // The mission report's pictures and table (see pictures.hpp): OpenCV draws and encodes.
 #include "vsearch/report/pictures.hpp"
 
+#include "canvas.hpp"
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
@@ -17,98 +20,30 @@ namespace vsearch::report {
 
 namespace {
 
-// BGR.
-const cv::Scalar kFreeColour(225, 225, 225);
-const cv::Scalar kOccupiedColour(30, 30, 30);
-const cv::Scalar kUnknownColour(128, 128, 128);
-const cv::Scalar kPathColour(220, 80, 0);       // blue
-const cv::Scalar kFrustumColour(0, 140, 255);   // orange
-const cv::Scalar kFirstColour(0, 170, 0);       // green
-const cv::Scalar kLastColour(0, 0, 220);        // red
+using detail::centred_text;
+using detail::kFont;
+using detail::nice_step;
+using detail::tick_label;
+using detail::write_png;
+
 const cv::Scalar kUnknownLine(40, 40, 200);     // red
 const cv::Scalar kObservableLine(200, 120, 0);  // blue
 const cv::Scalar kReachableLine(40, 160, 40);   // green
 const cv::Scalar kDistanceLine(0, 140, 0);      // green
-constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
-
-// Encodes img as PNG and writes it to path, whatever path's extension.
-void write_png(const std::string& path, const cv::Mat& img) {
-  std::vector<unsigned char> png;
-  try {
-    if (!cv::imencode(".png", img, png)) throw std::runtime_error("cannot encode " + path);
-  } catch (const cv::Exception& e) {
-    throw std::runtime_error("cannot encode " + path + ": " + e.what());
-  }
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error("cannot write " + path);
-  out.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
-  out.flush();
-  if (!out) throw std::runtime_error("cannot write " + path);
-}
-
-void centred_text(cv::Mat& img, const std::string& text, cv::Point centre, double scale,
-                  const cv::Scalar& colour, int thickness = 1) {
-  int baseline = 0;
-  const cv::Size size = cv::getTextSize(text, kFont, scale, thickness, &baseline);
-  cv::putText(img, text, {centre.x - size.width / 2, centre.y + size.height / 2}, kFont, scale, colour,
-              thickness, cv::LINE_AA);
-}
 
 // ---- Top view -------------------------------------------------------------------------------
 
-// World (x, y) to pixel in the scaled top view: north (max y) up.
-struct TopViewFrame {
-  const world::Grid2D& grid;
-  int ppc;
-  cv::Point operator()(double x, double y) const {
-    const double fx = (x - grid.origin_x) / grid.resolution;
-    const double fy = (y - grid.origin_y) / grid.resolution;
-    return {static_cast<int>(std::lround(fx * ppc)), static_cast<int>(std::lround((grid.height - fy) * ppc))};
-  }
-};
-
-cv::Mat map_image(const world::Grid2D& grid, int ppc) {
-  cv::Mat cells(grid.height, grid.width, CV_8UC3);
-  for (int y = 0; y < grid.height; ++y)
-    for (int x = 0; x < grid.width; ++x) {
-      const auto c = grid.at(x, y);
-      const cv::Scalar& s = c == world::Cell2D::kOccupied ? kOccupiedColour
-                            : c == world::Cell2D::kFree   ? kFreeColour
-                                                          : kUnknownColour;
-      cells.at<cv::Vec3b>(grid.height - 1 - y, x) = cv::Vec3b(
-          static_cast<std::uint8_t>(s[0]), static_cast<std::uint8_t>(s[1]), static_cast<std::uint8_t>(s[2]));
-    }
-  cv::Mat img;
-  cv::resize(cells, img, cv::Size(grid.width * ppc, grid.height * ppc), 0, 0, cv::INTER_NEAREST);
-  return img;
-}
-
-std::vector<cv::Point> wedge(const TopViewFrame& to_px, const ViewRecord& v, const TopViewStyle& style) {
+std::vector<cv::Point> wedge(const detail::Frame& f, const ViewRecord& v, double hfov, double length) {
   constexpr int kArc = 12;
-  std::vector<cv::Point> poly{to_px(v.x, v.y)};
+  std::vector<cv::Point> poly{f.px(v.x, v.y)};
   for (int i = 0; i <= kArc; ++i) {
-    const double a = v.pan - style.hfov / 2 + style.hfov * i / kArc;
-    poly.push_back(to_px(v.x + style.frustum_length * std::cos(a), v.y + style.frustum_length * std::sin(a)));
+    const double a = v.pan - hfov / 2 + hfov * i / kArc;
+    poly.push_back(f.px(v.x + length * std::cos(a), v.y + length * std::sin(a)));
   }
   return poly;
 }
 
 // ---- Progress plot --------------------------------------------------------------------------
-
-// 1, 2 or 5 times a power of ten, about range / ticks.
-double nice_step(double range, int ticks) {
-  const double raw = range / ticks;
-  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
-  const double norm = raw / mag;
-  return (norm <= 1 ? 1 : norm <= 2 ? 2 : norm <= 5 ? 5 : 10) * mag;
-}
-
-std::string tick_label(double value, double step) {
-  const int decimals = step >= 1 ? 0 : static_cast<int>(std::ceil(-std::log10(step) - 1e-9));
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, std::abs(value) < step * 1e-6 ? 0.0 : value);
-  return buf;
-}
 
 struct Panel {
   cv::Rect area;  // the plotting area, inside the axes
@@ -156,71 +91,131 @@ bool known(const ViewRecord& v) { return finite(v.x) && finite(v.y) && finite(v.
 
 }  // namespace
 
-void write_top_view(const std::string& png_path, const world::Grid2D& grid,
-                    const std::vector<ViewRecord>& views, const std::vector<Eigen::Vector2d>& path,
-                    const TopViewStyle& style) {
+MapPicture write_top_view(const std::string& png_path, const world::Grid2D& grid,
+                          const std::vector<ViewRecord>& views, const std::vector<Eigen::Vector2d>& path,
+                          const TopViewStyle& style) {
   if (grid.width <= 0 || grid.height <= 0 || grid.cells.empty()) {
-    cv::Mat img(60, 160, CV_8UC3, kUnknownColour);
+    cv::Mat img(60, 160, CV_8UC3, detail::kUnknownColour);
     centred_text(img, "no map", {80, 30}, 0.6, cv::Scalar(255, 255, 255));
     write_png(png_path, img);
-    return;
+    MapPicture pic;
+    pic.width = img.cols;
+    pic.height = img.rows;
+    return pic;
   }
   if (grid.cells.size() != static_cast<std::size_t>(grid.width) * static_cast<std::size_t>(grid.height))
     throw std::invalid_argument("top view: grid holds " + std::to_string(grid.cells.size()) + " cells, not " +
                                 std::to_string(grid.width) + " x " + std::to_string(grid.height));
   if (!(grid.resolution > 0)) throw std::invalid_argument("top view: grid resolution must be > 0");
-  const int ppc = std::clamp(style.pixels_per_cell, 1, 32);
-  const TopViewFrame to_px{grid, ppc};
-  cv::Mat img = map_image(grid, ppc);
+  const double ppc = map_pixels_per_cell(grid.width, grid.height, style.pixels_per_cell);
+
+  const auto first = std::find_if(views.begin(), views.end(), known);
+  const auto last = std::find_if(views.rbegin(), views.rend(), known);
+  std::vector<Eigen::Vector2d> walked_m;
+  for (const auto& p : path)
+    if (p.allFinite()) walked_m.push_back(p);
+
+  detail::Frame f;
+  f.x0 = grid.origin_x;
+  f.y0 = grid.origin_y;
+  f.x1 = grid.origin_x + grid.width * grid.resolution;
+  f.y1 = grid.origin_y + grid.height * grid.resolution;
+  f.pixels_per_metre = ppc / grid.resolution;
+  char title[160];
+  const auto n = static_cast<std::size_t>(std::count_if(views.begin(), views.end(), known));
+  std::snprintf(title, sizeof title, "top view: %.1f x %.1f m, %.2f m cells, %zu view%s", f.x1 - f.x0,
+                f.y1 - f.y0, grid.resolution, n, n == 1 ? "" : "s");
+  f.title = title;
+  f.caption = style.caption;
+  f.legend = detail::map_legend();
+  if (walked_m.size() > 1)
+    f.legend.push_back({[](cv::Mat& img, const cv::Rect& r) {
+                          cv::line(img, {r.x, r.y + r.height / 2}, {r.x + r.width, r.y + r.height / 2},
+                                   detail::kPathColour, 3, cv::LINE_8);
+                        },
+                        "walked path"});
+  if (first != views.end()) {
+    f.legend.push_back({[](cv::Mat& img, const cv::Rect& r) {
+                          const std::vector<cv::Point> w{{r.x, r.y + r.height / 2},
+                                                         {r.x + r.width, r.y},
+                                                         {r.x + r.width, r.y + r.height}};
+                          cv::fillConvexPoly(img, w, cv::Scalar(180, 200, 240), cv::LINE_AA);
+                          cv::polylines(img, w, true, detail::kFrustumColour, 1, cv::LINE_AA);
+                        },
+                        style.number_views ? "view (field of view, number)" : "view (field of view)"});
+    f.legend.push_back(
+        {[](cv::Mat& img, const cv::Rect& r) {
+           cv::circle(img, {r.x + r.width / 2, r.y + r.height / 2}, 6, detail::kFirstColour, 2, cv::LINE_AA);
+         },
+         "start (first view)"});
+    f.legend.push_back(
+        {[](cv::Mat& img, const cv::Rect& r) {
+           cv::circle(img, {r.x + r.width / 2, r.y + r.height / 2}, 6, detail::kLastColour, 2, cv::LINE_AA);
+         },
+         "last view"});
+  }
+  if (style.target) f.legend.push_back(detail::target_entry());
+  if (style.found) f.legend.push_back(detail::found_entry(style.found_label));
+  f.layout();
+  cv::Mat img = f.canvas();
+  detail::draw_cells(img, f, grid, ppc);
+  f.draw(img);
+
+  // Everything on the map is drawn in its area alone (a wedge near the edge stops there).
+  const cv::Rect area(f.pic.map.x, f.pic.map.y, f.pic.map.width, f.pic.map.height);
+  cv::Mat map = img(area);
+  const auto at = [&](double x, double y) { return f.px(x, y) - area.tl(); };
 
   // Frustums: translucent fill under an outline.
   std::vector<std::vector<cv::Point>> wedges;
   for (const auto& v : views)
-    if (known(v)) wedges.push_back(wedge(to_px, v, style));
+    if (known(v)) {
+      wedges.push_back(wedge(f, v, style.hfov, style.frustum_length));
+      for (auto& q : wedges.back()) q -= area.tl();
+    }
   if (!wedges.empty()) {
-    cv::Mat mask(img.size(), CV_8U, cv::Scalar(0));
+    cv::Mat mask(map.size(), CV_8U, cv::Scalar(0));
     cv::fillPoly(mask, wedges, cv::Scalar(255));
     cv::Mat tinted;
-    cv::addWeighted(img, 0.7, cv::Mat(img.size(), img.type(), kFrustumColour), 0.3, 0.0, tinted);
-    tinted.copyTo(img, mask);
-    cv::polylines(img, wedges, true, kFrustumColour, 1, cv::LINE_AA);
+    cv::addWeighted(map, 0.7, cv::Mat(map.size(), map.type(), detail::kFrustumColour), 0.3, 0.0, tinted);
+    tinted.copyTo(map, mask);
+    cv::polylines(map, wedges, true, detail::kFrustumColour, 1, cv::LINE_AA);
   }
 
   // The walked path, without anti-aliasing so that its pixels keep its colour.
   std::vector<cv::Point> walked;
-  for (const auto& p : path)
-    if (p.allFinite()) walked.push_back(to_px(p.x(), p.y()));
-  if (walked.size() > 1) cv::polylines(img, walked, false, kPathColour, std::max(1, ppc / 2), cv::LINE_8);
+  for (const auto& p : walked_m) walked.push_back(at(p.x(), p.y()));
+  if (walked.size() > 1) cv::polylines(map, walked, false, detail::kPathColour, 2, cv::LINE_8);
 
   // First and last views; then the numbers, dark on a light halo, behind each apex.
-  const int r = 4 + ppc;
-  const auto first = std::find_if(views.begin(), views.end(), known);
-  const auto last = std::find_if(views.rbegin(), views.rend(), known);
+  constexpr int r = 8;
   if (first != views.end()) {
-    cv::circle(img, to_px(first->x, first->y), r, kFirstColour, 2, cv::LINE_AA);
-    cv::circle(img, to_px(last->x, last->y), r + 3, kLastColour, 2, cv::LINE_AA);
+    cv::circle(map, at(first->x, first->y), r, detail::kFirstColour, 2, cv::LINE_AA);
+    cv::circle(map, at(last->x, last->y), r + 4, detail::kLastColour, 2, cv::LINE_AA);
   }
   if (style.number_views) {
-    const double scale = std::min(0.8, 0.3 + 0.05 * ppc);
-    const double back = r + 8;
+    constexpr double kScale = 0.45, kBack = r + 9;
     for (const auto& v : views) {
       if (!known(v)) continue;
-      const cv::Point a = to_px(v.x, v.y);
-      const cv::Point at(a.x - static_cast<int>(std::lround(std::cos(v.pan) * back)),
-                         a.y + static_cast<int>(std::lround(std::sin(v.pan) * back)));
-      centred_text(img, std::to_string(v.view), at, scale, cv::Scalar(255, 255, 255), 3);
-      centred_text(img, std::to_string(v.view), at, scale, cv::Scalar(0, 0, 0), 1);
+      const cv::Point a = at(v.x, v.y);
+      const cv::Point c(a.x - static_cast<int>(std::lround(std::cos(v.pan) * kBack)),
+                        a.y + static_cast<int>(std::lround(std::sin(v.pan) * kBack)));
+      centred_text(map, std::to_string(v.view), c, kScale, cv::Scalar(255, 255, 255), 3);
+      centred_text(map, std::to_string(v.view), c, kScale, cv::Scalar(0, 0, 0), 1);
     }
   }
-  if (!style.caption.empty()) {
-    cv::putText(img, style.caption, {6, 16}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 3, cv::LINE_AA);
-    cv::putText(img, style.caption, {6, 16}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 160), 1, cv::LINE_AA);
-  }
+  // The search's truth and finding, last: on top of everything.
+  if (style.target && style.target->allFinite())
+    detail::draw_target(map, at(style.target->x(), style.target->y()));
+  if (style.found && style.found->allFinite())
+    detail::draw_found(map, at(style.found->x(), style.found->y()));
   write_png(png_path, img);
+  return f.pic;
 }
 
 void write_progress_plot(const std::string& png_path, const std::vector<ViewRecord>& views) {
-  constexpr int kWidth = 720, kPanelHeight = 270, kLeft = 70, kRight = 25, kTop = 35, kBottom = 50;
+  // The legend goes right of the upper plot, where it hides no line.
+  constexpr int kWidth = 920, kPanelHeight = 270, kLeft = 70, kRight = 225, kTop = 35, kBottom = 50;
   cv::Mat img(2 * kPanelHeight, kWidth, CV_8UC3, cv::Scalar(255, 255, 255));
 
   std::vector<cv::Point2d> unknown, observable, distance, reachable;
@@ -258,9 +253,9 @@ void write_progress_plot(const std::string& png_path, const std::vector<ViewReco
   if (!observable.empty()) draw_line(img, top, observable, kObservableLine);
   if (!reachable.empty()) draw_line(img, top, reachable, kReachableLine);
   if (!observable.empty() || !reachable.empty()) {
-    // Legend, top right of the upper plot.
+    // Legend, right of the upper plot.
     const int rows = 1 + !observable.empty() + !reachable.empty();
-    const cv::Rect box(top.area.x + top.area.width - 245, top.area.y + 8, 235, 8 + 18 * rows);
+    const cv::Rect box(top.area.x + top.area.width + 10, top.area.y, kRight - 18, 8 + 18 * rows);
     cv::rectangle(img, box, cv::Scalar(255, 255, 255), -1);
     cv::rectangle(img, box, cv::Scalar(160, 160, 160), 1);
     const auto entry = [&](int row, const cv::Scalar& colour, const std::string& text) {
@@ -271,7 +266,7 @@ void write_progress_plot(const std::string& png_path, const std::vector<ViewReco
     int row = 0;
     entry(row++, kUnknownLine, "unknown, environment");
     if (!observable.empty()) entry(row++, kObservableLine, "unknown, observable");
-    if (!reachable.empty()) entry(row++, kReachableLine, "reachable area, % of truth");
+    if (!reachable.empty()) entry(row++, kReachableLine, "reachable, % of truth's");
   }
   write_png(png_path, img);
 }

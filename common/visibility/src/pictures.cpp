@@ -1,4 +1,5 @@
-// PNG pictures of the visibility map (see pictures.hpp): OpenCV draws and encodes.
+// PNG pictures of the visibility map (see pictures.hpp): OpenCV draws and encodes. Each in a white
+// frame with a title line and, at its right, the colour bar that says what its colours count.
 #include "vsearch/visibility/pictures.hpp"
 
 #include <opencv2/imgcodecs.hpp>
@@ -6,8 +7,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <stdexcept>
+#include <string>
 
 namespace vsearch::visibility {
 
@@ -35,6 +39,59 @@ cv::Point pixel(const ConfigGrid& grid, double x, double y, int scale) {
   const double fx = (x - (grid.x_of(0) - grid.resolution / 2)) / grid.resolution;
   const double fy = (y - (grid.y_of(0) - grid.resolution / 2)) / grid.resolution;
   return {static_cast<int>(std::lround(fx * scale)), static_cast<int>(std::lround((grid.ny - fy) * scale))};
+}
+
+// 1, 2 or 5 times a power of ten, about range / ticks.
+double nice_step(double range, int ticks) {
+  const double raw = range / ticks;
+  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
+  const double norm = raw / mag;
+  return (norm <= 1 ? 1 : norm <= 2 ? 2 : norm <= 5 ? 5 : 10) * mag;
+}
+
+int text_width(const std::string& text, double scale) {
+  int baseline = 0;
+  return cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &baseline).width;
+}
+
+// The map picture in a white frame: the title line above, at the right a colour bar from 0 (its
+// bottom, colour(0)) to vmax (its top, colour(1)) with its numbers and its own title lines.
+cv::Mat framed(const cv::Mat& map, const std::string& title, const std::vector<std::string>& bar_title,
+               const std::function<cv::Scalar(double)>& colour, double vmax) {
+  constexpr int kLeft = 10, kTop = 34, kGap = 24, kBar = 20;
+  const cv::Scalar ink(0, 0, 0);
+  std::vector<std::pair<double, std::string>> labels;
+  if (vmax > 0) {
+    const double step = std::max(1.0, nice_step(vmax, 5));  // counts: whole numbers
+    for (double v = 0; v <= vmax * (1 + 1e-9); v += step)
+      labels.emplace_back(v / vmax, std::to_string(std::lround(v)));
+    if (labels.back().first < 0.97) labels.emplace_back(1.0, std::to_string(std::lround(vmax)));
+  }
+  int label_w = 0, title_w = 0;
+  for (const auto& l : labels) label_w = std::max(label_w, text_width(l.second, 0.4));
+  for (const auto& t : bar_title) title_w = std::max(title_w, text_width(t, 0.42));
+  const int title_h = 12 + 17 * static_cast<int>(bar_title.size());
+  const int right = kGap + std::max(kBar + 7 + label_w, title_w) + 16;
+  const int body = std::max(map.rows, title_h + 160);
+  cv::Mat img(kTop + body + 10, std::max(kLeft + map.cols + right, kLeft + text_width(title, 0.55) + 10),
+              CV_8UC3, cv::Scalar(255, 255, 255));
+  map.copyTo(img(cv::Rect(kLeft, kTop, map.cols, map.rows)));
+  cv::putText(img, title, {kLeft, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.55, ink, 1, cv::LINE_AA);
+  if (!(vmax > 0)) return img;
+  const cv::Rect bar(kLeft + map.cols + kGap, kTop + title_h, kBar, body - title_h);
+  for (int r = bar.y; r < bar.y + bar.height; ++r)
+    cv::line(img, {bar.x, r}, {bar.x + bar.width - 1, r}, colour(1.0 - (r - bar.y + 0.5) / bar.height), 1);
+  cv::rectangle(img, {bar.x - 1, bar.y - 1, bar.width + 2, bar.height + 2}, ink, 1);
+  for (const auto& [t, text] : labels) {
+    const int r = bar.y + static_cast<int>(std::lround((1.0 - t) * (bar.height - 1)));
+    cv::line(img, {bar.x + bar.width, r}, {bar.x + bar.width + 4, r}, ink, 1);
+    cv::putText(img, text, {bar.x + bar.width + 7, r + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.4, ink, 1,
+                cv::LINE_AA);
+  }
+  for (std::size_t i = 0; i < bar_title.size(); ++i)
+    cv::putText(img, bar_title[i], {bar.x - 6, bar.y - 12 - 17 * static_cast<int>(bar_title.size() - 1 - i)},
+                cv::FONT_HERSHEY_SIMPLEX, 0.42, ink, 1, cv::LINE_AA);
+  return img;
 }
 
 void write(const std::string& path, const cv::Mat& img) {
@@ -98,6 +155,25 @@ std::vector<std::string> write_pictures(const std::string& dir, const PictureInp
     }
   }
   cv::circle(cand_img, robot, 3 * scale, cv::Scalar(0, 200, 0), -1);
+
+  // The frames: titles and colour bars (the clusters' jet from 1 to the top, the arrows' blue to red).
+  char where[96];
+  std::snprintf(where, sizeof where, ", robot at (%.2f, %.2f), %.2f m cells", in.robot_x, in.robot_y,
+                grid.resolution);
+  cv::Mat jet_in(1, 256, CV_8U), jet;
+  for (int i = 0; i < 256; ++i) jet_in.at<std::uint8_t>(0, i) = static_cast<std::uint8_t>(i);
+  cv::applyColorMap(jet_in, jet, cv::COLORMAP_JET);
+  const auto jet_colour = [&](double t) {
+    const cv::Vec3b c = jet.at<cv::Vec3b>(0, static_cast<int>(std::lround(std::clamp(t, 0.0, 1.0) * 255)));
+    return cv::Scalar(c[0], c[1], c[2]);
+  };
+  const auto arrow_colour = [](double t) { return cv::Scalar(255 * (1 - t), 40, 255 * t); };
+  const double vmax = in.candidates && !in.candidates->empty() ? in.candidates->front().visibility : 0.0;
+  clusters_img = framed(clusters_img, std::string("cluster visibility over the reachable area") + where,
+                        {"cluster visibility", "(sum over pan, tilt)"}, jet_colour, static_cast<double>(top));
+  cand_img =
+      framed(cand_img, std::to_string(in.candidates ? in.candidates->size() : 0) + " candidate views" + where,
+             {"candidate's", "visibility"}, arrow_colour, vmax);
 
   const std::string a = (std::filesystem::path(dir) / "clusters.png").string();
   const std::string b = (std::filesystem::path(dir) / "candidates.png").string();

@@ -7,13 +7,15 @@
 #include "vsearch/visibility/reachable.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
+#include <unistd.h>
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <set>
 #include <tuple>
-#include <unistd.h>
 
 namespace vsearch::visibility {
 namespace {
@@ -290,6 +292,32 @@ TEST(Pictures, WritesTwoPngs) {
     char sig[4] = {};
     s.read(sig, 4);
     EXPECT_EQ(std::string(sig, 4), "\x89PNG") << f;
+    // Right of the map (30 cells at 4 pixels, 10 in): a colour bar, red at its top, blue at its
+    // bottom, in a white frame.
+    const cv::Mat img = cv::imread(f, cv::IMREAD_COLOR);
+    ASSERT_FALSE(img.empty()) << f;
+    ASSERT_GT(img.cols, 10 + 30 * 4 + 40) << f;
+    int top = -1, bottom = -1, coloured = 0;
+    for (int r = 0; r < img.rows; ++r)
+      for (int c = 10 + 30 * 4 + 1; c < img.cols; ++c) {
+        const cv::Vec3b p = img.at<cv::Vec3b>(r, c);
+        if (std::max({p[0], p[1], p[2]}) - std::min({p[0], p[1], p[2]}) < 60) continue;  // white, black, grey
+        ++coloured;
+        if (top < 0) top = r;
+        bottom = r;
+      }
+    EXPECT_GT(coloured, 20 * 150) << f;
+    ASSERT_GE(top, 0) << f;
+    const auto bar_colour = [&](int r) {
+      for (int c = 10 + 30 * 4 + 1; c < img.cols; ++c) {
+        const cv::Vec3b p = img.at<cv::Vec3b>(r, c);
+        if (std::max({p[0], p[1], p[2]}) - std::min({p[0], p[1], p[2]}) >= 60) return p;
+      }
+      return cv::Vec3b();
+    };
+    EXPECT_GT(bar_colour(top + 1)[2], bar_colour(top + 1)[0] + 60) << f;        // red at the top
+    EXPECT_GT(bar_colour(bottom - 1)[0], bar_colour(bottom - 1)[2] + 60) << f;  // blue at the bottom
+    EXPECT_EQ(img.at<cv::Vec3b>(2, img.cols - 2), cv::Vec3b(255, 255, 255)) << f;
   }
   std::filesystem::remove_all(dir);
   EXPECT_THROW(write_pictures("/proc/no/such/dir", in), std::runtime_error);

@@ -28,6 +28,7 @@ inline constexpr TopicSpec kMapInfo{"map/info", "stream"};
 inline constexpr TopicSpec kTargetProbability{"map/target_probability", "large_state"};
 inline constexpr TopicSpec kTargetBelief{"map/target_belief", "stream"};
 inline constexpr TopicSpec kCandidates{"vismap/candidates", "state"};
+inline constexpr TopicSpec kVisibilityHeat{"vismap/heat", "state"};
 inline constexpr TopicSpec kRatingResult{"rating/result", "stream"};
 inline constexpr TopicSpec kRatingHeartbeat{"rating/heartbeat", "stream"};
 inline constexpr TopicSpec kNextView{"planner/next_view", "stream"};
@@ -41,7 +42,7 @@ inline constexpr TopicSpec kServiceReply{"vsearch/reply", "stream"};
 // Every fixed topic above (the recorder's and replayer's table of QoS).
 inline constexpr TopicSpec kAllTopics[] = {
     kRobotState, kRobotCommand,  kCommandResult,  kCaptureRequest, kSensorCloud,      kSensorImage,     kMapDelta,
-    kMapSnapshot, kMapGrid2D,    kMapInfo,        kTargetProbability, kTargetBelief,  kCandidates,      kRatingResult,
+    kMapSnapshot, kMapGrid2D,    kMapInfo,        kTargetProbability, kTargetBelief,  kCandidates,      kVisibilityHeat, kRatingResult,
     kRatingHeartbeat, kNextView, kViewReached,    kDetections,     kMissionProgress,  kServiceStatus,   kServiceRequest,
     kServiceReply};
 // Rating jobs go to one topic per worker: rating/job/<worker id>.

@@ -20,7 +20,9 @@ struct PictureInputs {
 };
 
 // Writes <dir>/clusters.png (heat map of the cluster visibility over the reachable area) and
-// <dir>/candidates.png (the candidates as arrows in their pan direction, on the top view).
+// <dir>/candidates.png (the candidates as arrows in their pan direction, on the top view), each
+// under a title line and with a colour bar at its right: the clusters' jet colours from 0 to the
+// largest cluster visibility, the arrows' blue to red from 0 to the best candidate's visibility.
 // Returns the paths written; throws std::runtime_error naming the file it could not write.
 std::vector<std::string> write_pictures(const std::string& dir, const PictureInputs& in);
 

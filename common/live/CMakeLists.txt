@@ -1,0 +1,9 @@
+# vsearch_live: the live view of a mission for Foxglove: a server of the Foxglove WebSocket
+# protocol (websocketpp + standalone asio, Debian's libwebsocketpp-dev and libasio-dev) and what
+# it serves (every topic as CDR with its IDL, derived channels in Foxglove's JSON schemas).
+# websocketpp, asio and OpenCV stay private to src/.
+vsearch_library(vsearch_live
+  SOURCES src/foxglove_server.cpp src/live_view.cpp
+  DEPS vsearch_record vsearch_bus vsearch_core
+  PRIVATE_DEPS opencv_core opencv_imgproc Threads::Threads)
+target_include_directories(vsearch_live SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
