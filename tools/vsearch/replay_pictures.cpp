@@ -10,6 +10,7 @@
 #include "vsearch/bus/convert_map.hpp"
 #include "vsearch/bus/topics.hpp"
 #include "vsearch/core/log.hpp"
+#include "vsearch/core/base64.hpp"
 #include "vsearch/core/robot_description.hpp"
 #include "vsearch/record/raw_type.hpp"
 #include "vsearch/report/pictures.hpp"
@@ -68,7 +69,14 @@ RecordedMission recorded_mission(const record::McapFile& file) {
         if (t.size() >= 2) r.truth = Eigen::Vector2d(t[0], t[1]);
       } else if (args[i] == "--robot") {
         try {
-          r.hfov = core::RobotDescription::load(args[i + 1]).hfov;
+          // The recording's own copy first (mission_files.hpp): the file may not be on this machine.
+          const auto& files = mission.value("files", nlohmann::json::object());
+          if (files.contains(args[i + 1]) && files[args[i + 1]].contains("base64"))
+            r.hfov = core::RobotDescription::from_json(
+                         nlohmann::json::parse(core::base64_decode(files[args[i + 1]]["base64"].get<std::string>())))
+                         .hfov;
+          else
+            r.hfov = core::RobotDescription::load(args[i + 1]).hfov;
         } catch (const std::exception& e) {
           core::log_warn("the mission's robot description: ", e.what(),
                          " (the frustums take the default opening)");
