@@ -5,6 +5,7 @@
 #    to every channel, and decodes every message (CDR with the channel's omgidl schema, JSON);
 #    every derived channel and the main recorded topics carry messages, none fails to decode,
 #    and the progress it decoded (mission/progress and /vsearch/progress) is the report's;
+#    a client that comes at view 3 gets the state so far (the progress from view 1, the map, ...);
 # 2. meanwhile misbehaving clients (tests/live/bad_clients.mjs: garbage, a wrong subprotocol, a
 #    frame cut mid-message, a request cut mid-header, a 100 KB message) are answered by status
 #    messages, refused or closed, and counted in DIR/live.json;
@@ -29,7 +30,7 @@ fail() {
 [ -d "$live/node_modules/@foxglove/ws-protocol" ] || fail "$live/node_modules has no @foxglove/ws-protocol (tools/setup.sh installs it: npm ci --prefix tests/live)"
 command -v node > /dev/null || fail "no node (tools/setup.sh installs nodejs)"
 port=$(python3 -c "import socket; s=socket.socket(); s.bind(('', 0)); print(s.getsockname()[1]); s.close()")
-args=(search --scene "$scenes/lab.json" --seed 3 --views 8 --no-record)
+args=(search --scene "$scenes/lab.json" --seed 3 --views 10 --no-record)
 
 # 1 and 2: the mission with its live view, the clients during it.
 timeout 240 "$bin/vsearch" "${args[@]}" --domain 76 --live "$port" --out "$tmp/with" > "$tmp/with.log" 2>&1 &
@@ -48,8 +49,12 @@ for _ in $(seq 600); do
   grep -qE '^view +3/' "$tmp/with.log" && break
   sleep 0.2
 done
+# The bad clients, and a client that comes late: it gets the state so far (the latched messages).
+(cd "$live" && timeout 30 node client.mjs "ws://127.0.0.1:$port" --out "$tmp/late.json" --seconds 10) > "$tmp/late.log" 2>&1 &
+late=$!
 (cd "$live" && timeout 60 node bad_clients.mjs 127.0.0.1 "$port" --out "$tmp/bad.json") > "$tmp/bad.log" 2>&1 ||
   fail "bad_clients.mjs: $(cat "$tmp/bad.log")"
+wait "$late" || fail "the late client: $(cat "$tmp/late.log")"
 wait "$mission"; rc=$?
 [ "$rc" -eq 0 ] || fail "the mission with --live exited $rc"
 wait "$client" || fail "the client: $(cat "$tmp/client.log")"
@@ -89,12 +94,22 @@ for t in derived + recorded:
 for t, e in seen.items():
     check(e["failures"] == 0, f"{t}: {e['failures']} of {e['messages']} did not decode: {e.get('first_error')}")
     check("schema_error" not in e, f"{t}: schema: {e.get('schema_error')}")
-# The decoded progress is the report's.
+# The decoded progress is the report's (by view: the latched ones and a new one may cross).
 report = [round(u, 9) for u in with_m["unknown_percent"]]
 for t in ["mission/progress", "/vsearch/progress"]:
-    running = [round(p["unknown_percent"], 9) for p in client["progress"][t] if p["state"] == "running"]
+    running = [round(p["unknown_percent"], 9) for p in sorted(client["progress"][t], key=lambda p: p["view"])
+               if p["state"] == "running"]
     check(running == report, f"{t}: decoded unknown % {running}, the report's {report}")
     check(any(p["state"] != "running" for p in client["progress"][t]), f"{t}: no final progress decoded")
+# The late client: the progress from view 1, the map, the scene, the robot at once.
+late = json.load(open(f"{tmp}/late.json"))
+for t in ["mission/progress", "/vsearch/progress"]:
+    views = sorted(p["view"] for p in late["progress"][t] if p["state"] == "running")
+    check(views[:3] == [1, 2, 3], f"late client: {t} views {views}")
+for t in ["/vsearch/map", "/vsearch/scene", "/vsearch/robot", "/vsearch/target_probability", "map/grid2d", "map/snapshot"]:
+    check(late["seen"].get(t, {}).get("messages", 0) >= 1, f"late client: nothing on {t}")
+for t, e in late["seen"].items():
+    check(e["failures"] == 0, f"late client: {t}: {e['failures']} did not decode: {e.get('first_error')}")
 # Grids and images: as many bytes as their size says.
 sh = client["shapes"]
 for t in ["/vsearch/map", "/vsearch/visibility", "/vsearch/target_probability"]:

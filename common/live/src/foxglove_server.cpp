@@ -10,6 +10,7 @@
 #include <websocketpp/config/asio_no_tls.hpp>
 #include <websocketpp/server.hpp>
 
+#include <deque>
 #include <map>
 #include <mutex>
 #include <stdexcept>
@@ -39,8 +40,15 @@ struct FoxgloveServer::Impl {
   std::thread thread;
   core::Counters counters;
 
-  mutable std::mutex mutex;  // guards channels, clients, stopped
+  mutable std::mutex mutex;  // guards channels, latched, clients, stopped
   std::map<std::uint32_t, LiveChannel> channels;
+  // A channel's last messages (time, payload), sent to each new subscription: a client that
+  // comes mid-mission sees the map, the scene and the progress so far at once.
+  struct Latch {
+    std::size_t depth = 0;
+    std::deque<std::pair<std::uint64_t, std::string>> messages;
+  };
+  std::map<std::uint32_t, Latch> latched;
   std::uint32_t next_channel = 1;
   struct Client {
     std::map<std::uint32_t, std::uint32_t> subscriptions;  // subscription id -> channel id
@@ -144,6 +152,7 @@ struct FoxgloveServer::Impl {
   void subscribe(Handle h, const nlohmann::json& subs) {
     if (!subs.is_array()) throw std::invalid_argument("\"subscriptions\" is not an array");
     std::vector<std::string> refused;
+    std::vector<std::pair<std::uint32_t, std::deque<std::pair<std::uint64_t, std::string>>>> backlog;
     {
       std::lock_guard<std::mutex> lock(mutex);
       auto it = clients.find(h);
@@ -162,10 +171,33 @@ struct FoxgloveServer::Impl {
         } else {
           it->second.subscriptions[id] = channel;
           counters.add("subscriptions");
+          if (auto l = latched.find(channel); l != latched.end() && !l->second.messages.empty())
+            backlog.emplace_back(id, l->second.messages);
         }
       }
     }
     for (const auto& r : refused) reject(h, "rejected.bad_subscription", r);
+    for (const auto& [id, messages] : backlog)
+      for (const auto& [t, payload] : messages) send_frame(h, id, t, payload.data(), payload.size());
+  }
+
+  void send_frame(Handle h, std::uint32_t sub, std::uint64_t time_ns, const void* data, std::size_t size) {
+    websocketpp::lib::error_code ec;
+    auto con = server.get_con_from_hdl(h, ec);
+    if (ec) return;
+    if (con->get_buffered_amount() > kMaxBuffered) {
+      counters.add("dropped.slow_client");
+      return;
+    }
+    std::string frame;
+    frame.reserve(13 + size);
+    frame.push_back(1);  // messageData
+    put_le(frame, sub, 4);
+    put_le(frame, time_ns, 8);
+    frame.append(static_cast<const char*>(data), size);
+    con->send(frame, websocketpp::frame::opcode::binary);
+    counters.add("messages_sent");
+    counters.add("bytes_sent", frame.size());
   }
 
   void unsubscribe(Handle h, const nlohmann::json& ids) {
@@ -223,13 +255,14 @@ FoxgloveServer::~FoxgloveServer() { stop(); }
 
 std::uint16_t FoxgloveServer::port() const { return impl_->port; }
 
-std::uint32_t FoxgloveServer::add_channel(const LiveChannel& channel) {
+std::uint32_t FoxgloveServer::add_channel(const LiveChannel& channel, std::size_t latch) {
   std::vector<Handle> to;
   std::uint32_t id = 0;
   {
     std::lock_guard<std::mutex> lock(impl_->mutex);
     id = impl_->next_channel++;
     impl_->channels[id] = channel;
+    if (latch > 0) impl_->latched[id].depth = latch;
     for (const auto& [h, c] : impl_->clients) to.push_back(h);
   }
   const nlohmann::json a = {{"op", "advertise"}, {"channels", {Impl::channel_json(id, channel)}}};
@@ -240,30 +273,19 @@ std::uint32_t FoxgloveServer::add_channel(const LiveChannel& channel) {
 void FoxgloveServer::send(std::uint32_t channel, std::uint64_t time_ns, const void* data, std::size_t size) {
   std::vector<std::pair<Handle, std::uint32_t>> to;
   {
+    // Kept and addressed in one step: a new subscription gets a message either from the latch
+    // or from here, never both, never neither.
     std::lock_guard<std::mutex> lock(impl_->mutex);
     if (impl_->stopped) return;
+    if (auto l = impl_->latched.find(channel); l != impl_->latched.end()) {
+      l->second.messages.emplace_back(time_ns, std::string(static_cast<const char*>(data), size));
+      while (l->second.messages.size() > l->second.depth) l->second.messages.pop_front();
+    }
     for (const auto& [h, c] : impl_->clients)
       for (const auto& [sub, ch] : c.subscriptions)
         if (ch == channel) to.emplace_back(h, sub);
   }
-  for (const auto& [h, sub] : to) {
-    websocketpp::lib::error_code ec;
-    auto con = impl_->server.get_con_from_hdl(h, ec);
-    if (ec) continue;
-    if (con->get_buffered_amount() > kMaxBuffered) {
-      impl_->counters.add("dropped.slow_client");
-      continue;
-    }
-    std::string frame;
-    frame.reserve(13 + size);
-    frame.push_back(1);  // messageData
-    put_le(frame, sub, 4);
-    put_le(frame, time_ns, 8);
-    frame.append(static_cast<const char*>(data), size);
-    con->send(frame, websocketpp::frame::opcode::binary);
-    impl_->counters.add("messages_sent");
-    impl_->counters.add("bytes_sent", frame.size());
-  }
+  for (const auto& [h, sub] : to) impl_->send_frame(h, sub, time_ns, data, size);
 }
 
 bool FoxgloveServer::subscribed(std::uint32_t channel) const {

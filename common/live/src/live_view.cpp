@@ -61,6 +61,8 @@ json vec3_s() { return obj({{"x", num()}, {"y", num()}, {"z", num()}}); }
 json pose_s() { return obj({{"position", vec3_s()}, {"orientation", obj({{"x", num()}, {"y", num()}, {"z", num()}, {"w", num()}})}}); }
 json color_s() { return obj({{"r", num()}, {"g", num()}, {"b", num()}, {"a", num()}}); }
 
+constexpr std::size_t kProgressLatch = 100000;
+
 json schema_of(const std::string& name) {
   json s;
   if (name == "foxglove.PoseInFrame") {
@@ -194,11 +196,10 @@ struct LiveView::Impl {
 
   Impl(FoxgloveServer& s, const core::RobotDescription& r) : server(s), robot(r) {}
 
-  // Called with mutex held.
+  // Called with mutex held. Made even with nobody subscribed: the channel keeps its last one for
+  // a client that comes later.
   void publish(const std::string& topic, std::uint64_t t, const json& j) {
-    const auto id = derived.at(topic);
-    if (!server.subscribed(id)) return;
-    server.send(id, t, j.dump());
+    server.send(derived.at(topic), t, j.dump());
     ++sent[topic];
   }
 
@@ -325,8 +326,7 @@ struct LiveView::Impl {
     const std::uint64_t t = ns_of(h.header().stamp());
     publish("/vsearch/visibility", t,
             grid(t, h.origin_x(), h.origin_y(), h.resolution(), nx, ny, "visibility", 7, 4, h.value().data()));
-    if (server.subscribed(derived.at("/vsearch/visibility_image")))
-      publish("/vsearch/visibility_image", t, image(t, heat(h.value(), nx, ny, h.max())));
+    publish("/vsearch/visibility_image", t, image(t, heat(h.value(), nx, ny, h.max())));
   }
 
   void on_target(const msg::TargetProbability& p) {
@@ -346,8 +346,7 @@ struct LiveView::Impl {
     const std::uint64_t t = ns_of(p.header().stamp());
     publish("/vsearch/target_probability", t,
             grid(t, p.origin_x(), p.origin_y(), p.resolution(), nx, ny, "probability", 7, 4, top.data()));
-    if (server.subscribed(derived.at("/vsearch/target_probability_image")))
-      publish("/vsearch/target_probability_image", t, image(t, heat(top, nx, ny, peak)));
+    publish("/vsearch/target_probability_image", t, image(t, heat(top, nx, ny, peak)));
   }
 
   void on_belief(const msg::TargetBelief& b) {
@@ -362,7 +361,7 @@ struct LiveView::Impl {
     {
       std::lock_guard<std::mutex> lock(mutex);
       if (index < raw_channel.size()) id = raw_channel[index].first;
-      if (id == 0 || !server.subscribed(id)) return;
+      if (id == 0) return;
       ++sent[raw_channel[index].second];
     }
     server.send(id, t ? t : now_ns(), bytes.data(), bytes.size());
@@ -372,8 +371,10 @@ struct LiveView::Impl {
 LiveView::LiveView(const bus::BusOptions& bus, FoxgloveServer& server, const core::RobotDescription& robot)
     : impl_(std::make_unique<Impl>(server, robot)) {
   Impl* impl = impl_.get();
+  // Each keeps its last message (the progress: all of it, for a plot of the whole mission).
   for (const auto& d : kDerived)
-    impl->derived[d.topic] = server.add_channel({d.topic, "json", d.schema_name, schema_of(d.schema_name).dump(), "jsonschema"});
+    impl->derived[d.topic] = server.add_channel({d.topic, "json", d.schema_name, schema_of(d.schema_name).dump(), "jsonschema"},
+                                                std::string(d.topic) == "/vsearch/progress" ? kProgressLatch : 1);
   bus::BusOptions tap_bus = bus;
   tap_bus.name += "-tap";
   impl->tap = std::make_unique<record::TopicTap>(
@@ -407,8 +408,13 @@ void LiveView::poll() {
   impl_->tap->poll([this](const record::TappedTopic& t, std::size_t index) {
     std::uint32_t id = 0;
     // vsearch's types carry the IDL; a topic of a type we have no schema for is not served.
+    // A transient-local topic keeps what DDS keeps for a late joiner (bus/topics.hpp's profiles).
+    const std::size_t latch = t.durability != "transient_local" ? 0
+                              : t.qos_profile == "delta"        ? static_cast<std::size_t>(bus::kDeltaHistory)
+                              : t.qos_profile == "status"       ? 64
+                                                                : 1;
     if (record::is_idl_type(t.type))
-      id = impl_->server.add_channel({t.topic, "cdr", t.type, record::idl_text(), "omgidl"});
+      id = impl_->server.add_channel({t.topic, "cdr", t.type, record::idl_text(), "omgidl"}, latch);
     std::lock_guard<std::mutex> lock(impl_->mutex);
     if (impl_->raw_channel.size() <= index) impl_->raw_channel.resize(index + 1);
     impl_->raw_channel[index] = {id, t.topic};

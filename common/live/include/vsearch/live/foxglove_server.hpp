@@ -39,8 +39,10 @@ class FoxgloveServer {
   FoxgloveServer& operator=(const FoxgloveServer&) = delete;
 
   std::uint16_t port() const;
-  // A new channel, advertised to the clients connected and to each one that comes. Its id.
-  std::uint32_t add_channel(const LiveChannel& channel);
+  // A new channel, advertised to the clients connected and to each one that comes. Its id. With
+  // latch > 0 its last latch messages go to each new subscription first (DDS's transient-local
+  // state: the map, the scene, the progress so far).
+  std::uint32_t add_channel(const LiveChannel& channel, std::size_t latch = 0);
   // To every client subscribed to the channel (time: the message's, ns since the epoch).
   void send(std::uint32_t channel, std::uint64_t time_ns, const void* data, std::size_t size);
   void send(std::uint32_t channel, std::uint64_t time_ns, const std::string& data) {
