@@ -139,6 +139,11 @@ check(with_m["end_state"] == without_m["end_state"], f"end_state {with_m['end_st
 for e in errors: print("  " + e)
 counts = {t: e["messages"] for t, e in sorted(seen.items())}
 print(f"live_test: {len(channels)} channels, messages per channel {counts}")
+decoded = [round(p["unknown_percent"], 3) for p in sorted(client["progress"]["mission/progress"], key=lambda p: p["view"])
+           if p["state"] == "running"]
+print(f"live_test: unknown % per view decoded from mission/progress {decoded}, the report's {[round(u, 3) for u in report]}")
+g = sh.get("/vsearch/map", {})
+print(f"live_test: /vsearch/map {g.get('column_count')} columns x {g.get('data_bytes', 0) // max(1, g.get('column_count', 1))} rows")
 print(f"live_test: decoded progress = the report's ({len(report)} views); bad clients counted {dict((k, v) for k, v in c.items() if k.startswith('rejected'))}")
 sys.exit(1 if errors else 0)
 EOF
