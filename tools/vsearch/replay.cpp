@@ -23,6 +23,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <condition_variable>
 #include <filesystem>
@@ -113,11 +114,19 @@ int recompute(const record::McapFile& file, const core::Cli& cli) {
   std::uint16_t next_view_channel = 0;
   for (const auto& c : file.channels)
     if (c.topic == bus::kNextView.name) next_view_channel = c.id;
-  for (std::size_t i = 0; i < file.messages.size(); ++i) {
-    before[i] = recorded.size();
-    if (next_view_channel && file.messages[i].channel_id == next_view_channel)
-      recorded.push_back(record::decode<msg::NextViewPubSubType>(file.messages[i].data));
-  }
+  std::vector<std::uint64_t> decided_at;  // each recorded next view's publish time
+  for (const auto& m : file.messages)
+    if (next_view_channel && m.channel_id == next_view_channel) {
+      recorded.push_back(record::decode<msg::NextViewPubSubType>(m.data));
+      decided_at.push_back(m.publish_time);
+    }
+  // Before a message: the next views published before it was (its source time, not when the
+  // recorder logged it: a robot state the gateway sent after next view k may reach the recorder
+  // before next view k did, and must still wait for the live planner's k-th).
+  std::sort(decided_at.begin(), decided_at.end());
+  for (std::size_t i = 0; i < file.messages.size(); ++i)
+    before[i] = static_cast<std::size_t>(std::lower_bound(decided_at.begin(), decided_at.end(), file.messages[i].publish_time) -
+                                         decided_at.begin());
   if (recorded.empty()) throw std::runtime_error("the recording has no planner/next_view: nothing to compare");
 
   // The services stop when sup goes, after the launcher's DDS entities (declared after it): a
