@@ -85,8 +85,27 @@ services:
     command: ["sh", "-c",
               "exec rating_worker --id \"$$(hostname)\" --robot /opt/vsearch/deploy/robots/hrp2.json --domain ${VSEARCH_DOMAIN:-7}"]
 
+  # The live view for Foxglove (vsearch live, README "The live view"): ws://HOST:VSEARCH_LIVE_PORT
+  # (8765). Not needed by the mission: `up -d live` beside the services to watch one. A
+  # SUPER_CLIENT, as the mission (below), to be told of every topic.
+  live:
+    <<: *vsearch
+    restart: on-failure
+    environment:
+      VSEARCH_QOS_PROFILES: /opt/vsearch/deploy/qos/vsearch_profiles.xml:/opt/vsearch/deploy/docker/vsearch_discovery_superclient.xml
+      VSEARCH_PARTICIPANT_PROFILE: vsearch_discovery_superclient_compose
+    depends_on: [discovery]
+    ports: ["${VSEARCH_LIVE_PORT:-8765}:8765"]
+    command: ["vsearch", "live", "--port", "8765", "--domain", "${VSEARCH_DOMAIN:-7}"]
+
+  # A SUPER_CLIENT (vsearch_discovery_superclient.xml, here in deploy/docker/): its recorder finds
+  # the topics by discovering their writers, and a CLIENT is told only of the endpoints matching its
+  # own (it recorded nothing).
   mission:
     <<: *vsearch
+    environment:
+      VSEARCH_QOS_PROFILES: /opt/vsearch/deploy/qos/vsearch_profiles.xml:/opt/vsearch/deploy/docker/vsearch_discovery_superclient.xml
+      VSEARCH_PARTICIPANT_PROFILE: vsearch_discovery_superclient_compose
     depends_on: [discovery, sim_plant, map_server, visibility_map, planner, hrp2_gateway, rating_worker]
     command: ["vsearch", "explore", "--attach",
               "--domain", "${VSEARCH_DOMAIN:-7}",

@@ -81,6 +81,14 @@ services:
     command: ["sh", "-c",
               "exec rating_worker --id \"$$(hostname)\" --robot /opt/vsearch/deploy/robots/hrp2.json --domain ${VSEARCH_DOMAIN:-7}"]
 
+  # The live view for Foxglove (vsearch live, README "The live view"): ws://HOST:VSEARCH_LIVE_PORT
+  # (8765). Not needed by the mission: `up -d live` beside the services to watch one.
+  live:
+    <<: *vsearch
+    restart: on-failure
+    ports: ["${VSEARCH_LIVE_PORT:-8765}:8765"]
+    command: ["vsearch", "live", "--port", "8765", "--domain", "${VSEARCH_DOMAIN:-7}"]
+
   # Starts none of the services: waits for them (and for VSEARCH_WORKERS rating workers) on the
   # domain, runs the exploration, writes the report in /out/explore, records the mission there.
   mission:
