@@ -123,7 +123,15 @@ TEST(Planner, DecidesOverWorkersAndRatesTheSameWithOneTwoThree) {
   ASSERT_TRUE(nv.has_value()) << "no next view for map version " << version << "; planner log:\n"
                               << h.supervisor.read_log("planner");
   const msg::NextView& v = nv->first;
-  const nlohmann::json last = stats(h, "planner")["last_decision"];
+  // The planner's stats say the decision once it is written down, a moment after its next view.
+  nlohmann::json last;
+  EXPECT_TRUE(process::Supervisor::wait_until(
+      [&] {
+        last = stats(h, "planner")["last_decision"];
+        return last.value("map_version", std::uint64_t{0}) == version;
+      },
+      10s))
+      << last.dump();
   std::cout << "decision: " << last.dump() << "\nreason: " << v.reason() << std::endl;
   EXPECT_EQ(last.value("map_version", 0), version);
   EXPECT_GT(last.value("examined", 0), 0);
@@ -145,9 +153,18 @@ TEST(Planner, DecidesOverWorkersAndRatesTheSameWithOneTwoThree) {
     const std::size_t before = views.count();
     auto r = h.requester.call("planner", "redecide", "", 10s);
     EXPECT_TRUE(r && r->error_code == 0);
+    const int previous = stats(h, "planner")["last_decision"].value("decision", 0);
     const auto again = views.wait(before, version, 60s);
     EXPECT_TRUE(again.has_value());
-    return std::make_pair(stats(h, "planner")["last_decision"], again ? again->first : msg::NextView{});
+    nlohmann::json st;
+    EXPECT_TRUE(process::Supervisor::wait_until(
+        [&] {
+          st = stats(h, "planner")["last_decision"];
+          return st.value("decision", 0) > previous;
+        },
+        10s))
+        << st.dump();
+    return std::make_pair(st, again ? again->first : msg::NextView{});
   };
   const std::uint64_t vanished = planner_counter(h, "workers.vanished");
   h.supervisor.stop("rating_worker-w2");
