@@ -94,6 +94,9 @@ TEST(Search, FindsTheBoxInTheSmallRoom) {
     EXPECT_TRUE(drawn == bytes(again / f)) << f << " differs from the mission's";
   }
   EXPECT_FALSE(std::filesystem::exists(again / "clusters.png"));  // the visibility map's: its service's
+  // ...but its heat, recorded on vismap/heat, is drawn.
+  EXPECT_GT(std::filesystem::exists(again / "visibility.png") ? bytes(again / "visibility.png").size() : 0u, 1000u)
+      << replay.output;
 }
 
 }  // namespace

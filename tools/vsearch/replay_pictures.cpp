@@ -9,10 +9,11 @@
 
 #include "vsearch/bus/convert_map.hpp"
 #include "vsearch/bus/topics.hpp"
-#include "vsearch/core/log.hpp"
 #include "vsearch/core/base64.hpp"
+#include "vsearch/core/log.hpp"
 #include "vsearch/core/robot_description.hpp"
 #include "vsearch/record/raw_type.hpp"
+#include "vsearch/report/heat_map.hpp"
 #include "vsearch/report/pictures.hpp"
 
 #include <vsearch/msg/missionPubSubTypes.h>
@@ -108,6 +109,7 @@ int replay_pictures(const record::McapFile& file, const core::Cli& cli) {
   std::vector<report::ViewRecord> records;
   std::optional<msg::MissionProgress> final_progress;
   std::optional<msg::TargetBelief> last_belief;
+  std::optional<msg::VisibilityHeat> heat;  // the visibility map's last, for visibility.png
   TargetProbabilityKeeper keeper;
   // Where each view id was taken: the first detection's view id names its view (the progress
   // does not carry view ids, and its order against the beliefs' is not the recording's order).
@@ -141,6 +143,8 @@ int replay_pictures(const record::McapFile& file, const core::Cli& cli) {
         const auto b = record::decode<msg::TargetBeliefPubSubType>(m.data);
         keeper.on_belief(b);
         last_belief = b;
+      } else if (topic == bus::kVisibilityHeat.name) {
+        heat = record::decode<msg::VisibilityHeatPubSubType>(m.data);
       } else if (topic == bus::kViewReached.name) {
         const auto v = record::decode<msg::ViewReachedPubSubType>(m.data);
         if (v.reached()) reached[v.view_id()] = v.config();
@@ -167,6 +171,27 @@ int replay_pictures(const record::McapFile& file, const core::Cli& cli) {
   note(dir / "top_view.png");
   report::write_progress_plot((dir / "progress.png").string(), records);
   note(dir / "progress.png");
+  // The visibility map's last heat (vismap/heat: its largest value per reachable cell), on a linear
+  // scale: the clusters picture of the visibility map service, from the recording.
+  if (heat && heat->value().size() == static_cast<std::size_t>(heat->nx()) * heat->ny()) {
+    report::HeatGrid g;
+    g.origin_x = heat->origin_x();
+    g.origin_y = heat->origin_y();
+    g.resolution = heat->resolution();
+    g.nx = static_cast<int>(heat->nx());
+    g.ny = static_cast<int>(heat->ny());
+    g.values = heat->value();
+    report::HeatMapStyle hs;
+    hs.title = "visibility map at map version " + std::to_string(heat->header().map_version()) +
+               ": the largest visibility per reachable cell";
+    hs.value_label = "boundary voxels seen\n(max over pan, tilt)";
+    hs.log_scale = false;
+    hs.zoom_m = 0;
+    hs.target = style.target;
+    hs.found = style.found;
+    report::write_heat_map((dir / "visibility.png").string(), top, g, hs);
+    note(dir / "visibility.png");
+  }
   if (mission.search || keeper.latest()) {
     TargetPictureInputs in;
     in.top = top;
