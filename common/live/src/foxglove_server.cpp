@@ -234,7 +234,16 @@ FoxgloveServer::FoxgloveServer(std::uint16_t port, std::string name) : impl_(std
   });
   s.set_open_handler([impl](Handle h) { impl->on_open(h); });
   s.set_close_handler([impl](Handle h) { impl->on_close(h); });
-  s.set_fail_handler([impl](Handle) { impl->counters.add("failed_connections"); });
+  s.set_fail_handler([impl](Handle h) {
+    {
+      std::lock_guard<std::mutex> lock(impl->mutex);
+      if (impl->stopped) return;  // the acceptor closing
+    }
+    impl->counters.add("failed_connections");
+    websocketpp::lib::error_code ec;
+    if (auto con = impl->server.get_con_from_hdl(h, ec); !ec && impl->counters.get("failed_connections") <= 5)
+      core::log_warn("live: a connection from ", con->get_remote_endpoint(), " failed: ", con->get_ec().message());
+  });
   s.set_message_handler([impl](Handle h, Server::message_ptr m) { impl->on_message(h, m); });
   websocketpp::lib::error_code ec;
   s.listen(asio::ip::tcp::v4(), port, ec);
@@ -312,10 +321,11 @@ void FoxgloveServer::stop() {
     for (const auto& [h, c] : impl_->clients) open.push_back(h);
   }
   websocketpp::lib::error_code ec;
-  impl_->server.stop_listening(ec);
   for (const auto& h : open) impl_->server.close(h, websocketpp::close::status::going_away, "server stopping", ec);
-  // The closes go out from the server's thread; then it stops.
+  // The closes go out from the server's thread; then it stops. (Listening stops last: once the
+  // acceptor is closed, websocketpp 0.8 retries its accept in a loop, a failure each time.)
   for (int i = 0; i < 50 && clients() > 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  impl_->server.stop_listening(ec);
   impl_->server.stop();
   if (impl_->thread.joinable()) impl_->thread.join();
 }
