@@ -7,3 +7,6 @@ vsearch_library(vsearch_live
   DEPS vsearch_record vsearch_bus vsearch_core
   PRIVATE_DEPS opencv_core opencv_imgproc Threads::Threads)
 target_include_directories(vsearch_live SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+if(VSEARCH_BUILD_TESTS)
+  vsearch_test(live_server_test LABEL unit SOURCES test/foxglove_server_test.cpp DEPS vsearch_live Threads::Threads)
+endif()
