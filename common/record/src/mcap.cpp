@@ -904,9 +904,17 @@ class Parser {
   // The zstd data d_[start, start + n) of the Chunk record r, decompressed: exactly declared bytes.
   std::vector<std::uint8_t> unzstd(const Record& r, std::uint64_t declared, std::uint64_t start,
                                    std::uint64_t n) const {
-    constexpr std::uint64_t kMaxUncompressed = std::uint64_t{1} << 30;
+    // Nothing is allocated for a size the data cannot hold: a zstd block needs at least 4 bytes (an
+    // RLE block) for at most 128 KiB, so n bytes hold at most 32768 n + 128 KiB. (A fuzzer's file
+    // declared 1 GiB in a 394-byte file.) Recorder chunks are 1 MB; a message up to 256 MiB.
+    constexpr std::uint64_t kMaxUncompressed = std::uint64_t{256} << 20;
     if (declared > kMaxUncompressed) {
-      throw McapError("Chunk uncompressed_size " + std::to_string(declared) + " is above the 1 GiB limit",
+      throw McapError("Chunk uncompressed_size " + std::to_string(declared) + " is above the 256 MiB limit",
+                      r.offset);
+    }
+    if (declared > 32768 * n + (std::uint64_t{128} << 10)) {
+      throw McapError("Chunk uncompressed_size " + std::to_string(declared) + " is more than its " +
+                          std::to_string(n) + " bytes of zstd data can hold",
                       r.offset);
     }
     const void* src = d_ + start;

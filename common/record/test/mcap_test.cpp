@@ -640,14 +640,18 @@ TEST(McapZstd, WrongUncompressedSize) {
   const ChunkFields chunk = chunk_fields(good).at(2);
   const std::size_t field = chunk.offset + 9 + 16;
   const std::string path = temp_path("zstd_usize");
-  for (const std::uint64_t wrong : {chunk.uncompressed_size + 1, chunk.uncompressed_size - 1,
-                                    std::uint64_t{0}, (std::uint64_t{1} << 30) + 1, ~std::uint64_t{0}}) {
+  // 1 GiB: what a fuzzer's file declared (the reader allocated it before decompressing).
+  for (const std::uint64_t wrong : {chunk.uncompressed_size + 1, chunk.uncompressed_size - 1, std::uint64_t{0},
+                                    std::uint64_t{1} << 30, (std::uint64_t{256} << 20) + 1, ~std::uint64_t{0},
+                                    32768 * chunk.stored_size + (std::uint64_t{128} << 10) + 1}) {
     Bytes b = good;
     set_le(b, field, wrong, 8);
     const std::string what = expect_error_at(b, chunk.offset);
     EXPECT_NE(what.find("uncompressed_size " + std::to_string(wrong)), std::string::npos) << what;
-    if (wrong > (std::uint64_t{1} << 30)) {
-      EXPECT_NE(what.find("1 GiB"), std::string::npos) << what;
+    if (wrong > (std::uint64_t{256} << 20)) {
+      EXPECT_NE(what.find("256 MiB"), std::string::npos) << what;
+    } else if (wrong > 32768 * chunk.stored_size + (std::uint64_t{128} << 10)) {
+      EXPECT_NE(what.find("zstd data can hold"), std::string::npos) << what;
     }
     {  // the independent checker too
       ASSERT_TRUE(have_python()) << kNoPython;

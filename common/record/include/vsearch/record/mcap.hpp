@@ -122,7 +122,7 @@ class McapWriter {
 //    are skipped as the spec allows);
 //  - chunks: compression "" or "zstd" (anything else is an error naming it, at the chunk's offset);
 //    zstd data must decompress (libzstd) to exactly the declared uncompressed_size, which may not
-//    exceed 1 GiB; uncompressed_size and uncompressed_crc (when not 0) match the records, records
+//    exceed 256 MiB nor what its zstd bytes can hold (32768 per byte, + 128 KiB); uncompressed_size and uncompressed_crc (when not 0) match the records, records
 //    inside parse, message index offsets point at Message records of that channel with that log
 //    time. A fault inside a zstd chunk's records is reported at the Chunk record's offset (the
 //    message names the offset within the uncompressed records);
