@@ -4,7 +4,7 @@
 # websocketpp, asio and OpenCV stay private to src/.
 vsearch_library(vsearch_live
   SOURCES src/foxglove_server.cpp src/live_view.cpp
-  DEPS vsearch_record vsearch_bus vsearch_core
+  DEPS vsearch_record vsearch_report vsearch_bus vsearch_core
   PRIVATE_DEPS opencv_core opencv_imgproc Threads::Threads)
 target_include_directories(vsearch_live SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 if(VSEARCH_BUILD_TESTS)

@@ -9,6 +9,7 @@
 #include "vsearch/core/log.hpp"
 #include "vsearch/record/schemas.hpp"
 #include "vsearch/record/topic_tap.hpp"
+#include "vsearch/report/heat_map.hpp"
 
 #include <vsearch/msg/missionPubSubTypes.h>
 #include <vsearch/msg/planningPubSubTypes.h>
@@ -335,13 +336,10 @@ struct LiveView::Impl {
       counters.add("rejected.bad_target_probability");
       return;
     }
-    std::vector<float> top(static_cast<std::size_t>(nx) * ny, 0.0f);
-    float peak = 0.0f;
-    for (int z = 0; z < nz; ++z)
-      for (std::size_t i = 0; i < top.size(); ++i) {
-        top[i] = std::max(top[i], p.p()[z * top.size() + i]);
-        peak = std::max(peak, top[i]);
-      }
+    // Max over height, as the report's target probability pictures.
+    const std::vector<float> top =
+        report::column_max(p.origin_x(), p.origin_y(), p.resolution(), nx, ny, nz, p.p()).values;
+    const float peak = *std::max_element(top.begin(), top.end());
     std::lock_guard<std::mutex> lock(mutex);
     const std::uint64_t t = ns_of(p.header().stamp());
     publish("/vsearch/target_probability", t,
