@@ -6,7 +6,7 @@ vsearch_library(vsearch_visibility
   SOURCES src/visibility_map.cpp src/local_maxima.cpp src/boundary_tracker.cpp src/reachable.cpp
           src/pictures.cpp
   DEPS vsearch_core vsearch_world_model
-  PRIVATE_DEPS opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE_DEPS vsearch_report opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(vsearch_visibility SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 if(VSEARCH_BUILD_TESTS)
   file(GLOB VISIBILITY_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/*_test.cpp)

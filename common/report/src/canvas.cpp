@@ -1,5 +1,5 @@
 // The report's map frame, greys, markers and colour bar (see canvas.hpp).
-#include "canvas.hpp"
+#include "vsearch/report/canvas.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>

@@ -1,7 +1,7 @@
 // A value per floor cell over the map, with a colour bar (see heat_map.hpp).
 #include "vsearch/report/heat_map.hpp"
 
-#include "canvas.hpp"
+#include "vsearch/report/canvas.hpp"
 
 #include <opencv2/imgproc.hpp>
 

@@ -1,7 +1,7 @@
 // The mission report's pictures and table (see pictures.hpp): OpenCV draws and encodes.
 #include "vsearch/report/pictures.hpp"
 
-#include "canvas.hpp"
+#include "vsearch/report/canvas.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>

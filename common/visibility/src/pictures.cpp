@@ -2,6 +2,8 @@
 // frame with a title line and, at its right, the colour bar that says what its colours count.
 #include "vsearch/visibility/pictures.hpp"
 
+#include "vsearch/report/canvas.hpp"
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -41,23 +43,14 @@ cv::Point pixel(const ConfigGrid& grid, double x, double y, int scale) {
   return {static_cast<int>(std::lround(fx * scale)), static_cast<int>(std::lround((grid.ny - fy) * scale))};
 }
 
-// 1, 2 or 5 times a power of ten, about range / ticks.
-double nice_step(double range, int ticks) {
-  const double raw = range / ticks;
-  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
-  const double norm = raw / mag;
-  return (norm <= 1 ? 1 : norm <= 2 ? 2 : norm <= 5 ? 5 : 10) * mag;
-}
-
-int text_width(const std::string& text, double scale) {
-  int baseline = 0;
-  return cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &baseline).width;
-}
+using report::detail::draw_colour_bar;
+using report::detail::nice_step;
+int text_width(const std::string& text, double scale) { return report::detail::text_size(text, scale).width; }
 
 // The map picture in a white frame: the title line above, at the right a colour bar from 0 (its
 // bottom, colour(0)) to vmax (its top, colour(1)) with its numbers and its own title lines.
 cv::Mat framed(const cv::Mat& map, const std::string& title, const std::vector<std::string>& bar_title,
-               const std::function<cv::Scalar(double)>& colour, double vmax) {
+               const std::function<cv::Vec3b(double)>& colour, double vmax) {
   constexpr int kLeft = 10, kTop = 34, kGap = 24, kBar = 20;
   const cv::Scalar ink(0, 0, 0);
   std::vector<std::pair<double, std::string>> labels;
@@ -79,18 +72,7 @@ cv::Mat framed(const cv::Mat& map, const std::string& title, const std::vector<s
   cv::putText(img, title, {kLeft, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.55, ink, 1, cv::LINE_AA);
   if (!(vmax > 0)) return img;
   const cv::Rect bar(kLeft + map.cols + kGap, kTop + title_h, kBar, body - title_h);
-  for (int r = bar.y; r < bar.y + bar.height; ++r)
-    cv::line(img, {bar.x, r}, {bar.x + bar.width - 1, r}, colour(1.0 - (r - bar.y + 0.5) / bar.height), 1);
-  cv::rectangle(img, {bar.x - 1, bar.y - 1, bar.width + 2, bar.height + 2}, ink, 1);
-  for (const auto& [t, text] : labels) {
-    const int r = bar.y + static_cast<int>(std::lround((1.0 - t) * (bar.height - 1)));
-    cv::line(img, {bar.x + bar.width, r}, {bar.x + bar.width + 4, r}, ink, 1);
-    cv::putText(img, text, {bar.x + bar.width + 7, r + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.4, ink, 1,
-                cv::LINE_AA);
-  }
-  for (std::size_t i = 0; i < bar_title.size(); ++i)
-    cv::putText(img, bar_title[i], {bar.x - 6, bar.y - 12 - 17 * static_cast<int>(bar_title.size() - 1 - i)},
-                cv::FONT_HERSHEY_SIMPLEX, 0.42, ink, 1, cv::LINE_AA);
+  draw_colour_bar(img, bar, colour, labels, bar_title);
   return img;
 }
 
@@ -164,10 +146,11 @@ std::vector<std::string> write_pictures(const std::string& dir, const PictureInp
   for (int i = 0; i < 256; ++i) jet_in.at<std::uint8_t>(0, i) = static_cast<std::uint8_t>(i);
   cv::applyColorMap(jet_in, jet, cv::COLORMAP_JET);
   const auto jet_colour = [&](double t) {
-    const cv::Vec3b c = jet.at<cv::Vec3b>(0, static_cast<int>(std::lround(std::clamp(t, 0.0, 1.0) * 255)));
-    return cv::Scalar(c[0], c[1], c[2]);
+    return jet.at<cv::Vec3b>(0, static_cast<int>(std::lround(std::clamp(t, 0.0, 1.0) * 255)));
   };
-  const auto arrow_colour = [](double t) { return cv::Scalar(255 * (1 - t), 40, 255 * t); };
+  const auto arrow_colour = [](double t) {
+    return cv::Vec3b(cv::saturate_cast<std::uint8_t>(255 * (1 - t)), 40, cv::saturate_cast<std::uint8_t>(255 * t));
+  };
   const double vmax = in.candidates && !in.candidates->empty() ? in.candidates->front().visibility : 0.0;
   clusters_img = framed(clusters_img, std::string("cluster visibility over the reachable area") + where,
                         {"cluster visibility", "(sum over pan, tilt)"}, jet_colour, static_cast<double>(top));

@@ -48,7 +48,7 @@ class FoxgloveServer {
   void send(std::uint32_t channel, std::uint64_t time_ns, const std::string& data) {
     send(channel, time_ns, data.data(), data.size());
   }
-  // Whether any client is subscribed to the channel (deriving a message nobody takes is waste).
+  // Whether any client is subscribed to the channel.
   bool subscribed(std::uint32_t channel) const;
   std::size_t clients() const;
   // "connections", "messages_sent", "bytes_sent", "dropped.slow_client", "rejected.*", ...

@@ -1,6 +1,7 @@
-// What the report's map pictures share, privately (OpenCV): the frame around a map (title line,
-// tick labels in metres, the strip with the scale bar and the legend, room for a colour bar), the
-// map's greys, the target and found markers, the colour bar, and PNG writing.
+// What the map pictures share (OpenCV): the frame around a map (title line, tick labels in
+// metres, the strip with the scale bar and the legend, room for a colour bar), the map's greys,
+// the target and found markers, the colour bar, and PNG writing. The report's pictures and the
+// visibility map's use it; include it only from a .cpp that draws with OpenCV.
 #pragma once
 
 #include "vsearch/report/pictures.hpp"
