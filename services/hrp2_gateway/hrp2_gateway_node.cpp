@@ -12,7 +12,9 @@
 #include "vsearch/navigation/navigation.hpp"
 #include "vsearch/robot/motion.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <tuple>
 
 namespace vsearch::hrp2_gateway {
 
@@ -27,6 +29,11 @@ void GatewayConfig::validate() const {
                 "motion_timeout_s", motion_timeout_s, "must be in [1, 3600] s");
   core::require(std::isfinite(backoff_s) && backoff_s >= 0 && backoff_s <= 60, c, "backoff_s", backoff_s,
                 "must be in [0, 60] s");
+  core::require(glances_max >= 0 && glances_max <= 100, c, "glances_max", glances_max, "must be in [0, 100]");
+  core::require(std::isfinite(glance_wait_s) && glance_wait_s >= 0 && glance_wait_s <= 60, c, "glance_wait_s",
+                glance_wait_s, "must be in [0, 60] s");
+  core::require(std::isfinite(clear_margin) && clear_margin >= 0 && clear_margin <= 1, c, "clear_margin", clear_margin,
+                "must be in [0, 1] m");
 }
 
 GatewayConfig GatewayConfig::from_json(const nlohmann::json& j) {
@@ -35,12 +42,17 @@ GatewayConfig GatewayConfig::from_json(const nlohmann::json& j) {
   r.get("free_radius", cfg.free_radius);
   r.get("motion_timeout_s", cfg.motion_timeout_s);
   r.get("backoff_s", cfg.backoff_s);
+  r.get("glances_max", cfg.glances_max);
+  r.get("check_way", cfg.check_way);
+  r.get("glance_wait_s", cfg.glance_wait_s);
+  r.get("clear_margin", cfg.clear_margin);
   r.finish();
   return cfg;
 }
 
 nlohmann::json GatewayConfig::to_json() const {
-  return {{"free_radius", free_radius}, {"motion_timeout_s", motion_timeout_s}, {"backoff_s", backoff_s}};
+  return {{"free_radius", free_radius}, {"motion_timeout_s", motion_timeout_s}, {"backoff_s", backoff_s}, {"glances_max", glances_max}, {"check_way", check_way},
+          {"glance_wait_s", glance_wait_s}, {"clear_margin", clear_margin}};
 }
 
 GatewayNode::GatewayNode(const GatewayConfig& config)
@@ -73,6 +85,11 @@ void GatewayNode::run() {
   status_.publish("running");
   core::log_info("ready on domain ", participant_.options().domain_id);
   while (!core::stop_requested()) {
+    while (!deferred_.empty()) {
+      const msg::NextView nv = deferred_.front();
+      deferred_.pop_front();
+      handle(nv);
+    }
     if (auto w = queue_.pop(50ms)) {
       try {
         std::visit([&](const auto& item) { handle(item); }, *w);
@@ -140,8 +157,6 @@ void GatewayNode::handle(const msg::NextView& nv) {
                                                   std::to_string(goal.tilt) + ") is not finite");
   // A view where the robot stands needs no walk (and no map: the initial view).
   const bool walk = std::hypot(goal.x - body.x, goal.y - body.y) > 0.02;
-  std::vector<Eigen::Vector2d> pts;
-  double heading = body.yaw;
   if (walk) {
     if (!grid_) return refuse(nv, "rejected.no_map", "no 2D map yet");
     const auto& grid = *grid_;
@@ -154,34 +169,147 @@ void GatewayNode::handle(const msg::NextView& nv) {
     // A tilt beyond the head's limits can never be reached: refuse before planning.
     const robot::ViewGoal early = robot::view_goal(goal, body.yaw, config_.robot);
     if (!early.ok) return refuse(nv, early.counter, early.reason);
-    auto blocked =
-        navigation::inflate(grid, navigation::walking_footprint(config_.robot, config_.free_radius), body.x, body.y);
-    // Where the body touched the world is an obstacle whatever the map says.
-    navigation::block_contacts(grid, blocked, contacts_, config_.robot.footprint_radius() + config_.robot.safety_margin,
-                               body.x, body.y);
-    const auto path = navigation::astar(grid, blocked, body.x, body.y, goal.x, goal.y);
-    if (!path)
-      return refuse(nv, "rejected.unreachable",
-                    "no path for the footprint from (" + std::to_string(body.x) + ", " + std::to_string(body.y) +
-                        ") to (" + std::to_string(goal.x) + ", " + std::to_string(goal.y) + ") on map version " +
-                        std::to_string(grid_version_));
-    // The walk ends at the goal itself (A* gives cell centres), facing along its last segment.
-    pts = path->points;
-    if (pts.size() >= 2) pts.back() = {goal.x, goal.y};
-    for (std::size_t k = pts.size(); k >= 2; --k) {
-      const Eigen::Vector2d d = pts[k - 1] - pts[k - 2];
-      if (d.norm() > 1e-6) {
-        heading = std::atan2(d.y(), d.x());
-        break;
+  }
+  // Plan, check that the body's way covers only floor seen free (or where the body has been), and
+  // look at what it does not cover so (a glance: the head only, a view for the map) until it
+  // does, at most glances_max times; a way that stays unseen is refused.
+  robot::Trajectory t;
+  bool turned_to_look = false;
+  for (int glances = 0;; ++glances) {
+    const auto now = driver_->state();
+    if (!now) return refuse(nv, "rejected.no_robot_state", "no robot state from the driver");
+    const auto& from = now->pose.body;
+    // The glances from where the robot stands (they count until it walks).
+    if (std::hypot(from.x - looked_from_.x(), from.y - looked_from_.y()) > 0.02) {
+      looked_.clear();
+      looked_from_ = {from.x, from.y};
+    }
+    // Where the robot starts (it has not walked yet) it can turn on the spot: the launcher checks
+    // that the body touches nothing there at any yaw (a real robot's operator places it so).
+    if (now->distance_walked == 0 && trail_.empty())
+      for (int k = 0; k < 72; ++k) trail_.emplace_back(from.x, from.y, k * M_PI / 36);
+    auto& looked = looked_;
+    std::vector<Eigen::Vector2d> pts;
+    double heading = from.yaw;
+    if (walk) {
+      const auto& grid = *grid_;
+      auto blocked =
+          navigation::inflate(grid, navigation::walking_footprint(config_.robot, config_.free_radius), from.x, from.y);
+      // Where the body touched the world is an obstacle whatever the map says.
+      navigation::block_contacts(grid, blocked, contacts_, config_.robot.footprint_radius() + config_.robot.safety_margin,
+                                 from.x, from.y);
+      auto path = navigation::astar(grid, blocked, from.x, from.y, goal.x, goal.y);
+      // No way on floor seen free: the way over floor not seen yet (obstacles inflated, unknown
+      // walkable), to be looked at before it is walked (the check of the way below).
+      if (!path && config_.check_way && navigation::way_checkable(grid.resolution)) {
+        navigation::FootprintParams open = navigation::walking_footprint(config_.robot, config_.free_radius);
+        open.unknown_blocked = false;
+        auto open_blocked = navigation::inflate(grid, open, from.x, from.y);
+        navigation::block_contacts(grid, open_blocked, contacts_,
+                                   config_.robot.footprint_radius() + config_.robot.safety_margin, from.x, from.y);
+        path = navigation::astar(grid, open_blocked, from.x, from.y, goal.x, goal.y);
+      }
+      if (!path) {
+        // The nearest obstacle cells say why.
+        std::vector<std::pair<double, Eigen::Vector2d>> near;
+        for (int cy = 0; cy < grid.height; ++cy)
+          for (int cx = 0; cx < grid.width; ++cx)
+            if (grid.at(cx, cy) == world::Cell2D::kOccupied) {
+              const Eigen::Vector2d c(grid.origin_x + (cx + 0.5) * grid.resolution, grid.origin_y + (cy + 0.5) * grid.resolution);
+              near.push_back({std::hypot(c.x() - from.x, c.y() - from.y), c});
+            }
+        std::sort(near.begin(), near.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+        std::string obstacles;
+        for (std::size_t k = 0; k < std::min<std::size_t>(4, near.size()); ++k)
+          obstacles += (k ? ", (" : " (") + std::to_string(near[k].second.x()) + ", " + std::to_string(near[k].second.y()) + ")";
+        return refuse(nv, "rejected.unreachable",
+                      "no path for the footprint from (" + std::to_string(from.x) + ", " + std::to_string(from.y) +
+                          ") to (" + std::to_string(goal.x) + ", " + std::to_string(goal.y) + ") on map version " +
+                          std::to_string(grid_version_) + "; the nearest obstacle cells:" + (near.empty() ? " none" : obstacles));
+      }
+      // The walk ends at the goal itself (A* gives cell centres), facing along its last segment.
+      pts = path->points;
+      if (pts.size() >= 2) pts.back() = {goal.x, goal.y};
+      for (std::size_t k = pts.size(); k >= 2; --k) {
+        const Eigen::Vector2d d = pts[k - 1] - pts[k - 2];
+        if (d.norm() > 1e-6) {
+          heading = std::atan2(d.y(), d.x());
+          break;
+        }
       }
     }
+    const robot::ViewGoal vg = robot::view_goal(goal, heading, config_.robot);
+    if (!vg.ok) return refuse(nv, vg.counter, vg.reason);
+    t = robot::time_parametrise(now->pose, pts, vg.body_yaw, vg.head_pan, vg.head_tilt, config_.robot);
+    // Only a body that moves (walks or turns) can touch anything; before any map only where it
+    // starts (a turn there is clear: see below).
+    if ((!walk && t.turning() < 1e-9) || !config_.check_way || !grid_ || !navigation::way_checkable(grid_->resolution)) break;
+    auto way = check_way(t, from);
+    if (way.clear) break;
+    // The other gait: no turn on the way (sideways or backwards where the path goes so), one turn
+    // at the goal.
+    const robot::ViewGoal hold_vg = robot::view_goal(goal, from.yaw, config_.robot);
+    if (hold_vg.ok) {
+      const auto hold = robot::time_parametrise(now->pose, pts, hold_vg.body_yaw, hold_vg.head_pan, hold_vg.head_tilt,
+                                                config_.robot, robot::Gait::kHoldYaw);
+      auto hold_way = check_way(hold, from);
+      if (hold_way.clear) {
+        counters_.add("walks.holding_yaw");
+        t = hold;
+        break;
+      }
+      // The one to look at: fewest occupied cells, then fewest the head cannot see, then fewest in all.
+      auto rank = [&](const navigation::SweptCheck& w) {
+        return std::make_tuple(w.occupied_cells, out_of_sight(w, now->pose), w.unknown_cells);
+      };
+      if (rank(hold_way) < rank(way)) {
+        way = std::move(hold_way);
+        t = hold;
+      }
+    }
+    const auto target = glance_target(way, now->pose, looked);
+    // What the head cannot see from here (behind the body) it may see once the body faces the
+    // way: the turn to the first segment's heading, when that turn alone is clear.
+    if (!target && way.occupied_cells == 0 && !turned_to_look && glances < config_.glances_max) {
+      turned_to_look = true;
+      std::size_t k = 0;
+      while (k < pts.size() && std::hypot(pts[k].x() - from.x, pts[k].y() - from.y) < 0.01) ++k;
+      if (k < pts.size()) {
+        const double face = std::atan2(pts[k].y() - from.y, pts[k].x() - from.x);
+        const auto turn = robot::time_parametrise(now->pose, {}, face, now->pose.head_pan, now->pose.head_tilt, config_.robot);
+        if (turn.turning() > 1e-9 && check_way(turn, from).clear) {
+          const auto timeout =
+              std::chrono::milliseconds(static_cast<long>((turn.duration() + config_.motion_timeout_s) * 1000));
+          const DriverResult tr = driver_->execute(turn, Capture::kNone, timeout);
+          {
+            std::lock_guard<std::mutex> lock(stats_mutex_);
+            motion_time_ += tr.duration;
+            if (tr.reached) turning_ += turn.turning();
+          }
+          if (tr.answered && tr.reached) {
+            remember_way(turn);
+            counters_.add("turns_to_look");
+            core::log_info("turned to face the way (yaw ", face, ") to look at it");
+            continue;
+          }
+          return refuse(nv, tr.collision ? "driver.collision" : "driver.stopped", "the turn to look at the way failed: " + tr.reason);
+        }
+      }
+    }
+    if (way.occupied_cells > 0 || !target || glances >= config_.glances_max) {
+      const auto& c = way.cells.front().centre;
+      return refuse(nv, "rejected.unseen_way",
+                    "the body's way to (" + std::to_string(goal.x) + ", " + std::to_string(goal.y) + ") covers " +
+                        std::to_string(way.unknown_cells) + " cells not seen free and " +
+                        std::to_string(way.occupied_cells) + " occupied, first at (" + std::to_string(c.x()) + ", " +
+                        std::to_string(c.y()) + "), after " + std::to_string(glances) + " glances");
+    }
+    if (!glance(*target, now->pose)) return refuse(nv, "rejected.glance_failed", "a glance at the way failed");
+    looked.push_back(*target);
   }
-  const robot::ViewGoal vg = robot::view_goal(goal, heading, config_.robot);
-  if (!vg.ok) return refuse(nv, vg.counter, vg.reason);
-  const robot::Trajectory t = robot::time_parametrise(st->pose, pts, vg.body_yaw, vg.head_pan, vg.head_tilt, config_.robot);
   // A driver that paces the motion in real time takes its duration; one in simulated time less.
   const auto timeout = std::chrono::milliseconds(static_cast<long>((t.duration() + config_.motion_timeout_s) * 1000));
-  const DriverResult r = driver_->execute(t, true, timeout);
+  const DriverResult r = driver_->execute(t, Capture::kView, timeout);
   msg::ViewReached out;
   out.header().stamp(bus::now_stamp());
   out.header().seq(++seq_);
@@ -210,7 +338,21 @@ void GatewayNode::handle(const msg::NextView& nv) {
     counters_.add(r.collision ? "driver.collision" : "driver.stopped");
     core::log_error("decision ", nv.decision_id(), ": the driver stopped: ", r.reason);
     if (r.collision) {
-      if (r.contact && r.contact->allFinite()) contacts_.push_back(*r.contact);
+      if (r.contact && r.contact->allFinite()) {
+        contacts_.push_back(*r.contact);
+        if (grid_) {  // what the map said there (F free, S seen, ? unknown, # occupied), 5 x 5 cells, north up
+          std::string cells;
+          const auto& g = *grid_;
+          const double res = g.resolution;
+          const int cx = static_cast<int>(std::floor(r.contact->x() / res) - std::lround(g.origin_x / res));
+          const int cy = static_cast<int>(std::floor(r.contact->y() / res) - std::lround(g.origin_y / res));
+          for (int y = cy + 2; y >= cy - 2; --y) {
+            for (int x = cx - 2; x <= cx + 2; ++x) cells += "F#?S"[std::min<int>(3, static_cast<int>(g.at(x, y)))];
+            if (y > cy - 2) cells += '/';
+          }
+          core::log_error("the map (version ", grid_version_, ") around the contact: ", cells);
+        }
+      }
       back_off(t, r.duration);
     }
     out.reached(false);
@@ -223,6 +365,7 @@ void GatewayNode::handle(const msg::NextView& nv) {
     return;
   }
   counters_.add("views.reached");
+  remember_way(t);
   const auto& end = t.points.back().pose;
   const core::SensorConfiguration at{end.body.x, end.body.y, core::wrap_angle(end.body.yaw + end.head_pan), end.head_tilt};
   out.reached(true);
@@ -232,6 +375,119 @@ void GatewayNode::handle(const msg::NextView& nv) {
   core::log_info("decision ", nv.decision_id(), ": view ", r.view_id, " at (", at.x, ", ", at.y, ", pan ", at.pan,
                  ", tilt ", at.tilt, "): walked ", r.distance, " m, turned ", t.turning(), " rad, head ",
                  t.head_rotation(), " rad in ", r.duration, " s");
+}
+
+// Where the body has been without a contact is free whatever the map says (the body was there):
+// the poses of each motion walked to its end, 5 cm / 5 degrees apart, the last 20,000.
+void GatewayNode::remember_way(const robot::Trajectory& t) {
+  for (const auto& p : t.samples(0.05, 5.0 * M_PI / 180.0)) trail_.emplace_back(p.body.x, p.body.y, p.body.yaw);
+  if (trail_.size() > 20000) trail_.erase(trail_.begin(), trail_.end() - 20000);
+}
+
+navigation::SweptCheck GatewayNode::check_way(const robot::Trajectory& t, const robot::BodyPose& from) const {
+  std::vector<Eigen::Vector3d> poses;
+  for (const auto& p : t.samples(0.05, 5.0 * M_PI / 180.0)) poses.emplace_back(p.body.x, p.body.y, p.body.yaw);
+  std::vector<Eigen::Vector3d> clear = trail_;
+  clear.emplace_back(from.x, from.y, from.yaw);
+  return navigation::check_swept(*grid_, poses, {config_.robot.half_length, config_.robot.half_width, config_.clear_margin},
+                                 clear);
+}
+
+// The cells of the way not seen free that the head cannot look at from where the robot stands.
+std::size_t GatewayNode::out_of_sight(const navigation::SweptCheck& way, const robot::RobotPose& at) const {
+  const auto& r = config_.robot;
+  std::size_t n = 0;
+  for (const auto& c : way.cells) {
+    const double bearing = core::wrap_angle(std::atan2(c.centre.y() - at.body.y, c.centre.x() - at.body.x) - at.body.yaw);
+    n += c.state == world::Cell2D::kUnknown && (bearing < r.pan_min - r.hfov / 2 || bearing > r.pan_max + r.hfov / 2);
+  }
+  return n;
+}
+
+// Where to glance at the way: of the cells of the way not seen free that the head can look at
+// from where the robot stands (within the pan limits and half the field of view), the line of
+// sight (world azimuth) that has the most of them within 40 % of the field of view, the nearest
+// of those; directions looked at three times already (three tilts) are not taken again.
+std::optional<GatewayNode::Glance> GatewayNode::glance_target(const navigation::SweptCheck& way, const robot::RobotPose& at,
+                                                              const std::vector<Glance>& looked) const {
+  const auto& r = config_.robot;
+  struct Seen {
+    double azimuth, distance;
+  };
+  std::vector<Seen> cells;
+  for (const auto& c : way.cells) {
+    if (c.state != world::Cell2D::kUnknown) continue;
+    const double az = std::atan2(c.centre.y() - at.body.y, c.centre.x() - at.body.x);
+    const double bearing = core::wrap_angle(az - at.body.yaw);
+    if (bearing < r.pan_min - r.hfov / 2 || bearing > r.pan_max + r.hfov / 2) continue;
+    int tries = 0;
+    for (const auto& l : looked) tries += std::abs(core::wrap_angle(l.azimuth - az)) < 0.4 * r.hfov;
+    if (tries >= 3) continue;
+    cells.push_back({az, std::hypot(c.centre.x() - at.body.x, c.centre.y() - at.body.y)});
+  }
+  std::optional<Glance> best;
+  std::size_t best_n = 0;
+  for (const auto& c : cells) {
+    const double az = core::wrap_angle(at.body.yaw + std::clamp(core::wrap_angle(c.azimuth - at.body.yaw), r.pan_min, r.pan_max));
+    std::size_t n = 0;
+    double nearest = c.distance;
+    for (const auto& o : cells)
+      if (std::abs(core::wrap_angle(o.azimuth - az)) < 0.4 * r.hfov) {
+        ++n;
+        nearest = std::min(nearest, o.distance);
+      }
+    if (n > best_n) {
+      best_n = n;
+      int k = 0;
+      const double d = std::max(0.05, nearest - 0.5 * (grid_ ? grid_->resolution : 0.05));
+      double lowest = std::atan2(r.visual_plane_height, d) + 2.0 * M_PI / 180.0;  // depression of the view's lower edge
+      for (const auto& l : looked)
+        if (std::abs(core::wrap_angle(l.azimuth - az)) < 0.4 * r.hfov) {
+          if (k == 0) lowest = l.lowest;
+          ++k;
+        }
+      best = Glance{az, nearest, k, lowest};
+    }
+  }
+  return best;
+}
+
+// A glance along the azimuth: the head turned there, the lowest edge of the view at the nearest
+// cell's foot, then one field of view higher at each further glance that way (a column near the
+// body is seen in slices); the view goes to the map server as any other, and the gateway waits
+// for the 2D map it makes (glance_wait_s).
+bool GatewayNode::glance(const Glance& g, const robot::RobotPose& at) {
+  const auto& r = config_.robot;
+  const double tilt = std::clamp(-(g.lowest - r.vfov / 2) + 0.9 * g.stage * r.vfov, r.tilt_min, r.tilt_max);
+  const double pan = std::clamp(core::wrap_angle(g.azimuth - at.body.yaw), r.pan_min, r.pan_max);
+  const robot::Trajectory look = robot::time_parametrise(at, {}, at.body.yaw, pan, tilt, r);
+  const auto timeout = std::chrono::milliseconds(static_cast<long>((look.duration() + config_.motion_timeout_s) * 1000));
+  const std::uint64_t before = grid_version_;
+  const DriverResult res = driver_->execute(look, Capture::kGlance, timeout);
+  {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    motion_time_ += res.duration;
+    if (res.reached) head_rotation_ += look.head_rotation();
+    if (res.reached) ++glances_;
+  }
+  if (!res.answered || !res.reached) {
+    core::log_warn("a glance towards azimuth ", g.azimuth, " failed: ", res.answered ? res.reason : "no answer");
+    return false;
+  }
+  counters_.add("glances");
+  core::log_info("glance ", g.stage + 1, " towards azimuth ", g.azimuth, " (nearest cell ", g.distance, " m): view ",
+                 res.view_id, ", pan ", pan, ", tilt ", tilt);
+  // The 2D map with that view: the work queue's grids until a newer version comes; next views
+  // that come meanwhile wait their turn.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<long>(config_.glance_wait_s * 1000));
+  while (grid_version_ <= before && std::chrono::steady_clock::now() < until && !core::stop_requested()) {
+    auto w = queue_.pop(50ms);
+    if (!w) continue;
+    if (auto* g = std::get_if<msg::Grid2D>(&*w)) handle(*g);
+    else deferred_.push_back(std::get<msg::NextView>(*w));
+  }
+  if (grid_version_ <= before) counters_.add("glances.no_map");
+  return true;
 }
 
 // After a contact the robot retraces the last backoff_s of its motion: a turn on the spot there
@@ -246,7 +502,7 @@ void GatewayNode::back_off(const robot::Trajectory& t, double stopped_at) {
     back.points.push_back({stopped_at - tk, t.at(tk)});
   }
   const auto timeout = std::chrono::milliseconds(static_cast<long>((back.duration() + config_.motion_timeout_s) * 1000));
-  const DriverResult r = driver_->execute(back, false, timeout);
+  const DriverResult r = driver_->execute(back, Capture::kNone, timeout);
   counters_.add(r.answered && r.reached ? "backed_off" : "back_off_failed");
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);
@@ -296,7 +552,7 @@ void GatewayNode::escape() {
       step.points.push_back({4.0 * len * i / n, p});
     }
     const auto timeout = std::chrono::milliseconds(static_cast<long>((step.duration() + config_.motion_timeout_s) * 1000));
-    const DriverResult r = driver_->execute(step, false, timeout);
+    const DriverResult r = driver_->execute(step, Capture::kNone, timeout);
     {
       std::lock_guard<std::mutex> lock(stats_mutex_);
       distance_ += r.distance;
@@ -319,7 +575,7 @@ bus::Reply GatewayNode::on_request(const std::string& op, const std::string&) {
     {
       std::lock_guard<std::mutex> lock(stats_mutex_);
       j = {{"distance_m", distance_}, {"turning_rad", turning_}, {"head_rotation_rad", head_rotation_},
-           {"motion_s", motion_time_}};
+           {"motion_s", motion_time_}, {"glances", glances_}};
     }
     j["counters"] = counters_.snapshot();
     j["robot"] = config_.robot.to_json();

@@ -26,6 +26,7 @@
 #include "vsearch/core/counters.hpp"
 #include "vsearch/core/robot_description.hpp"
 #include "vsearch/core/work_queue.hpp"
+#include "vsearch/navigation/navigation.hpp"
 #include "vsearch/robot/motion.hpp"
 #include "vsearch/world_model/projection.hpp"
 
@@ -34,6 +35,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -46,6 +48,11 @@ struct GatewayConfig {
   double free_radius = 0.4;       // unknown floor this near the robot is walkable: under its body (as the planner's)
   double motion_timeout_s = 30;   // the driver's answer may take the motion's duration plus this
   double backoff_s = 2;           // after a contact, retrace this much of the motion (0: stay)
+  bool check_way = true;          // the body's way must cover only floor seen free or where it has been (false: as before
+                                  // issue 13, unseen floor walked, for comparison)
+  int glances_max = 8;            // looks at the way per next view before a way not seen free is refused
+  double glance_wait_s = 3;       // the 2D map of a glance may take this long
+  double clear_margin = 0.03;     // metres the body box grows in the check of the way
   int domain = -1;
 
   void apply_robot(const core::RobotDescription& r) { robot = r; }
@@ -72,6 +79,18 @@ class GatewayNode {
   void escape();  // a side-step when there is nothing to retrace
   std::vector<std::pair<double, double>> escape_steps(const robot::RobotPose& start) const;  // (direction, metres)
   bus::Reply on_request(const std::string& op, const std::string& body);
+  void remember_way(const robot::Trajectory& t);
+  navigation::SweptCheck check_way(const robot::Trajectory& t, const robot::BodyPose& from) const;
+  struct Glance {
+    double azimuth = 0, distance = 0;  // the line of sight's world azimuth, the nearest cell of the way there
+    int stage = 0;                     // glances that way before: the view goes 90 % of a field of view higher each
+    double lowest = 0;                 // the depression of the first glance's lower edge that way (the later
+                                       // ones go on from it: the column is seen without gaps)
+  };
+  std::optional<Glance> glance_target(const navigation::SweptCheck& way, const robot::RobotPose& at,
+                                      const std::vector<Glance>& looked) const;
+  bool glance(const Glance& g, const robot::RobotPose& at);
+  std::size_t out_of_sight(const navigation::SweptCheck& way, const robot::RobotPose& at) const;
 
   GatewayConfig config_;
   core::Counters counters_;
@@ -80,6 +99,11 @@ class GatewayNode {
   std::uint64_t grid_version_ = 0, seq_ = 0;
   mutable std::mutex stats_mutex_;
   double distance_ = 0, turning_ = 0, head_rotation_ = 0, motion_time_ = 0;
+  std::uint64_t glances_ = 0;
+  std::vector<Eigen::Vector3d> trail_;      // where the body has been (x, y, yaw): free
+  std::deque<msg::NextView> deferred_;      // next views that came during a glance
+  std::vector<Glance> looked_;              // the glances from where the robot stands
+  Eigen::Vector2d looked_from_{std::nan(""), std::nan("")};
   std::vector<Eigen::Vector2d> contacts_;  // where the body touched the world (obstacles from then on)
   std::optional<msg::ViewReached> last_answer_;          // the last decision's answer...
   bus::Participant participant_;

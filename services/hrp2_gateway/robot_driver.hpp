@@ -8,8 +8,8 @@
 // - execute(trajectory, capture, timeout): follow a time-parametrised trajectory (waypoints
 //   (t, body x, y, yaw, head pan, tilt), linear between them; the body turns on the spot or walks
 //   straight, never faster than the robot description's speeds, then the head moves), and on
-//   arrival, when capture is true, take a view (publish the stereo head's depth cloud and images
-//   on sensor/cloud and sensor/image, tagged with a new view id). Blocks until the robot stands
+//   arrival, when capture is kView, take a view (publish the stereo head's depth cloud and images
+//   on sensor/cloud and sensor/image, tagged with a new view id); kGlance: the depth cloud only. Blocks until the robot stands
 //   still again or the timeout passes. A controller that cannot follow the trajectory (a
 //   contact, a fall risk, an obstacle its own sensors see) stops, and says so: reached = false,
 //   collision when the body touched something, reason in words, and where it stopped.
@@ -24,6 +24,10 @@
 #include <string>
 
 namespace vsearch::hrp2_gateway {
+
+// What to take on arrival: nothing, a view (depth cloud and images), or a glance (the depth
+// cloud alone, for the map).
+enum class Capture { kNone, kView, kGlance };
 
 struct DriverState {
   robot::RobotPose pose;
@@ -50,7 +54,7 @@ class RobotDriver {
   virtual ~RobotDriver() = default;
   virtual bool wait_ready(std::chrono::milliseconds timeout) = 0;
   virtual std::optional<DriverState> state() const = 0;
-  virtual DriverResult execute(const robot::Trajectory& trajectory, bool capture, std::chrono::milliseconds timeout) = 0;
+  virtual DriverResult execute(const robot::Trajectory& trajectory, Capture capture, std::chrono::milliseconds timeout) = 0;
 };
 
 }  // namespace vsearch::hrp2_gateway

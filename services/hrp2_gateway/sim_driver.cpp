@@ -20,7 +20,7 @@ std::optional<DriverState> SimDriver::state() const {
   return d;
 }
 
-DriverResult SimDriver::execute(const robot::Trajectory& trajectory, bool capture, std::chrono::milliseconds timeout) {
+DriverResult SimDriver::execute(const robot::Trajectory& trajectory, Capture capture, std::chrono::milliseconds timeout) {
   msg::RobotCommand c;
   c.header().stamp(bus::now_stamp());
   // Command ids unique across gateway restarts: the process id in the high bits.
@@ -30,7 +30,8 @@ DriverResult SimDriver::execute(const robot::Trajectory& trajectory, bool captur
     c.head_pan(trajectory.points.back().pose.head_pan);
     c.head_tilt(trajectory.points.back().pose.head_tilt);
   }
-  c.capture_on_arrival(capture);
+  c.capture_on_arrival(capture != Capture::kNone);
+  c.map_only(capture == Capture::kGlance);
   DriverResult out;
   const auto r = client_.execute(c, timeout);
   if (!r) return out;

@@ -13,7 +13,7 @@ class SimDriver : public RobotDriver {
   explicit SimDriver(bus::Participant& p) : client_(p) {}
   bool wait_ready(std::chrono::milliseconds timeout) override { return client_.wait_ready(timeout); }
   std::optional<DriverState> state() const override;
-  DriverResult execute(const robot::Trajectory& trajectory, bool capture, std::chrono::milliseconds timeout) override;
+  DriverResult execute(const robot::Trajectory& trajectory, Capture capture, std::chrono::milliseconds timeout) override;
 
  private:
   bus::RobotClient client_;

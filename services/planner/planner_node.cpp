@@ -110,6 +110,7 @@ PlannerConfig PlannerConfig::from_json(const nlohmann::json& j) {
   r.get("look_ahead_m", cfg.look_ahead_m);
   r.get("oracle_target", cfg.oracle_target);
   r.get("look_first_gain", cfg.look_first_gain);
+  r.get("gateway_looks", cfg.gateway_looks);
   r.get("look_first_tilt_deg", cfg.look_first_tilt_deg);
   r.get("state_dir", cfg.state_dir);
   r.get("resend_after_s", cfg.resend_after_s);
@@ -153,6 +154,7 @@ nlohmann::json PlannerConfig::to_json() const {
           {"look_ahead_m", look_ahead_m},
           {"oracle_target", oracle_target},
           {"look_first_gain", look_first_gain},
+          {"gateway_looks", gateway_looks},
           {"look_first_tilt_deg", look_first_tilt_deg},
           {"state_dir", state_dir},
           {"resend_after_s", resend_after_s}};
@@ -387,6 +389,8 @@ void PlannerNode::handle(const msg::CandidateSet& c) {
     navigation::block_contacts(d.grid, d.blocked, mission_.contacts, r, body.x(), body.y());
     navigation::block_contacts(d.grid, d.open, mission_.contacts, r, body.x(), body.y());
   }
+  // The gateway looks at unseen floor before it walks it (on maps fine enough to show the way).
+  if (config_.gateway_looks && navigation::way_checkable(d.grid.resolution)) d.blocked = d.open;
   d.nf = navigation::navigation_function(d.grid, d.open, body.x(), body.y());
   // Candidate examination: the distance criterion on NF, then the best K by visibility.
   const auto& cands = c.candidates();

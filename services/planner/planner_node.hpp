@@ -33,7 +33,9 @@
 // two places is skipped for the next candidate and counted as a stall; a goal the gateway
 // refuses is counted and the next candidate goes. A goal's way is planned on the open mask (floor
 // not seen yet walkable: NF, the distance criterion, MC); the walk keeps the whole body on seen
-// floor (navigation::walking_footprint, as the gateway's A*). When a goal's way crosses unseen
+// floor (navigation::walking_footprint, as the gateway's A*). With gateway_looks (the default)
+// the gateway looks at a way's unseen floor itself (glances, not views) before it walks it, and
+// the walk is planned on the open mask too. Without, when a goal's way crosses unseen
 // floor the robot looks first: a view from where the seen floor ends, looking along the way
 // (look_ahead_m, look_first_tilt_deg), and the next decision goes on from what it saw; only
 // when that goal's RF is look_first_gain times the best goal with a seen way, or none has one.
@@ -140,6 +142,9 @@ struct PlannerConfig {
   double look_ahead_m = 1.0;
   double look_first_gain = 2.0;       // ...when its RF is this many times the best goal with a seen way
   double look_first_tilt_deg = -60;
+  bool gateway_looks = true;          // the gateway looks at unseen floor on a goal's way (glances: not views)
+                                      // before the body goes there: the walk is planned on the open mask
+                                      // and no view is spent looking first (false: the views above)
   // Survival: the mission persisted here (mission.json, see mission_checkpoint.cpp; "" = not),
   // and the view in flight sent again when its answer (the gateway's, its map version, its
   // belief) has not come for this long, or when a service on its way restarted.

@@ -289,20 +289,24 @@ void SimPlantNode::handle(const msg::RobotCommand& c) {
     return answer();
   }
   if (c.capture_on_arrival()) {
-    capture(c.command_id());
+    capture(c.command_id(), !c.map_only());
     result.view_id(view_id_);
   }
   result.reached(true);
   answer();
 }
 
-void SimPlantNode::capture(std::uint64_t command_id) {
+void SimPlantNode::capture(std::uint64_t command_id, bool image) {
   ++view_id_;
   save_state();  // before the view goes out: a restart never reuses its id
   const core::SensorConfiguration sc{pose_.body.x, pose_.body.y, core::wrap_angle(pose_.body.yaw + pose_.head_pan),
                                      pose_.head_tilt};
   const Eigen::Isometry3d pose = core::sensor_pose(sc, head_height());
-  const sim::DepthFrame f = sim::render_depth(scene_, pose, config_.camera, noise_key(sc));
+  // A view's noise is keyed by its pose (a view taken again renders the same); a glance's by its
+  // view id as well: a sensor's outliers do not repeat where it looks again, and repeated glances
+  // from one place would otherwise pile the same outliers into certain obstacles.
+  const std::uint64_t key = image ? noise_key(sc) : noise_key(sc) ^ (view_id_ * 0x9E3779B97F4A7C15ULL);
+  const sim::DepthFrame f = sim::render_depth(scene_, pose, config_.camera, key);
   msg::DepthCloud cloud;
   cloud.header().stamp(bus::now_stamp());
   cloud.header().seq(++seq_);
@@ -319,7 +323,7 @@ void SimPlantNode::capture(std::uint64_t command_id) {
   for (const auto& p : f.free_ends) free_xyz.insert(free_xyz.end(), {p.x(), p.y(), p.z()});
   cloud.free_xyz(std::move(free_xyz));
   cloud_out_->write(cloud);
-  if (image_out_) {
+  if (image_out_ && image) {
     const auto t0 = std::chrono::steady_clock::now();
     const sim::ImageFrame im =
         sim::render_image(scene_, pose, image_params_, target_solid_, target_solid_ ? &texture_ : nullptr, noise_key(sc));
@@ -347,7 +351,7 @@ void SimPlantNode::capture(std::uint64_t command_id) {
   }
   counters_.add("processed");
   core::log_info("view ", view_id_, " (command ", command_id, "): ", f.points.size(), " points at (", sc.x, ", ", sc.y,
-                 ") pan ", sc.pan, " tilt ", sc.tilt);
+                 ") pan ", sc.pan, " tilt ", sc.tilt, image ? "" : " (a glance: no image)");
 }
 
 double SimPlantNode::head_height() const {

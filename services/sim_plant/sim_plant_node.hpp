@@ -69,7 +69,7 @@ class SimPlantNode {
   // False (counter and why set) when (x, y) lies outside the scene's box.
   bool inside_scene(double x, double y, std::string& counter, std::string& why) const;
   bool trajectory_of(const msg::RobotCommand& c, robot::Trajectory& t, std::string& counter, std::string& why) const;
-  void capture(std::uint64_t command_id);
+  void capture(std::uint64_t command_id, bool image = true);  // image false: a glance, the depth cloud alone
   void publish_state(bool moving = false);
   // The camera's height: the visual plane above the floor under the body (Scene::floor_at).
   double head_height() const;

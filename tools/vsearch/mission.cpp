@@ -137,6 +137,15 @@ std::string settle_start(sim::Scene& scene, const core::RobotDescription& robot,
                          ") puts the robot's body in contact with " + (c->solid.empty() ? std::string("the map") : "'" + c->solid + "'") +
                          " at (" + std::to_string(c->point.x()) + ", " + std::to_string(c->point.y()) + ", " +
                          std::to_string(c->point.z()) + "); give another --start");
+  // The gateway walks only where the body has been or the map has seen free; where it starts, the
+  // body must be able to turn on the spot (it cannot see behind itself to know).
+  for (int k = 0; k < 72; ++k)
+    if (const auto c = sim::body_contact(scene, robot, s.x, s.y, s.yaw + k * M_PI / 36))
+      throw core::CliError("at the start (" + std::to_string(s.x) + ", " + std::to_string(s.y) +
+                           ") the robot cannot turn on the spot: at yaw " + std::to_string(s.yaw + k * M_PI / 36) +
+                           " its body touches " + (c->solid.empty() ? std::string("the map") : "'" + c->solid + "'") +
+                           " at (" + std::to_string(c->point.x()) + ", " + std::to_string(c->point.y()) +
+                           "); give another --start");
   core::log_info("start (", s.x, ", ", s.y, ", yaw ", s.yaw, ") on the floor at z = ", floor,
                  info.value("chosen", false) ? " (chosen: where the whole body fits on the largest connected floor)" : "");
   char text[128];
@@ -173,6 +182,8 @@ int mission_main(int argc, char** argv, bool search) {
       .option("lambda-mc", "", "motion cost weight (default: the planner's, 0.1 as the paper's exploration)")
       .option("lambda-ni", "", "new information weight (default: the planner's, 1000)")
       .option("planner-config", "", "planner config file (JSON; --lambda-* override its weights)")
+      .flag("walk-unseen", "walk floor not seen free (the gateway neither checks the body's way nor glances at it, the "
+                           "planner looks first with views): the behaviour before the way was checked, for comparison")
       .option("observable", "", "a .bt of the voxels observable from the reachable area (default: computed)")
       .option("observable-limit", "600", "seconds the observable voxels may take before the run stops with a message (0: no limit)")
       .option("start", "", "the robot's start x,y,yaw (metres, radians; default: a JSON scene's robot_start, for a .bt where the whole body fits on the largest connected floor); a start in contact is refused")
@@ -318,6 +329,7 @@ int mission_main(int argc, char** argv, bool search) {
     if (cli.get("strategy") == "oracle")
       planner_cfg["oracle_target"] = {ss.target.center.x(), ss.target.center.y(), ss.target.center.z()};
   }
+  if (cli.has("walk-unseen")) planner_cfg["gateway_looks"] = false;
   const fs::path planner_file = out / "state" / "planner.json";
   if (!dry) std::ofstream(planner_file) << planner_cfg.dump(2) << "\n";
 
@@ -332,6 +344,11 @@ int mission_main(int argc, char** argv, bool search) {
       {"visibility_map", {"--robot", cli.get("robot"), "--export-dir", out.string()}},
       {"planner", {"--config", planner_file.string(), "--robot", cli.get("robot"), "--state-dir", (out / "state" / "planner").string()}},
       {"hrp2_gateway", {"--robot", cli.get("robot")}}};
+  if (cli.has("walk-unseen")) {
+    const fs::path gateway_file = out / "state" / "hrp2_gateway.json";
+    if (!dry) std::ofstream(gateway_file) << nlohmann::json{{"check_way", false}}.dump() << "\n";
+    services.back().args.insert(services.back().args.end(), {"--config", gateway_file.string()});
+  }
   if (cli.has("realtime")) services[0].args.push_back("--realtime");
   if (search) {
     char target[256], size[128], range[64], detector[96];
@@ -619,6 +636,9 @@ int mission_main(int argc, char** argv, bool search) {
       {"restarts", supervision.report()},
       {"drop_percent", drop_percent},
       {"refused", mission.value("refused", 0)},
+      // Looks at the way the gateway took before walking it (the depth cloud alone, for the map:
+      // not views, no image to the recognizer).
+      {"glances", gateway.is_object() ? gateway.value("glances", 0) : 0},
       {"stalls", mission.value("stalls", 0)},
       {"stall_reasons", mission.value("stall_reasons", nlohmann::json::object())},
       {"weights", {{"lambda_ni", planner_cfg.value("lambda_ni", 1000.0)}, {"lambda_mc", planner_cfg.value("lambda_mc", 0.1)}}},

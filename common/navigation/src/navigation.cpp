@@ -303,6 +303,67 @@ std::optional<Path> astar(const world::Grid2D& g, const std::vector<std::uint8_t
   return p;
 }
 
+namespace {
+
+// Cells whose square meets the box centred on (x, y), turned by yaw, of half extents (hl, hw):
+// f(cx, cy) for each cell of the grid it meets (separating axes: the box's two and the grid's two).
+// The centre of cell (cx, cy) by the voxel-key rule (the cell spans [(cx + lround(origin / res)) res, + res)).
+Eigen::Vector2d cell_centre(const world::Grid2D& g, int cx, int cy) {
+  const double res = g.resolution;
+  return {(cx + static_cast<double>(std::lround(g.origin_x / res)) + 0.5) * res,
+          (cy + static_cast<double>(std::lround(g.origin_y / res)) + 0.5) * res};
+}
+
+template <typename F>
+void for_each_cell_of_box(const world::Grid2D& g, double x, double y, double yaw, double hl, double hw, F&& f) {
+  const double res = g.resolution, c = std::cos(yaw), s = std::sin(yaw);
+  const double ex = std::abs(c) * hl + std::abs(s) * hw, ey = std::abs(s) * hl + std::abs(c) * hw;
+  const double ox = static_cast<double>(std::lround(g.origin_x / res)), oy = static_cast<double>(std::lround(g.origin_y / res));
+  const int x0 = std::max(0, static_cast<int>(std::floor((x - ex) / res) - ox));
+  const int x1 = std::min(g.width - 1, static_cast<int>(std::floor((x + ex) / res) - ox));
+  const int y0 = std::max(0, static_cast<int>(std::floor((y - ey) / res) - oy));
+  const int y1 = std::min(g.height - 1, static_cast<int>(std::floor((y + ey) / res) - oy));
+  const double half = res / 2, cell_r = half * (std::abs(c) + std::abs(s));  // a cell's half extent on the box's axes
+  for (int cy = y0; cy <= y1; ++cy)
+    for (int cx = x0; cx <= x1; ++cx) {
+      const double px = (cx + ox + 0.5) * res - x, py = (cy + oy + 0.5) * res - y;
+      if (std::abs(px) > ex + half || std::abs(py) > ey + half) continue;
+      if (std::abs(c * px + s * py) >= hl + cell_r || std::abs(-s * px + c * py) >= hw + cell_r) continue;
+      f(cx, cy);
+    }
+}
+
+}  // namespace
+
+SweptCheck check_swept(const world::Grid2D& g, const std::vector<Eigen::Vector3d>& poses, const BodyBox& body,
+                       const std::vector<Eigen::Vector3d>& clear) {
+  check_grid(g, "check_swept");
+  SweptCheck out;
+  if (g.cells.empty() || poses.empty()) return out;
+  std::vector<std::uint8_t> mark(g.cells.size(), 0);  // 1: under the body once, 2: listed
+  for (const auto& c : clear)
+    if (c.allFinite())
+      for_each_cell_of_box(g, c.x(), c.y(), c.z(), body.half_length + body.margin, body.half_width + body.margin,
+                           [&](int cx, int cy) { mark[static_cast<std::size_t>(cy) * g.width + cx] = 1; });
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    const auto& p = poses[k];
+    if (!p.allFinite()) throw std::invalid_argument("check_swept: pose " + std::to_string(k) + " is not finite");
+    for_each_cell_of_box(g, p.x(), p.y(), p.z(), body.half_length + body.margin, body.half_width + body.margin,
+                         [&](int cx, int cy) {
+                           const std::size_t i = static_cast<std::size_t>(cy) * g.width + cx;
+                           const auto c = static_cast<world::Cell2D>(g.cells[i]);
+                           if (c == world::Cell2D::kFree || c == world::Cell2D::kSeen || mark[i]) return;
+                           mark[i] = 2;
+                           const bool occ = c == world::Cell2D::kOccupied;
+                           (occ ? out.occupied_cells : out.unknown_cells)++;
+                           out.clear = false;
+                           if (out.cells.size() < 4096)
+                             out.cells.push_back({k, cell_centre(g, cx, cy), occ ? world::Cell2D::kOccupied : world::Cell2D::kUnknown});
+                         });
+  }
+  return out;
+}
+
 double motion_cost(const NavigationFunction& nf, const core::SensorConfiguration& from,
                    const core::SensorConfiguration& to, const MotionWeights& w) {
   const float d = nf.at(to.x, to.y);

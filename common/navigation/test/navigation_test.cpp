@@ -467,5 +467,56 @@ TEST(BlockContacts, NearerThanTheRobotBlocked) {
   EXPECT_THROW(block_contacts(g, wrong, {Eigen::Vector2d(1, 0.5)}, 0.5, rx, ry), std::invalid_argument);
 }
 
+// The body's way: a straight walk along x past an unknown cell beside it, a turn on the spot
+// that sweeps the corners, the cells where the body was taken as free, kSeen as clear.
+TEST(CheckSwept, WalkTurnAndWhereTheBodyWas) {
+  world::Grid2D g = make_grid(60, 40, 0.05);  // 3 x 2 m
+  const BodyBox body{0.30, 0.25, 0.0};
+  std::vector<Eigen::Vector3d> walk;
+  for (int k = 0; k <= 20; ++k) walk.emplace_back(0.5 + 0.05 * k, 1.0, 0.0);  // (0.5, 1) to (1.5, 1), yaw 0
+  EXPECT_TRUE(check_swept(g, walk, body, {}).clear);
+  // An unknown cell 0.27 m beside the way's middle: the body (0.25 half-width) does not reach it...
+  auto at = [&](double x, double y) -> std::uint8_t& {
+    return g.cells[static_cast<std::size_t>(std::floor(y / 0.05)) * 60 + static_cast<std::size_t>(std::floor(x / 0.05))];
+  };
+  at(1.0, 1.29) = static_cast<std::uint8_t>(world::Cell2D::kUnknown);  // cell [1.0, 1.05] x [1.25, 1.30]
+  EXPECT_TRUE(check_swept(g, walk, body, {}).clear);
+  // ...the body grown by 2 cm does, from the pose whose box first meets the cell.
+  const SweptCheck grown = check_swept(g, walk, {0.30, 0.25, 0.02}, {});
+  ASSERT_FALSE(grown.clear);
+  ASSERT_EQ(grown.cells.size(), 1u);
+  EXPECT_EQ(grown.unknown_cells, 1u);
+  EXPECT_NEAR(grown.cells[0].centre.x(), 1.025, 1e-9);
+  EXPECT_NEAR(grown.cells[0].centre.y(), 1.275, 1e-9);
+  EXPECT_EQ(grown.cells[0].pose, 4u);  // x = 0.70: the grown front at 1.02 (at 0.65: 0.97), the cell from 1.0
+  // A cell the box would cover, seen in part (kSeen): clear; occupied: counted as such.
+  at(1.2, 1.1) = static_cast<std::uint8_t>(world::Cell2D::kSeen);
+  EXPECT_TRUE(check_swept(g, walk, body, {}).clear);
+  at(1.2, 1.1) = static_cast<std::uint8_t>(world::Cell2D::kOccupied);
+  const SweptCheck occ = check_swept(g, walk, body, {});
+  EXPECT_FALSE(occ.clear);
+  EXPECT_EQ(occ.occupied_cells, 1u);
+  EXPECT_EQ(occ.cells[0].state, world::Cell2D::kOccupied);
+  // ...unless the body stood there (a pose of `clear` covers it).
+  EXPECT_TRUE(check_swept(g, walk, body, {Eigen::Vector3d(1.2, 1.0, 0.0)}).clear);
+  at(1.2, 1.1) = static_cast<std::uint8_t>(world::Cell2D::kFree);
+  // A turn on the spot at (2.0, 1.0) by 90 degrees sweeps the corners' circle (0.39 m): on a 2 cm
+  // grid, the unknown cell [2.26, 2.28] x [1.26, 1.28] lies outside the box at both ends (yaw 0: y
+  // up to 1.25, yaw 90: x up to 2.25), and the front corner passes through it.
+  g = make_grid(150, 100, 0.02);
+  g.cells[static_cast<std::size_t>(63) * 150 + 113] = static_cast<std::uint8_t>(world::Cell2D::kUnknown);
+  std::vector<Eigen::Vector3d> turn;
+  for (int k = 0; k <= 18; ++k) turn.emplace_back(2.0, 1.0, k * M_PI / 36);
+  EXPECT_TRUE(check_swept(g, {turn.front()}, body, {}).clear);
+  EXPECT_TRUE(check_swept(g, {turn.back()}, body, {}).clear);
+  const SweptCheck t = check_swept(g, turn, body, {});
+  EXPECT_FALSE(t.clear);
+  EXPECT_GT(t.cells[0].pose, 0u);
+  EXPECT_LT(t.cells[0].pose, turn.size() - 1);
+  // Off the grid: nothing to cover; a non-finite pose is an error.
+  EXPECT_TRUE(check_swept(g, {Eigen::Vector3d(-5, -5, 0)}, body, {}).clear);
+  EXPECT_THROW(check_swept(g, {Eigen::Vector3d(std::nan(""), 1, 0)}, body, {}), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace vsearch::navigation

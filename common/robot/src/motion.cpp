@@ -194,7 +194,7 @@ ViewGoal view_goal(const core::SensorConfiguration& goal, double arrival_heading
 // --- time_parametrise -------------------------------------------------------------------------
 
 Trajectory time_parametrise(const RobotPose& start, const std::vector<Eigen::Vector2d>& path, double final_yaw,
-                            double head_pan, double head_tilt, const core::RobotDescription& robot) {
+                            double head_pan, double head_tilt, const core::RobotDescription& robot, Gait gait) {
   require_finite(start.body.x, "start.body.x");
   require_finite(start.body.y, "start.body.y");
   require_finite(start.body.yaw, "start.body.yaw");
@@ -231,8 +231,14 @@ Trajectory time_parametrise(const RobotPose& start, const std::vector<Eigen::Vec
   const std::vector<Eigen::Vector2d> v = walk_vertices(Eigen::Vector2d(start.body.x, start.body.y), path);
   for (std::size_t i = 1; i < v.size(); ++i) {
     const Eigen::Vector2d d = v[i] - v[i - 1];
-    turn_to(std::atan2(d.y(), d.x()));
-    cur.t += d.norm() / robot.walking_speed;  // > 0: the vertices are at least 1e-6 m apart
+    double speed = robot.walking_speed;
+    if (gait == Gait::kHoldYaw) {  // sideways or backwards: at most half the speed
+      const double off = std::abs(wrap_angle(std::atan2(d.y(), d.x()) - cur.pose.body.yaw));
+      speed *= std::max(0.5, std::cos(off));
+    } else {
+      turn_to(std::atan2(d.y(), d.x()));
+    }
+    cur.t += d.norm() / speed;  // > 0: the vertices are at least 1e-6 m apart
     cur.pose.body.x = v[i].x();
     cur.pose.body.y = v[i].y();
     traj.points.push_back(cur);

@@ -90,6 +90,33 @@ TEST(TimeParametrise, TurnWalkTurnHead) {
   EXPECT_NEAR(tr.points.back().pose.head_tilt, -30 * kDeg, kEps);
 }
 
+// Holding the yaw: the same path (north 1 m, facing east) walked sideways at half the speed (8 s),
+// no turn on the way, then the turn to the final yaw (90 deg: 3 s), then the head.
+TEST(TimeParametrise, HoldingTheYawWalksSideways) {
+  std::vector<Eigen::Vector2d> path{{0.0, 0.0}};
+  append_steps(path, 0, 1, 10);
+  const Trajectory tr = time_parametrise(pose(0, 0, 0), path, M_PI / 2, 0.0, 0.0, kRobot, Gait::kHoldYaw);
+  expect_well_formed(tr);
+  ASSERT_EQ(tr.points.size(), 3u);  // start, end of the walk, end of the turn
+  EXPECT_NEAR(tr.points[1].t, 8.0, kEps);
+  EXPECT_NEAR(tr.points[1].pose.body.yaw, 0.0, kEps);
+  EXPECT_NEAR(tr.points[1].pose.body.y, 1.0, kEps);
+  EXPECT_NEAR(tr.duration(), 11.0, kEps);
+  EXPECT_NEAR(tr.turning(), M_PI / 2, kEps);
+  // Straight ahead it is the usual walk; at 45 degrees off the heading cos(45) of the speed.
+  std::vector<Eigen::Vector2d> ahead{{0.0, 0.0}};
+  append_steps(ahead, 1, 0, 10);
+  EXPECT_NEAR(time_parametrise(pose(0, 0, 0), ahead, 0.0, 0.0, 0.0, kRobot, Gait::kHoldYaw).duration(), 4.0, kEps);
+  std::vector<Eigen::Vector2d> diagonal{{0.0, 0.0}, {1.0, 1.0}};
+  EXPECT_NEAR(time_parametrise(pose(0, 0, 0), diagonal, 0.0, 0.0, 0.0, kRobot, Gait::kHoldYaw).duration(),
+              std::sqrt(2.0) / (0.25 * std::cos(M_PI / 4)), 1e-9);
+  // Every sample keeps the start's yaw until the walk ends.
+  for (const auto& p : tr.samples(0.05, 5 * kDeg))
+    if (p.body.y < 1.0 - 1e-9) {
+      EXPECT_NEAR(p.body.yaw, 0.0, kEps);
+    }
+}
+
 TEST(TimeParametrise, LShapedAStarPath) {
   // 1 m east then 0.5 m north, in cell steps, from (0.05, 0.05) (a cell centre).
   std::vector<Eigen::Vector2d> path{{0.05, 0.05}};

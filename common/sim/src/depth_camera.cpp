@@ -25,6 +25,8 @@ void check(const DepthCameraParams& p) {
   }
   if (!(p.noise_k >= 0.0) || !std::isfinite(p.noise_k)) bad("noise_k must be >= 0");
   if (!(p.outlier_fraction >= 0.0 && p.outlier_fraction <= 1.0)) bad("outlier_fraction must be in [0, 1]");
+  if (p.speckle_min_neighbors < 0 || p.speckle_min_neighbors > 8) bad("speckle_min_neighbors must be in [0, 8]");
+  if (!(p.speckle_tolerance >= 0.0 && p.speckle_tolerance <= 1.0)) bad("speckle_tolerance must be in [0, 1]");
 }
 
 }  // namespace
@@ -94,25 +96,16 @@ DepthFrame render_depth(const Scene& scene, const Eigen::Isometry3d& sensor_pose
     }
   }
 
-  // Pass 2, in pixel order: noise, outliers, points.
+  // Pass 2, in pixel order: noise, outliers (the generator's draws in pixel order).
   std::mt19937_64 rng(params.seed ^ (view_id * kViewMix));
   std::uniform_real_distribution<double> uni(0.0, 1.0);
   std::normal_distribution<double> gauss(0.0, 1.0);
-  f.points.reserve(f.depth.size());
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * w + u;
-      const Eigen::Vector3d dopt = optical(u, v);
-      const double norm = dopt.norm();
-      const Eigen::Vector3d d = rot * (dopt / norm);
-      const double dz = 1.0 / norm;  // z of the unit ray in the optical frame
       const double t = dist[i];
-      if (std::isnan(t)) {
-        f.free_ends.push_back((origin + params.max_range * d).cast<float>());
-        continue;
-      }
-      if (t < 0.0) continue;
-      const double depth = t * dz;
+      if (std::isnan(t) || t < 0.0) continue;
+      const double depth = t / optical(u, v).norm();
       double noisy = depth;
       if (params.outlier_fraction > 0.0 && uni(rng) < params.outlier_fraction) {
         const double lo = std::min(params.min_range, depth);
@@ -120,9 +113,43 @@ DepthFrame render_depth(const Scene& scene, const Eigen::Isometry3d& sensor_pose
       } else if (params.noise_k > 0.0) {
         noisy = depth + params.noise_k * depth * depth * gauss(rng);
       }
-      if (!(noisy > 0.0)) continue;
-      f.depth[i] = static_cast<float>(noisy);
-      f.points.push_back((origin + (noisy / dz) * d).cast<float>());
+      if (noisy > 0.0) f.depth[i] = static_cast<float>(noisy);
+    }
+  }
+  // Pass 3: the speckle filter, then the points and the free ends.
+  std::vector<std::uint8_t> keep(f.depth.size(), 1);
+  if (params.speckle_min_neighbors > 0)
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * w + u;
+        const float z = f.depth[i];
+        if (!(z > 0.0f)) continue;
+        int agree = 0;
+        for (int dv = -1; dv <= 1; ++dv)
+          for (int du = -1; du <= 1; ++du) {
+            if ((!du && !dv) || u + du < 0 || v + dv < 0 || u + du >= w || v + dv >= h) continue;
+            const float n = f.depth[static_cast<std::size_t>(v + dv) * w + (u + du)];
+            agree += n > 0.0f && std::abs(n - z) <= params.speckle_tolerance * z;
+          }
+        keep[i] = agree >= params.speckle_min_neighbors;
+      }
+  f.points.reserve(f.depth.size());
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * w + u;
+      const Eigen::Vector3d dopt = optical(u, v);
+      const double norm = dopt.norm();
+      const Eigen::Vector3d d = rot * (dopt / norm);
+      if (std::isnan(dist[i])) {
+        f.free_ends.push_back((origin + params.max_range * d).cast<float>());
+        continue;
+      }
+      if (!(f.depth[i] > 0.0f)) continue;
+      if (!keep[i]) {
+        f.depth[i] = 0.0f;
+        continue;
+      }
+      f.points.push_back((origin + (f.depth[i] * norm) * d).cast<float>());
     }
   }
   return f;

@@ -643,7 +643,11 @@ std::optional<double> Scene::raycast_among(const Eigen::Vector3d& origin, const 
     Eigen::Vector3d normal;
     double t = 0.0;
     if (octree_cast(*truth_, origin, dir, max_range, t, face, normal)) {
-      best = t;
+      // The hit a hair inside the voxel it met (2 % of a voxel deep), not on its face: a point
+      // on a face is on the boundary of two voxels, and half the points of a floor seen so would
+      // fall in the (free) voxel above it, which the map would then take as an obstacle.
+      const double inset = 0.02 * truth_->getResolution() / std::max(std::abs(dir.dot(normal)), 0.05);
+      best = std::min(t + inset, max_range);
       hit = true;
     }
   }

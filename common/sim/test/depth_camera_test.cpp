@@ -35,6 +35,7 @@ DepthCameraParams exact(int w = 64, int h = 48) {
   p.height = h;
   p.noise_k = 0.0;
   p.outlier_fraction = 0.0;
+  p.speckle_min_neighbors = 0;
   return p;
 }
 
@@ -167,6 +168,19 @@ TEST(DepthCamera, Outliers) {
   }
   EXPECT_GT(outliers, 700);
   EXPECT_LT(outliers, 1300);
+  // The speckle filter takes the lone ones out and keeps the wall: of 0.1 % outliers almost none
+  // stay (one stays only where two neighbours happen to agree with it), of the wall almost all.
+  p.outlier_fraction = 0.001;
+  p.speckle_min_neighbors = 2;
+  const DepthFrame s = render_depth(wall_at(d), facing_x(), p);
+  int kept = 0, left = 0;
+  for (float z : s.depth) {
+    kept += z > 0.0f;
+    left += z > 0.0f && z < d - 1e-4;
+  }
+  EXPECT_EQ(left, 0);
+  EXPECT_GT(kept, 9900);
+  EXPECT_EQ(s.points.size(), static_cast<std::size_t>(kept));
 }
 
 TEST(DepthCamera, DeterministicPerView) {
@@ -210,7 +224,13 @@ TEST(DepthCamera, OctreeScene) {
   }
   const Scene s = Scene::from_octree(std::make_shared<const octomap::OcTree>(tree));
   const DepthFrame f = render_depth(s, core::sensor_pose({0.05, 0.05, 0, 0}, 0.05), exact(9, 7));
-  for (float z : f.depth) ASSERT_NEAR(z, 3.0 - 0.05, 1e-4);  // the voxels' near faces at x = 3.0
+  // The voxels' near faces at x = 3.0, the hit 2 % of a voxel inside (the depth along the axis
+  // of a ray whose inset along it is 0.002 / cos): every point in the wall's voxels, none on a face.
+  for (float z : f.depth) {
+    ASSERT_GT(z, 3.0 - 0.05 + 1e-4);
+    ASSERT_NEAR(z, 3.0 - 0.05 + 0.002, 2e-4);
+  }
+  for (const auto& p : f.points) ASSERT_GT(p.x(), 3.0f);
 }
 
 TEST(DepthCamera, LabFrameTiming) {

@@ -322,9 +322,13 @@ void GroundModel::settle(const Surfaces& s, const GroundParams& p) {
 }
 
 namespace {
-// A step of one voxel between neighbouring columns is what any slope looks like at that
-// resolution: the step allowed is never less than a voxel.
+// Surface heights are voxel centres: a step measured as k voxels may truly be up to one voxel
+// more, so the steps allowed are those the robot climbs whatever the quantisation (step_max less
+// a voxel: at 5 cm one voxel, not two; a 13.8 cm box measured as a 10 cm step is no floor). And a
+// step of one voxel between neighbouring columns is what any slope looks like at that resolution:
+// the step allowed is never less than a voxel.
 GroundParams at_resolution(GroundParams p, double resolution) {
+  p.step_max = std::max(p.step_max - resolution, 0.0) + 1e-3 * resolution;
   p.step_max = std::max(p.step_max, 1.001 * resolution);
   return p;
 }

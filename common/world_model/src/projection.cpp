@@ -2,6 +2,7 @@
 #include "vsearch/world_model/projection.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -9,11 +10,29 @@ namespace vsearch::world {
 
 namespace {
 // An occupied voxel without any occupied 26-neighbour: a lone stereo mismatch, not an obstacle.
+// A speck: the voxel's 26-connected set of occupied voxels has at most kSpeck of them (a bounded
+// search from it). Real surfaces are never so small; stereo mismatches are, alone or two or three
+// together where several views' outliers met.
+constexpr int kSpeck = 3;
 bool isolated(const DenseView& v, int x, int y, int z) {
-  for (int dz = -1; dz <= 1; ++dz)
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx)
-        if ((dx || dy || dz) && v.at(x + dx, y + dy, z + dz) == VoxelState::kOccupied) return false;
+  std::array<Eigen::Vector3i, kSpeck + 1> found;
+  int n = 0;
+  found[n++] = {x, y, z};
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector3i c = found[k];
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (!(dx || dy || dz)) continue;
+          const Eigen::Vector3i q(c.x() + dx, c.y() + dy, c.z() + dz);
+          if (v.at(q.x(), q.y(), q.z()) != VoxelState::kOccupied) continue;
+          bool seen = false;
+          for (int j = 0; j < n && !seen; ++j) seen = found[j] == q;
+          if (seen) continue;
+          if (n == kSpeck) return false;  // a fourth: not a speck
+          found[n++] = q;
+        }
+  }
   return true;
 }
 }  // namespace
@@ -45,7 +64,7 @@ Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool
     auto layer_hi = [&](double base, double top) {
       return std::min(nz - 1, static_cast<int>(std::floor((base + top - o.z()) / g.resolution - 0.5 + eps)));
     };
-    std::vector<int> zlo(plane), zhi(plane), zlow(plane);
+    std::vector<int> zlo(plane), zhi(plane), zlow(plane), zfloor(plane);
     int z_first = nz, z_last = -1;
     std::vector<std::uint8_t> step(plane, 0);
     for (std::size_t i = 0; i < plane; ++i) {
@@ -65,6 +84,7 @@ Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool
         continue;
       }
       zlo[i] = layer_lo(base);
+      zfloor[i] = static_cast<int>(std::floor((base - o.z()) / g.resolution + eps));  // the floor's voxel (its top face at 0 without ground)
       zhi[i] = layer_hi(base, z_max);
       zlow[i] = std::min(zhi[i], layer_hi(base, z_min + partly.low_band));
       if (zlo[i] <= zhi[i]) {
@@ -76,6 +96,7 @@ Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool
       static constexpr std::uint8_t kRank[3] = {1, 0, 2};  // by VoxelState: unknown, free, occupied
       const std::uint8_t* cells = view.cells().data();
       std::fill(rank.begin(), rank.end(), 0);
+      std::vector<std::uint8_t> speck(plane, 0), base_free(plane, 0);
       const bool partial = partly.min_known_free < 1.0;
       std::vector<std::uint16_t> known_free(partial ? plane : 0, 0), low_free(partial ? plane : 0, 0);
       for (int z = z_first; z <= z_last; ++z) {
@@ -84,30 +105,50 @@ Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool
           if (z < zlo[i] || z > zhi[i]) continue;
           std::uint8_t r = kRank[slice[i] % 3];
           if (r == 2 && ignore_isolated &&
-              isolated(view, static_cast<int>(i % g.width), static_cast<int>(i / g.width), z))
+              isolated(view, static_cast<int>(i % g.width), static_cast<int>(i / g.width), z)) {
             r = 1;  // unknown: what is behind the mismatch was not seen either
+            speck[i] = 1;
+          }
           rank[i] = std::max(rank[i], r);
           if (partial && r == 0) {
+            if (z == zlo[i]) base_free[i] = 1;
             ++known_free[i];
             if (z <= zlow[i]) ++low_free[i];
           }
         }
       }
+      // The voxel under the band (between the floor and the band: an object lower than the band's
+      // first voxel's top stands in it) must be known free as well, where the view holds it and it
+      // is not the floor's own voxel (at 0.2 m the band starts one voxel above the floor's).
+      for (std::size_t i = 0; i < plane && partial; ++i)
+        if (zlo[i] >= 1 && zlo[i] - 1 > zfloor[i] && zlo[i] <= zhi[i] &&
+            view.at(static_cast<int>(i % g.width), static_cast<int>(i / g.width), zlo[i] - 1) != VoxelState::kFree)
+          base_free[i] = 0;
       for (std::size_t i = 0; i < plane; ++i) {
         if (zlo[i] > zhi[i]) rank[i] = 1;  // no voxel in the band: unknown
         // Partly seen columns: free when enough of them was seen free and nothing occupied.
-        if (partial && rank[i] == 1 && zlo[i] <= zhi[i]) {
+        // (A column with a speck stays unknown: the speck may be the top of a low object; so does
+        // one whose lowest voxel is not known free: an object one voxel high hides there, the
+        // target on the floor among them, whatever share of the rest was seen.)
+        if (partial && rank[i] == 1 && !speck[i] && base_free[i] && zlo[i] <= zhi[i]) {
           const double need = partly.min_known_free * (zhi[i] - zlo[i] + 1) - 1e-9;
           const double need_low = partly.low_min_known_free * std::max(0, zlow[i] - zlo[i] + 1) - 1e-9;
-          if (known_free[i] >= need && low_free[i] >= need_low) rank[i] = 0;
+          if (known_free[i] >= need && low_free[i] >= need_low) {
+            rank[i] = 0;
+          } else if (partly.seen_fraction <= 1.0 &&
+                     known_free[i] >= partly.seen_fraction * (zhi[i] - zlo[i] + 1) - 1e-9 &&
+                     low_free[i] >= partly.seen_fraction * std::max(0, zlow[i] - zlo[i] + 1) - 1e-9) {
+            rank[i] = 3;
+          }
         }
         if (step[i]) rank[i] = 2;  // a step the robot cannot climb
       }
     }
   }
-  static constexpr std::uint8_t kCell[3] = {static_cast<std::uint8_t>(Cell2D::kFree),
+  static constexpr std::uint8_t kCell[4] = {static_cast<std::uint8_t>(Cell2D::kFree),
                                             static_cast<std::uint8_t>(Cell2D::kUnknown),
-                                            static_cast<std::uint8_t>(Cell2D::kOccupied)};
+                                            static_cast<std::uint8_t>(Cell2D::kOccupied),
+                                            static_cast<std::uint8_t>(Cell2D::kSeen)};
   g.cells.resize(plane);
   for (std::size_t i = 0; i < plane; ++i) g.cells[i] = kCell[rank[i]];
   return g;

@@ -186,15 +186,20 @@ TEST(Projection, ColumnsOccupiedUnknownFree) {
 // ones (even diagonally) are an obstacle.
 TEST(Projection, IsolatedVoxelsAreNotObstacles) {
   OccupancyMap map;
-  set_voxels(map, box(0, 5, 0, 0, 0, 39, kF));
-  set_voxels(map, {{1, 0, 16, kO}, {4, 0, 20, kO}, {5, 0, 21, kO}});
-  const DenseView view = view_of(map, 0, 5, 0, 0, 0, 39);
+  set_voxels(map, box(0, 9, 0, 0, 0, 39, kF));
+  // A lone voxel (column 1), a speck of three across columns 4 and 5, a surface of four (7, 8).
+  set_voxels(map, {{1, 0, 16, kO}, {4, 0, 20, kO}, {5, 0, 21, kO}, {5, 0, 22, kO}});
+  set_voxels(map, {{7, 0, 10, kO}, {7, 0, 11, kO}, {8, 0, 12, kO}, {8, 0, 13, kO}});
+  const DenseView view = view_of(map, 0, 9, 0, 0, 0, 39);
   const Grid2D g = project_obstacles(view, 0.0, 1.8);
   EXPECT_EQ(g.at(1, 0), Cell2D::kUnknown);
-  EXPECT_EQ(g.at(4, 0), Cell2D::kOccupied);
-  EXPECT_EQ(g.at(5, 0), Cell2D::kOccupied);
+  EXPECT_EQ(g.at(4, 0), Cell2D::kUnknown);
+  EXPECT_EQ(g.at(5, 0), Cell2D::kUnknown);
+  EXPECT_EQ(g.at(7, 0), Cell2D::kOccupied);
+  EXPECT_EQ(g.at(8, 0), Cell2D::kOccupied);
   EXPECT_EQ(g.at(2, 0), Cell2D::kFree);
   EXPECT_EQ(project_obstacles(view, 0.0, 1.8, false).at(1, 0), Cell2D::kOccupied);
+  EXPECT_EQ(project_obstacles(view, 0.0, 1.8, false).at(4, 0), Cell2D::kOccupied);
 }
 
 // A column seen in part: unknown by default, free from min_known_free of it seen free, and
@@ -202,7 +207,7 @@ TEST(Projection, IsolatedVoxelsAreNotObstacles) {
 TEST(Projection, PartlySeenColumns) {
   OccupancyMap map;
   set_voxels(map, box(0, 2, 0, 0, 0, 24, kF));  // voxels 0..24 of 0..35 (0.0..1.8 m): 25 of 36 free
-  set_voxels(map, {{2, 0, 5, kO}, {2, 0, 6, kO}});
+  set_voxels(map, {{2, 0, 5, kO}, {2, 0, 6, kO}, {2, 0, 7, kO}, {2, 0, 8, kO}});
   const DenseView view = view_of(map, 0, 2, 0, 0, 0, 39);
   auto rule = [](double share) { return PartlySeen{share, 0.6, 0.9}; };
   EXPECT_EQ(project_obstacles(view, 0.0, 1.8).at(0, 0), Cell2D::kUnknown);
@@ -214,8 +219,41 @@ TEST(Projection, PartlySeenColumns) {
   OccupancyMap far;
   set_voxels(far, box(0, 0, 0, 0, 10, 35, kF));  // 0.5..1.8 m free, 0..0.5 m unseen: 26 of 36
   const DenseView fv = view_of(far, 0, 0, 0, 0, 0, 39);
-  EXPECT_EQ(project_obstacles(fv, 0.0, 1.8, true, PartlySeen{0.7, 0.0, 0.9}).at(0, 0), Cell2D::kFree);
+  // Without a low band its share is enough, but its lowest voxel is not known free: still unknown;
+  // seen down to the floor it is free.
+  EXPECT_EQ(project_obstacles(fv, 0.0, 1.8, true, PartlySeen{0.7, 0.0, 0.9}).at(0, 0), Cell2D::kUnknown);
   EXPECT_EQ(project_obstacles(fv, 0.0, 1.8, true, PartlySeen{0.7, 0.6, 0.9}).at(0, 0), Cell2D::kUnknown);
+  set_voxels(far, {{0, 0, 0, kF}});
+  EXPECT_EQ(project_obstacles(view_of(far, 0, 0, 0, 0, 0, 39), 0.0, 1.8, true, PartlySeen{0.7, 0.0, 0.9}).at(0, 0),
+            Cell2D::kFree);
+  // All seen free but the lowest voxel: a box one voxel high may stand there, unknown.
+  OccupancyMap low;
+  set_voxels(low, box(0, 0, 0, 0, 1, 35, kF));  // 35 of 36 free, the low band 11 of 12
+  EXPECT_EQ(project_obstacles(view_of(low, 0, 0, 0, 0, 0, 39), 0.0, 1.8, true, PartlySeen{0.7, 0.6, 0.9, 0.5}).at(0, 0),
+            Cell2D::kUnknown);
+  set_voxels(low, {{0, 0, 0, kF}});
+  EXPECT_EQ(project_obstacles(view_of(low, 0, 0, 0, 0, 0, 39), 0.0, 1.8, true, PartlySeen{0.7, 0.6, 0.9}).at(0, 0),
+            Cell2D::kFree);
+}
+
+// Seen in part for the body's way: a column not free by the rule but with seen_fraction of it and
+// of its low band known free, nothing occupied, is kSeen; less seen, or an occupied voxel, is not.
+TEST(Projection, SeenForTheWay) {
+  OccupancyMap map;
+  set_voxels(map, box(0, 0, 0, 0, 0, 19, kF));  // column 0: 0..1.0 m free of 0..1.8 m: 20 of 36, low band all
+  set_voxels(map, box(1, 1, 0, 0, 0, 14, kF));  // column 1: 15 of 36 (42 %)
+  set_voxels(map, box(2, 2, 0, 0, 0, 19, kF));  // column 2: as column 0, with an occupied voxel above
+  set_voxels(map, {{2, 0, 30, kO}, {2, 0, 31, kO}, {2, 0, 32, kO}, {2, 0, 33, kO}});
+  set_voxels(map, box(3, 3, 0, 0, 12, 35, kF));  // column 3: 24 of 36 but its low band (0..0.6 m) unseen
+  const DenseView view = view_of(map, 0, 3, 0, 0, 0, 39);
+  const PartlySeen rule{0.7, 0.6, 0.9, 0.5};
+  const Grid2D g = project_obstacles(view, 0.0, 1.8, true, rule);
+  EXPECT_EQ(g.at(0, 0), Cell2D::kSeen);
+  EXPECT_EQ(g.at(1, 0), Cell2D::kUnknown);
+  EXPECT_EQ(g.at(2, 0), Cell2D::kOccupied);
+  EXPECT_EQ(g.at(3, 0), Cell2D::kUnknown);
+  // Off by default: unknown.
+  EXPECT_EQ(project_obstacles(view, 0.0, 1.8, true, PartlySeen{0.7, 0.6, 0.9}).at(0, 0), Cell2D::kUnknown);
 }
 
 }  // namespace

@@ -93,6 +93,35 @@ struct Path {
 std::optional<Path> astar(const world::Grid2D& grid, const std::vector<std::uint8_t>& blocked, double from_x,
                           double from_y, double to_x, double to_y);
 
+// What the body's box covers along a motion, in the robot's map: the poses (x, y, yaw: the
+// samples of a time-parametrised motion, as the simulator checks them), each body box (half_length
+// along the yaw, half_width across) grown by margin. A cell counts as covered when the grown box
+// meets its square. Cells covered so (the grown box) at the poses of `clear` (where the body
+// stands now, where it has walked) are free whatever the map says: the body was there. The motion
+// is clear when it covers only free cells (kFree, kSeen); else the check lists the covered cells that are not
+// (each once, in the order the motion first covers them, at most 4096) and counts them.
+struct SweptCheck {
+  struct Cell {
+    std::size_t pose = 0;  // index of the first pose that covers it
+    Eigen::Vector2d centre{0, 0};
+    world::Cell2D state = world::Cell2D::kUnknown;
+  };
+  bool clear = true;
+  std::vector<Cell> cells;
+  std::size_t unknown_cells = 0, occupied_cells = 0;
+};
+struct BodyBox {
+  double half_length = 0.30, half_width = 0.25, margin = 0.0;
+};
+SweptCheck check_swept(const world::Grid2D& grid, const std::vector<Eigen::Vector3d>& poses, const BodyBox& body,
+                       const std::vector<Eigen::Vector3d>& clear);
+
+// Whether a map of this resolution can show the body's way clear: up to 0.1 m. Coarser (0.2 m
+// outdoor maps) a cell is a third of the body wide and the voxel above the floor holds the
+// floor's own surface steps: the gateway walks such maps as before the check (unseen floor near
+// the body walkable, contacts as obstacles) and the planner looks first with views.
+inline bool way_checkable(double resolution) { return resolution <= 0.1 + 1e-9; }
+
 struct MotionWeights {
   double alpha_nf = 1.0;  // all >= 0
   double alpha_p = 0.0;

@@ -109,7 +109,13 @@ ViewGoal view_goal(const core::SensorConfiguration& goal, double arrival_heading
 // Head angles are taken as given (view_goal keeps them within the limits).
 // Throws std::invalid_argument on non-finite input (a pose field, a path point, final_yaw, the
 // head angles) or robot speeds that are not finite and > 0.
+// The gait: turn to face each segment and walk it forwards (kTurnAndWalk, above), or keep the
+// start's yaw and walk every segment as it lies, sideways or backwards too (kHoldYaw: HRP-2 steps
+// in any direction; at walking_speed * max(0.5, cos(angle off the heading)), so half the speed
+// sideways and backwards), then turn to final_yaw at the end: the body sweeps no turn on the way.
+enum class Gait { kTurnAndWalk, kHoldYaw };
 Trajectory time_parametrise(const RobotPose& start, const std::vector<Eigen::Vector2d>& path, double final_yaw,
-                            double head_pan, double head_tilt, const core::RobotDescription& robot);
+                            double head_pan, double head_tilt, const core::RobotDescription& robot,
+                            Gait gait = Gait::kTurnAndWalk);
 
 }  // namespace vsearch::robot

@@ -1,6 +1,6 @@
 // The simulated stereo head's depth: a pinhole depth image rendered by ray casting the scene
 // at a sensor pose, with stereo-like noise (sigma = noise_k * depth^2 along the ray) and a few
-// spurious points (mismatches), turned into a world-frame cloud.
+// spurious points (mismatches) that a speckle filter mostly removes, turned into a world-frame cloud.
 #pragma once
 
 #include "vsearch/sim/scene.hpp"
@@ -21,6 +21,12 @@ struct DepthCameraParams {
   double max_range = 6.0;          // farther: no depth (ray cut there, free space)
   double noise_k = 0.001;          // depth noise sigma = noise_k * d^2 (metres)
   double outlier_fraction = 0.0005;  // share of pixels with a spurious depth
+  // The stereo pipeline's speckle filter (as OpenCV's filterSpeckles after block matching): a pixel
+  // whose depth agrees (within speckle_tolerance of it) with fewer than speckle_min_neighbors of
+  // its 8 neighbours has no depth. Lone mismatches go; surfaces, edges and thin poles (two
+  // neighbours along them) stay. speckle_min_neighbors 0: no filter.
+  int speckle_min_neighbors = 2;
+  double speckle_tolerance = 0.05;
   std::uint64_t seed = 1;
 };
 

@@ -13,7 +13,10 @@
 
 namespace vsearch::world {
 
-enum class Cell2D : std::uint8_t { kFree = 0, kOccupied = 1, kUnknown = 2 };
+// kSeen: a column seen in part with nothing occupied (PartlySeen::seen_fraction), less than the
+// free rule asks: unknown to the reachable area, NF and A*, clear to the check of the body's way
+// (navigation::check_swept). Any other value reads as unknown.
+enum class Cell2D : std::uint8_t { kFree = 0, kOccupied = 1, kUnknown = 2, kSeen = 3 };
 
 struct Grid2D {
   double resolution = 0.0;
@@ -33,17 +36,25 @@ struct Grid2D {
 
 // Voxels of the view whose centre lies in [z_min, z_max] take part (make the view span that
 // range: of_known covers all known space). A column without any such voxel is unknown.
-// ignore_isolated: an occupied voxel with no occupied 26-neighbour (a lone stereo mismatch; real
-// surfaces are never one voxel alone) counts as unknown, not as an obstacle.
+// ignore_isolated: an occupied voxel of a speck (its 26-connected set of occupied voxels has at most
+// 3 of them: stereo mismatches, alone or where a few views' outliers met; real surfaces are never
+// so small) counts as unknown, not as an obstacle.
 // Partly seen columns. A column is rarely seen whole (near the robot its top is above the
 // camera's view and its foot below it). With min_known_free < 1 a column with no occupied voxel
 // is free when at least min_known_free of its voxels in [z_min, z_max] are known free and at
 // least low_min_known_free of those in its low band [z_min, z_min + low_band] (where low
-// obstacles, crates, seats, hide below what a distant view sees), else unknown.
+// obstacles, crates, seats, hide below what a distant view sees), and its lowest voxel and the one
+// under it (between the floor and the band, where the view holds it) are known free, else unknown:
+// an object one voxel high (a small box on the floor, the target among them) hides in no share,
+// nor one whose top is inside the band's first voxel (rays over it find that voxel free). A column with a speck (above) stays unknown too: the speck may be such an
+// object's top seen in part.
+// A column that is not free so but has at least seen_fraction of its voxels, and of its low band,
+// known free (and its lowest voxel, no speck, nothing occupied) is kSeen (seen_fraction > 1: never).
 struct PartlySeen {
   double min_known_free = 1.0;  // 1: every voxel must be known free (the strict rule)
   double low_band = 0.6;        // metres above z_min
   double low_min_known_free = 0.9;
+  double seen_fraction = 2.0;
 };
 // With a ground model over the view's x, y grid (surfaces_of(view)), z_min and z_max are heights
 // above each column's floor, and the ground model's steps are obstacles.
