@@ -390,6 +390,7 @@ void PlannerNode::handle(const msg::CandidateSet& c) {
     navigation::block_contacts(d.grid, d.open, mission_.contacts, r, body.x(), body.y());
   }
   // The gateway looks at unseen floor before it walks it (on maps fine enough to show the way).
+  d.seen = d.blocked;
   if (config_.gateway_looks && navigation::way_checkable(d.grid.resolution)) d.blocked = d.open;
   d.nf = navigation::navigation_function(d.grid, d.open, body.x(), body.y());
   // Candidate examination: the distance criterion on NF, then the best K by visibility.
@@ -622,6 +623,7 @@ void PlannerNode::finish(const char* why) {
     mission_.grid = d.grid;
     mission_.blocked = d.blocked;
     mission_.open = d.open;
+    mission_.seen = d.seen;
     mission_.safe_nf = {};
     mission_.map_version = d.map_version;
     core::log_info("decision ", d.id, " at map version ", d.map_version, " in ", ms, " ms: ", reason, ", best Imax ",
@@ -1019,6 +1021,14 @@ void PlannerNode::handle(const msg::ViewReached& v) {
   }
   counters_.add("mission.refused");
   m.refused_goals.push_back(m.pending);
+  // A way the gateway could not see free from where the robot stands: the rest of this decision
+  // walks on seen floor only, and a goal beyond unseen floor is approached by looking first (a view
+  // from where the seen floor ends).
+  if (v.refusal_counter() == "rejected.unseen_way" && m.seen.size() == m.grid.cells.size() && m.blocked != m.seen) {
+    m.blocked = m.seen;
+    m.safe_nf = {};
+    counters_.add("mission.unseen_way_look_first");
+  }
   core::log_warn("mission: the gateway did not reach ", describe(m.pending), ": ", v.refusal_reason(), " (",
                  v.refusal_counter(), ")");
   if (m.refused >= static_cast<std::uint32_t>(config_.max_refusals)) {

@@ -205,7 +205,8 @@ class PlannerNode {
     std::vector<std::optional<Rated>> ratings;  // by candidate index
     std::map<std::uint64_t, Job> jobs;
     world::Grid2D grid;
-    std::vector<std::uint8_t> blocked;  // the walk: the body on seen floor
+    std::vector<std::uint8_t> blocked;  // the walk: the body on seen floor (the open mask when the gateway looks)
+    std::vector<std::uint8_t> seen;     // the body on seen floor
     std::vector<std::uint8_t> open;     // NF: unseen floor walkable
     navigation::NavigationFunction nf;  // on open
     core::SensorConfiguration current;
@@ -320,7 +321,7 @@ class PlannerNode {
     msg::CandidateSet set;                // the last decision's candidates
     std::uint64_t reachable_cells = 0;    // their reachable area's
     world::Grid2D grid;
-    std::vector<std::uint8_t> blocked, open;  // the last decision's (see Decision)
+    std::vector<std::uint8_t> blocked, open, seen;  // the last decision's (see Decision)
     navigation::NavigationFunction safe_nf;   // on blocked, from the robot (computed when needed)
     std::map<std::string, std::uint64_t> stall_reasons;
     Clock::time_point phase_since;

@@ -1,7 +1,7 @@
 # Multi-process tests: real services as processes, real DDS, on private domains
 # (bus_test 41, perception loop 42, bad input 43/44, visibility map 45/46, planner 47/48/49,
-# explore 50, gateway 51/52, search 53-55, record 63-67, security 68, multihost 72, survival 73/74,
-# real maps 75).
+# explore 50, gateway 51/52/57/58, search 53-55, record 63-67, security 68, multihost 72, survival 73/74,
+# real maps 75, live view 76/77).
 add_library(vsearch_test_harness STATIC harness.cpp)
 target_link_libraries(vsearch_test_harness PUBLIC vsearch_process vsearch_bus GTest::gtest)
 target_compile_definitions(vsearch_test_harness PRIVATE VSEARCH_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")

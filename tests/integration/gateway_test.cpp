@@ -3,7 +3,11 @@
 //   head's limits, a goal no footprint path reaches) are refused with the reason and the counter,
 //   and the gateway goes on to reach the next valid one;
 // - domain 52: the planner's mission, the test standing in for the gateway: a refused next view
-//   is counted and the planner sends the next candidate instead of stalling.
+//   is counted and the planner sends the next candidate instead of stalling;
+// - domain 57: a walk over floor the map has not seen free is looked at first (glances: depth
+//   clouds the map server integrates, no views), then walked without a contact, and walked back;
+// - domain 58: with no glance allowed the same walk is refused (rejected.unseen_way) and the robot
+//   stays where it stood.
 #include "harness.hpp"
 
 #include <vsearch/msg/planningPubSubTypes.h>
@@ -12,6 +16,7 @@
 
 #include <cmath>
 #include <deque>
+#include <fstream>
 #include <mutex>
 
 namespace vsearch::testing {
@@ -124,6 +129,79 @@ TEST(Gateway, RefusesBadNextViewsWithTheReasonAndGoesOn) {
   const auto stats = h.requester.call("hrp2_gateway", "stats", "", 10s);
   ASSERT_TRUE(stats && stats->error_code == 0);
   EXPECT_GT(nlohmann::json::parse(stats->body_json).at("head_rotation_rad").get<double>(), 0.0);
+}
+
+// The gateway with sim_plant and the map server, the initial view taken (the robot at (1, 2) in the
+// small room, facing +x): the map has seen the floor ahead from afar only.
+struct WayFixture {
+  TempDir tmp;
+  ServiceHarness h;
+  std::unique_ptr<bus::Writer<msg::NextViewPubSubType>> out;
+  std::unique_ptr<Inbox<msg::ViewReachedPubSubType, msg::ViewReached>> reached;
+  WayFixture(int domain, const std::string& name, const nlohmann::json& gateway_config)
+      : tmp(name), h(domain, tmp.path / "logs") {
+    const auto cfg = tmp.path / "gateway.json";
+    std::ofstream(cfg) << gateway_config.dump();
+    h.start("sim_plant", {"--scene", small_room()});
+    h.start("map_server", {});
+    h.start("hrp2_gateway", {"--config", cfg.string()});
+    out = h.participant.writer<msg::NextViewPubSubType>(bus::kNextView);
+    reached = std::make_unique<Inbox<msg::ViewReachedPubSubType, msg::ViewReached>>(h.participant, bus::kViewReached);
+    wait_matched(h, "map_server", bus::kSensorCloud.name);
+    wait_matched(h, "hrp2_gateway", bus::kNextView.name);
+    wait_matched(h, "hrp2_gateway", bus::kMapGrid2D.name);
+    EXPECT_TRUE(out->wait_for_matched(1, 10s));
+    EXPECT_TRUE(reached->reader->wait_for_matched(1, 10s));
+    out->write(next_view(1, 1.0, 2.0, 0, -20));
+    const auto r = reached->next(20s);
+    EXPECT_TRUE(r && r->reached());
+    EXPECT_TRUE(process::Supervisor::wait_until([&] { return h.monitor.counter("map_server", "processed") >= 1; }, 10s));
+    std::this_thread::sleep_for(300ms);  // the gateway's 2D map of version 1
+  }
+};
+
+TEST(Gateway, LooksAtTheWayBeforeItWalksIt) {
+  WayFixture f(57, "way_looked", nlohmann::json::object());
+  f.out->write(next_view(2, 1.8, 2.0, 0, -20));
+  auto r = f.reached->next(60s);
+  ASSERT_TRUE(r);
+  EXPECT_TRUE(r->reached()) << r->refusal_reason();
+  EXPECT_FALSE(r->collision());
+  EXPECT_NEAR(r->config().x(), 1.8, 1e-6);
+  auto stats = f.h.requester.call("hrp2_gateway", "stats", "", 10s);
+  ASSERT_TRUE(stats && stats->error_code == 0);
+  const auto glances = nlohmann::json::parse(stats->body_json).at("glances").get<std::uint64_t>();
+  EXPECT_GE(glances, 1u);
+  // Each glance is a cloud the map server integrated, besides the two views.
+  EXPECT_TRUE(process::Supervisor::wait_until(
+      [&] { return f.h.monitor.counter("map_server", "processed") >= 2 + glances; }, 10s));
+  EXPECT_EQ(r->view_id(), 2 + glances);  // the glances took view ids of their own, before the view
+  // Back where it came from: the body has been there, no glance needed for that part.
+  f.out->write(next_view(3, 1.0, 2.0, 180, -20));
+  r = f.reached->next(60s);
+  ASSERT_TRUE(r);
+  EXPECT_TRUE(r->reached()) << r->refusal_reason();
+  stats = f.h.requester.call("hrp2_gateway", "stats", "", 10s);
+  ASSERT_TRUE(stats && stats->error_code == 0);
+  EXPECT_GE(nlohmann::json::parse(stats->body_json).at("glances").get<std::uint64_t>(), glances);
+  EXPECT_TRUE(process::Supervisor::wait_until([&] { return f.h.monitor.counter("sim_plant", "processed") >= 3 + glances; }, 10s));
+  EXPECT_EQ(f.h.monitor.counter("sim_plant", "collisions"), 0u);
+}
+
+TEST(Gateway, RefusesAWayItCannotSeeFree) {
+  WayFixture f(58, "way_refused", {{"glances_max", 0}});
+  f.out->write(next_view(2, 1.8, 2.0, 0, -20));
+  const auto r = f.reached->next(60s);
+  ASSERT_TRUE(r);
+  EXPECT_FALSE(r->reached());
+  EXPECT_EQ(r->refusal_counter(), "rejected.unseen_way") << r->refusal_reason();
+  EXPECT_NE(r->refusal_reason().find("not seen free"), std::string::npos) << r->refusal_reason();
+  EXPECT_EQ(f.h.monitor.counter("hrp2_gateway", "glances"), 0u);
+  // The robot did not move.
+  const auto st = f.h.requester.call("hrp2_gateway", "stats", "", 10s);
+  ASSERT_TRUE(st && st->error_code == 0);
+  EXPECT_EQ(nlohmann::json::parse(st->body_json).at("distance_m").get<double>(), 0.0);
+  EXPECT_TRUE(f.h.supervisor.running("hrp2_gateway"));
 }
 
 TEST(Gateway, TheMissionGoesOnWithTheNextCandidateAfterARefusal) {
