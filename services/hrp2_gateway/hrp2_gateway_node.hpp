@@ -3,7 +3,17 @@
 // 1. checks the goal: finite, on the current 2D map (map/grid2d), tilt within the head's limits;
 // 2. plans the body path with A* on that map, obstacles inflated for the walking footprint and
 //    safety margin (unknown floor counts as walkable only within free_radius of the robot, as
-//    the planner's navigation function);
+//    the planner's navigation function; with no such path, over floor not seen yet);
+// 2b. checks the body's way (check_way): every pose of the motion, 5 cm / 5 degrees apart, the
+//    body box grown by clear_margin, may cover only cells the map has seen free (kFree, kSeen) or
+//    where the body has been (its trail; where it starts it may turn: the launcher checks it).
+//    What it covers unseen it glances at first: the head turned there, a depth cloud for the map
+//    (map_only: no image, not a view), the lowest edge of the view at the nearest such cell, then
+//    90 % of a field of view higher (three glances a direction, glances_max a next view), and it
+//    waits for the 2D map of it. When the head cannot see it from where the body stands it turns
+//    to face the way first if that turn alone is clear, or takes the other gait (no turn on the
+//    way: HRP-2 steps sideways and backwards). A way that stays unseen is refused
+//    (rejected.unseen_way). Maps coarser than 0.1 m are walked as before (navigation::way_checkable);
 // 3. chooses the body's final yaw and the head pan so that the body turns least and the head
 //    stays within its limits, and time-parametrises the motion (turn, walk, turn, then head) from
 //    the robot description's speeds;
