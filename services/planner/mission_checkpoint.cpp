@@ -63,6 +63,7 @@ void PlannerNode::save_checkpoint() const {
                    {"budget", m.budget},
                    {"views", m.views},
                    {"refused", m.refused},
+                   {"refused_in_row", m.refused_in_row},
                    {"stalls", m.stalls},
                    {"nothing_new", m.nothing_new},
                    {"collisions", m.collisions},
@@ -135,6 +136,7 @@ bool PlannerNode::restore_checkpoint() {
     m.views = j.at("views").get<std::uint32_t>();
     if (m.budget < 1 || m.views > m.budget) throw std::runtime_error("views " + std::to_string(m.views) + " of a budget of " + std::to_string(m.budget));
     m.refused = j.at("refused").get<std::uint32_t>();
+    m.refused_in_row = j.value("refused_in_row", 0u);
     m.stalls = j.at("stalls").get<std::uint32_t>();
     m.nothing_new = j.at("nothing_new").get<std::uint32_t>();
     m.collisions = j.at("collisions").get<std::uint32_t>();

@@ -1001,6 +1001,7 @@ void PlannerNode::handle(const msg::ViewReached& v) {
   }
   if (v.reached()) {
     ++m.views;
+    m.refused_in_row = 0;
     const auto& c = v.config();
     m.pending = {c.x(), c.y(), c.pan(), c.tilt()};
     m.taken.push_back(m.pending);
@@ -1014,6 +1015,7 @@ void PlannerNode::handle(const msg::ViewReached& v) {
     return;
   }
   ++m.refused;
+  ++m.refused_in_row;
   if (v.collision()) {
     ++m.collisions;
     const Eigen::Vector2d at(v.contact().x(), v.contact().y());
@@ -1031,8 +1033,9 @@ void PlannerNode::handle(const msg::ViewReached& v) {
   }
   core::log_warn("mission: the gateway did not reach ", describe(m.pending), ": ", v.refusal_reason(), " (",
                  v.refusal_counter(), ")");
-  if (m.refused >= static_cast<std::uint32_t>(config_.max_refusals)) {
-    end_mission("failed", std::to_string(m.refused) + " next views refused by the gateway, the last: " + v.refusal_reason());
+  if (m.refused_in_row >= static_cast<std::uint32_t>(config_.max_refusals)) {
+    end_mission("failed", std::to_string(m.refused_in_row) + " next views in a row refused by the gateway, the last: " +
+                              v.refusal_reason());
     return;
   }
   if (m.options.empty() && m.views > 0) {  // a restored mission has no option list: decide again

@@ -123,7 +123,7 @@ struct PlannerConfig {
                                             // the best one's below it: nothing left to see
   double repeat_distance = 0.3;       // metres: a goal this near a view taken, ...
   double repeat_angle_deg = 20;       // ...looking this near the same way (pan; searching, tilt too), is a repeat
-  int max_refusals = 20;              // next candidates tried after refusals before the mission ends
+  int max_refusals = 20;              // next views refused in a row (no view reached between) that end the mission
   double view_timeout_s = 120;        // the gateway's answer, the view's map version, its candidates
   // the search
   std::string strategy = "visibility";  // "visibility" (ours), "random", "nearest_frontier", "imax", "oracle"
@@ -305,6 +305,7 @@ class PlannerNode {
     Phase phase = Phase::kIdle;
     bool initial_pending = false;         // started before the robot's state came
     std::uint32_t budget = 0, views = 0, refused = 0, stalls = 0, nothing_new = 0, collisions = 0;
+    std::uint32_t refused_in_row = 0;  // since the last view reached
     std::uint64_t next_view_id = 0;       // the NextView's decision id awaited from the gateway
     std::uint64_t awaited_view = 0;       // the view whose map version is awaited
     std::uint64_t min_version = 0;        // candidates of at least this version
