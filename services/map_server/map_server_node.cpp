@@ -33,6 +33,7 @@ void MapServerConfig::validate() const {
                 "walkable_known_fraction", walkable_known_fraction, "must be in (0, 1]");
   core::require(std::isfinite(walk_seen_fraction) && walk_seen_fraction > 0 && walk_seen_fraction <= 2, c,
                 "walk_seen_fraction", walk_seen_fraction, "must be in (0, 2] (above 1: off)");
+  core::require(std::isfinite(free_to) && free_to >= 0 && free_to <= 3, c, "free_to", free_to, "must be in [0, 3] m");
   core::require(bounds_min.size() == bounds_max.size() && (bounds_min.empty() || bounds_min.size() == 3), c,
                 "bounds_min", static_cast<double>(bounds_min.size()), "bounds_min and bounds_max: both [x, y, z] or both empty");
   for (std::size_t a = 0; a < bounds_min.size(); ++a)
@@ -72,6 +73,7 @@ MapServerConfig MapServerConfig::from_json(const nlohmann::json& j) {
   r.get("z_floor", cfg.z_floor);
   r.get("walkable_known_fraction", cfg.walkable_known_fraction);
   r.get("walk_seen_fraction", cfg.walk_seen_fraction);
+  r.get("free_to", cfg.free_to);
   r.get("snapshot_every", cfg.snapshot_every);
   r.get("state_dir", cfg.state_dir);
   r.get("export_dir", cfg.export_dir);
@@ -100,7 +102,7 @@ nlohmann::json MapServerConfig::to_json() const {
   return {{"resolution", map.resolution}, {"prob_hit", map.prob_hit}, {"prob_miss", map.prob_miss},
           {"max_range", max_range}, {"min_range", min_range}, {"max_points", max_points}, {"outlier_radius", filter.outlier_radius},
           {"outlier_min_neighbors", filter.outlier_min_neighbors}, {"z_floor", z_floor}, {"walkable_known_fraction", walkable_known_fraction},
-          {"walk_seen_fraction", walk_seen_fraction},
+          {"walk_seen_fraction", walk_seen_fraction}, {"free_to", free_to},
           {"snapshot_every", snapshot_every}, {"state_dir", state_dir}, {"export_dir", export_dir}, {"bounds_min", bounds_min},
           {"bounds_max", bounds_max}, {"coverage_mask", coverage_mask}, {"target_search", target_search},
           {"target_resolution", target.resolution}, {"target_z_max", target.z_max}, {"detector_rmin", target.detector.rmin},
@@ -467,12 +469,12 @@ void MapServerNode::publish_grid() {
       where.floor_z = feet_->z();
       where.ground.step_max = config_.step_max;
       g = world::project_on_ground(map_, lo.x(), lo.y(), hi.x(), hi.y(), config_.z_floor, config_.z_head, where, true,
-                                   world::PartlySeen{config_.walkable_known_fraction, 0.6, 0.9, config_.walk_seen_fraction});
+                                   world::PartlySeen{config_.walkable_known_fraction, 0.6, 0.9, config_.walk_seen_fraction, config_.free_to});
     } else {
       // (From a voxel under the band: the partly-seen rule looks at it.)
       world::Box box{{lo.x(), lo.y(), config_.z_floor - config_.map.resolution}, {hi.x(), hi.y(), config_.z_head}};
       g = world::project_obstacles(world::DenseView::of(map_, box), config_.z_floor, config_.z_head, true,
-                                   world::PartlySeen{config_.walkable_known_fraction, 0.6, 0.9, config_.walk_seen_fraction});
+                                   world::PartlySeen{config_.walkable_known_fraction, 0.6, 0.9, config_.walk_seen_fraction, config_.free_to});
     }
   }
   msg::Grid2D m = bus::to_msg(g, msg::GRID_OBSTACLES);

@@ -45,8 +45,11 @@ struct MapServerConfig {
   std::size_t max_points = 1000000;     // larger clouds are refused
   double walkable_known_fraction = 0.7; // a column this much seen free (its low band 90 %, nothing
                                         // occupied) is free: world::PartlySeen
-  double walk_seen_fraction = 0.5;      // one seen this much (and its low band), nothing occupied, is
-                                        // kSeen: the body may pass over it (the gateway's check of the way)
+  double walk_seen_fraction = 0.5;      // one seen this much, seen free without a gap up to 0.9 m, nothing
+                                        // occupied, is kSeen: the body may pass over it (the gateway's check)
+  double free_to = 0.9;                 // a kSeen column is seen free without a gap from the band's bottom
+                                        // up to this far above the floor (a table top unseen over floor seen
+                                        // under it must not pass)
   double z_floor = 0.10;                // 2D projection from this height (below the top of a box of 0.14 m on
                                         // the floor, the target itself: the robot must not kick it)...
   double z_head = 1.55;                 // ...up to the top of the robot's head (robot description: footprint.height),

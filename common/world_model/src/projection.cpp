@@ -64,7 +64,7 @@ Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool
     auto layer_hi = [&](double base, double top) {
       return std::min(nz - 1, static_cast<int>(std::floor((base + top - o.z()) / g.resolution - 0.5 + eps)));
     };
-    std::vector<int> zlo(plane), zhi(plane), zlow(plane), zfloor(plane);
+    std::vector<int> zlo(plane), zhi(plane), zlow(plane), zfloor(plane), zseen(plane);
     int z_first = nz, z_last = -1;
     std::vector<std::uint8_t> step(plane, 0);
     for (std::size_t i = 0; i < plane; ++i) {
@@ -87,6 +87,7 @@ Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool
       zfloor[i] = static_cast<int>(std::floor((base - o.z()) / g.resolution + eps));  // the floor's voxel (its top face at 0 without ground)
       zhi[i] = layer_hi(base, z_max);
       zlow[i] = std::min(zhi[i], layer_hi(base, z_min + partly.low_band));
+      zseen[i] = std::min(zhi[i], layer_hi(base, partly.free_to));
       if (zlo[i] <= zhi[i]) {
         z_first = std::min(z_first, zlo[i]);
         z_last = std::max(z_last, zhi[i]);
@@ -97,6 +98,7 @@ Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool
       const std::uint8_t* cells = view.cells().data();
       std::fill(rank.begin(), rank.end(), 0);
       std::vector<std::uint8_t> speck(plane, 0), base_free(plane, 0);
+      std::vector<int> run(plane, 0);  // voxels known free without a gap from the band's lowest
       const bool partial = partly.min_known_free < 1.0;
       std::vector<std::uint16_t> known_free(partial ? plane : 0, 0), low_free(partial ? plane : 0, 0);
       for (int z = z_first; z <= z_last; ++z) {
@@ -112,6 +114,7 @@ Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool
           rank[i] = std::max(rank[i], r);
           if (partial && r == 0) {
             if (z == zlo[i]) base_free[i] = 1;
+            if (z == zlo[i] + run[i]) ++run[i];
             ++known_free[i];
             if (z <= zlow[i]) ++low_free[i];
           }
@@ -133,11 +136,12 @@ Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool
         if (partial && rank[i] == 1 && !speck[i] && base_free[i] && zlo[i] <= zhi[i]) {
           const double need = partly.min_known_free * (zhi[i] - zlo[i] + 1) - 1e-9;
           const double need_low = partly.low_min_known_free * std::max(0, zlow[i] - zlo[i] + 1) - 1e-9;
+          const bool gapless = partly.free_to > 0.0 && zlo[i] + run[i] - 1 >= zseen[i];
           if (known_free[i] >= need && low_free[i] >= need_low) {
             rank[i] = 0;
           } else if (partly.seen_fraction <= 1.0 &&
                      known_free[i] >= partly.seen_fraction * (zhi[i] - zlo[i] + 1) - 1e-9 &&
-                     low_free[i] >= partly.seen_fraction * std::max(0, zlow[i] - zlo[i] + 1) - 1e-9) {
+                     gapless) {
             rank[i] = 3;
           }
         }

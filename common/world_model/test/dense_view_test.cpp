@@ -246,12 +246,21 @@ TEST(Projection, SeenForTheWay) {
   set_voxels(map, {{2, 0, 30, kO}, {2, 0, 31, kO}, {2, 0, 32, kO}, {2, 0, 33, kO}});
   set_voxels(map, box(3, 3, 0, 0, 12, 35, kF));  // column 3: 24 of 36 but its low band (0..0.6 m) unseen
   const DenseView view = view_of(map, 0, 3, 0, 0, 0, 39);
-  const PartlySeen rule{0.7, 0.6, 0.9, 0.5};
+  const PartlySeen rule{0.7, 0.6, 0.9, 0.5, 0.9};
   const Grid2D g = project_obstacles(view, 0.0, 1.8, true, rule);
   EXPECT_EQ(g.at(0, 0), Cell2D::kSeen);
   EXPECT_EQ(g.at(1, 0), Cell2D::kUnknown);
   EXPECT_EQ(g.at(2, 0), Cell2D::kOccupied);
   EXPECT_EQ(g.at(3, 0), Cell2D::kUnknown);
+  // A table top unseen (0.70 m) in a column seen free below and a little above it (20 of 36): the
+  // share is enough for kSeen, the gap is not.
+  OccupancyMap table;
+  set_voxels(table, box(0, 0, 0, 0, 0, 13, kF));  // 0..0.70 m
+  set_voxels(table, box(0, 0, 0, 0, 15, 20, kF));  // 0.75..1.05 m
+  const DenseView tv = view_of(table, 0, 0, 0, 0, 0, 39);
+  EXPECT_EQ(project_obstacles(tv, 0.0, 1.8, true, rule).at(0, 0), Cell2D::kUnknown);
+  set_voxels(table, {{0, 0, 14, kF}});
+  EXPECT_EQ(project_obstacles(view_of(table, 0, 0, 0, 0, 0, 39), 0.0, 1.8, true, rule).at(0, 0), Cell2D::kSeen);
   // Off by default: unknown.
   EXPECT_EQ(project_obstacles(view, 0.0, 1.8, true, PartlySeen{0.7, 0.6, 0.9}).at(0, 0), Cell2D::kUnknown);
 }

@@ -48,13 +48,18 @@ struct Grid2D {
 // an object one voxel high (a small box on the floor, the target among them) hides in no share,
 // nor one whose top is inside the band's first voxel (rays over it find that voxel free). A column with a speck (above) stays unknown too: the speck may be such an
 // object's top seen in part.
-// A column that is not free so but has at least seen_fraction of its voxels, and of its low band,
-// known free (and its lowest voxel, no speck, nothing occupied) is kSeen (seen_fraction > 1: never).
+// A column that is not free but has at least seen_fraction of its voxels known free, every voxel
+// from the band's lowest up to free_to above the floor known free without a gap (where tables,
+// desks, seats and crates are: a table top unseen in a column seen below and above it must not
+// pass), the voxel under the band, no speck and nothing occupied is kSeen (seen_fraction > 1 or
+// free_to 0: never): what it has not seen is above the furniture, where a column near the robot's
+// head is out of its view.
 struct PartlySeen {
   double min_known_free = 1.0;  // 1: every voxel must be known free (the strict rule)
   double low_band = 0.6;        // metres above z_min
   double low_min_known_free = 0.9;
   double seen_fraction = 2.0;
+  double free_to = 0.0;  // metres above the floor (kSeen's gapless part; 0: no kSeen)
 };
 // With a ground model over the view's x, y grid (surfaces_of(view)), z_min and z_max are heights
 // above each column's floor, and the ground model's steps are obstacles.
