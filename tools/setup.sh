@@ -3,6 +3,7 @@
 # and builds the tree in build/. Used by tools/run.sh; run it alone to set up a machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+. tools/lib/packages.sh
 
 PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config
@@ -15,17 +16,7 @@ PACKAGES=(
   clang-14 libclang-rt-14-dev   # the fuzz targets (tools/fuzz/run.sh, the suite's fuzz_bounded)
 )
 
-missing=()
-for p in "${PACKAGES[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if ((${#missing[@]})); then
-  echo "setup: installing ${missing[*]}"
-  SUDO=""
-  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
-  $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
+ensure_packages setup "${PACKAGES[@]}"
 
 JOBS=${VSEARCH_JOBS:-$(nproc)}
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=${VSEARCH_BUILD_TYPE:-Release} >/dev/null
@@ -34,12 +25,6 @@ cmake --build build -j "$JOBS" ${VSEARCH_TARGETS:+--target $VSEARCH_TARGETS}
 # The live view's test client (tests/live: Foxglove's @foxglove/ws-protocol and OMG IDL decoder,
 # pinned by its package-lock.json): for the test suite only, not for an image (VSEARCH_TARGETS).
 if [ -z "${VSEARCH_TARGETS:-}" ]; then
-  if ! command -v npm > /dev/null; then
-    echo "setup: installing nodejs npm"
-    SUDO=""
-    [ "$(id -u)" -eq 0 ] || SUDO="sudo"
-    $SUDO apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends nodejs npm
-  fi
+  command -v npm > /dev/null || ensure_packages setup nodejs npm
   [ -d tests/live/node_modules/@foxglove/ws-protocol ] || npm ci --prefix tests/live --no-audit --no-fund --loglevel=error
 fi

@@ -193,21 +193,16 @@ void GatewayNode::handle(const msg::NextView& nv) {
     double heading = from.yaw;
     if (walk) {
       const auto& grid = *grid_;
-      auto blocked =
-          navigation::inflate(grid, navigation::walking_footprint(config_.robot, config_.free_radius), from.x, from.y);
       // Where the body touched the world is an obstacle whatever the map says.
-      navigation::block_contacts(grid, blocked, contacts_, config_.robot.footprint_radius() + config_.robot.safety_margin,
-                                 from.x, from.y);
-      auto path = navigation::astar(grid, blocked, from.x, from.y, goal.x, goal.y);
+      auto path = navigation::astar(
+          grid, navigation::walk_mask(grid, config_.robot, config_.free_radius, false, contacts_, from.x, from.y), from.x,
+          from.y, goal.x, goal.y);
       // No way on floor seen free: the way over floor not seen yet (obstacles inflated, unknown
       // walkable), to be looked at before it is walked (the check of the way below).
       if (!path && config_.check_way && navigation::way_checkable(grid.resolution)) {
-        navigation::FootprintParams open = navigation::walking_footprint(config_.robot, config_.free_radius);
-        open.unknown_blocked = false;
-        auto open_blocked = navigation::inflate(grid, open, from.x, from.y);
-        navigation::block_contacts(grid, open_blocked, contacts_,
-                                   config_.robot.footprint_radius() + config_.robot.safety_margin, from.x, from.y);
-        path = navigation::astar(grid, open_blocked, from.x, from.y, goal.x, goal.y);
+        path = navigation::astar(
+            grid, navigation::walk_mask(grid, config_.robot, config_.free_radius, true, contacts_, from.x, from.y), from.x,
+            from.y, goal.x, goal.y);
       }
       if (!path) {
         // The nearest obstacle cells say why.

@@ -169,10 +169,6 @@ planning::StrategyParams PlannerConfig::strategy_params() const {
   return p;
 }
 
-navigation::FootprintParams PlannerConfig::footprint() const {
-  return navigation::walking_footprint(robot, free_radius);
-}
-
 PlannerNode::PlannerNode(const PlannerConfig& config)
     : config_(config),
       strategy_((config.validate(), planning::make_strategy(config.strategy, config.strategy_params()))),
@@ -377,18 +373,13 @@ void PlannerNode::handle(const msg::CandidateSet& c) {
   d.grid = *grid_;
   const auto& body = robot_->body();
   d.current = {body.x(), body.y(), core::wrap_angle(body.yaw() + robot_->head_pan()), robot_->head_tilt()};
-  d.blocked = navigation::inflate(d.grid, config_.footprint(), body.x(), body.y());
   // NF (the distance criterion, MC) on the open mask: floor not seen yet does not close the way
   // (the candidates beyond it are examined); the walk itself keeps to d.blocked (look first).
-  navigation::FootprintParams open = config_.footprint();
-  open.unknown_blocked = false;
-  d.open = navigation::inflate(d.grid, open, body.x(), body.y());
   // Where the body touched the world in this mission is an obstacle whatever the map says.
-  if (mission_active()) {
-    const double r = config_.robot.footprint_radius() + config_.robot.safety_margin;
-    navigation::block_contacts(d.grid, d.blocked, mission_.contacts, r, body.x(), body.y());
-    navigation::block_contacts(d.grid, d.open, mission_.contacts, r, body.x(), body.y());
-  }
+  static const std::vector<Eigen::Vector2d> kNone;
+  const auto& contacts = mission_active() ? mission_.contacts : kNone;
+  d.blocked = navigation::walk_mask(d.grid, config_.robot, config_.free_radius, false, contacts, body.x(), body.y());
+  d.open = navigation::walk_mask(d.grid, config_.robot, config_.free_radius, true, contacts, body.x(), body.y());
   // The gateway looks at unseen floor before it walks it (on maps fine enough to show the way).
   d.seen = d.blocked;
   if (config_.gateway_looks && navigation::way_checkable(d.grid.resolution)) d.blocked = d.open;

@@ -156,7 +156,6 @@ struct PlannerConfig {
   void apply_robot(const core::RobotDescription& robot);  // the camera, visual plane, footprint
   static PlannerConfig from_json(const nlohmann::json& j);
   nlohmann::json to_json() const;
-  navigation::FootprintParams footprint() const;
   planning::StrategyParams strategy_params() const;
 };
 

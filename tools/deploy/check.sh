@@ -75,15 +75,8 @@ since() { awk -v a="$1" -v b="$(now)" 'BEGIN {printf "%.1f", b - a}'; }
 
 # ---- 1. packages ----
 PACKAGES=(podman runc catatonit debootstrap docker-compose uidmap iptables python3)
-missing=()
-for p in "${PACKAGES[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if ((${#missing[@]})); then
-  log "installing ${missing[*]}"
-  apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
+. "$ROOT/tools/lib/packages.sh"
+ensure_packages check "${PACKAGES[@]}"
 
 # ---- 2. podman's settings: runc, and rlimits it may set (CONTAINERS.md) ----
 CONF=/etc/containers/containers.conf

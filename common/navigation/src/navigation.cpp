@@ -185,6 +185,16 @@ FootprintParams walking_footprint(const core::RobotDescription& robot, double fr
   return f;
 }
 
+std::vector<std::uint8_t> walk_mask(const world::Grid2D& grid, const core::RobotDescription& robot, double free_radius,
+                                    bool unseen_walkable, const std::vector<Eigen::Vector2d>& contacts, double x,
+                                    double y) {
+  FootprintParams fp = walking_footprint(robot, free_radius);
+  fp.unknown_blocked = !unseen_walkable;
+  auto mask = inflate(grid, fp, x, y);
+  block_contacts(grid, mask, contacts, robot.footprint_radius() + robot.safety_margin, x, y);
+  return mask;
+}
+
 float NavigationFunction::at(double x, double y) const {
   int cx = 0, cy = 0;
   if (distance.size() != cell_count(width, height) ||

@@ -69,6 +69,13 @@ std::vector<std::uint8_t> inflate(const world::Grid2D& grid, const FootprintPara
 void block_contacts(const world::Grid2D& grid, std::vector<std::uint8_t>& blocked,
                     const std::vector<Eigen::Vector2d>& contacts, double radius, double robot_x, double robot_y);
 
+// The mask the planner and the gateway walk on, from the robot at (x, y): inflate() with
+// walking_footprint(robot, free_radius), unseen floor walkable or not, then the contacts blocked
+// (block_contacts, the footprint's radius and margin).
+std::vector<std::uint8_t> walk_mask(const world::Grid2D& grid, const core::RobotDescription& robot, double free_radius,
+                                    bool unseen_walkable, const std::vector<Eigen::Vector2d>& contacts, double x,
+                                    double y);
+
 // NF: the 3-4 Chamfer distance (metres; orthogonal step res, diagonal step res * 4/3, see the
 // top of this file) from the robot's cell through unblocked cells; +inf where unreachable.
 // The robot outside the grid (or at a non-finite position) or on a blocked cell: +inf
