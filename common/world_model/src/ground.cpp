@@ -142,6 +142,7 @@ void GroundModel::init(const Surfaces& s) {
   const std::size_t n = static_cast<std::size_t>(std::max(0, nx_)) * static_cast<std::size_t>(std::max(0, ny_));
   height_.assign(n, std::numeric_limits<float>::quiet_NaN());
   gap_.assign(n, 0.0f);
+  base_.assign(n, std::numeric_limits<float>::quiet_NaN());
   kind_.assign(n, static_cast<std::uint8_t>(Kind::kNone));
   region_.assign(n, -1);
 }
@@ -225,12 +226,18 @@ std::size_t GroundModel::spread(const Surfaces& s, const GroundParams& p, std::v
       // Down a slope seen again after a gap the step allowed grows; up, never (what stands a step
       // higher after a gap may be an obstacle's top, and taking it for the floor would hide it).
       const double allow = p.step_max + std::min(p.slope_max * gap, p.gap_step_max);
-      if (const auto f = nearest_surface(s, n, h, p.step_max, allow)) {
+      // Up, a step is measured from here and from the lowest height along the way, risen by
+      // grade_max per metre since: a stair of one-voxel steps steeper than that is no floor.
+      const double base = std::isnan(base_[c]) ? h : std::min<double>(base_[c], h);
+      const double rise = base + p.grade_max * d;
+      const double up = std::min(p.step_max, std::max(0.0, p.step_max + rise - h));
+      if (const auto f = nearest_surface(s, n, h, up, allow)) {
         kind_[n] = static_cast<std::uint8_t>(Kind::kFloor);
         height_[n] = *f;
         gap_[n] = 0.0f;
+        base_[n] = static_cast<float>(std::min<double>(*f, rise));
         ++floors;
-      } else if (blocks(s, n, h, p.step_max, kHeadroom)) {
+      } else if (blocks(s, n, h, up, kHeadroom)) {
         if (region_[n] < 0) {  // a step (unless reached another way): remember the height it faced
           region_[n] = id;
           height_[n] = static_cast<float>(h);
@@ -241,6 +248,7 @@ std::size_t GroundModel::spread(const Surfaces& s, const GroundParams& p, std::v
         kind_[n] = static_cast<std::uint8_t>(Kind::kInferred);
         height_[n] = static_cast<float>(h);
         gap_[n] = static_cast<float>(gap);
+        base_[n] = static_cast<float>(std::min(h, rise));
       }
       region_[n] = id;
       queue.push_back(static_cast<std::uint32_t>(n));

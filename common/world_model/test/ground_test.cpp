@@ -105,6 +105,52 @@ TEST(Ground, GrowFromTheRobotsFeetOnADenseView) {
   EXPECT_TRUE(GroundModel::grow(s, 50.0, 0.5, 0.0).empty());
 }
 
+// A box on the floor a little higher than the robot steps (0.15 m at 5 cm: three voxels above the
+// floor's top voxel), whose side seen at a graze leaves a surface one voxel up on its rim: one-voxel
+// steps up, floor to rim to top, are each allowed, but together they rise faster than any slope the
+// robot walks. The top is not the floor (small_room seed 12 walked into the target that way).
+TEST(Ground, AStairOfVoxelsUpABoxIsNoFloor) {
+  OccupancyMap map(MapParams{0.05});
+  std::vector<test::VoxelSet> voxels;
+  for (int x = 0; x < 40; ++x)
+    for (int y = 0; y < 15; ++y) {
+      const bool box = x >= 20 && x < 25 && y >= 5 && y < 10, rim = x == 19 && y >= 5 && y < 10;
+      const int top = box ? 2 : rim ? 1 : 0;
+      for (int z = 0; z <= top; ++z) voxels.push_back({x, y, z, VoxelState::kOccupied});
+      for (int z = top + 1; z < 30; ++z) voxels.push_back({x, y, z, VoxelState::kFree});
+    }
+  test::set_voxels(map, voxels);
+  const DenseView v = DenseView::of(map, Box{{0.0, 0.0, -0.5}, {2.0, 0.75, 1.5}});
+  const GroundModel g = GroundModel::grow(surfaces_of(v), 0.3, 0.3, 0.0);
+  ASSERT_FALSE(g.empty());
+  int ix, iy;
+  // The box: its rim a step (an obstacle), its inside not reached (unknown to the projection);
+  // never floor at its top.
+  ASSERT_TRUE(g.cell_of(1.025, 0.375, ix, iy));
+  EXPECT_EQ(g.kind(ix, iy), GroundModel::Kind::kStep);
+  for (const double x : {1.075, 1.125, 1.175, 1.225}) {
+    ASSERT_TRUE(g.cell_of(x, 0.375, ix, iy));
+    EXPECT_TRUE(g.kind(ix, iy) == GroundModel::Kind::kStep || g.kind(ix, iy) == GroundModel::Kind::kNone) << x;
+  }
+  EXPECT_NEAR(*g.height_at(0.5, 0.375), 0.025, 1e-5);  // the floor before it
+  EXPECT_NEAR(*g.height_at(1.6, 0.375), 0.025, 1e-5);  // and beyond
+  // A ramp the robot walks (a voxel up every third cell, 1 in 3) is still floor all the way.
+  OccupancyMap ramp(MapParams{0.05});
+  voxels.clear();
+  for (int x = 0; x < 40; ++x)
+    for (int y = 0; y < 5; ++y) {
+      const int top = x < 10 ? 0 : std::min((x - 10) / 3, 6);
+      voxels.push_back({x, y, top, VoxelState::kOccupied});
+      for (int z = top + 1; z < top + 20; ++z) voxels.push_back({x, y, z, VoxelState::kFree});
+    }
+  test::set_voxels(ramp, voxels);
+  const GroundModel r =
+      GroundModel::grow(surfaces_of(DenseView::of(ramp, Box{{0.0, 0.0, -0.5}, {2.0, 0.25, 1.5}})), 0.2, 0.1, 0.0);
+  ASSERT_TRUE(r.cell_of(1.7, 0.1, ix, iy));
+  EXPECT_EQ(r.kind(ix, iy), GroundModel::Kind::kFloor);
+  EXPECT_NEAR(r.height(ix, iy), 0.325, 1e-5);
+}
+
 TEST(Ground, AGridTooLargeIsRefusedByName) {
   octomap::OcTree t(0.05);
   t.updateNode(octomap::point3d(0, 0, 0), true);

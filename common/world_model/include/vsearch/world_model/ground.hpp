@@ -21,7 +21,9 @@
 //              after a gap still joins; up it stays step_max (a surface a step higher after a gap
 //              may be an obstacle's top: taken for the floor, it would hide the obstacle);
 //   kStep      surfaces, none within the step allowed from any neighbour: an obstacle (a wall,
-//              a kerb, a step the robot cannot climb);
+//              a kerb, a step the robot cannot climb, or one-voxel steps up rising faster than
+//              grade_max: the floor's lowest height along the way, let rise by grade_max per
+//              metre, is where the next step is measured from as well);
 //   kNone      not reached.
 // Growing by small steps can still climb a cluttered scan (boxes, seats, desks in a row): a last
 // pass brings every cell down to within step_max + 2 slope_max of a plane fitted to its
@@ -68,6 +70,11 @@ struct GroundParams {
   double step_max = 0.10;
   double slope_max = 0.05;  // metres per metre: the step allowed grows by this across inferred cells...
   double gap_step_max = 0.2;  // ...by this much at most (a desk top seen after a gap is no floor)
+  // metres per metre: the steepest rise walked. Steps of one voxel each are allowed (a slope at any
+  // resolution looks so), but not a stair of them rising faster than this: a box a little higher
+  // than step_max, seen at a graze, has a rim one voxel up, and floor, rim and top would otherwise
+  // join (the top taken for floor hides the box from the projection).
+  double grade_max = 0.35;
 };
 
 class GroundModel {
@@ -120,6 +127,7 @@ class GroundModel {
   int nx_ = 0, ny_ = 0;
   std::vector<float> height_;
   std::vector<float> gap_;  // metres crossed through inferred cells since the last floor
+  std::vector<float> base_;  // the lowest height along the way here, risen by grade_max per metre
   std::vector<std::uint8_t> kind_;
   std::vector<std::int32_t> region_;
 };
