@@ -51,6 +51,8 @@ RatingWorkerConfig RatingWorkerConfig::from_json(const nlohmann::json& j) {
   r.get("rmin", cfg.rmin);
   r.get("rmax", cfg.rmax);
   r.get("rho_range", cfg.rho_range);
+  r.get("elevation_full", cfg.elevation_full);
+  r.get("elevation_zero", cfg.elevation_zero);
   r.get("rays_x", cfg.rays_x);
   r.get("rays_y", cfg.rays_y);
   r.get("heartbeat_ms", cfg.heartbeat_ms);
@@ -63,7 +65,8 @@ RatingWorkerConfig RatingWorkerConfig::from_json(const nlohmann::json& j) {
 
 nlohmann::json RatingWorkerConfig::to_json() const {
   return {{"worker_id", worker_id}, {"rmin", rmin},         {"rmax", rmax},
-          {"rho_range", rho_range}, {"rays_x", rays_x},
+          {"rho_range", rho_range}, {"elevation_full", elevation_full}, {"elevation_zero", elevation_zero},
+          {"rays_x", rays_x},
           {"rays_y", rays_y},       {"heartbeat_ms", heartbeat_ms},
           {"job_wait_s", job_wait_s}, {"job_delay_ms", job_delay_ms}};
 }
@@ -79,6 +82,8 @@ rating::RatingParams RatingWorkerConfig::rating_params() const {
   p.rmin = rmin;
   p.rmax = rmax;
   p.rho_range = rho_range;
+  p.elevation_full = elevation_full;
+  p.elevation_zero = elevation_zero;
   p.hfov = hfov_deg * kDeg;
   p.vfov = vfov_deg * kDeg;
   p.rays_x = rays_x;

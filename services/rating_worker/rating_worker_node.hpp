@@ -27,8 +27,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include <chrono>
 #include <atomic>
+#include <chrono>
+#include <cmath>
 #include <deque>
 #include <memory>
 #include <optional>
@@ -43,6 +44,8 @@ struct RatingWorkerConfig {
   double rmin = 0.5;         // metres (object model)
   double rmax = 3.0;
   double rho_range = 0;      // metres: DP's resolution factor is 1 up to here (0: rmin), the detector's r0
+  double elevation_full = M_PI / 2;  // radians: DP's elevation factor, the detector's (pi/2, pi/2: off)
+  double elevation_zero = M_PI / 2;
   double hfov_deg = 33.0;    // hfov, vfov, z_head: from the robot description (--robot)
   double vfov_deg = 33.0;
   int rays_x = 0;            // 0: neighbouring rays one voxel apart at rmax

@@ -160,6 +160,7 @@ struct SearchSetup {
   recognition::ObjectModel model;
   sim::TargetPlacement target;
   double rmin = 0, rmax = 0, r0 = 0;
+  double elevation_full = M_PI / 2, elevation_zero = M_PI / 2;  // radians (--elevation)
 };
 
 int mission_main(int argc, char** argv, bool search) {
@@ -273,6 +274,11 @@ int mission_main(int argc, char** argv, bool search) {
     ss.rmin = range[0];
     ss.rmax = range[1];
     ss.r0 = range.size() == 3 ? range[2] : range[0];
+    const std::vector<double> elevation = core::parse_doubles(cli.get("elevation"), "--elevation");
+    if (elevation.size() != 2 || !(elevation[0] >= 0 && elevation[1] >= elevation[0] && elevation[1] <= 90))
+      throw core::CliError("--elevation needs full,zero with 0 <= full <= zero <= 90 (degrees)");
+    ss.elevation_full = elevation[0] * M_PI / 180;
+    ss.elevation_zero = elevation[1] * M_PI / 180;
     ss.texture = cli.get("object-image");
     if (cli.has("object")) {
       ss.model_path = cli.get("object");
@@ -370,7 +376,10 @@ int mission_main(int argc, char** argv, bool search) {
     // DP's resolution factor is the detector's: full up to r0.
     if (!dry)
       std::ofstream(out / "state" / "worker_range.json")
-          << nlohmann::json{{"rmin", ss.rmin}, {"rmax", ss.rmax}, {"rho_range", ss.r0}}.dump() << "\n";
+          << nlohmann::json{{"rmin", ss.rmin}, {"rmax", ss.rmax}, {"rho_range", ss.r0},
+                            {"elevation_full", ss.elevation_full}, {"elevation_zero", ss.elevation_zero}}
+                 .dump()
+          << "\n";
     services.push_back({"recognizer", {"--object", ss.model_path, "--range", range, "--robot", cli.get("robot")}});
   }
   if (!mask.empty()) {

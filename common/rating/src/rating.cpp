@@ -108,6 +108,22 @@ inline double rho_square(const RatingParams& p) {
   return r0 * r0;
 }
 
+// eta of a voxel whose offset from the sensor has squared horizontal length h2 and squared height
+// z2: 1 up to elevation_full, 0 from elevation_zero on, linear in the elevation between (as the
+// target belief's detection_probability).
+struct Elevation {
+  bool on = false;
+  double full = 0.0, zero = 0.0;
+  explicit Elevation(const RatingParams& p)
+      : on(p.elevation_full < kPi / 2 - 1e-12), full(p.elevation_full), zero(p.elevation_zero) {}
+  double eta(double h2, double z2) const {
+    if (!on) return 1.0;
+    const double phi = std::atan2(std::sqrt(z2), std::sqrt(h2));
+    if (phi >= zero) return 0.0;
+    return phi > full ? (zero - phi) / (zero - full) : 1.0;
+  }
+};
+
 struct DpSum {
   double lane[4] = {0.0, 0.0, 0.0, 0.0};
   std::size_t count = 0;
@@ -588,6 +604,10 @@ void RatingParams::validate() const {
   if (!std::isfinite(rmin) || rmin < 0.0) bad("rmin must be finite and >= 0", rmin);
   if (!std::isfinite(rmax) || rmax <= rmin) bad("rmax must be finite and > rmin", rmax);
   if (!std::isfinite(rho_range) || rho_range < 0.0) bad("rho_range must be finite and >= 0", rho_range);
+  if (!(elevation_full >= 0.0 && elevation_full <= kPi / 2 + 1e-12))
+    bad("elevation_full must be in [0, pi/2] radians", elevation_full);
+  if (!(elevation_zero >= elevation_full && elevation_zero <= kPi / 2 + 1e-12))
+    bad("elevation_zero must be in [elevation_full, pi/2] radians", elevation_zero);
   if (!std::isfinite(hfov) || hfov <= 0.0 || hfov >= kPi) bad("hfov must be in (0, pi) radians", hfov);
   if (!std::isfinite(vfov) || vfov <= 0.0 || vfov >= kPi) bad("vfov must be in (0, pi) radians", vfov);
   if (rays_x < 0 || rays_x > kMaxRays) bad("rays_x must be in [0, 4096] (0: derived)", rays_x);
@@ -841,16 +861,19 @@ Terms Rater::rate(const core::SensorConfiguration& c) const {
     }
     const int sh0 = w.shift[0], sh1 = w.shift[1], sh2 = w.shift[2];
     const std::uint32_t mask = w.mask;
+    const Elevation el(p);
     auto term = [&](std::size_t i) {
       const std::uint32_t b = box[i];
       const std::uint32_t x = (b >> sh0) & mask, y = (b >> sh1) & mask, z = (b >> sh2) & mask;
-      const double d2 = w.sq[0][x] + w.sq[1][y] + w.sq[2][z];
+      const double h2 = w.sq[0][x] + w.sq[1][y];
+      const double d2 = h2 + w.sq[2][z];
       const double dt = dot[0][x] + dot[1][y] + dot[2][z];
-      return rp[i] * rho_term(w.rho2, d2, dt);
+      const double t = rp[i] * rho_term(w.rho2, d2, dt);
+      return el.on ? t * el.eta(h2, w.sq[2][z]) : t;
     };
     std::size_t i = 0;
 #ifdef VSEARCH_RATING_X86
-    if (kernel_ == RayKernel::kAvx2) {
+    if (kernel_ == RayKernel::kAvx2 && !el.on) {  // the elevation factor: scalar (atan2)
       DpGeometry g;
       for (int a = 0; a < 3; ++a) {
         g.base[a] = ko[a] - rb - kKeyCenter;
@@ -905,6 +928,7 @@ Terms rate_with_octomap(const octomap::OcTree& tree, const world::DenseView& vie
   KeySet in_n, in_psi, in_imin;
   octomap::KeyRay ray;
   DpSum dp;
+  const Elevation el(p);
   for (std::size_t r = 0; r < optical.size() / 3; ++r) {
     if (!tree.computeRayKeys(f.origin, f.end(&optical[3 * r]), ray)) continue;
     bool seen = false;  // a non-free voxel passed
@@ -925,7 +949,10 @@ Terms rate_with_octomap(const octomap::OcTree& tree, const world::DenseView& vie
           const int vx = key[0] - okey[0], vy = key[1] - okey[1], vz = key[2] - okey[2];
           const float pv =
               !probability.empty() && view.inside(vx, vy, vz) ? probability[view.index(vx, vy, vz)] : 0.0f;
-          if (pv != 0.0f) dp.add(pv * rho_term(rho2, d2, ox * f.los.x() + oy * f.los.y() + oz * f.los.z()));
+          if (pv != 0.0f) {
+            const double t = pv * rho_term(rho2, d2, ox * f.los.x() + oy * f.los.y() + oz * f.los.z());
+            dp.add(el.on ? t * el.eta(ox * ox + oy * oy, oz * oz) : t);
+          }
         }
         if (!seen && st == kUnknown && in_imin.insert(key).second) ++t.i_min;
       }

@@ -429,6 +429,47 @@ void random_case(double resolution, int nx, int ny, int nz, bool prune, const Ra
   }
 }
 
+// DP with the detector's elevation factor (the target belief's eta): level voxels count in full,
+// none counts when every elevation is too steep, and on random maps (voxels at every elevation)
+// every kernel equals the OctoMap baseline; NI never changes.
+TEST(Rating, DpWithTheElevationFactor) {
+  const auto map = corridor(corridor_state);
+  const auto view = world::DenseView::of_known(map);
+  const auto prob = probability_on(view, {{1, 1.0f}, {5, 1.0f}, {6, 1.0f}, {7, 0.5f}, {9, 1.0f}});
+  const RatingParams flat = corridor_params(1);
+  const Terms t0 = rating::Rater(view, prob, flat).rate(kAlongX);
+  ASSERT_GT(t0.dp, 0.0);
+  for (const auto kernel : kernels()) {
+    SCOPED_TRACE(kernel_name(kernel));
+    RatingParams p = flat;
+    p.elevation_full = 0.0;
+    p.elevation_zero = 0.5;  // the corridor is level with the sensor: eta 1
+    rating::Rater level(view, prob, p);
+    level.use_kernel(kernel);
+    EXPECT_NEAR(level.rate(kAlongX).dp, t0.dp, 1e-12);
+    p.elevation_zero = 0.0;  // nothing detected at any elevation
+    rating::Rater none(view, prob, p);
+    none.use_kernel(kernel);
+    const Terms t = none.rate(kAlongX);
+    EXPECT_EQ(t.dp, 0.0);
+    EXPECT_EQ(t.ni, t0.ni);
+  }
+  RatingParams q;
+  q.rmax = 2.0;
+  q.z_head = 1.0;
+  q.elevation_full = 0.4;
+  q.elevation_zero = 0.9;
+  random_case(0.1, 40, 36, 22, true, q, 7);
+  q.elevation_full = q.elevation_zero = 0.6;  // a step
+  random_case(0.1, 40, 36, 22, true, q, 8);
+  RatingParams bad;
+  bad.elevation_full = 1.0;
+  bad.elevation_zero = 0.5;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad.elevation_zero = 2.0;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
 TEST(Rating, Kernels) {
   const auto ks = kernels();
   ASSERT_FALSE(ks.empty());

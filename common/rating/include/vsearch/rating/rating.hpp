@@ -17,7 +17,8 @@
 //   only the surface of unknown space is seen);
 // - Psi: the voxels before and including the first occupied voxel of each ray (occlusion by
 //   known obstacles), free or unknown ones contributing to DP;
-// - DP = sum over Psi of p(v, t) rho(v), rho the resolution factor documented at rho();
+// - DP = sum over Psi of p(v, t) rho(v) eta(v), rho the resolution factor documented at rho(),
+//   eta the elevation factor (RatingParams::elevation_full);
 // - NI = alpha_avg (Imax + Imin) / (2 N) + alpha_err Imin / Imax, and NI = 0 when Imax = 0.
 #pragma once
 
@@ -35,6 +36,12 @@ struct RatingParams {
   // r0 of rho (metres, finite >= 0; 0: rmin): the distance up to which the image resolves the
   // object fully, the measured detector's (the target belief's DetectorModel::rho_range).
   double rho_range = 0.0;
+  // Steep views (the target belief's DetectorModel): with phi the camera's elevation seen from
+  // the voxel (|angle| above or below its horizontal), DP's terms are scaled by eta(phi) = 1 up
+  // to elevation_full, 0 from elevation_zero on, linear in phi in between, so that DP is the
+  // detection the miss update will count. Radians, 0 <= full <= zero <= pi/2; (pi/2, pi/2): off.
+  double elevation_full = 3.14159265358979323846 / 2;
+  double elevation_zero = 3.14159265358979323846 / 2;
   double hfov = 33.0 * 3.14159265358979323846 / 180.0;  // radians
   double vfov = 33.0 * 3.14159265358979323846 / 180.0;
   // Rays across x down (each <= 4096). 0: enough that neighbouring rays are at most one voxel
