@@ -106,7 +106,8 @@ void GatewayNode::run() {
 
 void GatewayNode::handle(const msg::Grid2D& g) { bus::update_obstacle_grid(g, grid_, grid_version_, counters_); }
 
-void GatewayNode::refuse(const msg::NextView& nv, const std::string& counter, const std::string& why) {
+void GatewayNode::refuse(const msg::NextView& nv, const std::string& counter, const std::string& why,
+                         const std::optional<Eigen::Vector2d>& where) {
   counters_.add(counter);
   core::log_warn("next view of decision ", nv.decision_id(), " refused: ", why);
   msg::ViewReached r;
@@ -118,6 +119,12 @@ void GatewayNode::refuse(const msg::NextView& nv, const std::string& counter, co
   r.config(nv.config());
   r.refusal_reason(why);
   r.refusal_counter(counter);
+  if (where && where->allFinite()) {
+    msg::Pose2D at;
+    at.x(where->x());
+    at.y(where->y());
+    r.contact(at);
+  }
   answer(r);
   status_.publish("running", why);
 }
@@ -297,7 +304,8 @@ void GatewayNode::handle(const msg::NextView& nv) {
                     "the body's way to (" + std::to_string(goal.x) + ", " + std::to_string(goal.y) + ") covers " +
                         std::to_string(way.unknown_cells) + " cells not seen free and " +
                         std::to_string(way.occupied_cells) + " occupied, first at (" + std::to_string(c.x()) + ", " +
-                        std::to_string(c.y()) + "), after " + std::to_string(glances) + " glances");
+                        std::to_string(c.y()) + "), after " + std::to_string(glances) + " glances",
+                    Eigen::Vector2d(c.x(), c.y()));
     }
     if (!glance(*target, now->pose)) return refuse(nv, "rejected.glance_failed", "a glance at the way failed");
     looked.push_back(*target);

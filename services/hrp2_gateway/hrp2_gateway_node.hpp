@@ -80,7 +80,10 @@ class GatewayNode {
   using Work = std::variant<msg::NextView, msg::Grid2D>;
   void handle(const msg::NextView& nv);
   void handle(const msg::Grid2D& g);
-  void refuse(const msg::NextView& nv, const std::string& counter, const std::string& why);
+  // Answers nv refused; where: a point the refusal is about (the first cell of a way not seen free),
+  // sent in ViewReached.contact.
+  void refuse(const msg::NextView& nv, const std::string& counter, const std::string& why,
+              const std::optional<Eigen::Vector2d>& where = std::nullopt);
   void answer(const msg::ViewReached& r);  // publishes gateway/view_reached and keeps it (last_answer_)
   // A next view the planner sent again (the same decision id as the last answered: answered
   // again) or an older one (ignored): true; false for a new decision.

@@ -440,6 +440,17 @@ msg::TargetBelief MapServerNode::belief_msg() const {
   b.detection_prior(s.detection_prior);
   b.likelihood(s.likelihood);
   b.inliers(s.inliers);
+  std::vector<msg::MassPlace> places;
+  for (const auto& pl : s.places) {
+    if (places.size() >= 16) break;  // the IDL's bound
+    msg::MassPlace q;
+    q.x(pl.position.x());
+    q.y(pl.position.y());
+    q.z(pl.position.z());
+    q.mass(pl.mass);
+    places.push_back(q);
+  }
+  b.places(std::move(places));
   return b;
 }
 

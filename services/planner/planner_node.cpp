@@ -2,6 +2,7 @@
 #include "planner_node.hpp"
 
 #include "vsearch/bus/convert.hpp"
+#include "vsearch/bus/convert_json.hpp"
 #include "vsearch/bus/convert_map.hpp"
 #include "vsearch/bus/convert_robot.hpp"
 #include "vsearch/core/config.hpp"
@@ -68,6 +69,14 @@ void PlannerConfig::validate() const {
   core::require(std::isfinite(look_first_tilt_deg) && std::abs(look_first_tilt_deg) <= 90, c, "look_first_tilt_deg",
                 look_first_tilt_deg, "must be in [-90, 90]");
   core::require(found_confidence > 0 && found_confidence <= 1, c, "found_confidence", found_confidence, "must be in (0, 1]");
+  core::require(place_views >= 0 && place_views <= 16, c, "place_views", place_views, "must be in 0..16");
+  core::require(place_bearings >= 1 && place_bearings <= 64, c, "place_bearings", place_bearings, "must be in 1..64");
+  core::require(std::isfinite(detector_rmin) && detector_rmin >= 0, c, "detector_rmin", detector_rmin,
+                "must be finite and >= 0 metres");
+  core::require(std::isfinite(detector_r0) && detector_r0 > detector_rmin, c, "detector_r0", detector_r0,
+                "must be finite and > detector_rmin");
+  core::require(detector_elevation_full >= 0 && detector_elevation_full <= M_PI / 2 + 1e-12, c,
+                "detector_elevation_full", detector_elevation_full, "must be in [0, pi/2] radians");
   core::require(max_refusals >= 1 && max_refusals <= 10000, c, "max_refusals", max_refusals, "must be in 1..10000");
   core::require(std::isfinite(view_timeout_s) && view_timeout_s >= 1 && view_timeout_s <= 36000, c, "view_timeout_s",
                 view_timeout_s, "must be in [1, 36000] s");
@@ -111,6 +120,11 @@ PlannerConfig PlannerConfig::from_json(const nlohmann::json& j) {
   r.get("oracle_target", cfg.oracle_target);
   r.get("look_first_gain", cfg.look_first_gain);
   r.get("gateway_looks", cfg.gateway_looks);
+  r.get("place_views", cfg.place_views);
+  r.get("place_bearings", cfg.place_bearings);
+  r.get("detector_rmin", cfg.detector_rmin);
+  r.get("detector_r0", cfg.detector_r0);
+  r.get("detector_elevation_full", cfg.detector_elevation_full);
   r.get("look_first_tilt_deg", cfg.look_first_tilt_deg);
   r.get("state_dir", cfg.state_dir);
   r.get("resend_after_s", cfg.resend_after_s);
@@ -155,6 +169,11 @@ nlohmann::json PlannerConfig::to_json() const {
           {"oracle_target", oracle_target},
           {"look_first_gain", look_first_gain},
           {"gateway_looks", gateway_looks},
+          {"place_views", place_views},
+          {"place_bearings", place_bearings},
+          {"detector_rmin", detector_rmin},
+          {"detector_r0", detector_r0},
+          {"detector_elevation_full", detector_elevation_full},
           {"look_first_tilt_deg", look_first_tilt_deg},
           {"state_dir", state_dir},
           {"resend_after_s", resend_after_s}};
@@ -384,8 +403,9 @@ void PlannerNode::handle(const msg::CandidateSet& c) {
   d.seen = d.blocked;
   if (config_.gateway_looks && navigation::way_checkable(d.grid.resolution)) d.blocked = d.open;
   d.nf = navigation::navigation_function(d.grid, d.open, body.x(), body.y());
+  add_place_views(d);
   // Candidate examination: the distance criterion on NF, then the best K by visibility.
-  const auto& cands = c.candidates();
+  const auto& cands = d.set.candidates();
   std::size_t bad = 0, far = 0;
   for (std::uint32_t i = 0; i < cands.size(); ++i) {
     const auto& s = cands[i].config();
@@ -429,6 +449,37 @@ void PlannerNode::handle(const msg::CandidateSet& c) {
     return;
   }
   dispatch();
+}
+
+// Searching wide (ours): views aimed at the belief's most probable places, from where the
+// detector model is sure of each, join the visibility map's candidates (visibility 0: they are
+// rated by DP and NI like the rest). The visibility map counts boundary voxels, so once a place
+// is explored no candidate of its own looks at it again; these do.
+void PlannerNode::add_place_views(Decision& d) {
+  const Mission& m = mission_;
+  if (!mission_active() || !m.search || m.mode == "deep" || !m.belief || config_.place_views <= 0 ||
+      !strategy_->aims_at_places())
+    return;
+  const double z_head = robot_ ? robot_->head_height() : config_.robot.visual_plane_height;
+  auto& cands = d.set.candidates();
+  std::size_t added = 0;
+  for (std::size_t k = 0; k < m.belief->places().size() && static_cast<int>(k) < config_.place_views; ++k) {
+    const auto& pl = m.belief->places()[k];
+    const Eigen::Vector3d at(pl.x(), pl.y(), pl.z());
+    if (!at.allFinite()) continue;
+    const auto radii = planning::sure_distances(z_head - at.z(), config_.detector_rmin, config_.detector_r0,
+                                                config_.detector_elevation_full);
+    for (const auto& r : planning::ring_views(at, z_head, config_.robot.tilt_min, config_.robot.tilt_max, radii,
+                                              config_.place_bearings)) {
+      if (!std::isfinite(d.nf.at(r.view.x, r.view.y))) continue;  // not reachable: not worth a rating
+      msg::Candidate c;
+      c.config(bus::to_msg(r.view));
+      c.visibility(0);
+      cands.push_back(c);
+      ++added;
+    }
+  }
+  if (added) counters_.add("mission.place_views", added);
 }
 
 void PlannerNode::send(std::uint64_t job_id, Job& job, const std::string& worker) {
@@ -615,6 +666,7 @@ void PlannerNode::finish(const char* why) {
     mission_.blocked = d.blocked;
     mission_.open = d.open;
     mission_.seen = d.seen;
+    mission_.unseen_cells.clear();
     mission_.safe_nf = {};
     mission_.map_version = d.map_version;
     core::log_info("decision ", d.id, " at map version ", d.map_version, " in ", ms, " ms: ", reason, ", best Imax ",
@@ -1022,6 +1074,21 @@ void PlannerNode::handle(const msg::ViewReached& v) {
     m.safe_nf = {};
     counters_.add("mission.unseen_way_look_first");
   }
+  // The way's first cell the gateway could not see free (glances did not clear it): for the rest of
+  // this decision it is blocked as a contact (the robot may step away from it, not nearer), so the
+  // next options go round it, or look from here, instead of being refused on it again.
+  if (v.refusal_counter() == "rejected.unseen_way" && robot_ && m.seen.size() == m.grid.cells.size()) {
+    const Eigen::Vector2d at(v.contact().x(), v.contact().y());
+    if (at.allFinite() && (at.x() != 0 || at.y() != 0)) {
+      m.unseen_cells.push_back(at);
+      std::vector<Eigen::Vector2d> blocked = m.contacts;
+      blocked.insert(blocked.end(), m.unseen_cells.begin(), m.unseen_cells.end());
+      const auto& b = robot_->body();
+      m.blocked = navigation::walk_mask(m.grid, config_.robot, config_.free_radius, false, blocked, b.x(), b.y());
+      m.safe_nf = {};
+      counters_.add("mission.unseen_cell_blocked");
+    }
+  }
   core::log_warn("mission: the gateway did not reach ", describe(m.pending), ": ", v.refusal_reason(), " (",
                  v.refusal_counter(), ")");
   if (m.refused_in_row >= static_cast<std::uint32_t>(config_.max_refusals)) {
@@ -1208,7 +1275,7 @@ void PlannerNode::update_mission_json() {
     for (const auto& b : m.beliefs)
       per_view.push_back({{"view_id", b.view_id()}, {"detected", b.detected()}, {"confidence", b.confidence()},
                           {"likelihood", b.likelihood()}, {"inliers", b.inliers()}, {"detection_prior", b.detection_prior()},
-                          {"max_voxel_p", b.max_voxel_p()}});
+                          {"max_voxel_p", b.max_voxel_p()}, {"places", bus::to_json(b).at("places")}});
     j["search"] = {{"strategy", config_.strategy}, {"found", m.found}, {"mode", m.mode},
                    {"first_detection_view", m.first_detection_view}, {"beliefs", per_view}};
     if (m.belief) {

@@ -142,6 +142,14 @@ struct PlannerConfig {
   double look_ahead_m = 1.0;
   double look_first_gain = 2.0;       // ...when its RF is this many times the best goal with a seen way
   double look_first_tilt_deg = -60;
+  // Views aimed at the belief's most probable places (TargetBelief.places; ours, wide search):
+  // the first place_views places, each from the distances where the detector model below is sure
+  // of it (planning::sure_distances), place_bearings bearings a ring, rated with the rest.
+  int place_views = 4;                // places aimed at (0: none)
+  int place_bearings = 12;
+  double detector_rmin = 0.6;         // metres: the detector's range...
+  double detector_r0 = 3.0;           // ...and full resolution (the launcher's --range)
+  double detector_elevation_full = M_PI / 2;  // radians: views steeper than this detect less (--elevation)
   bool gateway_looks = true;          // the gateway looks at unseen floor on a goal's way (glances: not views)
                                       // before the body goes there: the walk is planned on the open mask
                                       // and no view is spent looking first (false: the views above)
@@ -226,6 +234,7 @@ class PlannerNode {
   void await_map_info(std::uint64_t view_id);  // a view taken: wait for its map version
   void wait_for_candidates();         // the view is done: wait for the next decision's candidates
   void decide_on_early_candidates();  // candidates that waited for the robot's state or the map
+  void add_place_views(Decision& d);
   void after_view();  // the view's map version (and belief, searching) came: end or decide
   // The mission's options after a decision: candidate index and RF, best first.
   struct Option {
@@ -331,6 +340,7 @@ class PlannerNode {
     std::string mode = "wide";            // "wide", "deep", "sweep" (wide, unknown exhausted)
     bool exhausted = false;
     double lambda_dp = 0, lambda_ni = 0;  // the weights of the decision under way
+    std::vector<Eigen::Vector2d> unseen_cells;  // this decision's first cells of ways refused as unseen
     std::optional<msg::TargetBelief> belief;  // the latest, of the last view
     std::vector<msg::TargetBelief> beliefs;   // one per view
     std::int64_t first_detection_view = -1;

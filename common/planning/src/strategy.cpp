@@ -10,6 +10,7 @@ namespace {
 class Visibility : public Strategy {
  public:
   const char* name() const override { return "visibility"; }
+  bool aims_at_places() const override { return true; }
   double rate(const RatedView& v, const Weights& w) override {
     const double gain = w.lambda_dp * v.dp + w.lambda_ni * v.ni;
     if (w.wide && w.cost_length_m > 0) return gain / (1.0 + v.nf / w.cost_length_m);
@@ -20,6 +21,7 @@ class Visibility : public Strategy {
 class Explore : public Visibility {
  public:
   const char* name() const override { return "explore"; }
+  bool aims_at_places() const override { return false; }
   double wide_lambda_dp(double) const override { return 0.0; }
 };
 

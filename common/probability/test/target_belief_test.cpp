@@ -203,6 +203,25 @@ TEST(TargetBelief, SupportRuleNeedsTheCentreNotFree) {
   EXPECT_TRUE(TargetBelief::supported(map, {1.8, 1.0, 0.30}, 0.25));   // under the table: unknown
 }
 
+// Inside a wall (occupied from the floor up, seen from the camera at (0.2, 1, 1.4)) nothing rests:
+// a voxel of the wall with the wall above it has no room for the object's top; the wall's own top
+// (free above) is a support as any.
+TEST(TargetBelief, SupportRuleLeavesOutSolidMatter) {
+  world::OccupancyMap map;
+  std::vector<Eigen::Vector3f> wall;
+  for (float z = 0.025f; z <= 1.2f; z += 0.025f)
+    for (float y = 0.5f; y <= 1.5f; y += 0.025f) wall.emplace_back(2.0f, y, z);
+  map.insert_cloud({0.2, 1.0, 1.4}, wall, 6.0);
+  const double x = 2.0;
+  ASSERT_EQ(map.state_at({x, 1.0, 0.6}), world::VoxelState::kOccupied);
+  ASSERT_EQ(map.state_at({x, 1.0, 0.9}), world::VoxelState::kOccupied);
+  EXPECT_FALSE(TargetBelief::supported(map, {x, 1.0, 0.6}, 0.25));  // the wall goes on above
+  EXPECT_FALSE(TargetBelief::supported(map, {x, 1.0, 0.3}, 0.25));
+  const double top = 1.2 - 0.01;  // the wall's top voxel: nothing above it
+  ASSERT_EQ(map.state_at({x, 1.0, top}), world::VoxelState::kOccupied);
+  EXPECT_TRUE(TargetBelief::supported(map, {x, 1.0, top}, 0.25));
+}
+
 // Voxels the map knows to float in free space cannot hold the target: they keep
 // kUnsupportedShare of p, the rest is renormalised.
 TEST(TargetBelief, SupportRule) {
@@ -210,8 +229,10 @@ TEST(TargetBelief, SupportRule) {
   const Eigen::Vector3d cam(0.2, 1.0, 1.4);
   // In the free space the view crossed, free down to 0.25 m below: no support.
   EXPECT_FALSE(TargetBelief::supported(map, {1.5, 1.0, 1.45}, 0.25));
-  // Beside the wall's foot: occupied (the wall) within the depth; near the floor: unknown below.
-  EXPECT_TRUE(TargetBelief::supported(map, {2.5, 1.0, 0.85}, 0.25));
+  // On the wall's top: occupied (the wall) within the depth; near the floor: unknown below.
+  EXPECT_TRUE(TargetBelief::supported(map, {2.5, 1.0, 2.01}, 0.25));
+  // At the wall's foot the wall goes on above: no room for the object.
+  EXPECT_FALSE(TargetBelief::supported(map, {2.5, 1.0, 0.85}, 0.25));
   EXPECT_TRUE(TargetBelief::supported(map, {1.0, 1.0, 0.15}, 0.25));
   auto p = params();
   p.support_depth = 0.25;

@@ -3,6 +3,7 @@
 // - "visibility" (ours): RF = lambda_dp DP + lambda_ni NI - lambda_mc MC (eq. 2); in the wide
 //   search, with cost_length_m > 0, the gain per unit of motion (Ye & Tsotsos' efficiency):
 //   RF = (lambda_dp DP + lambda_ni NI) / (1 + NF / cost_length_m);
+//   ours also rates views aimed at the most probable places (aims_at_places);
 // - "explore": ours with lambda_dp = 0 in the wide search (exploration only, a reference row);
 // - "random": a uniform score from a seeded generator (the same sequence for the same seed);
 // - "nearest_frontier": -NF, the nearest candidate first (as explore_lite);
@@ -61,6 +62,9 @@ class Strategy {
   }
   // The position to look at first, without a detection (oracle: the true one).
   virtual std::optional<Eigen::Vector3d> known_target() const { return std::nullopt; }
+  // Whether the wide search adds views aimed at the belief's most probable places to the
+  // visibility map's candidates (ours; explore has no DP to aim with, the baselines none).
+  virtual bool aims_at_places() const { return false; }
 };
 
 // The strategies by name, ours first.

@@ -4,7 +4,8 @@
 // - ring views of a position (a detection to confirm, or the oracle's truth): from distances
 //   1.5, 2.0, 1.2, 2.5 m (the detector is sure there, preferred first), 16 bearings each, the
 //   camera aimed at the position (tilt = atan2(z - z_head, r)), tilts outside the head's limits
-//   dropped;
+//   dropped; or from the distances where the detector model is sure of a place (sure_distances:
+//   the wide search's views of its most probable places);
 // - look-around views from where the robot stands: 8 pans from its own (0, +45, -45, +90, ...
 //   degrees) at each of the given tilts, in that order.
 #pragma once
@@ -36,6 +37,16 @@ struct RingView {
   int ring;         // 0 for the preferred distance, 1 the next, ...
 };
 std::vector<RingView> ring_views(const Eigen::Vector3d& position, double z_head, double tilt_min, double tilt_max);
+// The same at the given horizontal distances (ring i: radii[i]), `bearings` views each.
+std::vector<RingView> ring_views(const Eigen::Vector3d& position, double z_head, double tilt_min, double tilt_max,
+                                 const std::vector<double>& radii, int bearings = 16);
+
+// Where the detector is sure of a place dz below the camera (dz = z_head - z): the elevation at
+// most elevation_full and the distance in [rmin, r0] (the detector model's full resolution), so
+// horizontally from near = max(|dz| / tan(elevation_full), sqrt(rmin^2 - dz^2)) to
+// far = sqrt(r0^2 - dz^2). Three rings: a tenth into the band from near, its middle, a tenth
+// short of far; empty when far < near (no such view: a place too far below or above the head).
+std::vector<double> sure_distances(double dz, double rmin, double r0, double elevation_full);
 
 std::vector<core::SensorConfiguration> look_around_views(const core::SensorConfiguration& here,
                                                          const std::vector<double>& tilts);

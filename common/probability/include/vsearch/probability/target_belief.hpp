@@ -9,7 +9,8 @@
 // table tops, shelf boards, box tops) and in unknown space where a support may still be. A voxel
 // whose centre the map knows free (the target would make it occupied), or whose map voxels from
 // one map voxel below its centre down to support_depth are all known free (it would hang in free
-// space), cannot: as the map grows such voxels keep kUnsupportedShare of their p, once, and the
+// space), or that is occupied from one map voxel above it up to support_depth (inside a wall or
+// a cabinet's side: no room for the object), cannot: as the map grows such voxels keep kUnsupportedShare of their p, once, and the
 // rest is renormalised onto those that still can. After each update sum p = 1. Plain data: the
 // map server wires it to DDS.
 #pragma once
@@ -50,6 +51,13 @@ struct ViewDetections {
   std::vector<Pose> poses;           // empty: a miss
 };
 
+// A place of high probability: the mass of p within a column window of radius r around it
+// (metres; r the belief's confidence_radius), at the mass's centroid.
+struct MassPlace {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  double mass = 0;
+};
+
 struct BeliefSummary {
   std::uint64_t version = 0, view_id = 0;
   bool detected = false;
@@ -58,6 +66,7 @@ struct BeliefSummary {
   Eigen::Vector3d best = Eigen::Vector3d::Zero();
   double confidence = 0, max_voxel_p = 0, detection_prior = 0, likelihood = 0;
   std::uint32_t inliers = 0;
+  std::vector<MassPlace> places;  // TargetBelief::places(), the most probable first
 };
 
 class TargetBelief {
@@ -82,11 +91,19 @@ class TargetBelief {
 
   // The mass of p within radius of x.
   double mass_near(const Eigen::Vector3d& x, double radius) const;
+  // The places where the target most probably is, for views aimed at them (the planner's wide
+  // search): per column of the grid the mass over height; the column window (a square of
+  // 2 confidence_radius a side) of most mass is a place, at its mass's centroid; the columns
+  // within spacing of it are left out, and the next one is taken, up to k places, each holding
+  // at least min_share of the first's mass.
+  std::vector<MassPlace> places(std::size_t k = 8, double spacing = 1.0, double min_share = 0.02) const;
   // Whether the map lets the camera at origin see the voxel centre q: every map voxel the segment
   // crosses before the last map voxel around q is known free (unknown or occupied ones hide it).
   static bool visible(const world::OccupancyMap& map, const Eigen::Vector3d& origin, const Eigen::Vector3d& q);
-  // Whether the map still lets the voxel centre q hold the target: q's map voxel is not known free
-  // and some map voxel from one voxel below q down to support_depth below it is not known free.
+  // Whether the map still lets the voxel centre q hold the target: q's map voxel is not known free,
+  // the map voxels from one above q up to support_depth above it are not all occupied (inside a
+  // wall there is no room for the object), and some map voxel from one voxel below q down to
+  // support_depth below it is not known free.
   static bool supported(const world::OccupancyMap& map, const Eigen::Vector3d& q, double support_depth);
   std::uint64_t unsupported() const { return unsupported_; }  // voxels whose p went to 0 for lack of support
 
