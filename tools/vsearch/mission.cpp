@@ -334,13 +334,12 @@ int mission_main(int argc, char** argv, bool search) {
     planner_cfg["seed"] = cli.get_int("seed");
     if (cli.get("strategy") == "oracle")
       planner_cfg["oracle_target"] = {ss.target.center.x(), ss.target.center.y(), ss.target.center.z()};
-  }
-  if (cli.has("walk-unseen")) planner_cfg["gateway_looks"] = false;
-  if (search) {  // the views aimed at the most probable places: from where the detector is sure
+    // The views aimed at the most probable places: from where the detector is sure.
     planner_cfg["detector_rmin"] = ss.rmin;
     planner_cfg["detector_r0"] = ss.r0;
     planner_cfg["detector_elevation_full"] = ss.elevation_full;
   }
+  if (cli.has("walk-unseen")) planner_cfg["gateway_looks"] = false;
   const fs::path planner_file = out / "state" / "planner.json";
   if (!dry) std::ofstream(planner_file) << planner_cfg.dump(2) << "\n";
 

@@ -139,6 +139,33 @@ TEST(Views, RingViewsAimAtThePositionPreferredDistanceFirst) {
   EXPECT_TRUE(ring_views({3, 2, -2.0}, 1.4, -0.5, 0.5).empty());
 }
 
+// Where the detector is sure of a place: a floor place below the 1.4 m head from 1.9 m (35 degrees)
+// to 2.69 m (3.0 m away); a table top from 0.83 m; nothing for a place 3 m below.
+TEST(Views, SureDistancesAndRingsAtThem) {
+  const double full = 35 * M_PI / 180;
+  const auto floor = planning::sure_distances(1.33, 0.6, 3.0, full);
+  ASSERT_EQ(floor.size(), 3u);
+  const double near = 1.33 / std::tan(full), far = std::sqrt(9.0 - 1.33 * 1.33);
+  EXPECT_NEAR(floor[0], near + 0.1 * (far - near), 1e-9);
+  EXPECT_NEAR(floor[1], 0.5 * (near + far), 1e-9);
+  EXPECT_NEAR(floor[2], far - 0.1 * (far - near), 1e-9);
+  const auto table = planning::sure_distances(0.58, 0.6, 3.0, full);
+  ASSERT_EQ(table.size(), 3u);
+  EXPECT_GT(table[0], 0.58 / std::tan(full));
+  EXPECT_TRUE(planning::sure_distances(3.0, 0.6, 3.0, full).empty());
+  // Without the elevation limit, rmin bounds the near end.
+  EXPECT_NEAR(planning::sure_distances(0.0, 0.6, 3.0, M_PI / 2)[0], 0.6 + 0.24, 1e-9);
+  // Rings at those distances, 12 bearings each, aimed at the place.
+  const Eigen::Vector3d at(2.0, 3.0, 0.07);
+  const auto rings = planning::ring_views(at, 1.4, -M_PI / 2, M_PI / 2, floor, 12);
+  ASSERT_EQ(rings.size(), 36u);
+  for (const auto& r : rings) {
+    EXPECT_NEAR(std::hypot(r.view.x - at.x(), r.view.y - at.y()), floor[r.ring], 1e-9);
+    EXPECT_NEAR(r.view.tilt, std::atan2(at.z() - 1.4, floor[r.ring]), 1e-12);
+    EXPECT_NEAR(std::cos(r.view.pan), (at.x() - r.view.x) / floor[r.ring], 1e-9);
+  }
+}
+
 TEST(Views, LookAroundOrder) {
   const auto v = look_around_views({1, 2, 0.5, 0}, {-0.3, -0.8});
   ASSERT_EQ(v.size(), 16u);

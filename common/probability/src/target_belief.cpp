@@ -76,72 +76,7 @@ double TargetBelief::mass_near(const Eigen::Vector3d& x, double radius) const {
 }
 
 std::vector<MassPlace> TargetBelief::places(std::size_t k, double spacing, double min_share) const {
-  std::vector<MassPlace> out;
-  const int nx = grid_.nx, ny = grid_.ny, nz = grid_.nz;
-  if (nx <= 0 || ny <= 0 || nz <= 0 || k == 0) return out;
-  const double res = grid_.resolution;
-  // Per column: the mass and its first moments (x, y, z).
-  const std::size_t cols = static_cast<std::size_t>(nx) * ny;
-  std::vector<double> mass(cols, 0.0), mz(cols, 0.0);
-  for (int iz = 0; iz < nz; ++iz) {
-    const double z = grid_.origin.z() + (iz + 0.5) * res;
-    for (std::size_t c = 0; c < cols; ++c) {
-      const double v = grid_.p[c + cols * static_cast<std::size_t>(iz)];
-      mass[c] += v;
-      mz[c] += v * z;
-    }
-  }
-  const int w = std::max(0, static_cast<int>(std::lround(params_.confidence_radius / res)));
-  const int gap = std::max(1, static_cast<int>(std::ceil(spacing / res)));
-  std::vector<std::uint8_t> taken(cols, 0);
-  // The window sums (columns not yet taken), from a summed-area table; again after each place.
-  std::vector<double> sat(static_cast<std::size_t>(nx + 1) * (ny + 1));
-  double first = 0;
-  while (out.size() < k) {
-    std::fill(sat.begin(), sat.end(), 0.0);
-    for (int iy = 0; iy < ny; ++iy)
-      for (int ix = 0; ix < nx; ++ix) {
-        const std::size_t c = static_cast<std::size_t>(iy) * nx + ix;
-        sat[(iy + 1) * static_cast<std::size_t>(nx + 1) + ix + 1] = (taken[c] ? 0.0 : mass[c]) +
-                                                                      sat[iy * static_cast<std::size_t>(nx + 1) + ix + 1] +
-                                                                      sat[(iy + 1) * static_cast<std::size_t>(nx + 1) + ix] -
-                                                                      sat[iy * static_cast<std::size_t>(nx + 1) + ix];
-      }
-    auto window = [&](int ix, int iy) {
-      const int x0 = std::max(0, ix - w), x1 = std::min(nx, ix + w + 1), y0 = std::max(0, iy - w), y1 = std::min(ny, iy + w + 1);
-      const std::size_t s = static_cast<std::size_t>(nx + 1);
-      return sat[y1 * s + x1] - sat[y0 * s + x1] - sat[y1 * s + x0] + sat[y0 * s + x0];
-    };
-    double best = 0;
-    int bx = -1, by = -1;
-    for (int iy = 0; iy < ny; ++iy)
-      for (int ix = 0; ix < nx; ++ix)
-        if (const double m = window(ix, iy); m > best) {
-          best = m;
-          bx = ix;
-          by = iy;
-        }
-    if (bx < 0 || !(best > 0) || (!out.empty() && best < min_share * first)) break;
-    if (out.empty()) first = best;
-    MassPlace pl;
-    double sx = 0, sy = 0, sz = 0, sm = 0;
-    for (int iy = std::max(0, by - w); iy <= std::min(ny - 1, by + w); ++iy)
-      for (int ix = std::max(0, bx - w); ix <= std::min(nx - 1, bx + w); ++ix) {
-        const std::size_t c = static_cast<std::size_t>(iy) * nx + ix;
-        if (taken[c]) continue;
-        sx += mass[c] * (grid_.origin.x() + (ix + 0.5) * res);
-        sy += mass[c] * (grid_.origin.y() + (iy + 0.5) * res);
-        sz += mz[c];
-        sm += mass[c];
-      }
-    pl.position = Eigen::Vector3d(sx / sm, sy / sm, sz / sm);
-    pl.mass = best;
-    out.push_back(pl);
-    for (int iy = std::max(0, by - gap); iy <= std::min(ny - 1, by + gap); ++iy)
-      for (int ix = std::max(0, bx - gap); ix <= std::min(nx - 1, bx + gap); ++ix)
-        if (std::hypot(ix - bx, iy - by) <= gap) taken[static_cast<std::size_t>(iy) * nx + ix] = 1;
-  }
-  return out;
+  return mass_places(grid_, params_.confidence_radius, k, spacing, min_share);
 }
 
 void TargetBelief::summarise() {

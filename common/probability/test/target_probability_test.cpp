@@ -303,5 +303,34 @@ TEST(Sequence, TwentyRandomUpdatesKeepSumOne) {
   EXPECT_GT(misses_with_effect, 3);  // the views did see part of the grid
 }
 
+// The most probable places: windows of most mass, at their centroid, spaced, the first first.
+TEST(MassPlaces, WindowsOfMostMassSpacedApart) {
+  ProbabilityGrid g;
+  g.resolution = 0.1;
+  g.nx = 40;
+  g.ny = 20;
+  g.nz = 10;
+  g.p.assign(g.size(), 0.0);
+  auto put = [&](double x, double y, double z, double v) { g.p[*g.voxel_at({x, y, z})] += v; };
+  put(1.05, 1.05, 0.75, 0.3);  // a table top's pair of voxels: 0.5 in all
+  put(1.15, 1.05, 0.75, 0.2);
+  put(3.05, 0.55, 0.05, 0.3);  // on the floor
+  put(1.45, 1.05, 0.05, 0.15);  // 0.4 m from the first: inside its spacing
+  put(0.05, 1.95, 0.95, 0.05);  // a corner
+  const auto places = mass_places(g, 0.25, 8, 1.0, 0.02);
+  ASSERT_EQ(places.size(), 3u);
+  EXPECT_NEAR(places[0].mass, 0.65, 1e-12);  // the table pair and the voxel 0.3 m from it (window 5 x 5)
+  EXPECT_NEAR(places[0].position.z(), (0.5 * 0.75 + 0.15 * 0.05) / 0.65, 1e-9);
+  EXPECT_NEAR(places[1].mass, 0.3, 1e-12);
+  EXPECT_NEAR(places[1].position.x(), 3.05, 1e-9);
+  EXPECT_NEAR(places[1].position.y(), 0.55, 1e-9);
+  EXPECT_NEAR(places[2].mass, 0.05, 1e-12);
+  EXPECT_EQ(mass_places(g, 0.25, 2).size(), 2u);  // at most k
+  EXPECT_EQ(mass_places(g, 0.25, 8, 1.0, 0.1).size(), 2u);  // the corner holds less than a tenth of the first
+  ProbabilityGrid empty = g;
+  std::fill(empty.p.begin(), empty.p.end(), 0.0);
+  EXPECT_TRUE(mass_places(empty, 0.25).empty());
+}
+
 }  // namespace
 }  // namespace vsearch::probability

@@ -10,9 +10,10 @@
 // whose centre the map knows free (the target would make it occupied), or whose map voxels from
 // one map voxel below its centre down to support_depth are all known free (it would hang in free
 // space), or that is occupied from one map voxel above it up to support_depth (inside a wall or
-// a cabinet's side: no room for the object), cannot: as the map grows such voxels keep kUnsupportedShare of their p, once, and the
-// rest is renormalised onto those that still can. After each update sum p = 1. Plain data: the
-// map server wires it to DDS.
+// a cabinet's side: no room for the object), cannot: as the map grows such voxels keep
+// kUnsupportedShare of their p, once, and the rest is renormalised onto those that still can.
+// After each update sum p = 1. The summary names the most probable places (places()), which the
+// planner's wide search aims views at. Plain data: the map server wires it to DDS.
 #pragma once
 
 #include "vsearch/core/geometry.hpp"
@@ -51,13 +52,6 @@ struct ViewDetections {
   std::vector<Pose> poses;           // empty: a miss
 };
 
-// A place of high probability: the mass of p within a column window of radius r around it
-// (metres; r the belief's confidence_radius), at the mass's centroid.
-struct MassPlace {
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();
-  double mass = 0;
-};
-
 struct BeliefSummary {
   std::uint64_t version = 0, view_id = 0;
   bool detected = false;
@@ -92,10 +86,7 @@ class TargetBelief {
   // The mass of p within radius of x.
   double mass_near(const Eigen::Vector3d& x, double radius) const;
   // The places where the target most probably is, for views aimed at them (the planner's wide
-  // search): per column of the grid the mass over height; the column window (a square of
-  // 2 confidence_radius a side) of most mass is a place, at its mass's centroid; the columns
-  // within spacing of it are left out, and the next one is taken, up to k places, each holding
-  // at least min_share of the first's mass.
+  // search): mass_places with the confidence_radius.
   std::vector<MassPlace> places(std::size_t k = 8, double spacing = 1.0, double min_share = 0.02) const;
   // Whether the map lets the camera at origin see the voxel centre q: every map voxel the segment
   // crosses before the last map voxel around q is known free (unknown or occupied ones hide it).

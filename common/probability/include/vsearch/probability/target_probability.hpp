@@ -109,4 +109,19 @@ double update_miss(ProbabilityGrid& g, const DetectorModel& m, const core::Senso
 // when N is not > 0 (e.g. L = 1 and the kernel underflows to 0 wherever p > 0).
 void update_detection(ProbabilityGrid& g, const Eigen::Vector3d& x, double likelihood, double sigma = 0.1);
 
+// A place of high probability (mass_places): the mass of p within a column window around it, at
+// the mass's centroid.
+struct MassPlace {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  double mass = 0;
+};
+
+// The places where the target most probably is, for views aimed at them: per column of the grid
+// the mass over height; the column window of most mass (a square of 2 radius a side, in whole
+// voxels) is a place, at its mass's centroid; the columns within spacing of it are left out and
+// the next is taken, up to k places, each holding at least min_share of the first's mass. The
+// most probable first; none on a grid without mass.
+std::vector<MassPlace> mass_places(const ProbabilityGrid& g, double radius, std::size_t k = 8, double spacing = 1.0,
+                                   double min_share = 0.02);
+
 }  // namespace vsearch::probability
