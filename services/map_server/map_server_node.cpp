@@ -448,6 +448,7 @@ msg::TargetBelief MapServerNode::belief_msg() const {
     q.y(pl.position.y());
     q.z(pl.position.z());
     q.mass(pl.mass);
+    q.concentration(pl.concentration);
     places.push_back(q);
   }
   b.places(std::move(places));

@@ -71,6 +71,8 @@ void PlannerConfig::validate() const {
   core::require(found_confidence > 0 && found_confidence <= 1, c, "found_confidence", found_confidence, "must be in (0, 1]");
   core::require(place_views >= 0 && place_views <= 16, c, "place_views", place_views, "must be in 0..16");
   core::require(place_bearings >= 1 && place_bearings <= 64, c, "place_bearings", place_bearings, "must be in 1..64");
+  core::require(std::isfinite(place_concentration) && place_concentration >= 0, c, "place_concentration",
+                place_concentration, "must be finite and >= 0");
   core::require(std::isfinite(detector_rmin) && detector_rmin >= 0, c, "detector_rmin", detector_rmin,
                 "must be finite and >= 0 metres");
   core::require(std::isfinite(detector_r0) && detector_r0 > detector_rmin, c, "detector_r0", detector_r0,
@@ -122,6 +124,7 @@ PlannerConfig PlannerConfig::from_json(const nlohmann::json& j) {
   r.get("gateway_looks", cfg.gateway_looks);
   r.get("place_views", cfg.place_views);
   r.get("place_bearings", cfg.place_bearings);
+  r.get("place_concentration", cfg.place_concentration);
   r.get("detector_rmin", cfg.detector_rmin);
   r.get("detector_r0", cfg.detector_r0);
   r.get("detector_elevation_full", cfg.detector_elevation_full);
@@ -171,6 +174,7 @@ nlohmann::json PlannerConfig::to_json() const {
           {"gateway_looks", gateway_looks},
           {"place_views", place_views},
           {"place_bearings", place_bearings},
+          {"place_concentration", place_concentration},
           {"detector_rmin", detector_rmin},
           {"detector_r0", detector_r0},
           {"detector_elevation_full", detector_elevation_full},
@@ -463,15 +467,19 @@ void PlannerNode::add_place_views(Decision& d) {
   const double z_head = robot_ ? robot_->head_height() : config_.robot.visual_plane_height;
   auto& cands = d.set.candidates();
   std::size_t added = 0;
+  // On seen floor only, as the visibility map's candidates lie in the reachable area: a place in
+  // unknown space has views beyond floor nobody has seen, refused or walked to for nothing.
+  const auto& body = robot_->body();
+  const navigation::NavigationFunction seen_nf = navigation::navigation_function(d.grid, d.seen, body.x(), body.y());
   for (std::size_t k = 0; k < m.belief->places().size() && static_cast<int>(k) < config_.place_views; ++k) {
     const auto& pl = m.belief->places()[k];
     const Eigen::Vector3d at(pl.x(), pl.y(), pl.z());
-    if (!at.allFinite()) continue;
+    if (!at.allFinite() || !(pl.concentration() >= config_.place_concentration)) continue;
     const auto radii = planning::sure_distances(z_head - at.z(), config_.detector_rmin, config_.detector_r0,
                                                 config_.detector_elevation_full);
     for (const auto& r : planning::ring_views(at, z_head, config_.robot.tilt_min, config_.robot.tilt_max, radii,
                                               config_.place_bearings)) {
-      if (!std::isfinite(d.nf.at(r.view.x, r.view.y))) continue;  // not reachable: not worth a rating
+      if (!std::isfinite(seen_nf.at(r.view.x, r.view.y))) continue;  // not reachable: not worth a rating
       msg::Candidate c;
       c.config(bus::to_msg(r.view));
       c.visibility(0);

@@ -147,6 +147,8 @@ struct PlannerConfig {
   // of it (planning::sure_distances), place_bearings bearings a ring, rated with the rest.
   int place_views = 4;                // places aimed at (0: none)
   int place_bearings = 12;
+  double place_concentration = 4;     // ...each holding at least this many times the mass of an even spread
+                                      // (a flat belief's places are anywhere: the visibility map's views serve)
   double detector_rmin = 0.6;         // metres: the detector's range...
   double detector_r0 = 3.0;           // ...and full resolution (the launcher's --range)
   double detector_elevation_full = M_PI / 2;  // radians: views steeper than this detect less (--elevation)

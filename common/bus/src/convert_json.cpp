@@ -29,7 +29,7 @@ nlohmann::json to_json(const msg::TargetBelief& b) {
           {"inliers", b.inliers()},
           {"places", [&] {
              nlohmann::json a = nlohmann::json::array();
-             for (const auto& q : b.places()) a.push_back({q.x(), q.y(), q.z(), q.mass()});
+             for (const auto& q : b.places()) a.push_back({q.x(), q.y(), q.z(), q.mass(), q.concentration()});
              return a;
            }()}};
 }
@@ -53,17 +53,18 @@ msg::TargetBelief belief_from_json(const nlohmann::json& j) {
   b.detection_prior(finite(j, "detection_prior"));
   b.likelihood(finite(j, "likelihood"));
   b.inliers(j.at("inliers").get<std::uint32_t>());
-  if (j.contains("places")) {  // [x, y, z, mass] each; absent in files of earlier versions
+  if (j.contains("places")) {  // [x, y, z, mass, concentration] each; absent in files of earlier versions
     std::vector<msg::MassPlace> places;
     for (const auto& e : j.at("places")) {
       if (places.size() >= 16) throw std::invalid_argument("places: more than 16");
       msg::MassPlace q;
-      for (int k = 0; k < 4; ++k)
+      for (int k = 0; k < 5; ++k)
         if (!std::isfinite(e.at(k).get<double>())) throw std::invalid_argument("places: a value is not finite");
       q.x(e.at(0).get<double>());
       q.y(e.at(1).get<double>());
       q.z(e.at(2).get<double>());
       q.mass(e.at(3).get<double>());
+      q.concentration(e.at(4).get<double>());
       places.push_back(q);
     }
     b.places(std::move(places));

@@ -222,6 +222,13 @@ std::vector<MassPlace> mass_places(const ProbabilityGrid& g, double radius, std:
     }
   }
   const int w = std::max(0, static_cast<int>(std::lround(radius / res)));
+  double total = 0;
+  std::size_t holding = 0;
+  for (std::size_t c = 0; c < cols; ++c) {
+    total += mass[c];
+    holding += mass[c] > 0;
+  }
+  const double window_cols = static_cast<double>((2 * w + 1) * (2 * w + 1));
   const int gap = std::max(1, static_cast<int>(std::ceil(spacing / res)));
   std::vector<std::uint8_t> taken(cols, 0);
   // The window sums (columns not yet taken), from a summed-area table; again after each place.
@@ -266,6 +273,7 @@ std::vector<MassPlace> mass_places(const ProbabilityGrid& g, double radius, std:
       }
     pl.position = Eigen::Vector3d(sx / sm, sy / sm, sz / sm);
     pl.mass = best;
+    pl.concentration = best / (total * std::min(1.0, window_cols / static_cast<double>(holding)));
     out.push_back(pl);
     for (int iy = std::max(0, by - gap); iy <= std::min(ny - 1, by + gap); ++iy)
       for (int ix = std::max(0, bx - gap); ix <= std::min(nx - 1, bx + gap); ++ix)

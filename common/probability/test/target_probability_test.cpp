@@ -325,6 +325,13 @@ TEST(MassPlaces, WindowsOfMostMassSpacedApart) {
   EXPECT_NEAR(places[1].position.x(), 3.05, 1e-9);
   EXPECT_NEAR(places[1].position.y(), 0.55, 1e-9);
   EXPECT_NEAR(places[2].mass, 0.05, 1e-12);
+  // 5 columns hold mass (total 1), a window is 25 columns: an even spread would fill one window.
+  EXPECT_NEAR(places[0].concentration, 0.65, 1e-12);
+  ProbabilityGrid flat = g;
+  std::fill(flat.p.begin(), flat.p.end(), 1.0 / static_cast<double>(flat.size()));
+  const auto even = mass_places(flat, 0.25, 1);
+  ASSERT_EQ(even.size(), 1u);
+  EXPECT_NEAR(even[0].concentration, 1.0, 1e-9);  // flat: as an even spread
   EXPECT_EQ(mass_places(g, 0.25, 2).size(), 2u);  // at most k
   EXPECT_EQ(mass_places(g, 0.25, 8, 1.0, 0.1).size(), 2u);  // the corner holds less than a tenth of the first
   ProbabilityGrid empty = g;

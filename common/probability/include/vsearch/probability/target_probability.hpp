@@ -114,6 +114,9 @@ void update_detection(ProbabilityGrid& g, const Eigen::Vector3d& x, double likel
 struct MassPlace {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   double mass = 0;
+  // mass over what a window would hold were p spread evenly over the columns holding any:
+  // about 1 while the belief is flat (unexplored space), many where a support holds the mass
+  double concentration = 0;
 };
 
 // The places where the target most probably is, for views aimed at them: per column of the grid
