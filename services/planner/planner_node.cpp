@@ -1283,7 +1283,7 @@ void PlannerNode::update_mission_json() {
     for (const auto& b : m.beliefs)
       per_view.push_back({{"view_id", b.view_id()}, {"detected", b.detected()}, {"confidence", b.confidence()},
                           {"likelihood", b.likelihood()}, {"inliers", b.inliers()}, {"detection_prior", b.detection_prior()},
-                          {"max_voxel_p", b.max_voxel_p()}, {"places", bus::to_json(b).at("places")}});
+                          {"max_voxel_p", b.max_voxel_p()}, {"places", bus::places_to_json(b)}});
     j["search"] = {{"strategy", config_.strategy}, {"found", m.found}, {"mode", m.mode},
                    {"first_detection_view", m.first_detection_view}, {"beliefs", per_view}};
     if (m.belief) {

@@ -14,6 +14,12 @@ double finite(const nlohmann::json& j, const char* key) {
 }
 }  // namespace
 
+nlohmann::json places_to_json(const msg::TargetBelief& b) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& q : b.places()) a.push_back({q.x(), q.y(), q.z(), q.mass(), q.concentration()});
+  return a;
+}
+
 nlohmann::json to_json(const msg::TargetBelief& b) {
   return {{"version", b.version()},
           {"view_id", b.view_id()},
@@ -27,11 +33,7 @@ nlohmann::json to_json(const msg::TargetBelief& b) {
           {"detection_prior", b.detection_prior()},
           {"likelihood", b.likelihood()},
           {"inliers", b.inliers()},
-          {"places", [&] {
-             nlohmann::json a = nlohmann::json::array();
-             for (const auto& q : b.places()) a.push_back({q.x(), q.y(), q.z(), q.mass(), q.concentration()});
-             return a;
-           }()}};
+          {"places", places_to_json(b)}};
 }
 
 msg::TargetBelief belief_from_json(const nlohmann::json& j) {

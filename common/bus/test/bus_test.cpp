@@ -1,6 +1,7 @@
 // Component tests of the DDS plumbing on a private domain (41): typed endpoints, multi-MB
 // samples arriving whole, late joiners getting the latest state, request/reply, bad options,
-// malformed samples from a stranger refused and counted.
+// malformed samples from a stranger refused and counted; the belief's JSON form (no DDS).
+#include "vsearch/bus/convert_json.hpp"
 #include "vsearch/bus/participant.hpp"
 #include "vsearch/bus/request_reply.hpp"
 #include "vsearch/bus/status_reporter.hpp"
@@ -13,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
 #include <thread>
 
@@ -21,6 +23,39 @@ namespace {
 
 constexpr int kDomain = 41;
 using namespace std::chrono_literals;
+
+// The planner's checkpoint keeps beliefs as JSON: the places go and come back whole; a file of
+// an earlier version (no places) still reads; a non-finite place is refused by name.
+TEST(ConvertJson, BeliefPlacesRoundTrip) {
+  msg::TargetBelief b;
+  b.version(3);
+  b.best_x(1.0);
+  msg::MassPlace q;
+  q.x(2.5);
+  q.y(3.25);
+  q.z(0.07);
+  q.mass(0.4);
+  q.concentration(16.0);
+  b.places({q, q});
+  const nlohmann::json j = to_json(b);
+  ASSERT_EQ(j.at("places").size(), 2u);
+  EXPECT_EQ(j.at("places"), places_to_json(b));
+  const msg::TargetBelief back = belief_from_json(j);
+  ASSERT_EQ(back.places().size(), 2u);
+  EXPECT_EQ(back.places()[1].y(), 3.25);
+  EXPECT_EQ(back.places()[1].concentration(), 16.0);
+  nlohmann::json old = j;
+  old.erase("places");
+  EXPECT_TRUE(belief_from_json(old).places().empty());
+  nlohmann::json bad = j;
+  bad["places"][0][3] = std::nan("");
+  try {
+    belief_from_json(bad);
+    ADD_FAILURE() << "a non-finite place was read";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("places"), std::string::npos) << e.what();
+  }
+}
 
 TEST(Bus, StreamSamplesArriveInOrder) {
   Participant a(BusOptions::from(kDomain, "a"));

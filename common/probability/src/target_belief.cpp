@@ -75,9 +75,7 @@ double TargetBelief::mass_near(const Eigen::Vector3d& x, double radius) const {
   return m;
 }
 
-std::vector<MassPlace> TargetBelief::places(std::size_t k, double spacing, double min_share) const {
-  return mass_places(grid_, params_.confidence_radius, k, spacing, min_share);
-}
+std::vector<MassPlace> TargetBelief::places() const { return mass_places(grid_, params_.confidence_radius); }
 
 void TargetBelief::summarise() {
   BeliefSummary& s = summary_;

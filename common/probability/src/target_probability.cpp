@@ -230,54 +230,51 @@ std::vector<MassPlace> mass_places(const ProbabilityGrid& g, double radius, std:
   }
   const double window_cols = static_cast<double>((2 * w + 1) * (2 * w + 1));
   const int gap = std::max(1, static_cast<int>(std::ceil(spacing / res)));
-  std::vector<std::uint8_t> taken(cols, 0);
-  // The window sums (columns not yet taken), from a summed-area table; again after each place.
-  std::vector<double> sat(static_cast<std::size_t>(nx + 1) * (ny + 1));
+  // The window sums from a summed-area table (stride nx + 1), built again after each place: the
+  // columns within spacing of a place leave the sums (their mass set to 0).
+  const std::size_t st = static_cast<std::size_t>(nx) + 1;
+  std::vector<double> sat(st * (static_cast<std::size_t>(ny) + 1));
   double first = 0;
   while (out.size() < k) {
-    std::fill(sat.begin(), sat.end(), 0.0);
     for (int iy = 0; iy < ny; ++iy)
-      for (int ix = 0; ix < nx; ++ix) {
-        const std::size_t c = static_cast<std::size_t>(iy) * nx + ix;
-        sat[(iy + 1) * static_cast<std::size_t>(nx + 1) + ix + 1] = (taken[c] ? 0.0 : mass[c]) +
-                                                                      sat[iy * static_cast<std::size_t>(nx + 1) + ix + 1] +
-                                                                      sat[(iy + 1) * static_cast<std::size_t>(nx + 1) + ix] -
-                                                                      sat[iy * static_cast<std::size_t>(nx + 1) + ix];
-      }
-    auto window = [&](int ix, int iy) {
-      const int x0 = std::max(0, ix - w), x1 = std::min(nx, ix + w + 1), y0 = std::max(0, iy - w), y1 = std::min(ny, iy + w + 1);
-      const std::size_t s = static_cast<std::size_t>(nx + 1);
-      return sat[y1 * s + x1] - sat[y0 * s + x1] - sat[y1 * s + x0] + sat[y0 * s + x0];
-    };
+      for (int ix = 0; ix < nx; ++ix)
+        sat[(iy + 1) * st + ix + 1] = mass[static_cast<std::size_t>(iy) * nx + ix] + sat[iy * st + ix + 1] +
+                                      sat[(iy + 1) * st + ix] - sat[iy * st + ix];
     double best = 0;
     int bx = -1, by = -1;
     for (int iy = 0; iy < ny; ++iy)
-      for (int ix = 0; ix < nx; ++ix)
-        if (const double m = window(ix, iy); m > best) {
+      for (int ix = 0; ix < nx; ++ix) {
+        const std::size_t x0 = std::max(0, ix - w), x1 = std::min(nx, ix + w + 1);
+        const std::size_t y0 = std::max(0, iy - w), y1 = std::min(ny, iy + w + 1);
+        const double m = sat[y1 * st + x1] - sat[y0 * st + x1] - sat[y1 * st + x0] + sat[y0 * st + x0];
+        if (m > best) {
           best = m;
           bx = ix;
           by = iy;
         }
+      }
     if (bx < 0 || !(best > 0) || (!out.empty() && best < min_share * first)) break;
     if (out.empty()) first = best;
-    MassPlace pl;
     double sx = 0, sy = 0, sz = 0, sm = 0;
     for (int iy = std::max(0, by - w); iy <= std::min(ny - 1, by + w); ++iy)
       for (int ix = std::max(0, bx - w); ix <= std::min(nx - 1, bx + w); ++ix) {
         const std::size_t c = static_cast<std::size_t>(iy) * nx + ix;
-        if (taken[c]) continue;
         sx += mass[c] * (g.origin.x() + (ix + 0.5) * res);
         sy += mass[c] * (g.origin.y() + (iy + 0.5) * res);
         sz += mz[c];
         sm += mass[c];
       }
+    MassPlace pl;
     pl.position = Eigen::Vector3d(sx / sm, sy / sm, sz / sm);
     pl.mass = best;
     pl.concentration = best / (total * std::min(1.0, window_cols / static_cast<double>(holding)));
     out.push_back(pl);
     for (int iy = std::max(0, by - gap); iy <= std::min(ny - 1, by + gap); ++iy)
       for (int ix = std::max(0, bx - gap); ix <= std::min(nx - 1, bx + gap); ++ix)
-        if (std::hypot(ix - bx, iy - by) <= gap) taken[static_cast<std::size_t>(iy) * nx + ix] = 1;
+        if (std::hypot(ix - bx, iy - by) <= gap) {
+          const std::size_t c = static_cast<std::size_t>(iy) * nx + ix;
+          mass[c] = mz[c] = 0.0;
+        }
   }
   return out;
 }

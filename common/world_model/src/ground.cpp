@@ -142,7 +142,7 @@ void GroundModel::init(const Surfaces& s) {
   const std::size_t n = static_cast<std::size_t>(std::max(0, nx_)) * static_cast<std::size_t>(std::max(0, ny_));
   height_.assign(n, std::numeric_limits<float>::quiet_NaN());
   gap_.assign(n, 0.0f);
-  base_.assign(n, std::numeric_limits<float>::quiet_NaN());
+  base_.assign(n, std::numeric_limits<float>::quiet_NaN());  // set where a cell is reached (a seed or spread)
   kind_.assign(n, static_cast<std::uint8_t>(Kind::kNone));
   region_.assign(n, -1);
 }
@@ -228,8 +228,7 @@ std::size_t GroundModel::spread(const Surfaces& s, const GroundParams& p, std::v
       const double allow = p.step_max + std::min(p.slope_max * gap, p.gap_step_max);
       // Up, a step is measured from here and from the lowest height along the way, risen by
       // grade_max per metre since: a stair of one-voxel steps steeper than that is no floor.
-      const double base = std::isnan(base_[c]) ? h : std::min<double>(base_[c], h);
-      const double rise = base + p.grade_max * d;
+      const double rise = base_[c] + p.grade_max * d;
       const double up = std::min(p.step_max, std::max(0.0, p.step_max + rise - h));
       if (const auto f = nearest_surface(s, n, h, up, allow)) {
         kind_[n] = static_cast<std::uint8_t>(Kind::kFloor);
@@ -355,6 +354,7 @@ GroundModel GroundModel::grow(const Surfaces& s, double x, double y, double z, c
   const auto f = nearest_surface(s, c, z, p.step_max, p.step_max);
   g.kind_[c] = static_cast<std::uint8_t>(f ? Kind::kFloor : Kind::kInferred);
   g.height_[c] = f ? *f : static_cast<float>(z);
+  g.base_[c] = g.height_[c];
   g.region_[c] = 0;
   std::vector<std::uint32_t> queue{static_cast<std::uint32_t>(c)};
   g.spread(s, p, queue, 0, std::numeric_limits<double>::infinity());
@@ -405,6 +405,7 @@ GroundModel GroundModel::largest(const Surfaces& s, const GroundParams& params) 
   auto from = [&](std::size_t c, float h) {
     g.kind_[c] = static_cast<std::uint8_t>(Kind::kFloor);
     g.height_[c] = h;
+    g.base_[c] = h;
     g.region_[c] = id;
     std::vector<std::uint32_t> queue{static_cast<std::uint32_t>(c)};
     g.spread(s, p, queue, id, std::numeric_limits<double>::infinity());

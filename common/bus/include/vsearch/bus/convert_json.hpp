@@ -12,6 +12,8 @@
 namespace vsearch::bus {
 
 nlohmann::json to_json(const msg::TargetBelief& b);
+// The belief's places alone: [[x, y, z, mass, concentration], ...] (to_json's "places").
+nlohmann::json places_to_json(const msg::TargetBelief& b);
 msg::TargetBelief belief_from_json(const nlohmann::json& j);
 nlohmann::json to_json(const msg::MapInfo& info);  // the header's map_version as "version"
 msg::MapInfo map_info_from_json(const nlohmann::json& j);

@@ -86,8 +86,8 @@ class TargetBelief {
   // The mass of p within radius of x.
   double mass_near(const Eigen::Vector3d& x, double radius) const;
   // The places where the target most probably is, for views aimed at them (the planner's wide
-  // search): mass_places with the confidence_radius.
-  std::vector<MassPlace> places(std::size_t k = 8, double spacing = 1.0, double min_share = 0.02) const;
+  // search): mass_places with the confidence_radius and its defaults.
+  std::vector<MassPlace> places() const;
   // Whether the map lets the camera at origin see the voxel centre q: every map voxel the segment
   // crosses before the last map voxel around q is known free (unknown or occupied ones hide it).
   static bool visible(const world::OccupancyMap& map, const Eigen::Vector3d& origin, const Eigen::Vector3d& q);
