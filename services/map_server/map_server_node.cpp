@@ -51,6 +51,11 @@ void MapServerConfig::validate() const {
                 target.detector.rmax, "must be finite and > detector_rmin");
   core::require(std::isfinite(target.support_depth) && target.support_depth >= 0 && target.support_depth <= 3, c,
                 "support_depth", target.support_depth, "must be in [0, 3] metres");
+  core::require(std::isfinite(target.object_size) && target.object_size >= 0 && target.object_size <= 10, c,
+                "object_size", target.object_size, "must be in [0, 10] metres");
+  core::require(
+      std::isfinite(target.thing_evidence) && target.thing_evidence >= 1 && target.thing_evidence <= 1e6, c,
+      "thing_evidence", target.thing_evidence, "must be in [1, 1e6]");
   core::require(target.detector.p_max >= 0 && target.detector.p_max < 1, c, "detector_p_max", target.detector.p_max,
                 "must be in [0, 1)");
   const double e0 = target.detector.elevation_full, e1 = target.detector.elevation_zero;
@@ -92,6 +97,8 @@ MapServerConfig MapServerConfig::from_json(const nlohmann::json& j) {
   r.get("kernel_sigma", cfg.target.kernel_sigma);
   r.get("confidence_radius", cfg.target.confidence_radius);
   r.get("support_depth", cfg.target.support_depth);
+  r.get("object_size", cfg.target.object_size);
+  r.get("thing_evidence", cfg.target.thing_evidence);
   r.finish();
   cfg.filter.leaf_size = cfg.map.resolution;
   cfg.validate();
@@ -99,18 +106,38 @@ MapServerConfig MapServerConfig::from_json(const nlohmann::json& j) {
 }
 
 nlohmann::json MapServerConfig::to_json() const {
-  return {{"resolution", map.resolution}, {"prob_hit", map.prob_hit}, {"prob_miss", map.prob_miss},
-          {"max_range", max_range}, {"min_range", min_range}, {"max_points", max_points}, {"outlier_radius", filter.outlier_radius},
-          {"outlier_min_neighbors", filter.outlier_min_neighbors}, {"z_floor", z_floor}, {"walkable_known_fraction", walkable_known_fraction},
-          {"walk_seen_fraction", walk_seen_fraction}, {"free_to", free_to},
-          {"snapshot_every", snapshot_every}, {"state_dir", state_dir}, {"export_dir", export_dir}, {"bounds_min", bounds_min},
-          {"bounds_max", bounds_max}, {"coverage_mask", coverage_mask}, {"target_search", target_search},
-          {"target_resolution", target.resolution}, {"target_z_max", target.z_max}, {"detector_rmin", target.detector.rmin},
-          {"detector_rmax", target.detector.rmax}, {"detector_p_max", target.detector.p_max},
+  return {{"resolution", map.resolution},
+          {"prob_hit", map.prob_hit},
+          {"prob_miss", map.prob_miss},
+          {"max_range", max_range},
+          {"min_range", min_range},
+          {"max_points", max_points},
+          {"outlier_radius", filter.outlier_radius},
+          {"outlier_min_neighbors", filter.outlier_min_neighbors},
+          {"z_floor", z_floor},
+          {"walkable_known_fraction", walkable_known_fraction},
+          {"walk_seen_fraction", walk_seen_fraction},
+          {"free_to", free_to},
+          {"snapshot_every", snapshot_every},
+          {"state_dir", state_dir},
+          {"export_dir", export_dir},
+          {"bounds_min", bounds_min},
+          {"bounds_max", bounds_max},
+          {"coverage_mask", coverage_mask},
+          {"target_search", target_search},
+          {"target_resolution", target.resolution},
+          {"target_z_max", target.z_max},
+          {"detector_rmin", target.detector.rmin},
+          {"detector_rmax", target.detector.rmax},
+          {"detector_p_max", target.detector.p_max},
           {"detector_rho_range", target.detector.rho_range},
-          {"detector_elevation_full", target.detector.elevation_full}, {"detector_elevation_zero", target.detector.elevation_zero},
-          {"kernel_sigma", target.kernel_sigma}, {"confidence_radius", target.confidence_radius},
-          {"support_depth", target.support_depth}};
+          {"detector_elevation_full", target.detector.elevation_full},
+          {"detector_elevation_zero", target.detector.elevation_zero},
+          {"kernel_sigma", target.kernel_sigma},
+          {"confidence_radius", target.confidence_radius},
+          {"support_depth", target.support_depth},
+          {"object_size", target.object_size},
+          {"thing_evidence", target.thing_evidence}};
 }
 
 void MapServerConfig::apply_robot(const core::RobotDescription& robot) {

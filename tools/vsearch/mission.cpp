@@ -205,13 +205,26 @@ int mission_main(int argc, char** argv, bool search) {
   core::add_secure_option(cli);
   if (search)
     cli.option("object", "", "object model file (vsearch_model build; default: built from --object-image)")
-        .option("object-image", VSEARCH_DATA_DIR "/images/box.png", "the image on the target's faces (and the default model's)")
-        .option("object-size", "0.2,0.2,0.138", "the target box sx,sy,sz (metres); sx: the model image's width")
+        .option("object-image", VSEARCH_DATA_DIR "/images/box.png",
+                "the image on the target's faces (and the default model's)")
+        .option("object-size", "0.2,0.2,0.138",
+                "the target box sx,sy,sz (metres); sx: the model image's width")
         .option("seed", "0", "the target's placement (sim::place_target)")
-        .option("support-depth", "0.25", "the support prior: a voxel can hold the target only where its centre is not known free and a voxel this far below it (metres) is not known free (0: off, uniform)")
-        .option("strategy", "visibility", "next-view strategy: visibility (ours), random, nearest_frontier, imax; references: oracle (knows the true position), explore (ours without DP)")
-        .option("range", "0.6,3.5,3.0", "the detector's rmin,rmax,r0 (metres; r0: full resolution up to there), as build/bin/detector_range measures it")
-        .option("elevation", "35,62", "the detector's full,zero elevations (degrees): steeper views detect less, from zero on nothing, as detector_range --elevations measures it (90,90: off)");
+        .option("support-depth", "0.25",
+                "the support prior: a voxel can hold the target only where its centre is not known free and "
+                "a voxel this far below it (metres) is not known free (0: off, uniform)")
+        .option("thing-evidence", "50",
+                "the thing evidence: where the map shows a thing of the object's size (its model's "
+                "footprint), p is this many times higher (1: off)")
+        .option("strategy", "visibility",
+                "next-view strategy: visibility (ours), random, nearest_frontier, imax; references: oracle "
+                "(knows the true position), explore (ours without DP)")
+        .option("range", "0.6,3.5,3.0",
+                "the detector's rmin,rmax,r0 (metres; r0: full resolution up to there), as "
+                "build/bin/detector_range measures it")
+        .option("elevation", "35,62",
+                "the detector's full,zero elevations (degrees): steeper views detect less, from zero on "
+                "nothing, as detector_range --elevations measures it (90,90: off)");
   cli.parse(argc, argv, 2);
   if (cli.help_requested()) {
     std::cout << cli.help();
@@ -279,6 +292,9 @@ int mission_main(int argc, char** argv, bool search) {
       throw core::CliError("--elevation needs full,zero with 0 <= full <= zero <= 90 (degrees)");
     ss.elevation_full = elevation[0] * M_PI / 180;
     ss.elevation_zero = elevation[1] * M_PI / 180;
+    const double evidence = cli.get_double("thing-evidence");
+    if (!(evidence >= 1 && evidence <= 1e6))
+      throw core::CliError("--thing-evidence must be in [1, 1e6] (1: off)");
     ss.texture = cli.get("object-image");
     if (cli.has("object")) {
       ss.model_path = cli.get("object");
@@ -370,9 +386,13 @@ int mission_main(int argc, char** argv, bool search) {
     std::snprintf(detector, sizeof detector, "%.9g,%.9g,%.9g", ss.rmin, ss.rmax, ss.r0);
     services[0].args.insert(services[0].args.end(), {"--images", "--target", target, "--target-size", size,
                                                      "--target-texture", ss.texture});
+    // The thing evidence is sized by the model the robot knows, not by the placed box.
+    char object_size[32];
+    std::snprintf(object_size, sizeof object_size, "%.9g", std::hypot(ss.model.size.x(), ss.model.size.z()));
     services[1].args.insert(services[1].args.end(),
-                            {"--target-search", "--detector-range", detector, "--support-depth", cli.get("support-depth"),
-                             "--detector-elevation", cli.get("elevation")});
+                            {"--target-search", "--detector-range", detector, "--support-depth",
+                             cli.get("support-depth"), "--detector-elevation", cli.get("elevation"),
+                             "--object-size", object_size, "--thing-evidence", cli.get("thing-evidence")});
     // The recognizer's range is the visibility sphere's and DP's (paper §II-B, §II-C).
     const fs::path range_file = out / "state" / "range.json";
     if (!dry) std::ofstream(range_file) << nlohmann::json{{"rmin", ss.rmin}, {"rmax", ss.rmax}}.dump() << "\n";
@@ -694,6 +714,7 @@ int mission_main(int argc, char** argv, bool search) {
     metrics["detections"] = sj.value("detections", 0);
     metrics["strategy"] = cli.get("strategy");
     metrics["support_depth_m"] = cli.get_double("support-depth");
+    metrics["thing_evidence"] = cli.get_double("thing-evidence");
     metrics["seed"] = cli.get_int("seed");
     metrics["detector_range_m"] = {ss.rmin, ss.rmax, ss.r0};
     metrics["detector_elevation_deg"] = core::parse_doubles(cli.get("elevation"), "--elevation");

@@ -1,6 +1,8 @@
 // The target belief: p(v, t) updated view by view with occlusion by the map (see target_belief.hpp).
 #include "vsearch/probability/target_belief.hpp"
 
+#include "vsearch/world_model/dense_view.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -18,6 +20,10 @@ TargetBelief::TargetBelief(const Eigen::Vector3d& box_min, const Eigen::Vector3d
   if (!(params.z_max > 0) || !std::isfinite(params.z_max)) throw std::invalid_argument("target belief: z_max must be finite > 0");
   if (!(params.kernel_sigma > 0) || !(params.confidence_radius > 0))
     throw std::invalid_argument("target belief: kernel_sigma and confidence_radius must be > 0");
+  if (!(params.object_size >= 0) || !std::isfinite(params.object_size) || !(params.thing_evidence >= 1) ||
+      !std::isfinite(params.thing_evidence))
+    throw std::invalid_argument(
+        "target belief: object_size must be finite >= 0 and thing_evidence finite >= 1");
   if (!box_min.allFinite() || !box_max.allFinite() || !(box_max.array() > box_min.array()).all())
     throw std::invalid_argument("target belief: the environment's box is empty or not finite");
   Eigen::Vector3d hi = box_max;
@@ -32,32 +38,128 @@ TargetBelief::TargetBelief(const Eigen::Vector3d& box_min, const Eigen::Vector3d
   summarise();
 }
 
-bool TargetBelief::visible(const world::OccupancyMap& map, const Eigen::Vector3d& origin, const Eigen::Vector3d& q) {
+bool TargetBelief::visible(const world::OccupancyMap& map, const Eigen::Vector3d& origin,
+                           const Eigen::Vector3d& q, double hidden_within) {
   const double step = map.resolution();
   const Eigen::Vector3d d = q - origin;
   const double len = d.norm();
   if (!(len > 0)) return true;
   const Eigen::Vector3d u = d / len;
-  // Up to 1.5 map voxels short of q: the voxels around q may be the target's own surface.
-  for (double t = step; t < len - 1.5 * step; t += step)
+  // Up to 1.5 map voxels short of q (or hidden_within): the voxels around q may be the target's
+  // own surface.
+  const double near = std::max(1.5 * step, hidden_within);
+  for (double t = step; t < len - near; t += step)
     if (map.state_at(origin + t * u) != world::VoxelState::kFree) return false;
   return true;
 }
 
-bool TargetBelief::supported(const world::OccupancyMap& map, const Eigen::Vector3d& q, double support_depth) {
+namespace {
+
+using world::VoxelState;
+
+// The support rule and exposure on a dense copy of the map (one byte a voxel: the update walks
+// every voxel of the grid).
+bool supported_in(const world::DenseView& m, const Eigen::Vector3d& q, double support_depth) {
+  const Eigen::Vector3i v = m.voxel_of(q);
   // The target would make q's own map voxel occupied (q lies inside the box wherever in the
   // voxel its centre is): known free there, the target is not there.
-  if (map.state_at(q) == world::VoxelState::kFree) return false;
-  const double step = map.resolution();
+  if (m.at(v.x(), v.y(), v.z()) == VoxelState::kFree) return false;
+  const int n = static_cast<int>(std::floor(support_depth / m.resolution() + 1e-9));
   // Inside solid matter (a wall, a cabinet's side): occupied from one voxel above q up to
   // support_depth above it leaves no room for the object's top.
   bool solid = true;
-  for (double dz = step; dz <= support_depth + 1e-9 && solid; dz += step)
-    solid = map.state_at(q + Eigen::Vector3d(0, 0, dz)) == world::VoxelState::kOccupied;
+  for (int s = 1; s <= n && solid; ++s) solid = m.at(v.x(), v.y(), v.z() + s) == VoxelState::kOccupied;
   if (solid) return false;
-  for (double dz = step; dz <= support_depth + 1e-9; dz += step)
-    if (map.state_at(q - Eigen::Vector3d(0, 0, dz)) != world::VoxelState::kFree) return true;
+  for (int s = 1; s <= n; ++s)
+    if (m.at(v.x(), v.y(), v.z() - s) != VoxelState::kFree) return true;
   return false;
+}
+
+bool exposed_in(const world::DenseView& m, const Eigen::Vector3d& q, double reach) {
+  const Eigen::Vector3i v = m.voxel_of(q);
+  const VoxelState own = m.at(v.x(), v.y(), v.z());
+  if (own == VoxelState::kFree) return true;
+  const int steps = std::max(1, static_cast<int>(std::lround(reach / m.resolution())));
+  static constexpr int kDirs[5][3] = {{0, 0, 1}, {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}};
+  for (const auto& d : kDirs) {
+    // An occupied q is seen through occupied voxels upwards only (the target's own body, a
+    // support's thickness): sideways that would run along a floor or a box's bottom to the free
+    // space beyond.
+    const int n = own == VoxelState::kOccupied && d[2] == 0 ? 1 : steps;
+    for (int s = 1; s <= n; ++s) {
+      const VoxelState st = m.at(v.x() + s * d[0], v.y() + s * d[1], v.z() + s * d[2]);
+      if (st == VoxelState::kFree) return true;
+      if (st != own) break;  // another surface (or the unknown behind a surface) hides q this way
+    }
+  }
+  return false;
+}
+
+// Whether the occupied voxel (x, y) of layer z is in a piece of that layer (its 8-connected
+// occupied voxels) that fits in a square of `longest` voxels: a wall, a table top or a cabinet's
+// side runs on beyond it, a table leg's top joins the table.
+bool small_in_layer(const world::DenseView& m, int x, int y, int z, int longest) {
+  std::vector<Eigen::Vector2i> piece{{x, y}};
+  int x0 = x, x1 = x, y0 = y, y1 = y;
+  for (std::size_t k = 0; k < piece.size(); ++k) {
+    const Eigen::Vector2i c = piece[k];
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const Eigen::Vector2i n(c.x() + dx, c.y() + dy);
+        if (m.at(n.x(), n.y(), z) != VoxelState::kOccupied ||
+            std::find(piece.begin(), piece.end(), n) != piece.end())
+          continue;
+        piece.push_back(n);
+        x0 = std::min(x0, n.x()), x1 = std::max(x1, n.x()), y0 = std::min(y0, n.y()),
+        y1 = std::max(y1, n.y());
+        if (x1 - x0 + 1 > longest || y1 - y0 + 1 > longest) return false;
+      }
+  }
+  return true;
+}
+
+bool thing_sized_in(const world::DenseView& m, const Eigen::Vector3d& q, double size, double depth) {
+  const Eigen::Vector3i v = m.voxel_of(q);
+  if (m.at(v.x(), v.y(), v.z()) != VoxelState::kOccupied) return false;
+  // A span of size metres touches up to floor(size / resolution) + 2 voxels, and depth noise
+  // makes a thing look a voxel larger on each side.
+  const int longest = static_cast<int>(std::floor(size / m.resolution() + 1e-9)) + 4;
+  if (!small_in_layer(m, v.x(), v.y(), v.z(), longest)) return false;
+  // Its top: up through occupied voxels to a free one within depth, with no occupied voxel in the
+  // two above it (a hole in a leg is no top), in a small piece of its layer too.
+  const int up = std::max(1, static_cast<int>(std::lround(depth / m.resolution())));
+  for (int s = 1; s <= up; ++s) {
+    const VoxelState st = m.at(v.x(), v.y(), v.z() + s);
+    if (st == VoxelState::kFree) {
+      for (int k = 1; k <= 2; ++k)
+        if (m.at(v.x(), v.y(), v.z() + s + k) == VoxelState::kOccupied) return false;
+      return s == 1 || small_in_layer(m, v.x(), v.y(), v.z() + s - 1, longest);
+    }
+    if (st != VoxelState::kOccupied) return false;
+  }
+  return false;
+}
+
+// The map around q, far enough for any rule (a thing's piece of layer may reach size and four
+// voxels from q).
+world::DenseView around(const world::OccupancyMap& map, const Eigen::Vector3d& q, double r) {
+  const Eigen::Vector3d d = Eigen::Vector3d::Constant(r + 5 * map.resolution());
+  return world::DenseView::of(map, {q - d, q + d});
+}
+
+}  // namespace
+
+bool TargetBelief::supported(const world::OccupancyMap& map, const Eigen::Vector3d& q, double support_depth) {
+  return supported_in(around(map, q, support_depth), q, support_depth);
+}
+
+bool TargetBelief::exposed(const world::OccupancyMap& map, const Eigen::Vector3d& q, double reach) {
+  return exposed_in(around(map, q, reach), q, reach);
+}
+
+bool TargetBelief::thing_sized(const world::OccupancyMap& map, const Eigen::Vector3d& q, double size,
+                               double depth) {
+  return thing_sized_in(around(map, q, std::max(size, depth)), q, size, depth);
 }
 
 double TargetBelief::mass_near(const Eigen::Vector3d& x, double radius) const {
@@ -75,7 +177,14 @@ double TargetBelief::mass_near(const Eigen::Vector3d& x, double radius) const {
   return m;
 }
 
-std::vector<MassPlace> TargetBelief::places() const { return mass_places(grid_, params_.confidence_radius); }
+std::vector<MassPlace> TargetBelief::places() const {
+  if (exposed_.size() != grid_.p.size()) return mass_places(grid_, params_.confidence_radius);
+  ProbabilityGrid e = grid_;
+  for (std::size_t i = 0; i < e.p.size(); ++i)
+    if (!exposed_[i]) e.p[i] = 0;
+  const PlaceRule rule;
+  return mass_places(e, params_.confidence_radius, rule.k, rule.spacing, rule.min_share, &grid_);
+}
 
 void TargetBelief::summarise() {
   BeliefSummary& s = summary_;
@@ -126,8 +235,12 @@ BeliefSummary TargetBelief::update(const ViewDetections& v, const world::Occupan
     if (std::isfinite(v.camera_z)) detector.z_head = v.camera_z;
     const Eigen::Vector3d origin = core::sensor_pose(c, detector.z_head).translation();
     try {
+      // A thing of the object's size is seen when its near side is: were the target that thing,
+      // its face would be there, whichever voxel of it holds its centre.
+      const bool marked = marks_.size() == grid_.p.size();
       summary_.detection_prior = update_miss(grid_, detector, c, [&](std::size_t i) {
-        return visible(map, origin, grid_.centre(i));
+        return visible(map, origin, grid_.centre(i),
+                       marked && (marks_[i] & kThing) ? params_.object_size : 0.0);
       });
     } catch (const std::domain_error&) {
       ++resets_;  // keeps p: a certain miss is the detector's model failing, not evidence
@@ -143,26 +256,49 @@ BeliefSummary TargetBelief::update(const ViewDetections& v, const world::Occupan
       }
     }
   }
+  // The map over the grid, one byte a voxel, with room for either rule's walk beyond it.
+  const double reach = params_.support_depth > 0 ? params_.support_depth : 2 * grid_.resolution;
+  const Eigen::Vector3d margin = Eigen::Vector3d::Constant(
+      std::max({reach, params_.support_depth, params_.object_size}) + 5 * map.resolution());
+  const Eigen::Vector3d extent(grid_.nx * grid_.resolution, grid_.ny * grid_.resolution,
+                               grid_.nz * grid_.resolution);
+  const world::DenseView view =
+      world::DenseView::of(map, {grid_.origin - margin, grid_.origin + extent + margin});
+  if (marks_.size() != grid_.p.size()) marks_.assign(grid_.p.size(), 0);
   if (params_.support_depth > 0) {
     // Voxels found without support keep kUnsupportedShare of their p, once (a detection there
-    // can still raise it: the map may be wrong), then renormalised.
-    if (pruned_.size() != grid_.p.size()) pruned_.assign(grid_.p.size(), 0);
-    std::size_t dropped = 0;
+    // can still raise it: the map may be wrong), and lose the thing evidence; the things the map
+    // shows now hold it, the others no longer; then renormalised.
+    const double ev = params_.object_size > 0 ? params_.thing_evidence : 1.0;
+    std::size_t dropped = 0, changed = 0;
     for (std::size_t i = 0; i < grid_.p.size(); ++i) {
-      if (pruned_[i] || grid_.p[i] <= 0) continue;
-      if (!supported(map, grid_.centre(i), params_.support_depth)) {
-        pruned_[i] = 1;
-        grid_.p[i] *= kUnsupportedShare;
+      std::uint8_t& mark = marks_[i];
+      if ((mark & kPruned) || grid_.p[i] <= 0) continue;
+      const Eigen::Vector3d q = grid_.centre(i);
+      if (!supported_in(view, q, params_.support_depth)) {
+        grid_.p[i] *= kUnsupportedShare / ((mark & kThing) ? ev : 1.0);
+        mark = kPruned;
         ++dropped;
+        continue;
       }
+      if (ev == 1.0) continue;
+      const bool thing = thing_sized_in(view, q, params_.object_size, params_.support_depth);
+      if (thing == ((mark & kThing) != 0)) continue;
+      grid_.p[i] *= thing ? ev : 1.0 / ev;
+      mark = static_cast<std::uint8_t>(thing ? (mark | kThing) : (mark & ~kThing));
+      ++changed;
     }
-    if (dropped) {
+    if (dropped || changed) {
       const double total = grid_.sum();
       if (total > 0)
         for (double& x : grid_.p) x /= total;
       unsupported_ += dropped;
     }
   }
+  // The exposed mass for the places (voxels without support hold next to nothing: not walked).
+  exposed_.assign(grid_.p.size(), 0);
+  for (std::size_t i = 0; i < grid_.p.size(); ++i)
+    if (grid_.p[i] > 0 && !(marks_[i] & kPruned)) exposed_[i] = exposed_in(view, grid_.centre(i), reach);
   ++summary_.version;
   summarise();
   return summary_;
@@ -216,7 +352,7 @@ void TargetBelief::save(const std::string& path) const {
   o.put(grid_.nx), o.put(grid_.ny), o.put(grid_.nz), o.put(grid_.resolution);
   o.put(grid_.origin.x()), o.put(grid_.origin.y()), o.put(grid_.origin.z());
   o.put_all(grid_.p);
-  o.put_all(pruned_);
+  o.put_all(marks_);
   std::vector<double> det;
   for (const auto& d : detections_) det.insert(det.end(), {d.x(), d.y(), d.z()});
   o.put_all(det);
@@ -249,8 +385,8 @@ void TargetBelief::load(const std::string& path) {
                              std::to_string(grid_.nx) + " x " + std::to_string(grid_.ny) + " x " +
                              std::to_string(grid_.nz) + " of " + std::to_string(grid_.resolution) + " m");
   auto p = in.get_all<double>("p");
-  auto pruned = in.get_all<std::uint8_t>("the pruned voxels");
-  if (p.size() != grid_.p.size() || (!pruned.empty() && pruned.size() != grid_.p.size()))
+  auto marks = in.get_all<std::uint8_t>("the voxels' marks");
+  if (p.size() != grid_.p.size() || (!marks.empty() && marks.size() != grid_.p.size()))
     throw std::runtime_error("'" + path + "' holds " + std::to_string(p.size()) + " voxels, the grid has " +
                              std::to_string(grid_.p.size()));
   for (double v : p)
@@ -274,7 +410,7 @@ void TargetBelief::load(const std::string& path) {
   s.inliers = in.get<std::uint32_t>("the summary");
   if (!f) throw std::runtime_error("cannot read '" + path + "'");
   grid_.p = std::move(p);
-  pruned_ = std::move(pruned);
+  marks_ = std::move(marks);
   detections_.clear();
   for (std::size_t i = 0; i < det.size(); i += 3) detections_.emplace_back(det[i], det[i + 1], det[i + 2]);
   detection_likelihood_ = std::move(lik);

@@ -205,7 +205,7 @@ void update_detection(ProbabilityGrid& g, const Eigen::Vector3d& x, double likel
 }
 
 std::vector<MassPlace> mass_places(const ProbabilityGrid& g, double radius, std::size_t k, double spacing,
-                                   double min_share) {
+                                   double min_share, const ProbabilityGrid* holding_grid) {
   std::vector<MassPlace> out;
   const int nx = g.nx, ny = g.ny, nz = g.nz;
   if (nx <= 0 || ny <= 0 || nz <= 0 || k == 0) return out;
@@ -223,10 +223,14 @@ std::vector<MassPlace> mass_places(const ProbabilityGrid& g, double radius, std:
   }
   const int w = std::max(0, static_cast<int>(std::lround(radius / res)));
   double total = 0;
+  for (std::size_t c = 0; c < cols; ++c) total += mass[c];
   std::size_t holding = 0;
-  for (std::size_t c = 0; c < cols; ++c) {
-    total += mass[c];
-    holding += mass[c] > 0;
+  if (holding_grid && holding_grid->p.size() == g.p.size()) {
+    std::vector<std::uint8_t> held(cols, 0);
+    for (std::size_t i = 0; i < g.p.size(); ++i) held[i % cols] |= holding_grid->p[i] > 0;
+    for (std::uint8_t h : held) holding += h;
+  } else {
+    for (std::size_t c = 0; c < cols; ++c) holding += mass[c] > 0;
   }
   const double window_cols = static_cast<double>((2 * w + 1) * (2 * w + 1));
   const int gap = std::max(1, static_cast<int>(std::ceil(spacing / res)));

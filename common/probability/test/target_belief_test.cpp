@@ -261,6 +261,166 @@ TEST(TargetBelief, SupportRule) {
   (void)cam;
 }
 
+// A room 2 x 1 m at 5 cm, known everywhere but inside a closed box: the floor (z voxel 0)
+// occupied, free above it up to 1.6 m; a box (x 1.4-1.9, y 0.25-0.75, z 0.05-0.65) whose shell is
+// occupied and whose inside is unknown; a small target on the floor (x, y 0.3-0.45, z 0.05-0.15).
+world::OccupancyMap room_with_a_closed_box() {
+  world::OccupancyMap map;
+  world::MapDelta d;
+  d.version = 1;
+  d.resolution = map.resolution();
+  auto set = [&](int x, int y, int z, world::VoxelState s) {
+    world::VoxelUpdate u;
+    u.key = octomap::OcTreeKey(static_cast<octomap::key_type>(32768 + x),
+                               static_cast<octomap::key_type>(32768 + y),
+                               static_cast<octomap::key_type>(32768 + z));
+    u.state = s;
+    u.log_odds =
+        octomap::logodds(s == world::VoxelState::kOccupied ? map.params().clamp_max : map.params().clamp_min);
+    d.voxels.push_back(u);
+  };
+  for (int x = 0; x < 40; ++x)
+    for (int y = 0; y < 20; ++y)
+      for (int z = 0; z < 32; ++z) {
+        const bool in_box = x >= 28 && x < 38 && y >= 5 && y < 15 && z >= 1 && z <= 12;
+        const bool shell = in_box && (x == 28 || x == 37 || y == 5 || y == 14 || z == 1 || z == 12);
+        const bool target = x >= 6 && x <= 8 && y >= 6 && y <= 8 && z >= 1 && z <= 2;
+        if (z == 0 || shell || target)
+          set(x, y, z, world::VoxelState::kOccupied);
+        else if (!in_box)
+          set(x, y, z, world::VoxelState::kFree);
+      }
+  map.apply_delta(d);
+  return map;
+}
+
+// A camera sees a voxel only from where the map leaves a way to it: the inside of a closed box
+// is not exposed, its top, a seen floor, the target standing on it and a frontier are.
+TEST(TargetBelief, ExposedVoxelsAreThoseACameraCouldSee) {
+  const world::OccupancyMap map = room_with_a_closed_box();
+  auto at = [](int x, int y, int z) {
+    return Eigen::Vector3d(0.025 + 0.05 * x, 0.025 + 0.05 * y, 0.025 + 0.05 * z);
+  };
+  ASSERT_EQ(map.state_at(at(33, 10, 6)), world::VoxelState::kUnknown);
+  EXPECT_TRUE(TargetBelief::exposed(map, at(3, 3, 0), 0.25));      // the floor, free above
+  EXPECT_TRUE(TargetBelief::exposed(map, at(7, 7, 1), 0.25));      // the target: up through itself
+  EXPECT_TRUE(TargetBelief::exposed(map, at(33, 10, 12), 0.25));   // the box's top
+  EXPECT_FALSE(TargetBelief::exposed(map, at(33, 10, 6), 0.25));   // inside the box
+  EXPECT_FALSE(TargetBelief::exposed(map, at(29, 10, 6), 0.25));   // inside, next to the shell
+  EXPECT_FALSE(TargetBelief::exposed(map, at(33, 10, 11), 0.25));  // inside, under the lid
+  EXPECT_FALSE(TargetBelief::exposed(map, at(33, 10, 1), 0.25));   // its bottom: not seen along the floor
+  // The unknown beyond the room's end (x >= 2 m) is exposed at its frontier only.
+  EXPECT_TRUE(TargetBelief::exposed(map, at(41, 10, 5), 0.25));
+  EXPECT_FALSE(TargetBelief::exposed(map, at(50, 10, 5), 0.25));
+  EXPECT_TRUE(TargetBelief::exposed(map, at(3, 3, 5), 0.25));  // free: nothing hides it
+}
+
+// The places are places of exposed mass: the closed box holds far more p than the target's
+// column (it may be in there), yet its place holds only its rim's (its top may hold the target),
+// and the target's column is a place.
+TEST(TargetBelief, PlacesLeaveOutWhatNoViewCanSee) {
+  const world::OccupancyMap map = room_with_a_closed_box();
+  auto p = params();
+  p.support_depth = 0.25;
+  TargetBelief b({0, 0, 0}, {2, 1, 1}, p);
+  ViewDetections v;
+  v.view_id = 1;
+  v.camera = {0.2, 0.5, 3.1, 0.0};  // looking at the wall behind it: a miss that sees none of them
+  b.update(v, map);
+  const auto& g = b.grid();
+  auto mass_in = [&](double x0, double x1, double y0, double y1) {
+    double m = 0;
+    for (std::size_t i = 0; i < g.p.size(); ++i) {
+      const Eigen::Vector3d c = g.centre(i);
+      if (c.x() > x0 && c.x() < x1 && c.y() > y0 && c.y() < y1) m += g.p[i];
+    }
+    return m;
+  };
+  const double box = mass_in(1.4, 1.9, 0.25, 0.75), target = mass_in(0.3, 0.45, 0.3, 0.45);
+  ASSERT_GT(target, 0);
+  EXPECT_GT(box, 10 * target);
+  bool target_place = false;
+  for (const auto& pl : b.places()) {
+    if (pl.position.x() > 1.4 && pl.position.x() < 1.9) {
+      EXPECT_LT(pl.mass, 0.5 * box) << pl.position.transpose();
+    }
+    target_place |= std::hypot(pl.position.x() - 0.35, pl.position.y() - 0.35) < 0.11;
+  }
+  EXPECT_TRUE(target_place);
+}
+
+// The thing evidence: p on the voxels of a thing of the object's size is thing_evidence times p
+// elsewhere, and a view of the thing's near side checks the whole thing (were the target that
+// thing, its face would be there): the miss lowers even the voxel its top hides.
+TEST(TargetBelief, ThingEvidenceAndItsMiss) {
+  const world::OccupancyMap map = room_with_a_closed_box();
+  const Eigen::Vector3d far(0.35, 0.35, 0.05);  // the target's voxel (7, 7, 1)
+  ASSERT_TRUE(TargetBelief::thing_sized(map, far, 0.283, 0.25));
+  EXPECT_FALSE(TargetBelief::thing_sized(map, {0.15, 0.15, 0.0}, 0.283, 0.25));  // the floor
+  EXPECT_FALSE(TargetBelief::thing_sized(map, {1.425, 0.5, 0.35}, 0.283, 0.25));  // the box's side
+  EXPECT_FALSE(TargetBelief::thing_sized(map, {1.625, 0.5, 0.625}, 0.283, 0.25));  // its lid
+  const core::SensorConfiguration cam{1.3, 0.35, 3.14159265358979323846, -0.95};
+  const Eigen::Vector3d origin = core::sensor_pose(cam, 1.4).translation();
+  EXPECT_FALSE(TargetBelief::visible(map, origin, far));  // its top hides it
+  EXPECT_TRUE(TargetBelief::visible(map, origin, far, 0.283));
+  auto p = params();
+  p.support_depth = 0.25;
+  p.object_size = 0.283;
+  p.thing_evidence = 50;
+  TargetBelief b({0, 0, 0}, {2, 1, 1}, p);
+  ViewDetections away;
+  away.view_id = 1;
+  away.camera = {0.2, 0.5, 3.1, 0.0};  // sees none of it
+  b.update(away, map);
+  const auto& g = b.grid();
+  const std::size_t i = g.index(3, 3, 0),
+                    floor_like = g.index(16, 4, 0);  // (0.35, 0.35, 0.05); (1.65, 0.45, 0.05)
+  ASSERT_NEAR((g.centre(i) - far).norm(), 0.0, 1e-9);
+  ASSERT_GT(g.p[floor_like], 0.0);  // the box's bottom: occupied, supported, no thing
+  EXPECT_NEAR(g.p[i] / g.p[floor_like], 50.0, 1e-6);
+  const double before = g.p[i];
+  ViewDetections look;
+  look.view_id = 2;
+  look.camera = cam;
+  b.update(look, map);
+  EXPECT_LT(g.p[i], 0.5 * before);
+}
+
+// A box standing free is a thing; a shelf's back panel and a partition with the holes depth
+// noise leaves in it are not (their layers run on).
+TEST(TargetBelief, ThingsAreSmallAllRound) {
+  world::OccupancyMap map;
+  world::MapDelta d;
+  d.version = 1;
+  d.resolution = map.resolution();
+  for (int x = 0; x < 26; ++x)
+    for (int y = 0; y < 12; ++y)
+      for (int z = 0; z < 32; ++z) {
+        const bool floor = z == 0, panel = y == 10 && z <= 30 && x < 20;
+        const bool hole = (z >= 10 && z <= 13) || (z >= 4 && z <= 5);
+        const bool partition = x >= 22 && x <= 23 && z <= 30 && !(y >= 3 && y <= 8 && hole);
+        const bool box = x >= 5 && x <= 7 && y >= 4 && y <= 6 && z >= 1 && z <= 3;
+        const world::VoxelState st =
+            floor || panel || box || partition ? world::VoxelState::kOccupied : world::VoxelState::kFree;
+        world::VoxelUpdate u;
+        u.key = octomap::OcTreeKey(static_cast<octomap::key_type>(32768 + x),
+                                   static_cast<octomap::key_type>(32768 + y),
+                                   static_cast<octomap::key_type>(32768 + z));
+        u.state = st;
+        u.log_odds = octomap::logodds(st == world::VoxelState::kOccupied ? map.params().clamp_max
+                                                                         : map.params().clamp_min);
+        d.voxels.push_back(u);
+      }
+  map.apply_delta(d);
+  auto at = [](int x, int y, int z) { return Eigen::Vector3d(0.025 + 0.05 * x, 0.025 + 0.05 * y, 0.025 + 0.05 * z); };
+  EXPECT_TRUE(TargetBelief::thing_sized(map, at(6, 5, 2), 0.283, 0.25));   // the box
+  EXPECT_TRUE(TargetBelief::thing_sized(map, at(5, 4, 1), 0.283, 0.25));
+  EXPECT_FALSE(TargetBelief::thing_sized(map, at(2, 10, 5), 0.283, 0.25));  // the panel
+  EXPECT_FALSE(TargetBelief::thing_sized(map, at(2, 10, 30), 0.283, 0.25));  // its top edge
+  EXPECT_FALSE(TargetBelief::thing_sized(map, at(6, 5, 5), 0.283, 0.25));   // free above the box
+  EXPECT_FALSE(TargetBelief::thing_sized(map, at(22, 5, 9), 0.283, 0.25));  // under a hole in the partition
+}
+
 TEST(TargetBelief, BadInputIsRefusedAndPKept) {
   const world::OccupancyMap map = seen_map();
   TargetBelief b({0, 0, 0}, {4, 2, 2}, params());

@@ -103,6 +103,15 @@ Eigen::Vector3d DenseView::center(int x, int y, int z) const {
                          (origin_key_.k[2] - kKeyCenter + z + 0.5) * resolution_);
 }
 
+Eigen::Vector3i DenseView::voxel_of(const Eigen::Vector3d& p) const {
+  Eigen::Vector3i v;
+  for (int i = 0; i < 3; ++i) {
+    const double k = std::floor(p[i] / resolution_) + kKeyCenter - origin_key_.k[i];
+    v[i] = std::isfinite(k) ? static_cast<int>(std::clamp(k, -1.0, 65536.0)) : -1;
+  }
+  return v;
+}
+
 octomap::OcTreeKey DenseView::key(int x, int y, int z) const {
   return octomap::OcTreeKey(static_cast<octomap::key_type>(origin_key_.k[0] + x),
                             static_cast<octomap::key_type>(origin_key_.k[1] + y),

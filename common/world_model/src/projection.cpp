@@ -35,6 +35,16 @@ bool isolated(const DenseView& v, int x, int y, int z) {
   }
   return true;
 }
+
+// An unknown sliver: an unknown voxel with known free ones right above and below it and on both
+// sides along x or along y. Whatever it hides is at most a voxel thick in two directions and
+// floats in free space: no obstacle for a body, no object standing there (rays that grazed past a
+// thin gap left it, and the head cannot look at it again from close by).
+bool sliver(const DenseView& v, int x, int y, int z) {
+  auto free = [&](int a, int b, int c) { return v.at(a, b, c) == VoxelState::kFree; };
+  if (!free(x, y, z - 1) || !free(x, y, z + 1)) return false;
+  return (free(x - 1, y, z) && free(x + 1, y, z)) || (free(x, y - 1, z) && free(x, y + 1, z));
+}
 }  // namespace
 
 Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool ignore_isolated,
@@ -106,6 +116,9 @@ Grid2D project_obstacles(const DenseView& view, double z_min, double z_max, bool
         for (std::size_t i = 0; i < plane; ++i) {
           if (z < zlo[i] || z > zhi[i]) continue;
           std::uint8_t r = kRank[slice[i] % 3];
+          if (r == 1 && partial &&
+              sliver(view, static_cast<int>(i % g.width), static_cast<int>(i / g.width), z))
+            r = 0;
           if (r == 2 && ignore_isolated &&
               isolated(view, static_cast<int>(i % g.width), static_cast<int>(i / g.width), z)) {
             r = 1;  // unknown: what is behind the mismatch was not seen either

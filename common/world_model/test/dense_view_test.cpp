@@ -236,6 +236,41 @@ TEST(Projection, PartlySeenColumns) {
             Cell2D::kFree);
 }
 
+// An unknown sliver (free above, below and on both sides along x or y: a gap rays grazed past) in
+// a column seen free otherwise leaves it free under the partly seen rules; an unknown plate (the
+// whole layer unseen, as a table top seen edge-on) or a gap with unknown beside it does not.
+TEST(Projection, UnknownSliversAreNoObstacles) {
+  auto without = [](std::vector<test::VoxelSet> v, auto gap) {
+    v.erase(std::remove_if(v.begin(), v.end(), gap), v.end());
+    return v;
+  };
+  const PartlySeen rule{0.7, 0.6, 0.9};
+  // 3 x 3 columns seen free from the floor to 1.8 m but voxel (1, 1, 2) (0.10..0.15 m), the
+  // band's lowest (from 0.1 m): there an object one voxel high would hide, but not in free space.
+  OccupancyMap one;
+  set_voxels(one, without(box(0, 2, 0, 2, 0, 35, kF),
+                          [](const auto& s) { return s.x == 1 && s.y == 1 && s.z == 2; }));
+  const DenseView v1 = view_of(one, 0, 2, 0, 2, 0, 39);
+  EXPECT_EQ(project_obstacles(v1, 0.1, 1.8, true, rule).at(1, 1), Cell2D::kFree);
+  EXPECT_EQ(project_obstacles(v1, 0.1, 1.8).at(1, 1), Cell2D::kUnknown);  // the strict rule: unknown
+  // A line of them along y (x sides free): still free.
+  OccupancyMap line;
+  set_voxels(line, without(box(0, 2, 0, 2, 0, 35, kF), [](const auto& s) { return s.x == 1 && s.z == 2; }));
+  EXPECT_EQ(project_obstacles(view_of(line, 0, 2, 0, 2, 0, 39), 0.1, 1.8, true, rule).at(1, 1),
+            Cell2D::kFree);
+  // The whole layer unknown: a plate may be there.
+  OccupancyMap plate;
+  set_voxels(plate, without(box(0, 2, 0, 2, 0, 35, kF), [](const auto& s) { return s.z == 2; }));
+  EXPECT_EQ(project_obstacles(view_of(plate, 0, 2, 0, 2, 0, 39), 0.1, 1.8, true, rule).at(1, 1),
+            Cell2D::kUnknown);
+  // Two voxels high (free neither above nor below the one or the other): unknown.
+  OccupancyMap tall;
+  set_voxels(tall, without(box(0, 2, 0, 2, 0, 35, kF),
+                           [](const auto& s) { return s.x == 1 && s.y == 1 && (s.z == 2 || s.z == 3); }));
+  EXPECT_EQ(project_obstacles(view_of(tall, 0, 2, 0, 2, 0, 39), 0.1, 1.8, true, rule).at(1, 1),
+            Cell2D::kUnknown);
+}
+
 // Seen in part for the body's way: a column not free by the rule but with seen_fraction of it and
 // of its low band known free, nothing occupied, is kSeen; less seen, or an occupied voxel, is not.
 TEST(Projection, SeenForTheWay) {

@@ -12,8 +12,13 @@
 // space), or that is occupied from one map voxel above it up to support_depth (inside a wall or
 // a cabinet's side: no room for the object), cannot: as the map grows such voxels keep
 // kUnsupportedShare of their p, once, and the rest is renormalised onto those that still can.
+// Where the map shows a thing of the object's size (a small occupied blob standing on a support:
+// the target itself, or clutter like it), p is thing_evidence times what it would be otherwise:
+// Bayes' rule with the map as evidence, so that the search looks at things, not only at space.
 // After each update sum p = 1. The summary names the most probable places (places()), which the
-// planner's wide search aims views at. Plain data: the map server wires it to DDS.
+// planner's wide search aims views at: places of exposed mass, p on the voxels a camera could see
+// now (exposed()), so that the unknown inside a closed cabinet, which no view can see into, is no
+// place to look at however much p it holds. Plain data: the map server wires it to DDS.
 #pragma once
 
 #include "vsearch/core/geometry.hpp"
@@ -37,6 +42,12 @@ struct TargetBeliefParams {
   double confidence_radius = 0.25;  // confidence: the mass within this radius of the best position
   double support_depth = 0;         // > 0: the support prior (see the top; e.g. 0.25: the object's height and
                                     // a voxel); 0: off (uniform over the box)
+  // The thing evidence (with the support prior; object_size > 0): the map showing a thing of the
+  // object's size where p is (thing_sized()) is thing_evidence times likelier if the target is
+  // there than if it is not (a scene's clutter covers a few hundredths of its supports), so p
+  // there is thing_evidence times p elsewhere, for as long as the map shows it so.
+  double object_size = 0;      // the object's largest horizontal extent, its footprint's diagonal (metres)
+  double thing_evidence = 50;  // >= 1
 };
 
 // One view as the recognizer reports it.
@@ -86,11 +97,31 @@ class TargetBelief {
   // The mass of p within radius of x.
   double mass_near(const Eigen::Vector3d& x, double radius) const;
   // The places where the target most probably is, for views aimed at them (the planner's wide
-  // search): mass_places with the confidence_radius and its defaults.
+  // search): mass_places with the confidence_radius and its defaults over the exposed mass (p on
+  // the voxels exposed() on the last update's map; all of p before the first update or a load).
   std::vector<MassPlace> places() const;
+  // Whether a camera could see the voxel centre q on this map now: along one of +z, +-x, +-y, a
+  // free map voxel within reach (metres) of q's map voxel, reached through map voxels of q's own
+  // state only (q unknown: through unknown; q occupied, a seen surface or the target's own: upwards
+  // through occupied, sideways the next voxel free). The unknown inside a closed box is not exposed (its
+  // shell is occupied), its top is; so are a seen floor or table top (free above), the target itself and the
+  // unknown at a frontier.
+  static bool exposed(const world::OccupancyMap& map, const Eigen::Vector3d& q, double reach);
+  // Whether the map shows q in a thing of the object's size: q's map voxel is occupied, in a piece
+  // of its layer (8-connected occupied voxels) no wider than size along x and along y (plus the
+  // voxels a span touches and a voxel of depth noise on each side); its top is
+  // seen (through occupied voxels up to a free one within depth, no occupied one in the two above
+  // that) and is such a small piece too. A wall, a table top or a cabinet is larger; a table leg's
+  // top is the table's.
+  static bool thing_sized(const world::OccupancyMap& map, const Eigen::Vector3d& q, double size,
+                          double depth);
   // Whether the map lets the camera at origin see the voxel centre q: every map voxel the segment
   // crosses before the last map voxel around q is known free (unknown or occupied ones hide it).
-  static bool visible(const world::OccupancyMap& map, const Eigen::Vector3d& origin, const Eigen::Vector3d& q);
+  // hidden_within: the last metres before q may be hidden too (a thing of the object's size is
+  // seen when its near side is: the miss update passes object_size for the voxels holding the
+  // thing evidence).
+  static bool visible(const world::OccupancyMap& map, const Eigen::Vector3d& origin, const Eigen::Vector3d& q,
+                      double hidden_within = 0.0);
   // Whether the map still lets the voxel centre q hold the target: q's map voxel is not known free,
   // the map voxels from one above q up to support_depth above it are not all occupied (inside a
   // wall there is no room for the object), and some map voxel from one voxel below q down to
@@ -115,7 +146,10 @@ class TargetBelief {
   std::vector<double> detection_likelihood_;
   std::uint64_t resets_ = 0;
   std::uint64_t unsupported_ = 0;
-  std::vector<std::uint8_t> pruned_;  // per voxel: found without support once (see the top)
+  // Per voxel: kPruned (found without support once, see the top), kThing (p holds thing_evidence).
+  static constexpr std::uint8_t kPruned = 1, kThing = 2;
+  std::vector<std::uint8_t> marks_;
+  std::vector<std::uint8_t> exposed_;  // per voxel: exposed() on the last update's map (empty: all)
 };
 
 }  // namespace vsearch::probability

@@ -114,8 +114,9 @@ void update_detection(ProbabilityGrid& g, const Eigen::Vector3d& x, double likel
 struct MassPlace {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   double mass = 0;
-  // mass over what a window would hold were p spread evenly over the columns holding any:
-  // about 1 while the belief is flat (unexplored space), many where a support holds the mass
+  // mass over what a window would hold were p spread evenly over the columns holding any (of
+  // `holding`, see mass_places): about 1 while the belief is flat (unexplored space), many where a
+  // support holds the mass
   double concentration = 0;
 };
 
@@ -123,8 +124,17 @@ struct MassPlace {
 // the mass over height; the column window of most mass (a square of 2 radius a side, in whole
 // voxels) is a place, at its mass's centroid; the columns within spacing of it are left out and
 // the next is taken, up to k places, each holding at least min_share of the first's mass. The
-// most probable first; none on a grid without mass.
-std::vector<MassPlace> mass_places(const ProbabilityGrid& g, double radius, std::size_t k = 8, double spacing = 1.0,
-                                   double min_share = 0.02);
+// most probable first; none on a grid without mass. holding (a grid like g; null: g itself) says
+// which columns hold mass for the concentration: p may be a part of another belief's (what a
+// camera could see of it), spread over the columns of the whole.
+struct PlaceRule {
+  std::size_t k = 8;
+  double spacing = 1.0;  // metres
+  double min_share = 0.02;
+};
+std::vector<MassPlace> mass_places(const ProbabilityGrid& g, double radius, std::size_t k = PlaceRule{}.k,
+                                   double spacing = PlaceRule{}.spacing,
+                                   double min_share = PlaceRule{}.min_share,
+                                   const ProbabilityGrid* holding = nullptr);
 
 }  // namespace vsearch::probability

@@ -36,6 +36,8 @@ class DenseView {
   std::size_t index(int x, int y, int z) const {
     return (static_cast<std::size_t>(z) * dims_.y() + y) * dims_.x() + x;
   }
+  // The voxel (x, y, z) holding the point p, as the octree's keys place it; may lie outside.
+  Eigen::Vector3i voxel_of(const Eigen::Vector3d& p) const;
   // State of a voxel; outside the view: unknown.
   VoxelState at(int x, int y, int z) const {
     return inside(x, y, z) ? static_cast<VoxelState>(cells_[index(x, y, z)]) : VoxelState::kUnknown;

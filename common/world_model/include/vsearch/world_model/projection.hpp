@@ -46,14 +46,15 @@ struct Grid2D {
 // obstacles, crates, seats, hide below what a distant view sees), and its lowest voxel and the one
 // under it (between the floor and the band, where the view holds it) are known free, else unknown:
 // an object one voxel high (a small box on the floor, the target among them) hides in no share,
-// nor one whose top is inside the band's first voxel (rays over it find that voxel free). A column with a speck (above) stays unknown too: the speck may be such an
-// object's top seen in part.
-// A column that is not free but has at least seen_fraction of its voxels known free, every voxel
-// from the band's lowest up to free_to above the floor known free without a gap (where tables,
-// desks, seats and crates are: a table top unseen in a column seen below and above it must not
-// pass), the voxel under the band, no speck and nothing occupied is kSeen (seen_fraction > 1 or
-// free_to 0: never): what it has not seen is above the furniture, where a column near the robot's
-// head is out of its view.
+// nor one whose top is inside the band's first voxel (rays over it find that voxel free). A column with a
+// speck (above) stays unknown too: the speck may be such an object's top seen in part. In partly seen columns
+// an unknown sliver (an unknown voxel with known free ones right above and below it and on both sides along x
+// or along y: a gap rays grazed past) counts as known free. A column that is not free but has at least
+// seen_fraction of its voxels known free, every voxel from the band's lowest up to free_to above the floor
+// known free without a gap (where tables, desks, seats and crates are: a table top unseen in a column seen
+// below and above it must not pass), the voxel under the band, no speck and nothing occupied is kSeen
+// (seen_fraction > 1 or free_to 0: never): what it has not seen is above the furniture, where a column near
+// the robot's head is out of its view.
 struct PartlySeen {
   double min_known_free = 1.0;  // 1: every voxel must be known free (the strict rule)
   double low_band = 0.6;        // metres above z_min
