@@ -97,47 +97,65 @@ bool exposed_in(const world::DenseView& m, const Eigen::Vector3d& q, double reac
 
 // Whether the occupied voxel (x, y) of layer z is in a piece of that layer (its 8-connected
 // occupied voxels) that fits in a square of `longest` voxels: a wall, a table top or a cabinet's
-// side runs on beyond it, a table leg's top joins the table.
-bool small_in_layer(const world::DenseView& m, int x, int y, int z, int longest) {
-  std::vector<Eigen::Vector2i> piece{{x, y}};
+// side runs on beyond it, a table leg's top joins the table. Voxels occupied in layer `above` too
+// (the layer over the thing's top) are a surface going on above it, a shelf's back panel or a
+// wall the thing stands against, and are left out; then they must be on one side of the piece
+// (on two opposite sides it is a gap in the surface) and the piece must hold a voxel not next to
+// any of them (a thing stands out from the panel; depth noise on a panel's face does not).
+bool small_in_layer(const world::DenseView& m, int x, int y, int z, int longest, int above) {
+  auto occupied = [&](int a, int b, int c) { return m.at(a, b, c) == VoxelState::kOccupied; };
+  std::vector<Eigen::Vector2i> piece{{x, y}}, panel;
   int x0 = x, x1 = x, y0 = y, y1 = y;
   for (std::size_t k = 0; k < piece.size(); ++k) {
     const Eigen::Vector2i c = piece[k];
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx) {
         const Eigen::Vector2i n(c.x() + dx, c.y() + dy);
-        if (m.at(n.x(), n.y(), z) != VoxelState::kOccupied ||
-            std::find(piece.begin(), piece.end(), n) != piece.end())
+        if (!occupied(n.x(), n.y(), z) || std::find(piece.begin(), piece.end(), n) != piece.end()) continue;
+        if (occupied(n.x(), n.y(), above)) {
+          if (std::find(panel.begin(), panel.end(), n) == panel.end()) panel.push_back(n);
           continue;
+        }
         piece.push_back(n);
         x0 = std::min(x0, n.x()), x1 = std::max(x1, n.x()), y0 = std::min(y0, n.y()),
         y1 = std::max(y1, n.y());
         if (x1 - x0 + 1 > longest || y1 - y0 + 1 > longest) return false;
       }
   }
-  return true;
+  if (panel.empty()) return true;
+  // A gap in a surface has it on two opposite sides (right beyond the piece's box, not at its corners).
+  auto beyond = [&](auto side) { return std::any_of(panel.begin(), panel.end(), side); };
+  auto in_x = [&](const Eigen::Vector2i& w) { return w.x() >= x0 && w.x() <= x1; };
+  auto in_y = [&](const Eigen::Vector2i& w) { return w.y() >= y0 && w.y() <= y1; };
+  if ((beyond([&](const auto& w) { return w.x() < x0 && in_y(w); }) &&
+       beyond([&](const auto& w) { return w.x() > x1 && in_y(w); })) ||
+      (beyond([&](const auto& w) { return w.y() < y0 && in_x(w); }) &&
+       beyond([&](const auto& w) { return w.y() > y1 && in_x(w); })))
+    return false;
+  return std::any_of(piece.begin(), piece.end(), [&](const Eigen::Vector2i& c) {
+    return std::none_of(panel.begin(), panel.end(), [&](const Eigen::Vector2i& w) {
+      return std::abs(w.x() - c.x()) <= 1 && std::abs(w.y() - c.y()) <= 1;
+    });
+  });
 }
 
 bool thing_sized_in(const world::DenseView& m, const Eigen::Vector3d& q, double size, double depth) {
   const Eigen::Vector3i v = m.voxel_of(q);
-  if (m.at(v.x(), v.y(), v.z()) != VoxelState::kOccupied) return false;
-  // A span of size metres touches up to floor(size / resolution) + 2 voxels, and depth noise
-  // makes a thing look a voxel larger on each side.
-  const int longest = static_cast<int>(std::floor(size / m.resolution() + 1e-9)) + 4;
-  if (!small_in_layer(m, v.x(), v.y(), v.z(), longest)) return false;
+  auto occupied = [&](int z) { return m.at(v.x(), v.y(), z) == VoxelState::kOccupied; };
+  if (!occupied(v.z())) return false;
   // Its top: up through occupied voxels to a free one within depth, with no occupied voxel in the
-  // two above it (a hole in a leg is no top), in a small piece of its layer too.
+  // two above it (a hole in a leg is no top).
   const int up = std::max(1, static_cast<int>(std::lround(depth / m.resolution())));
-  for (int s = 1; s <= up; ++s) {
-    const VoxelState st = m.at(v.x(), v.y(), v.z() + s);
-    if (st == VoxelState::kFree) {
-      for (int k = 1; k <= 2; ++k)
-        if (m.at(v.x(), v.y(), v.z() + s + k) == VoxelState::kOccupied) return false;
-      return s == 1 || small_in_layer(m, v.x(), v.y(), v.z() + s - 1, longest);
-    }
-    if (st != VoxelState::kOccupied) return false;
-  }
-  return false;
+  int top = v.z();
+  while (top - v.z() < up && occupied(top + 1)) ++top;
+  if (m.at(v.x(), v.y(), top + 1) != VoxelState::kFree || occupied(top + 2) || occupied(top + 3))
+    return false;
+  // q's layer and the top's in small pieces: a span of size metres touches up to
+  // floor(size / resolution) + 2 voxels, and depth noise makes a thing look a voxel larger on
+  // each side.
+  const int longest = static_cast<int>(std::floor(size / m.resolution() + 1e-9)) + 4;
+  return small_in_layer(m, v.x(), v.y(), v.z(), longest, top + 1) &&
+         (top == v.z() || small_in_layer(m, v.x(), v.y(), top, longest, top + 1));
 }
 
 // The map around q, far enough for any rule (a thing's piece of layer may reach size and four

@@ -386,8 +386,8 @@ TEST(TargetBelief, ThingEvidenceAndItsMiss) {
   EXPECT_LT(g.p[i], 0.5 * before);
 }
 
-// A box standing free is a thing; a shelf's back panel and a partition with the holes depth
-// noise leaves in it are not (their layers run on).
+// A box standing free is a thing, and so is one against a shelf's back panel; the panel, depth
+// noise on its face and a partition with a hole through it are not.
 TEST(TargetBelief, ThingsAreSmallAllRound) {
   world::OccupancyMap map;
   world::MapDelta d;
@@ -400,8 +400,11 @@ TEST(TargetBelief, ThingsAreSmallAllRound) {
         const bool hole = (z >= 10 && z <= 13) || (z >= 4 && z <= 5);
         const bool partition = x >= 22 && x <= 23 && z <= 30 && !(y >= 3 && y <= 8 && hole);
         const bool box = x >= 5 && x <= 7 && y >= 4 && y <= 6 && z >= 1 && z <= 3;
-        const world::VoxelState st =
-            floor || panel || box || partition ? world::VoxelState::kOccupied : world::VoxelState::kFree;
+        const bool by_panel = x >= 1 && x <= 3 && y >= 7 && y <= 9 && z >= 1 && z <= 3;
+        const bool noise = x >= 12 && x <= 15 && y == 9 && z >= 10 && z <= 11;  // one voxel off the face
+        const world::VoxelState st = floor || panel || box || by_panel || noise || partition
+                                         ? world::VoxelState::kOccupied
+                                         : world::VoxelState::kFree;
         world::VoxelUpdate u;
         u.key = octomap::OcTreeKey(static_cast<octomap::key_type>(32768 + x),
                                    static_cast<octomap::key_type>(32768 + y),
@@ -415,6 +418,9 @@ TEST(TargetBelief, ThingsAreSmallAllRound) {
   auto at = [](int x, int y, int z) { return Eigen::Vector3d(0.025 + 0.05 * x, 0.025 + 0.05 * y, 0.025 + 0.05 * z); };
   EXPECT_TRUE(TargetBelief::thing_sized(map, at(6, 5, 2), 0.283, 0.25));   // the box
   EXPECT_TRUE(TargetBelief::thing_sized(map, at(5, 4, 1), 0.283, 0.25));
+  EXPECT_TRUE(TargetBelief::thing_sized(map, at(2, 9, 2), 0.283, 0.25));  // the box against the panel
+  EXPECT_TRUE(TargetBelief::thing_sized(map, at(1, 7, 1), 0.283, 0.25));
+  EXPECT_FALSE(TargetBelief::thing_sized(map, at(13, 9, 11), 0.283, 0.25));  // noise on the panel's face
   EXPECT_FALSE(TargetBelief::thing_sized(map, at(2, 10, 5), 0.283, 0.25));  // the panel
   EXPECT_FALSE(TargetBelief::thing_sized(map, at(2, 10, 30), 0.283, 0.25));  // its top edge
   EXPECT_FALSE(TargetBelief::thing_sized(map, at(6, 5, 5), 0.283, 0.25));   // free above the box

@@ -112,7 +112,10 @@ class TargetBelief {
   // voxels a span touches and a voxel of depth noise on each side); its top is
   // seen (through occupied voxels up to a free one within depth, no occupied one in the two above
   // that) and is such a small piece too. A wall, a table top or a cabinet is larger; a table leg's
-  // top is the table's.
+  // top is the table's. Voxels occupied above the thing's top too (a shelf's back panel, a wall
+  // it stands against) are left out of the pieces, if on one side of them only (a hole in a
+  // partition has them on two) and if the thing stands out from them by more than a voxel (depth
+  // noise on a panel's face does not).
   static bool thing_sized(const world::OccupancyMap& map, const Eigen::Vector3d& q, double size,
                           double depth);
   // Whether the map lets the camera at origin see the voxel centre q: every map voxel the segment
