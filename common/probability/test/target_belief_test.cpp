@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <fstream>
 #include <iterator>
 #include <limits>
@@ -264,43 +265,48 @@ TEST(TargetBelief, SupportRule) {
 // A room 2 x 1 m at 5 cm, known everywhere but inside a closed box: the floor (z voxel 0)
 // occupied, free above it up to 1.6 m; a box (x 1.4-1.9, y 0.25-0.75, z 0.05-0.65) whose shell is
 // occupied and whose inside is unknown; a small target on the floor (x, y 0.3-0.45, z 0.05-0.15).
-world::OccupancyMap room_with_a_closed_box() {
+// A map at 5 cm from a voxel rule over [0, nx) x [0, ny) x [0, nz) (voxel 0 spans [0, 0.05)): the
+// rule's free and occupied voxels set, its unknown ones left unknown.
+world::OccupancyMap map_of(int nx, int ny, int nz, const std::function<world::VoxelState(int, int, int)>& state) {
   world::OccupancyMap map;
   world::MapDelta d;
   d.version = 1;
   d.resolution = map.resolution();
-  auto set = [&](int x, int y, int z, world::VoxelState s) {
-    world::VoxelUpdate u;
-    u.key = octomap::OcTreeKey(static_cast<octomap::key_type>(32768 + x),
-                               static_cast<octomap::key_type>(32768 + y),
-                               static_cast<octomap::key_type>(32768 + z));
-    u.state = s;
-    u.log_odds =
-        octomap::logodds(s == world::VoxelState::kOccupied ? map.params().clamp_max : map.params().clamp_min);
-    d.voxels.push_back(u);
-  };
-  for (int x = 0; x < 40; ++x)
-    for (int y = 0; y < 20; ++y)
-      for (int z = 0; z < 32; ++z) {
-        const bool in_box = x >= 28 && x < 38 && y >= 5 && y < 15 && z >= 1 && z <= 12;
-        const bool shell = in_box && (x == 28 || x == 37 || y == 5 || y == 14 || z == 1 || z == 12);
-        const bool target = x >= 6 && x <= 8 && y >= 6 && y <= 8 && z >= 1 && z <= 2;
-        if (z == 0 || shell || target)
-          set(x, y, z, world::VoxelState::kOccupied);
-        else if (!in_box)
-          set(x, y, z, world::VoxelState::kFree);
+  for (int x = 0; x < nx; ++x)
+    for (int y = 0; y < ny; ++y)
+      for (int z = 0; z < nz; ++z) {
+        const world::VoxelState s = state(x, y, z);
+        if (s == world::VoxelState::kUnknown) continue;
+        world::VoxelUpdate u;
+        u.key = octomap::OcTreeKey(static_cast<octomap::key_type>(32768 + x),
+                                   static_cast<octomap::key_type>(32768 + y),
+                                   static_cast<octomap::key_type>(32768 + z));
+        u.state = s;
+        u.log_odds =
+            octomap::logodds(s == world::VoxelState::kOccupied ? map.params().clamp_max : map.params().clamp_min);
+        d.voxels.push_back(u);
       }
   map.apply_delta(d);
   return map;
+}
+
+// The centre of map_of's voxel (x, y, z).
+Eigen::Vector3d at(int x, int y, int z) { return {0.025 + 0.05 * x, 0.025 + 0.05 * y, 0.025 + 0.05 * z}; }
+
+world::OccupancyMap room_with_a_closed_box() {
+  return map_of(40, 20, 32, [](int x, int y, int z) {
+    const bool in_box = x >= 28 && x < 38 && y >= 5 && y < 15 && z >= 1 && z <= 12;
+    const bool shell = in_box && (x == 28 || x == 37 || y == 5 || y == 14 || z == 1 || z == 12);
+    const bool target = x >= 6 && x <= 8 && y >= 6 && y <= 8 && z >= 1 && z <= 2;
+    if (z == 0 || shell || target) return world::VoxelState::kOccupied;
+    return in_box ? world::VoxelState::kUnknown : world::VoxelState::kFree;
+  });
 }
 
 // A camera sees a voxel only from where the map leaves a way to it: the inside of a closed box
 // is not exposed, its top, a seen floor, the target standing on it and a frontier are.
 TEST(TargetBelief, ExposedVoxelsAreThoseACameraCouldSee) {
   const world::OccupancyMap map = room_with_a_closed_box();
-  auto at = [](int x, int y, int z) {
-    return Eigen::Vector3d(0.025 + 0.05 * x, 0.025 + 0.05 * y, 0.025 + 0.05 * z);
-  };
   ASSERT_EQ(map.state_at(at(33, 10, 6)), world::VoxelState::kUnknown);
   EXPECT_TRUE(TargetBelief::exposed(map, at(3, 3, 0), 0.25));      // the floor, free above
   EXPECT_TRUE(TargetBelief::exposed(map, at(7, 7, 1), 0.25));      // the target: up through itself
@@ -389,33 +395,16 @@ TEST(TargetBelief, ThingEvidenceAndItsMiss) {
 // A box standing free is a thing, and so is one against a shelf's back panel; the panel, depth
 // noise on its face and a partition with a hole through it are not.
 TEST(TargetBelief, ThingsAreSmallAllRound) {
-  world::OccupancyMap map;
-  world::MapDelta d;
-  d.version = 1;
-  d.resolution = map.resolution();
-  for (int x = 0; x < 26; ++x)
-    for (int y = 0; y < 12; ++y)
-      for (int z = 0; z < 32; ++z) {
-        const bool floor = z == 0, panel = y == 10 && z <= 30 && x < 20;
-        const bool hole = (z >= 10 && z <= 13) || (z >= 4 && z <= 5);
-        const bool partition = x >= 22 && x <= 23 && z <= 30 && !(y >= 3 && y <= 8 && hole);
-        const bool box = x >= 5 && x <= 7 && y >= 4 && y <= 6 && z >= 1 && z <= 3;
-        const bool by_panel = x >= 1 && x <= 3 && y >= 7 && y <= 9 && z >= 1 && z <= 3;
-        const bool noise = x >= 12 && x <= 15 && y == 9 && z >= 10 && z <= 11;  // one voxel off the face
-        const world::VoxelState st = floor || panel || box || by_panel || noise || partition
-                                         ? world::VoxelState::kOccupied
-                                         : world::VoxelState::kFree;
-        world::VoxelUpdate u;
-        u.key = octomap::OcTreeKey(static_cast<octomap::key_type>(32768 + x),
-                                   static_cast<octomap::key_type>(32768 + y),
-                                   static_cast<octomap::key_type>(32768 + z));
-        u.state = st;
-        u.log_odds = octomap::logodds(st == world::VoxelState::kOccupied ? map.params().clamp_max
-                                                                         : map.params().clamp_min);
-        d.voxels.push_back(u);
-      }
-  map.apply_delta(d);
-  auto at = [](int x, int y, int z) { return Eigen::Vector3d(0.025 + 0.05 * x, 0.025 + 0.05 * y, 0.025 + 0.05 * z); };
+  const world::OccupancyMap map = map_of(26, 12, 32, [](int x, int y, int z) {
+    const bool floor = z == 0, panel = y == 10 && z <= 30 && x < 20;
+    const bool hole = (z >= 10 && z <= 13) || (z >= 4 && z <= 5);
+    const bool partition = x >= 22 && x <= 23 && z <= 30 && !(y >= 3 && y <= 8 && hole);
+    const bool box = x >= 5 && x <= 7 && y >= 4 && y <= 6 && z >= 1 && z <= 3;
+    const bool by_panel = x >= 1 && x <= 3 && y >= 7 && y <= 9 && z >= 1 && z <= 3;
+    const bool noise = x >= 12 && x <= 15 && y == 9 && z >= 10 && z <= 11;  // one voxel off the face
+    return floor || panel || box || by_panel || noise || partition ? world::VoxelState::kOccupied
+                                                                   : world::VoxelState::kFree;
+  });
   EXPECT_TRUE(TargetBelief::thing_sized(map, at(6, 5, 2), 0.283, 0.25));   // the box
   EXPECT_TRUE(TargetBelief::thing_sized(map, at(5, 4, 1), 0.283, 0.25));
   EXPECT_TRUE(TargetBelief::thing_sized(map, at(2, 9, 2), 0.283, 0.25));  // the box against the panel
