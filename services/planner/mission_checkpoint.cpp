@@ -60,7 +60,7 @@ void PlannerNode::save_checkpoint() const {
   nlohmann::json j{{"format", kCheckpointFormat},
                    {"strategy", config_.strategy},
                    {"phase", kPhases[static_cast<int>(m.phase)]},
-                   {"budget", m.budget},
+                   {"budget", m.rules.budget},
                    {"views", m.views},
                    {"refused", m.refused},
                    {"refused_in_row", m.refused_in_row},
@@ -83,7 +83,7 @@ void PlannerNode::save_checkpoint() const {
                    {"stall_reasons", stalls},
                    {"end_state", m.end_state},
                    {"end_reason", m.end_reason},
-                   {"search", m.search},
+                   {"search", m.rules.search},
                    {"mode", m.mode},
                    {"exhausted", m.exhausted},
                    {"lambda_dp", m.lambda_dp},
@@ -132,9 +132,11 @@ bool PlannerNode::restore_checkpoint() {
     if (p < 0) throw std::runtime_error("unknown phase '" + phase + "'");
     m.phase = static_cast<Phase>(p);
     if (m.phase == Phase::kIdle || m.phase == Phase::kDone) return false;  // nothing to go on with
-    m.budget = j.at("budget").get<std::uint32_t>();
+    m.rules = mission_rules(j.at("budget").get<std::uint32_t>(), j.at("search").get<bool>());
+    m.set_strategy(*strategy_);
     m.views = j.at("views").get<std::uint32_t>();
-    if (m.budget < 1 || m.views > m.budget) throw std::runtime_error("views " + std::to_string(m.views) + " of a budget of " + std::to_string(m.budget));
+    if (m.rules.budget < 1 || m.views > m.rules.budget)
+      throw std::runtime_error("views " + std::to_string(m.views) + " of a budget of " + std::to_string(m.rules.budget));
     m.refused = j.at("refused").get<std::uint32_t>();
     m.refused_in_row = j.value("refused_in_row", 0u);
     m.stalls = j.at("stalls").get<std::uint32_t>();
@@ -156,7 +158,6 @@ bool PlannerNode::restore_checkpoint() {
     for (const auto& [k, v] : j.at("stall_reasons").items()) m.stall_reasons[k] = v.get<std::uint64_t>();
     m.end_state = j.at("end_state").get<std::string>();
     m.end_reason = j.at("end_reason").get<std::string>();
-    m.search = j.at("search").get<bool>();
     m.mode = j.at("mode").get<std::string>();
     m.exhausted = j.at("exhausted").get<bool>();
     m.lambda_dp = j.at("lambda_dp").get<double>();
@@ -199,7 +200,7 @@ bool PlannerNode::restore_checkpoint() {
     in_flight_sent_ = Clock::now();
     if (waits_for_view) resend_at_ = Clock::now();  // recovered once the gateway hears the planner again
     counters_.add("restored");
-    core::log_info("restored the mission from ", file, ": view ", mission_.views, " of ", mission_.budget, ", phase ",
+    core::log_info("restored the mission from ", file, ": view ", mission_.views, " of ", mission_.rules.budget, ", phase ",
                    phase, waits_for_view ? ", the view in flight (decision " + std::to_string(in_flight_->decision_id()) +
                                                ") is sent again"
                                          : std::string());

@@ -8,6 +8,7 @@
 #include "vsearch/core/config.hpp"
 #include "vsearch/core/log.hpp"
 #include "vsearch/core/signals.hpp"
+#include "vsearch/planning/ways.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -271,6 +272,9 @@ void PlannerNode::run() {
 void PlannerNode::handle(const msg::Grid2D& g) {
   const bool first = !grid_;
   bus::update_obstacle_grid(g, grid_, grid_version_, counters_);
+  // The mission's voxel counts in the map's resolution (a mission may start before the map came).
+  mission_.rules.min_revealed = voxels(config_.min_revealed);
+  mission_.rules.min_expected_voxels = voxels(config_.min_expected_voxels);
   if (first) decide_on_early_candidates();
 }
 
@@ -461,7 +465,7 @@ void PlannerNode::handle(const msg::CandidateSet& c) {
 // is explored no candidate of its own looks at it again; these do.
 void PlannerNode::add_place_views(Decision& d) {
   const Mission& m = mission_;
-  if (!mission_active() || !m.search || m.mode == "deep" || !m.belief || config_.place_views <= 0 ||
+  if (!mission_active() || !m.rules.search || m.mode == "deep" || !m.belief || config_.place_views <= 0 ||
       !strategy_->aims_at_places())
     return;
   const double z_head = robot_ ? robot_->head_height() : config_.robot.visual_plane_height;
@@ -500,7 +504,7 @@ void PlannerNode::send(std::uint64_t job_id, Job& job, const std::string& worker
   m.decision_id(d.id);
   m.worker_id(worker);
   msg::RatingWeights w;
-  const bool search = mission_active() && mission_.search;
+  const bool search = mission_active() && mission_.rules.search;
   w.lambda_dp(search ? mission_.lambda_dp : config_.lambda_dp);
   w.lambda_ni(search ? mission_.lambda_ni : config_.lambda_ni);
   w.lambda_mc(config_.lambda_mc);
@@ -610,16 +614,15 @@ void PlannerNode::finish(const char* why) {
   mw.alpha_p = config_.alpha_p;
   mw.alpha_t = config_.alpha_t;
   mw.nf_unit = config_.mc_in_cells ? d.grid.resolution : 1.0;
-  std::vector<Option> options;
+  std::vector<planning::Option> options;
   std::size_t rated = 0;
-  const bool search = mission_active() && mission_.search;
   planning::Weights weights;
-  weights.lambda_dp = search ? mission_.lambda_dp : config_.lambda_dp;
-  weights.lambda_ni = search ? mission_.lambda_ni : config_.lambda_ni;
+  weights.lambda_dp = config_.lambda_dp;
+  weights.lambda_ni = config_.lambda_ni;
   weights.lambda_mc = config_.lambda_mc;
   weights.lambda_ni_explore = config_.lambda_ni;
-  weights.wide = search && mission_.mode != "deep";
   weights.cost_length_m = config_.cost_length_m;
+  if (mission_active()) weights = mission_.weights(weights);
   for (std::uint32_t i : d.chosen) {
     const auto& r = d.ratings[i];
     if (!r || r->error) continue;
@@ -633,7 +636,7 @@ void PlannerNode::finish(const char* why) {
     v.i_max = r->i_max;
     v.nf = static_cast<double>(d.nf.at(s.x(), s.y()));
     v.mc = navigation::motion_cost(d.nf, d.current, {s.x(), s.y(), s.pan(), s.tilt()}, mw);
-    options.push_back({i, strategy_->rate(v, weights), r->i_max, true});
+    options.push_back({i, {s.x(), s.y(), s.pan(), s.tilt()}, strategy_->rate(v, weights), r->i_max, true});
   }
   std::string reason = std::to_string(rated) + " of " + std::to_string(d.chosen.size()) + " rated (" + why + ")";
   // A digest of every rating (candidate, DP, Imin, Imax, N, NI): equal decisions rate equally.
@@ -649,11 +652,16 @@ void PlannerNode::finish(const char* why) {
       mix(static_cast<std::uint64_t>(std::llround(r->ni * 1e12)));
     }
   if (options.empty()) {  // nothing rated: by visibility
-    for (std::uint32_t i : d.chosen) options.push_back({i, static_cast<double>(cands[i].visibility()), 0, false});
+    for (std::uint32_t i : d.chosen) {
+      const auto& s = cands[i].config();
+      options.push_back(
+          {i, {s.x(), s.y(), s.pan(), s.tilt()}, static_cast<double>(cands[i].visibility()), 0, false});
+    }
     if (!d.chosen.empty()) reason += ", chosen by visibility";
     counters_.add("decisions.unrated");
   }
-  std::stable_sort(options.begin(), options.end(), [](const Option& a, const Option& b) { return a.rf > b.rf; });
+  std::stable_sort(options.begin(), options.end(),
+                   [](const planning::Option& a, const planning::Option& b) { return a.rf > b.rf; });
   if (mission_active()) {
     const double ms = ms_between(d.started, t_end);
     std::uint32_t best_imax = 0;
@@ -666,8 +674,6 @@ void PlannerNode::finish(const char* why) {
     }
     counters_.add("decisions.made");
     mission_.decision_ms = ms;
-    mission_.options = std::move(options);
-    mission_.next_option = 0;
     mission_.set = d.set;
     mission_.reachable_cells = d.set.reachable_cells();
     mission_.grid = d.grid;
@@ -675,29 +681,20 @@ void PlannerNode::finish(const char* why) {
     mission_.open = d.open;
     mission_.seen = d.seen;
     mission_.unseen_cells.clear();
-    mission_.safe_nf = {};
     mission_.map_version = d.map_version;
     core::log_info("decision ", d.id, " at map version ", d.map_version, " in ", ms, " ms: ", reason, ", best Imax ",
                    best_imax);
     decision_.reset();
-    if (mission_.search && rated > 0 && best_imax < voxels(config_.min_expected_voxels) && !mission_.exhausted) {
-      // Searching, nothing unknown is left in reach: the search goes on over what is known, by DP.
-      mission_.exhausted = true;
-      core::log_info("mission: the unknown space in reach is exhausted (best Imax ", best_imax,
-                     "); the search goes on by DP");
-    }
-    if (!mission_.search && rated > 0 && best_imax < voxels(config_.min_expected_voxels)) {
-      end_mission("done", "the unknown space reachable from the robot is exhausted: the best candidate would see " +
-                              std::to_string(best_imax) + " unknown voxels (< " +
-                              std::to_string(voxels(config_.min_expected_voxels)) + ")");
+    if (const auto end = mission_.decided(std::move(options))) {
+      end_mission(end->state, end->reason);
       return;
     }
-    if (!send_next_option()) end_stuck("no candidate view left with a path (" + reason + ")");
+    if (!send_next_goal()) end_stuck("no candidate view left with a path (" + reason + ")");
     status_.publish("running");
     return;
   }
   std::optional<navigation::Path> path;
-  const Option* best = nullptr;
+  const planning::Option* best = nullptr;
   std::size_t no_path = 0;
   const auto& body = robot_->body();
   for (const auto& o : options) {
@@ -761,25 +758,14 @@ void PlannerNode::finish(const char* why) {
 
 // ---- the mission --------------------------------------------------------------------------
 
-namespace {
-double deg(double r) { return r * 180.0 / M_PI; }
-std::string describe(const core::SensorConfiguration& c) {
-  return "(" + std::to_string(c.x) + ", " + std::to_string(c.y) + ", pan " + std::to_string(std::lround(deg(c.pan))) +
-         ", tilt " + std::to_string(std::lround(deg(c.tilt))) + ")";
-}
-}  // namespace
-
 void PlannerNode::handle(const Start& st) {
   if (mission_active()) {
     counters_.add("ignored.start_during_mission");
     return;
   }
   mission_ = Mission{};
-  mission_.budget = st.views;
-  mission_.search = st.search;
   strategy_ = planning::make_strategy(config_.strategy, config_.strategy_params());  // random: from the seed again
-  mission_.lambda_dp = strategy_->wide_lambda_dp(config_.lambda_dp_wide);
-  mission_.lambda_ni = config_.lambda_ni;
+  mission_.begin(mission_rules(st.views, st.search), *strategy_);
   mission_.phase_since = Clock::now();
   decision_.reset();
   core::log_info(st.search ? "search" : "mission", ": ", st.views, " views at most",
@@ -839,199 +825,45 @@ void PlannerNode::send_next_view(const core::SensorConfiguration& c, const std::
   save_checkpoint();
 }
 
-bool PlannerNode::send_next_option() {
+planning::MissionRules PlannerNode::mission_rules(std::uint32_t budget, bool search) const {
+  planning::MissionRules r;
+  r.budget = budget;
+  r.search = search;
+  r.repeat = {config_.repeat_distance, config_.repeat_angle_deg * M_PI / 180.0, search};
+  r.min_revealed = voxels(config_.min_revealed);
+  r.max_nothing_new = config_.max_nothing_new;
+  r.min_expected_voxels = voxels(config_.min_expected_voxels);
+  r.max_refusals = config_.max_refusals;
+  r.found_confidence = config_.found_confidence;
+  r.lambda_ni = config_.lambda_ni;
+  r.lambda_dp_wide = config_.lambda_dp_wide;
+  r.lambda_ni_deep = config_.lambda_ni_deep;
+  r.lambda_dp_deep = config_.lambda_dp_deep;
+  r.look_first_gain = config_.look_first_gain;
+  return r;
+}
+
+bool PlannerNode::send_next_goal() {
   Mission& m = mission_;
   if (!robot_) return false;
-  const auto& body = robot_->body();
-  auto near = [&](const core::SensorConfiguration& a, const core::SensorConfiguration& b) {
-    return std::hypot(a.x - b.x, a.y - b.y) < config_.repeat_distance;
-  };
-  auto stall = [&](const std::string& kind, const core::SensorConfiguration& c) {
-    ++m.stalls;
-    ++m.stall_reasons[kind];
-    counters_.add("mission.stall." + kind);
-    core::log_warn("mission: candidate ", describe(c), " skipped: ", kind);
-  };
-  const auto& cands = m.set.candidates();
-  const std::size_t n = m.taken.size();
-  // Deep search: look at the detection again from another place first (the same image again
-  // would say the same).
-  // The oracle knows where the target is: it walks to the nearest view of it from the ring.
-  if (m.search && strategy_->known_target() && m.next_option == 0 && m.mode != "deep") {
-    if (const auto see = confirm_view(*strategy_->known_target())) {
-      send_next_view(see->view, see->path.points, 0.0, "oracle: a view of the true position", m.map_version);
-      return true;
-    }
-  }
-  if (m.search && m.mode == "deep" && m.belief && m.belief->has_position() && m.next_option == 0) {
-    if (const auto confirm = confirm_view({m.belief->best_x(), m.belief->best_y(), m.belief->best_z()})) {
-      counters_.add("mission.confirm_view");
-      send_next_view(confirm->view, confirm->path.points, 0.0, "confirm the detection", m.map_version);
-      core::log_info("mission: view ", m.views + 1, " confirms the detection from ", describe(confirm->view));
-      return true;
-    }
-  }
-  std::optional<Option> unpathed;  // the best option whose way crosses unseen floor
-  while (m.next_option < m.options.size()) {
-    const Option o = m.options[m.next_option++];
-    const auto& s = cands[o.index].config();
-    const core::SensorConfiguration c{s.x(), s.y(), s.pan(), s.tilt()};
-    // NI's Imin / Imax term rates a view with a handful of unknown voxels, all in sight, as high
-    // as one that reveals a room: a view must be able to reveal min_expected_voxels to be worth it.
-    if (o.rated && o.i_max < voxels(config_.min_expected_voxels) && !(m.search && (m.mode != "wide" || m.exhausted))) {
-      counters_.add("mission.low_information");
-      continue;
-    }
-    bool skip = false;
-    if (same_view_as_any(c, m.refused_goals)) skip = true;
-    if (skip) continue;  // refused once already (counted then)
-    if (same_view_as_any(c, m.taken)) skip = true;
-    if (skip && !m.allow_repeats) {
-      stall("repeated_goal", c);
-      continue;
-    }
-    // A -> B -> A -> B: going back to where it was two views ago, having come from there.
-    if (!m.allow_repeats && n >= 3 && near(c, m.taken[n - 2]) && near(m.taken[n - 1], m.taken[n - 3]) &&
-        !near(m.taken[n - 1], m.taken[n - 2])) {
-      stall("oscillation", c);
-      continue;
-    }
-    const auto path = navigation::astar(m.grid, m.blocked, body.x(), body.y(), c.x, c.y);
-    if (!path) {
-      if (!unpathed) unpathed = o;
-      counters_.add("mission.no_path");
-      continue;
-    }
-    // A much better goal beyond unseen floor: look at the way there first.
-    if (unpathed && strategy_->worth_looking_first(unpathed->rf, o.rf, config_.look_first_gain) &&
-        send_look_first(*unpathed))
-      return true;
-    send_next_view(c, path->points, o.rf,
-                   "option " + std::to_string(m.next_option) + " of " + std::to_string(m.options.size()) +
-                       (o.rated ? " by RF" : " by visibility"),
-                   m.map_version);
-    core::log_info("mission: view ", m.views + 1, " goes to ", describe(c), " RF ", o.rf, ", path ", path->length, " m");
-    return true;
-  }
-  if (unpathed && send_look_first(*unpathed)) return true;
-  // Nothing to walk to: look around from where it stands (the robot is hemmed in by floor it has
-  // not seen; a view of it opens the way) before giving up.
-  if (const auto around = look_around_view()) {
-    counters_.add("mission.look_around");
-    send_next_view(*around, {}, 0.0, "look around: no candidate with a path", m.map_version);
-    core::log_info("mission: view ", m.views + 1, " looks around from where it stands: ", describe(*around));
-    return true;
-  }
-  // Searching, a view from where it looked before is still a view (p changed since): with every
-  // option skipped as a repeat, the list goes again with repeats allowed, rather than giving up.
-  if (m.search && !m.allow_repeats) {
-    m.allow_repeats = true;
-    m.next_option = 0;
-    const bool sent = send_next_option();
-    m.allow_repeats = false;
-    return sent;
-  }
-  return false;
-}
-
-// The way to the option crosses floor nobody has seen: walk to where the seen floor ends and look
-// at the way on first (the view counts as one: it also looks for the target).
-bool PlannerNode::send_look_first(const Option& o) {
-  Mission& m = mission_;
-  const auto& s = m.set.candidates()[o.index].config();
-  const core::SensorConfiguration c{s.x(), s.y(), s.pan(), s.tilt()};
-  const auto look = look_first(c);
-  if (!look) return false;
-  if (same_view_as_any(look->view, m.taken)) {
-    ++m.stalls;
-    ++m.stall_reasons["look_first_repeat"];
-    counters_.add("mission.stall.look_first_repeat");
-    return false;
-  }
-  counters_.add("mission.look_first");
-  send_next_view(look->view, look->path.points, o.rf, "look first on the way to " + describe(c), m.map_version);
-  core::log_info("mission: view ", m.views + 1, " looks first from ", describe(look->view), " on the way to ", describe(c));
-  return true;
-}
-
-// From where the robot stands, tilted as the initial view, at -45 degrees and as a look first:
-// the first look-around view not taken or refused yet.
-std::optional<core::SensorConfiguration> PlannerNode::look_around_view() const {
-  if (!robot_) return std::nullopt;
   const auto& b = robot_->body();
-  std::vector<double> tilts;
-  for (double deg : {config_.initial_tilt_deg, -45.0, config_.look_first_tilt_deg})
-    tilts.push_back(std::clamp(deg * M_PI / 180.0, config_.robot.tilt_min, config_.robot.tilt_max));
-  const core::SensorConfiguration here{b.x(), b.y(), core::wrap_angle(b.yaw() + robot_->head_pan()), 0};
-  for (const auto& v : planning::look_around_views(here, tilts))
-    if (!same_view_as_any(v, mission_.taken) && !same_view_as_any(v, mission_.refused_goals)) return v;
-  return std::nullopt;
-}
-
-bool PlannerNode::same_view_as_any(const core::SensorConfiguration& v,
-                                   const std::vector<core::SensorConfiguration>& seen) const {
-  return planning::seen_before(v, seen, {config_.repeat_distance, config_.repeat_angle_deg * M_PI / 180.0, mission_.search});
-}
-
-// A view of the position from its ring (planning::ring_views), the preferred distance first and
-// there the nearest walk on seen floor, not taken or refused yet.
-std::optional<PlannerNode::LookFirst> PlannerNode::confirm_view(const Eigen::Vector3d& t) {
-  Mission& m = mission_;
-  if (!robot_ || m.blocked.size() != m.grid.cells.size()) return std::nullopt;
-  const auto& body = robot_->body();
-  if (m.safe_nf.distance.empty()) m.safe_nf = navigation::navigation_function(m.grid, m.blocked, body.x(), body.y());
-  const planning::RingView* best = nullptr;
-  double best_cost = 0;
-  const auto rings = planning::ring_views(t, robot_ ? robot_->head_height() : config_.robot.visual_plane_height, config_.robot.tilt_min, config_.robot.tilt_max);
-  for (const auto& r : rings) {
-    if (best && r.ring != best->ring) break;  // the preferred distance first
-    const float nf = m.safe_nf.at(r.view.x, r.view.y);
-    if (!std::isfinite(nf) || same_view_as_any(r.view, m.taken) || same_view_as_any(r.view, m.refused_goals)) continue;
-    const double cost = nf + 0.5 * r.distance;  // nearer the position a little better
-    if (!best || cost < best_cost) {
-      best = &r;
-      best_cost = cost;
-    }
-  }
-  if (!best) return std::nullopt;
-  const auto walk = navigation::astar(m.grid, m.blocked, body.x(), body.y(), best->view.x, best->view.y);
-  if (!walk) return std::nullopt;
-  return LookFirst{best->view, *walk};
-}
-
-std::optional<PlannerNode::LookFirst> PlannerNode::look_first(const core::SensorConfiguration& goal) {
-  Mission& m = mission_;
-  if (!robot_ || m.open.size() != m.grid.cells.size()) return std::nullopt;
-  const auto& body = robot_->body();
-  const auto way = navigation::astar(m.grid, m.open, body.x(), body.y(), goal.x, goal.y);
-  if (!way || way->points.size() < 2) return std::nullopt;
-  if (m.safe_nf.distance.empty()) m.safe_nf = navigation::navigation_function(m.grid, m.blocked, body.x(), body.y());
-  // The last point of the way the body can reach on seen floor.
-  std::size_t last = 0;
-  while (last + 1 < way->points.size() && std::isfinite(m.safe_nf.at(way->points[last + 1].x(), way->points[last + 1].y())))
-    ++last;
-  if (last + 1 >= way->points.size()) return std::nullopt;  // all of it seen: A* failed for another reason
-  const Eigen::Vector2d from = way->points[last];
-  // Look along the way ahead, look_ahead_m on (or to the goal).
-  std::size_t k = last;
-  while (k + 1 < way->points.size() && (way->points[k + 1] - from).norm() <= config_.look_ahead_m) ++k;
-  const Eigen::Vector2d to = way->points[std::max(k, last + 1)];
-  LookFirst out;
-  // Near the body one look sees only a slice of each column: the next look goes one field of view
-  // higher, until the columns ahead are seen (or three looks were taken there).
-  const double pan = std::atan2(to.y() - from.y(), to.x() - from.x());
-  bool fresh = false;
-  for (int k = 0; k < 3 && !fresh; ++k) {
-    const double tilt = std::clamp(config_.look_first_tilt_deg * M_PI / 180.0 + k * config_.robot.vfov,
-                                   config_.robot.tilt_min, config_.robot.tilt_max);
-    out.view = {from.x(), from.y(), pan, tilt};
-    fresh = true;
-    fresh = !same_view_as_any(out.view, m.taken);
-  }
-  const auto walk = navigation::astar(m.grid, m.blocked, body.x(), body.y(), from.x(), from.y());
-  if (!walk) return std::nullopt;
-  out.path = *walk;
-  return out;
+  planning::WaysParams wp;
+  wp.robot = config_.robot;
+  wp.look_ahead_m = config_.look_ahead_m;
+  wp.look_first_tilt_deg = config_.look_first_tilt_deg;
+  wp.initial_tilt_deg = config_.initial_tilt_deg;
+  planning::GridWays ways(m.grid, m.blocked, m.open,
+                          {b.x(), b.y(), core::wrap_angle(b.yaw() + robot_->head_pan()), robot_->head_tilt()},
+                          robot_->head_height(), wp);
+  std::optional<Eigen::Vector3d> detection;
+  if (m.belief && m.belief->has_position())
+    detection = Eigen::Vector3d(m.belief->best_x(), m.belief->best_y(), m.belief->best_z());
+  const auto goal = m.next_goal(ways, detection, counters_);
+  if (!goal) return false;
+  send_next_view(goal->walk.view, goal->walk.path, goal->rating, goal->reason, m.map_version);
+  core::log_info("mission: view ", m.views + 1, ": ", goal->reason, ", ", planning::describe(goal->walk.view),
+                 " RF ", goal->rating, ", ", goal->walk.path.size(), " path points");
+  return true;
 }
 
 void PlannerNode::handle(const msg::ViewReached& v) {
@@ -1051,11 +883,9 @@ void PlannerNode::handle(const msg::ViewReached& v) {
     return;
   }
   if (v.reached()) {
-    ++m.views;
-    m.refused_in_row = 0;
     const auto& c = v.config();
     m.pending = {c.x(), c.y(), c.pan(), c.tilt()};
-    m.taken.push_back(m.pending);
+    m.reached(m.pending);
     if (m.resent) {  // answered again: its map version may have gone out before; ask soon
       m.resent = false;
       resend_at_ = Clock::now() + std::chrono::milliseconds(500);
@@ -1065,21 +895,18 @@ void PlannerNode::handle(const msg::ViewReached& v) {
     await_map_info(v.view_id());
     return;
   }
-  ++m.refused;
-  ++m.refused_in_row;
+  const auto end = m.refused_goal(m.pending, v.refusal_reason());
   if (v.collision()) {
     ++m.collisions;
     const Eigen::Vector2d at(v.contact().x(), v.contact().y());
     if (at.allFinite()) m.contacts.push_back(at);
   }
   counters_.add("mission.refused");
-  m.refused_goals.push_back(m.pending);
   // A way the gateway could not see free from where the robot stands: the rest of this decision
   // walks on seen floor only, and a goal beyond unseen floor is approached by looking first (a view
   // from where the seen floor ends).
   if (v.refusal_counter() == "rejected.unseen_way" && m.seen.size() == m.grid.cells.size() && m.blocked != m.seen) {
     m.blocked = m.seen;
-    m.safe_nf = {};
     counters_.add("mission.unseen_way_look_first");
   }
   // The way's first cell the gateway could not see free (glances did not clear it): for the rest of
@@ -1092,23 +919,22 @@ void PlannerNode::handle(const msg::ViewReached& v) {
       std::vector<Eigen::Vector2d> blocked = m.contacts;
       blocked.insert(blocked.end(), m.unseen_cells.begin(), m.unseen_cells.end());
       const auto& b = robot_->body();
-      m.blocked = navigation::walk_mask(m.grid, config_.robot, config_.free_radius, false, blocked, b.x(), b.y());
-      m.safe_nf = {};
+      m.blocked =
+          navigation::walk_mask(m.grid, config_.robot, config_.free_radius, false, blocked, b.x(), b.y());
       counters_.add("mission.unseen_cell_blocked");
     }
   }
-  core::log_warn("mission: the gateway did not reach ", describe(m.pending), ": ", v.refusal_reason(), " (",
-                 v.refusal_counter(), ")");
-  if (m.refused_in_row >= static_cast<std::uint32_t>(config_.max_refusals)) {
-    end_mission("failed", std::to_string(m.refused_in_row) + " next views in a row refused by the gateway, the last: " +
-                              v.refusal_reason());
+  core::log_warn("mission: the gateway did not reach ", planning::describe(m.pending), ": ",
+                 v.refusal_reason(), " (", v.refusal_counter(), ")");
+  if (end) {
+    end_mission(end->state, end->reason);
     return;
   }
   if (m.options.empty() && m.views > 0) {  // a restored mission has no option list: decide again
     wait_for_candidates();
     return;
   }
-  if (!send_next_option())
+  if (!send_next_goal())
     end_stuck("every candidate view was refused or had no path (last refusal: " + v.refusal_reason() + ")");
 }
 
@@ -1145,19 +971,10 @@ void PlannerNode::handle(const msg::MapInfo& info) {
   m.last_observable_unknown = info.observable_unknown_percent();
   m.last_revealed = info.revealed();
   m.map_version = info.header().map_version();
-  if (m.taken_again) {  // the first take was integrated already: what it revealed is not known here
-    m.taken_again = false;
-  } else if (info.revealed() < voxels(config_.min_revealed)) {
-    ++m.nothing_new;
-    ++m.stalls;
-    ++m.stall_reasons["nothing_new"];
-    counters_.add("mission.stall.nothing_new");
-    core::log_warn("mission: view ", m.views, " revealed ", info.revealed(), " voxels (< ", voxels(config_.min_revealed),
-                   "): nothing new");
-  } else {
-    m.nothing_new = 0;
-  }
-  if (m.search) {
+  // A view taken again: the first take was integrated already, what it revealed is not known here.
+  m.integrated(info.revealed(), !m.taken_again, counters_);
+  m.taken_again = false;
+  if (m.rules.search) {
     // The belief of this view may have come already.
     if (m.belief && m.belief->view_id() >= m.awaited_view) {
       after_view();
@@ -1180,37 +997,24 @@ void PlannerNode::handle(const msg::TargetBelief& b) {
   }
   if (m.belief && b.version() <= m.belief->version()) return;
   m.belief = b;
-  if (!mission_active() || !m.search) return;
+  if (!mission_active() || !m.rules.search) return;
   if (b.detected() && m.first_detection_view < 0) m.first_detection_view = static_cast<std::int64_t>(m.views);
   if (m.phase == Phase::kWaitBelief && b.view_id() >= m.awaited_view) after_view();
 }
 
 void PlannerNode::after_view() {
   Mission& m = mission_;
-  if (m.search && m.belief) {
+  std::optional<planning::BeliefSummary> belief;
+  if (m.rules.search && m.belief) {
     const auto& b = *m.belief;
     m.beliefs.push_back(b);
-    if (b.has_position() && b.confidence() >= config_.found_confidence) {
-      m.found = true;
-      publish_progress("running", "");
-      end_mission("done", "found: confidence " + std::to_string(b.confidence()) + " at (" + std::to_string(b.best_x()) +
-                              ", " + std::to_string(b.best_y()) + ", " + std::to_string(b.best_z()) + ")");
-      return;
-    }
-    const std::string mode = b.has_position() ? "deep" : (m.exhausted ? "sweep" : "wide");
-    if (mode != m.mode) core::log_info("mission: ", m.mode, " -> ", mode, " search at view ", m.views);
-    m.mode = mode;
-    m.lambda_dp = mode == "wide" ? strategy_->wide_lambda_dp(config_.lambda_dp_wide) : config_.lambda_dp_deep;
-    m.lambda_ni = mode == "wide" ? config_.lambda_ni : config_.lambda_ni_deep;
+    belief = planning::BeliefSummary{
+        b.detected(), b.has_position(), b.confidence(), {b.best_x(), b.best_y(), b.best_z()}};
   }
+  const auto end = m.after_view(belief);
   publish_progress("running", "");
-  if (m.views >= m.budget) {
-    end_mission("done", std::string(m.search ? "not found: " : "") + "view budget spent (" + std::to_string(m.budget) +
-                            " views)");
-    return;
-  }
-  if (!m.search && m.nothing_new >= static_cast<std::uint32_t>(config_.max_nothing_new)) {
-    end_mission("done", std::to_string(m.nothing_new) + " views in a row revealed nothing new");
+  if (end) {
+    end_mission(end->state, end->reason);
     return;
   }
   wait_for_candidates();
@@ -1267,18 +1071,19 @@ void PlannerNode::update_mission_json() {
   static const char* phases[] = {"idle", "wait_view", "wait_map_info", "wait_belief", "wait_candidates", "deciding", "done"};
   nlohmann::json stalls = nlohmann::json::object();
   for (const auto& [k, v] : m.stall_reasons) stalls[k] = v;
-  nlohmann::json j{{"phase", phases[static_cast<int>(m.phase)]},
-                   {"views", m.views},
-                   {"budget", m.budget},
-                   {"refused", m.refused},
-                   {"collisions_reported", m.collisions},
-                   {"stalls", m.stalls},
-                   {"stall_reasons", stalls},
-                   {"state", m.end_state.empty() ? std::string(mission_active() ? "running" : "idle") : m.end_state},
-                   {"reason", m.end_reason},
-                   {"unknown_percent", m.last_unknown},
-                   {"observable_unknown_percent", m.last_observable_unknown}};
-  if (m.search) {
+  nlohmann::json j{
+      {"phase", phases[static_cast<int>(m.phase)]},
+      {"views", m.views},
+      {"budget", m.rules.budget},
+      {"refused", m.refused},
+      {"collisions_reported", m.collisions},
+      {"stalls", m.stalls},
+      {"stall_reasons", stalls},
+      {"state", m.end_state.empty() ? std::string(mission_active() ? "running" : "idle") : m.end_state},
+      {"reason", m.end_reason},
+      {"unknown_percent", m.last_unknown},
+      {"observable_unknown_percent", m.last_observable_unknown}};
+  if (m.rules.search) {
     nlohmann::json per_view = nlohmann::json::array();
     for (const auto& b : m.beliefs)
       per_view.push_back({{"view_id", b.view_id()}, {"detected", b.detected()}, {"confidence", b.confidence()},
@@ -1302,18 +1107,12 @@ double PlannerNode::voxels(double at_5cm) const {
 }
 
 void PlannerNode::end_stuck(const std::string& reason) {
-  if (mission_.views * 2 < mission_.budget)
-    end_mission("failed", "stuck after " + std::to_string(mission_.views) + " of " + std::to_string(mission_.budget) +
-                              " views (less than half the budget): " + reason);
-  else
-    end_mission("done", reason);
+  const auto end = mission_.stuck(reason);
+  end_mission(end.state, end.reason);
 }
 
 void PlannerNode::end_mission(const std::string& state_in, const std::string& reason_in) {
-  // A mission that took no view did nothing: whatever ended it, it failed.
-  const bool none = state_in == "done" && mission_.views == 0;
-  const std::string state = none ? "failed" : state_in;
-  const std::string reason = none ? "no view taken: " + reason_in : reason_in;
+  const auto [state, reason] = mission_.end(state_in, reason_in);
   mission_.phase = Phase::kDone;
   mission_.end_state = state;
   mission_.end_reason = reason;

@@ -18,7 +18,9 @@
 // latest candidate set, e.g. with other workers).
 //
 // The mission (request "start" {"views": N}; "mission" reports it, "stop" ends it): the planner
-// drives the loop of Fig. 3 one view at a time. It sends the initial view (where the robot
+// drives the loop of Fig. 3 one view at a time. The rules below are planning::Mission's
+// (common/planning/mission.hpp, its ways on the grids ways.hpp); this service feeds it what
+// happened on the bus and sends what it answers. It sends the initial view (where the robot
 // stands), then for each view: waits for the gateway's view reached, for the map version that
 // integrated it (map/info: what it revealed, unknown %), publishes the view's mission/progress,
 // then decides on the first candidate set of that version computed where the robot stands. It
@@ -77,6 +79,7 @@
 #include "vsearch/core/robot_description.hpp"
 #include "vsearch/core/work_queue.hpp"
 #include "vsearch/navigation/navigation.hpp"
+#include "vsearch/planning/mission.hpp"
 #include "vsearch/planning/strategy.hpp"
 #include "vsearch/planning/views.hpp"
 
@@ -238,31 +241,11 @@ class PlannerNode {
   void decide_on_early_candidates();  // candidates that waited for the robot's state or the map
   void add_place_views(Decision& d);
   void after_view();  // the view's map version (and belief, searching) came: end or decide
-  // The mission's options after a decision: candidate index and RF, best first.
-  struct Option {
-    std::uint32_t index;
-    double rf;
-    std::uint32_t i_max;
-    bool rated;
-  };
-  // Sends the next acceptable option of the mission's list (skipping repeats, oscillations and
-  // goals without a path); false when none is left.
-  bool send_next_option();
-  // A view from where the seen floor ends on the open way to goal, looking along it, with the
-  // walk there; nullopt when the way is seen all along or there is none.
-  struct LookFirst {
-    core::SensorConfiguration view;
-    navigation::Path path;
-  };
-  std::optional<LookFirst> look_first(const core::SensorConfiguration& goal);
-  bool send_look_first(const Option& o);
-  // A view of target (the detected position; the oracle's true one) from a ring around it, not
-  // taken or refused yet, the nearest walk on seen floor.
-  std::optional<LookFirst> confirm_view(const Eigen::Vector3d& target);
-  // The repeat rule (planning::same_view with repeat_distance, repeat_angle_deg) against each of seen.
-  bool same_view_as_any(const core::SensorConfiguration& v, const std::vector<core::SensorConfiguration>& seen) const;
-  // With no goal to walk to: a view from where the robot stands, in a direction not taken yet.
-  std::optional<core::SensorConfiguration> look_around_view() const;
+  // The rules of a mission of budget views (a search or not) from the configuration.
+  planning::MissionRules mission_rules(std::uint32_t budget, bool search) const;
+  // Sends the mission's next goal (planning::Mission::next_goal on the last decision's grids);
+  // false when none is left.
+  bool send_next_goal();
   void send_next_view(const core::SensorConfiguration& c, const std::vector<Eigen::Vector2d>& path, double rating,
                       const std::string& reason, std::uint64_t map_version);
   void send_initial_view();
@@ -311,11 +294,12 @@ class PlannerNode {
   nlohmann::json mission_json_ = nlohmann::json::object();
 
   enum class Phase { kIdle, kWaitView, kWaitMapInfo, kWaitBelief, kWaitCandidates, kDeciding, kDone };
-  struct Mission {
+  // The state machine's state (views, repeats, stalls, options, the search's mode) and what the
+  // service adds: where the mission waits, the view under way, the last decision's grids.
+  struct Mission : planning::Mission {
     Phase phase = Phase::kIdle;
     bool initial_pending = false;         // started before the robot's state came
-    std::uint32_t budget = 0, views = 0, refused = 0, stalls = 0, nothing_new = 0, collisions = 0;
-    std::uint32_t refused_in_row = 0;  // since the last view reached
+    std::uint32_t collisions = 0;
     std::uint64_t next_view_id = 0;       // the NextView's decision id awaited from the gateway
     std::uint64_t awaited_view = 0;       // the view whose map version is awaited
     std::uint64_t min_version = 0;        // candidates of at least this version
@@ -323,31 +307,18 @@ class PlannerNode {
     double decision_ms = 0;               // of the decision that chose the view under way
     double last_unknown = -1, last_observable_unknown = -1;
     std::uint64_t last_revealed = 0;
-    core::SensorConfiguration pending;    // the view under way
-    std::vector<core::SensorConfiguration> taken;   // views taken
-    std::vector<core::SensorConfiguration> refused_goals;
+    core::SensorConfiguration pending;      // the view under way
     std::vector<Eigen::Vector2d> contacts;  // where the body touched the world (obstacles from then on)
-    std::vector<Option> options;          // the last decision's, best first
-    std::size_t next_option = 0;
     msg::CandidateSet set;                // the last decision's candidates
     std::uint64_t reachable_cells = 0;    // their reachable area's
     world::Grid2D grid;
     std::vector<std::uint8_t> blocked, open, seen;  // the last decision's (see Decision)
-    navigation::NavigationFunction safe_nf;   // on blocked, from the robot (computed when needed)
-    std::map<std::string, std::uint64_t> stall_reasons;
     Clock::time_point phase_since;
     std::string end_state, end_reason;
     // the search
-    bool search = false;
-    std::string mode = "wide";            // "wide", "deep", "sweep" (wide, unknown exhausted)
-    bool exhausted = false;
-    double lambda_dp = 0, lambda_ni = 0;  // the weights of the decision under way
     std::vector<Eigen::Vector2d> unseen_cells;  // this decision's first cells of ways refused as unseen
     std::optional<msg::TargetBelief> belief;  // the latest, of the last view
     std::vector<msg::TargetBelief> beliefs;   // one per view
-    std::int64_t first_detection_view = -1;
-    bool found = false;
-    bool allow_repeats = false;           // a second pass over the options (searching)
     bool taken_again = false;             // the view in flight was taken again (view_recovery.cpp)
     bool resent = false;                  // ...or its NextView sent again
   };

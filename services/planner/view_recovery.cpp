@@ -22,7 +22,7 @@ namespace vsearch::planner {
 void PlannerNode::watch_restarts() {
   const auto now = Clock::now();
   std::vector<std::string> chain = {"hrp2_gateway", "sim_plant", "map_server"};
-  if (mission_.search) chain.push_back("recognizer");
+  if (mission_.rules.search) chain.push_back("recognizer");
   for (const auto& name : chain) {
     const std::uint64_t inc = monitor_->counter(name, "incarnation");
     if (inc == 0) continue;

@@ -5,7 +5,8 @@
 // position is the ground truth's (which the test recomputes from the seed), and the report holds
 // the search's keys and pictures, which `vsearch replay --pictures` draws again, the same, from the
 // mission's recording. Needs the real object photo (shared/data/images/box.png): skipped, saying
-// so, without it.
+// so, without it. And bad search options (the thing evidence, the support depth, the detector's
+// range and elevations, the object's size) are refused before any service starts.
 #include "harness.hpp"
 
 #include "vsearch/sim/scene.hpp"
@@ -17,11 +18,43 @@
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <vector>
 
 namespace vsearch::testing {
 namespace {
 
 using namespace std::chrono_literals;
+
+// Bad search options are refused before any service starts: a non-zero exit, a line naming the
+// option, no service log.
+TEST(Search, BadOptionsAreRefusedBeforeAnyServiceStarts) {
+  TempDir tmp("search_bad");
+  const std::string scene = std::string(VSEARCH_DEPLOY_DIR) + "/scenes/small_room.json";
+  const std::vector<std::vector<std::string>> bad = {{"--thing-evidence", "0"},   {"--thing-evidence", "nan"},
+                                                     {"--thing-evidence", "2e6"}, {"--support-depth", "-0.1"},
+                                                     {"--support-depth", "inf"},  {"--range", "3,1"},
+                                                     {"--elevation", "70,30"},    {"--object-size", "0.2,0"}};
+  int k = 0;
+  for (const auto& option : bad) {
+    const auto out = tmp.path / std::to_string(k++);
+    std::vector<std::string> args = {std::string(VSEARCH_BIN_DIR) + "/vsearch",
+                                     "search",
+                                     "--scene",
+                                     scene,
+                                     "--no-record",
+                                     "--out",
+                                     out.string()};
+    args.insert(args.end(), option.begin(), option.end());
+    const auto run = process::run_command(args, 60s);
+    ASSERT_FALSE(run.timed_out) << option[0] << " " << option[1];
+    EXPECT_NE(run.status.code, 0) << option[0] << " " << option[1] << ": " << run.output;
+    EXPECT_NE(run.output.find(option[0]), std::string::npos)
+        << option[0] << " " << option[1] << ": " << run.output;
+    const auto logs = out / "logs";
+    EXPECT_TRUE(!std::filesystem::exists(logs) || std::filesystem::is_empty(logs))
+        << option[0] << ": a service started";
+  }
+}
 
 TEST(Search, FindsTheBoxInTheSmallRoom) {
   const std::string image = std::string(VSEARCH_DATA_DIR) + "/images/box.png";

@@ -292,6 +292,9 @@ int mission_main(int argc, char** argv, bool search) {
       throw core::CliError("--elevation needs full,zero with 0 <= full <= zero <= 90 (degrees)");
     ss.elevation_full = elevation[0] * M_PI / 180;
     ss.elevation_zero = elevation[1] * M_PI / 180;
+    const double support_depth = cli.get_double("support-depth");
+    if (!(support_depth >= 0 && support_depth <= 3))
+      throw core::CliError("--support-depth must be in [0, 3] metres (0: off, uniform)");
     const double evidence = cli.get_double("thing-evidence");
     if (!(evidence >= 1 && evidence <= 1e6))
       throw core::CliError("--thing-evidence must be in [1, 1e6] (1: off)");
