@@ -229,9 +229,9 @@ void GatewayNode::handle(const msg::NextView& nv) {
                           ") to (" + std::to_string(goal.x) + ", " + std::to_string(goal.y) + ") on map version " +
                           std::to_string(grid_version_) + "; the nearest obstacle cells:" + (near.empty() ? " none" : obstacles));
       }
-      // The walk ends at the goal itself (A* gives cell centres), facing along its last segment.
-      pts = path->points;
-      if (pts.size() >= 2) pts.back() = {goal.x, goal.y};
+      // The walk starts where the body stands and ends at the goal itself (not at their cells'
+      // centres), facing along its last segment.
+      pts = navigation::walk_points(*path, {from.x, from.y}, {goal.x, goal.y});
       for (std::size_t k = pts.size(); k >= 2; --k) {
         const Eigen::Vector2d d = pts[k - 1] - pts[k - 2];
         if (d.norm() > 1e-6) {

@@ -251,6 +251,16 @@ NavigationFunction navigation_function(const world::Grid2D& g, const std::vector
   return nf;
 }
 
+std::vector<Eigen::Vector2d> walk_points(const Path& path, const Eigen::Vector2d& from,
+                                         const Eigen::Vector2d& to) {
+  std::vector<Eigen::Vector2d> pts = path.points;
+  if (pts.size() >= 2) {
+    pts.front() = from;
+    pts.back() = to;
+  }
+  return pts;
+}
+
 std::optional<Path> astar(const world::Grid2D& g, const std::vector<std::uint8_t>& blocked, double from_x,
                           double from_y, double to_x, double to_y) {
   check_blocked(g, blocked, "astar");

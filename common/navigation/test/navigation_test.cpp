@@ -467,6 +467,42 @@ TEST(BlockContacts, NearerThanTheRobotBlocked) {
   EXPECT_THROW(block_contacts(g, wrong, {Eigen::Vector2d(1, 0.5)}, 0.5, rx, ry), std::invalid_argument);
 }
 
+// A walk starts where the body stands, not at its cell's centre: a body 1 cm east of its cell's
+// centre, walking east, with an unknown cell just behind its grown box, reaches that cell only
+// when the walk first steps back to the centre.
+TEST(WalkPoints, StartAndGoalExactlyNotTheirCellsCentres) {
+  world::Grid2D g = make_grid(60, 40, 0.05);  // 3 x 2 m
+  const Eigen::Vector2d from(1.035, 0.975), to(2.01, 0.98);
+  auto path = astar(g, std::vector<std::uint8_t>(g.cells.size(), 0), from.x(), from.y(), to.x(), to.y());
+  ASSERT_TRUE(path);
+  ASSERT_GE(path->points.size(), 3u);
+  EXPECT_NEAR(path->points.front().x(), 1.025, 1e-9);  // the cell's centre
+  const auto pts = walk_points(*path, from, to);
+  ASSERT_EQ(pts.size(), path->points.size());
+  EXPECT_EQ(pts.front(), from);
+  EXPECT_EQ(pts.back(), to);
+  for (std::size_t k = 1; k + 1 < pts.size(); ++k) EXPECT_EQ(pts[k], path->points[k]);
+  // The unknown cell [0.65, 0.70] x [0.95, 1.00], behind the body (its box grown by 3 cm reaches
+  // back to x = 0.705 where it stands, to 0.695 at its cell's centre).
+  g.cells[static_cast<std::size_t>(19) * 60 + 13] = static_cast<std::uint8_t>(world::Cell2D::kUnknown);
+  const BodyBox body{0.30, 0.25, 0.03};
+  auto sweep = [&](const std::vector<Eigen::Vector2d>& points) {
+    std::vector<Eigen::Vector3d> poses;
+    for (std::size_t k = 0; k + 1 < points.size(); ++k)  // a walk along the points, yaw 0, 1 cm samples
+      for (int i = 0; i < 10; ++i) {
+        const Eigen::Vector2d p = points[k] + (points[k + 1] - points[k]) * (i / 10.0);
+        poses.emplace_back(p.x(), p.y(), 0.0);
+      }
+    return check_swept(g, poses, body, {Eigen::Vector3d(from.x(), from.y(), 0.0)});
+  };
+  EXPECT_FALSE(sweep(path->points).clear) << "the step back to the cell's centre reaches it";
+  EXPECT_TRUE(sweep(pts).clear);
+  // One cell: as it is.
+  const auto one =
+      walk_points(*astar(g, std::vector<std::uint8_t>(g.cells.size(), 0), 1.0, 0.98, 1.01, 0.99), from, to);
+  EXPECT_EQ(one.size(), 1u);
+}
+
 // The body's way: a straight walk along x past an unknown cell beside it, a turn on the spot
 // that sweeps the corners, the cells where the body was taken as free, kSeen as clear.
 TEST(CheckSwept, WalkTurnAndWhereTheBodyWas) {

@@ -99,6 +99,12 @@ struct Path {
 // length 0.
 std::optional<Path> astar(const world::Grid2D& grid, const std::vector<std::uint8_t>& blocked, double from_x,
                           double from_y, double to_x, double to_y);
+// The points a walk follows along an A* path from `from` to `to`: the path's cell centres with the
+// first and the last replaced by the exact start and goal (a first step to the centre of the
+// body's own cell could sweep a cell beside the body that no glance sees). A one-point path (start
+// and goal in one cell) stays as it is.
+std::vector<Eigen::Vector2d> walk_points(const Path& path, const Eigen::Vector2d& from,
+                                         const Eigen::Vector2d& to);
 
 // What the body's box covers along a motion, in the robot's map: the poses (x, y, yaw: the
 // samples of a time-parametrised motion, as the simulator checks them), each body box (half_length
