@@ -18,9 +18,9 @@ const navigation::NavigationFunction& GridWays::walk_nf() {
 
 std::optional<std::vector<Eigen::Vector2d>> GridWays::path_to(const core::SensorConfiguration& goal) {
   if (walk_.size() != grid_.cells.size()) return std::nullopt;
-  auto path = navigation::astar(grid_, walk_, here_.x, here_.y, goal.x, goal.y);
+  const auto path = navigation::astar(grid_, walk_, here_.x, here_.y, goal.x, goal.y);
   if (!path) return std::nullopt;
-  return std::move(path->points);
+  return navigation::walk_points(*path, {here_.x, here_.y}, {goal.x, goal.y});
 }
 
 std::optional<Walk> GridWays::look_first(const core::SensorConfiguration& goal, const Fresh& fresh) {
@@ -50,9 +50,9 @@ std::optional<Walk> GridWays::look_first(const core::SensorConfiguration& goal, 
     out.view = {from.x(), from.y(), pan, tilt};
     if (fresh(out.view)) break;
   }
-  auto walk = navigation::astar(grid_, walk_, here_.x, here_.y, from.x(), from.y());
+  const auto walk = navigation::astar(grid_, walk_, here_.x, here_.y, from.x(), from.y());
   if (!walk) return std::nullopt;
-  out.path = std::move(walk->points);
+  out.path = navigation::walk_points(*walk, {here_.x, here_.y}, from);
   return out;
 }
 
@@ -73,9 +73,9 @@ std::optional<Walk> GridWays::view_of(const Eigen::Vector3d& position, const Fre
     }
   }
   if (!best) return std::nullopt;
-  auto walk = navigation::astar(grid_, walk_, here_.x, here_.y, best->view.x, best->view.y);
+  const auto walk = navigation::astar(grid_, walk_, here_.x, here_.y, best->view.x, best->view.y);
   if (!walk) return std::nullopt;
-  return Walk{best->view, std::move(walk->points)};
+  return Walk{best->view, navigation::walk_points(*walk, {here_.x, here_.y}, {best->view.x, best->view.y})};
 }
 
 std::optional<core::SensorConfiguration> GridWays::look_around(const Fresh& fresh) {

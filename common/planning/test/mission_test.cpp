@@ -297,10 +297,12 @@ TEST(GridWays, WalksLooksFirstWhereTheWalkEndsAndViewsAPositionFromItsRing) {
   p.robot.tilt_min = -M_PI / 2;
   p.robot.tilt_max = M_PI / 2;
   p.robot.vfov = 30 * kDeg;
-  GridWays ways(map.grid, map.walk, map.open, {0.55, 1.05, 0, 0}, 1.4, p);
+  GridWays ways(map.grid, map.walk, map.open, {0.57, 1.04, 0, 0}, 1.4, p);  // off its cell's centre
   const Fresh any = [](const core::SensorConfiguration&) { return true; };
   const auto path = ways.path_to({1.55, 1.05, 0, 0});
   ASSERT_TRUE(path);
+  EXPECT_NEAR(path->front().x(), 0.57, 1e-9);  // from where the robot stands, not its cell's centre
+  EXPECT_NEAR(path->front().y(), 1.04, 1e-9);
   EXPECT_NEAR(path->back().x(), 1.55, 1e-9);
   EXPECT_FALSE(ways.path_to({3.05, 1.05, 0, 0})) << "beyond the walk";
   // Looking first at the way to 3.05: from the last walkable cell, along the way, at -60 degrees;
@@ -311,6 +313,7 @@ TEST(GridWays, WalksLooksFirstWhereTheWalkEndsAndViewsAPositionFromItsRing) {
   EXPECT_NEAR(look->view.pan, 0.0, 1e-9);
   EXPECT_NEAR(look->view.tilt, -60 * kDeg, 1e-9);
   EXPECT_NEAR(look->path.back().x(), 1.95, 1e-9);
+  EXPECT_NEAR(look->path.front().x(), 0.57, 1e-9);
   const auto higher = ways.look_first({3.05, 1.05, 0, 0}, [&](const core::SensorConfiguration& v) {
     return std::abs(v.tilt - look->view.tilt) > 1e-6;
   });
@@ -325,11 +328,14 @@ TEST(GridWays, WalksLooksFirstWhereTheWalkEndsAndViewsAPositionFromItsRing) {
   EXPECT_LT(view->view.x, 2.0);
   EXPECT_NEAR(view->view.pan, std::atan2(at.y() - view->view.y, at.x() - view->view.x), 1e-6);
   EXPECT_NEAR(view->view.tilt, std::atan2(0.5 - 1.4, 1.5), 1e-6);
+  ASSERT_FALSE(view->path.empty());
+  EXPECT_NEAR(view->path.back().x(), view->view.x, 1e-9);  // the walk ends at the view itself
+  EXPECT_NEAR(view->path.back().y(), view->view.y, 1e-9);
   // Nothing fresh: none.
   EXPECT_FALSE(ways.view_of(at, [](const core::SensorConfiguration&) { return false; }));
   const auto around = ways.look_around(any);
   ASSERT_TRUE(around);
-  EXPECT_NEAR(around->x, 0.55, 1e-9);
+  EXPECT_NEAR(around->x, 0.57, 1e-9);
 }
 
 }  // namespace

@@ -1,7 +1,9 @@
 // Where the body can go in one decision, on the planner's 2D map (navigation.hpp): the Ways of
 // the mission (mission.hpp) on two masks of the grid, `walk` (where the body may go: the walk of
 // the decision) and `open` (unseen floor walkable too: the way a look first looks along).
-// - path_to: A* on walk;
+// Walks are A* on walk, from where the robot stands to the exact goal (navigation::walk_points,
+// as the gateway walks them):
+// - path_to: the walk to the goal;
 // - look_first: the way to the goal on open, the last point of it the body reaches on walk, the
 //   view from there along the way look_ahead_m on, tilted look_first_tilt_deg, one field of view
 //   higher while the view was taken already (three tilts at most), with the walk there;
