@@ -227,8 +227,20 @@ std::size_t GroundModel::spread(const Surfaces& s, const GroundParams& p, std::v
       // higher after a gap may be an obstacle's top, and taking it for the floor would hide it).
       const double allow = p.step_max + std::min(p.slope_max * gap, p.gap_step_max);
       // Up, a step is measured from here and from the lowest height along the way, risen by
-      // grade_max per metre since: a stair of one-voxel steps steeper than that is no floor.
-      const double rise = base_[c] + p.grade_max * d;
+      // grade_max per metre since: a stair of one-voxel steps steeper than that is no floor. The
+      // way is any of the cell's neighbours already reached, not only this one: a stair climbed
+      // along a box's rim (a row of cells one voxel up) and then onto its top rises slowly along
+      // the rim, but the top stands two voxels above the floor beside it.
+      double rise = base_[c] + p.grade_max * d;
+      for (int j = 0; j < 8; ++j) {
+        const int mx = x + kDx[j], my = y + kDy[j];
+        if (mx < 0 || my < 0 || mx >= nx_ || my >= ny_) continue;
+        const std::size_t m = index(mx, my);
+        if (region_[m] != id || (kind_[m] != static_cast<std::uint8_t>(Kind::kFloor) &&
+                                 kind_[m] != static_cast<std::uint8_t>(Kind::kInferred)))
+          continue;
+        rise = std::min(rise, base_[m] + p.grade_max * (j < 4 ? 1.0 : M_SQRT2) * resolution_);
+      }
       const double up = std::min(p.step_max, std::max(0.0, p.step_max + rise - h));
       if (const auto f = nearest_surface(s, n, h, up, allow)) {
         kind_[n] = static_cast<std::uint8_t>(Kind::kFloor);

@@ -151,6 +151,38 @@ TEST(Ground, AStairOfVoxelsUpABoxIsNoFloor) {
   EXPECT_NEAR(r.height(ix, iy), 0.325, 1e-5);
 }
 
+// The same box turned on the floor (office random seed 17 walked into the target so): its rim seen
+// at a graze runs along the box's side, so the growth climbs the rim cell after cell, each a slow
+// rise from the last, and onto the top from the rim's far end. The top stands two voxels above the
+// floor cells beside it: measured from those, it is no floor.
+TEST(Ground, ABoxClimbedAlongItsRimIsNoFloor) {
+  for (const int turn : {0, 1, 2, 3}) {
+    OccupancyMap map(MapParams{0.05});
+    std::vector<test::VoxelSet> voxels;
+    for (int x = 0; x < 40; ++x)
+      for (int y = 0; y < 40; ++y) {
+        const int u = x - 20, v = y - 20;
+        const int a = (turn % 2 ? v : u) * (turn < 2 ? 1 : -1), b = (turn % 2 ? u : v) * (turn < 2 ? 1 : -1);
+        const bool box = std::abs(a) + std::abs(b) <= 3,
+                   rim = !box && a < 0 && std::abs(a) + std::abs(b) == 4;
+        const int top = box ? 2 : rim ? 1 : 0;
+        for (int z = 0; z <= top; ++z) voxels.push_back({x, y, z, VoxelState::kOccupied});
+        for (int z = top + 1; z < 30; ++z) voxels.push_back({x, y, z, VoxelState::kFree});
+      }
+    test::set_voxels(map, voxels);
+    const DenseView v = DenseView::of(map, Box{{0.0, 0.0, -0.5}, {2.0, 2.0, 1.5}});
+    const GroundModel g = GroundModel::grow(surfaces_of(v), 0.1, 0.1, 0.0);
+    ASSERT_FALSE(g.empty());
+    int floors_on_top = 0;
+    for (int x = 17; x <= 23; ++x)
+      for (int y = 17; y <= 23; ++y)
+        if (std::abs(x - 20) + std::abs(y - 20) <= 3 && g.kind(x, y) == GroundModel::Kind::kFloor)
+          ++floors_on_top;
+    EXPECT_EQ(floors_on_top, 0) << "turn " << turn;
+    EXPECT_NEAR(*g.height_at(1.9, 1.9), 0.025, 1e-5);  // the floor beyond
+  }
+}
+
 TEST(Ground, AGridTooLargeIsRefusedByName) {
   octomap::OcTree t(0.05);
   t.updateNode(octomap::point3d(0, 0, 0), true);
