@@ -8,6 +8,7 @@
 #include "vsearch/core/config.hpp"
 #include "vsearch/core/log.hpp"
 #include "vsearch/core/signals.hpp"
+#include "vsearch/planning/tour.hpp"
 #include "vsearch/planning/ways.hpp"
 
 #include <algorithm>
@@ -63,6 +64,12 @@ void PlannerConfig::validate() const {
     core::require(std::isfinite(v) && v >= 0, c, name, v, "must be finite and >= 0");
   core::require(std::isfinite(cost_length_m) && cost_length_m >= 0 && cost_length_m <= 1e6, c, "cost_length_m",
                 cost_length_m, "must be in [0, 1e6] metres");
+  core::require(tour_stops >= 0 && tour_stops <= static_cast<int>(planning::kMaxStops), c, "tour_stops",
+                tour_stops, "must be in 0.." + std::to_string(planning::kMaxStops));
+  core::require(std::isfinite(tour_spacing_m) && tour_spacing_m >= 0, c, "tour_spacing_m", tour_spacing_m,
+                "must be finite and >= 0 metres");
+  core::require(tour_min_fraction >= 0 && tour_min_fraction <= 1, c, "tour_min_fraction", tour_min_fraction,
+                "must be in [0, 1]");
   core::require(std::isfinite(look_ahead_m) && look_ahead_m > 0 && look_ahead_m <= 20, c, "look_ahead_m", look_ahead_m,
                 "must be in (0, 20] metres");
   core::require(std::isfinite(look_first_gain) && look_first_gain >= 1, c, "look_first_gain", look_first_gain,
@@ -119,6 +126,9 @@ PlannerConfig PlannerConfig::from_json(const nlohmann::json& j) {
   r.get("lambda_dp_deep", cfg.lambda_dp_deep);
   r.get("found_confidence", cfg.found_confidence);
   r.get("cost_length_m", cfg.cost_length_m);
+  r.get("tour_stops", cfg.tour_stops);
+  r.get("tour_spacing_m", cfg.tour_spacing_m);
+  r.get("tour_min_fraction", cfg.tour_min_fraction);
   r.get("look_ahead_m", cfg.look_ahead_m);
   r.get("oracle_target", cfg.oracle_target);
   r.get("look_first_gain", cfg.look_first_gain);
@@ -169,6 +179,9 @@ nlohmann::json PlannerConfig::to_json() const {
           {"lambda_dp_deep", lambda_dp_deep},
           {"found_confidence", found_confidence},
           {"cost_length_m", cost_length_m},
+          {"tour_stops", tour_stops},
+          {"tour_spacing_m", tour_spacing_m},
+          {"tour_min_fraction", tour_min_fraction},
           {"look_ahead_m", look_ahead_m},
           {"oracle_target", oracle_target},
           {"look_first_gain", look_first_gain},
@@ -605,6 +618,39 @@ void PlannerNode::handle(const msg::RatingResult& r) {
     finish("all rated");
 }
 
+double PlannerNode::order_places(const Decision& d, std::vector<planning::Option>& options,
+                                 double view_cost_m) {
+  const auto stops =
+      planning::tour_stops(options, config_.tour_spacing_m, static_cast<std::size_t>(config_.tour_stops),
+                           config_.tour_min_fraction);
+  if (stops.size() < 2) return 0;
+  const auto t0 = Clock::now();
+  std::vector<double> gain, from_robot;
+  std::vector<std::vector<double>> between;
+  for (std::size_t i : stops) {
+    const auto& v = options[i].view;
+    gain.push_back(std::max(0.0, options[i].gain));
+    from_robot.push_back(static_cast<double>(d.nf.at(v.x, v.y)));
+    const navigation::NavigationFunction nf = navigation::navigation_function(d.grid, d.open, v.x, v.y);
+    between.emplace_back();
+    for (std::size_t j : stops)
+      between.back().push_back(static_cast<double>(nf.at(options[j].view.x, options[j].view.y)));
+  }
+  const planning::Tour t = planning::order_stops(gain, from_robot, between, view_cost_m);
+  counters_.add("mission.tours");
+  const double ms = ms_between(t0, Clock::now());
+  const std::size_t first = stops[t.order.front()];
+  if (first == 0) return ms;
+  counters_.add("mission.tours_reordered");
+  core::log_info("mission: the order over ", stops.size(), " places starts at (", options[first].view.x, ", ",
+                 options[first].view.y, ") RF ", options[first].rf, ", not the best RF at (",
+                 options[0].view.x, ", ", options[0].view.y, ") RF ", options[0].rf, ": expected cost ",
+                 t.cost, " against ", t.greedy_cost, " (", ms, " ms)");
+  std::rotate(options.begin(), options.begin() + static_cast<std::ptrdiff_t>(first),
+              options.begin() + static_cast<std::ptrdiff_t>(first) + 1);
+  return ms;
+}
+
 void PlannerNode::finish(const char* why) {
   Decision& d = *decision_;
   const auto t_end = Clock::now();
@@ -636,7 +682,12 @@ void PlannerNode::finish(const char* why) {
     v.i_max = r->i_max;
     v.nf = static_cast<double>(d.nf.at(s.x(), s.y()));
     v.mc = navigation::motion_cost(d.nf, d.current, {s.x(), s.y(), s.pan(), s.tilt()}, mw);
-    options.push_back({i, {s.x(), s.y(), s.pan(), s.tilt()}, strategy_->rate(v, weights), r->i_max, true});
+    options.push_back({i,
+                       {s.x(), s.y(), s.pan(), s.tilt()},
+                       strategy_->rate(v, weights),
+                       r->i_max,
+                       true,
+                       strategy_->gain(v, weights)});
   }
   std::string reason = std::to_string(rated) + " of " + std::to_string(d.chosen.size()) + " rated (" + why + ")";
   // A digest of every rating (candidate, DP, Imin, Imax, N, NI): equal decisions rate equally.
@@ -662,8 +713,12 @@ void PlannerNode::finish(const char* why) {
   }
   std::stable_sort(options.begin(), options.end(),
                    [](const planning::Option& a, const planning::Option& b) { return a.rf > b.rf; });
+  double tour_ms = 0;
+  if (mission_active() && weights.wide && weights.cost_length_m > 0 && strategy_->orders_places() &&
+      config_.tour_stops > 1)
+    tour_ms = order_places(d, options, weights.cost_length_m);
   if (mission_active()) {
-    const double ms = ms_between(d.started, t_end);
+    const double ms = ms_between(d.started, t_end) + tour_ms;  // the order over places is part of it
     std::uint32_t best_imax = 0;
     for (const auto& o : options) best_imax = std::max(best_imax, o.i_max);
     {

@@ -140,6 +140,12 @@ struct PlannerConfig {
   double found_confidence = 0.9;      // the mass near the best detection that ends the search
   double cost_length_m = 5.0;         // wide search (ours): RF = (lambda_dp DP + lambda_ni NI) / (1 + NF / this),
                                       // the gain per unit of motion; 0: eq. 2 with lambda_mc
+  // ...and the next view the first of the best order over the best tour_stops views at least
+  // tour_spacing_m apart, rated at least tour_min_fraction of the best (planning::order_stops: the
+  // expected cost of finding the object, a view costing cost_length_m of walk); 0 or 1: the best RF
+  int tour_stops = 6;
+  double tour_spacing_m = 1.0;
+  double tour_min_fraction = 0.25;
   // Look first: a goal whose way crosses unseen floor is approached by a view from where the seen
   // floor ends, looking along the way look_ahead_m on, tilted look_first_tilt_deg.
   double look_ahead_m = 1.0;
@@ -262,6 +268,9 @@ class PlannerNode {
   void dispatch();
   void send(std::uint64_t job_id, Job& job, const std::string& worker);
   void finish(const char* why);
+  // The wide search: the first of the best order over the best few places first (tour.hpp);
+  // returns the milliseconds it took.
+  double order_places(const Decision& d, std::vector<planning::Option>& options, double view_cost_m);
   bus::Reply on_request(const std::string& op, const std::string& body);
   bus::Reply answer(const std::string& op);  // stats, redecide, mission
   void update_mission_json();                // the "mission" request's answer, on the planner's thread

@@ -11,10 +11,14 @@ class Visibility : public Strategy {
  public:
   const char* name() const override { return "visibility"; }
   bool aims_at_places() const override { return true; }
+  bool orders_places() const override { return true; }
+  double gain(const RatedView& v, const Weights& w) const override {
+    return w.lambda_dp * v.dp + w.lambda_ni * v.ni;
+  }
   double rate(const RatedView& v, const Weights& w) override {
-    const double gain = w.lambda_dp * v.dp + w.lambda_ni * v.ni;
-    if (w.wide && w.cost_length_m > 0) return gain / (1.0 + v.nf / w.cost_length_m);
-    return gain - w.lambda_mc * v.mc;
+    const double g = gain(v, w);
+    if (w.wide && w.cost_length_m > 0) return g / (1.0 + v.nf / w.cost_length_m);
+    return g - w.lambda_mc * v.mc;
   }
 };
 

@@ -60,6 +60,7 @@ struct Option {
   double rf = 0;
   std::uint32_t i_max = 0;
   bool rated = false;  // false: ranked by visibility (nothing was rated)
+  double gain = 0;     // the strategy's gain (Strategy::gain), for the order over places
 };
 
 // A view and the walk there (points on the floor, from the robot; empty: where it stands).

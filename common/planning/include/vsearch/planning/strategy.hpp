@@ -65,6 +65,11 @@ class Strategy {
   // Whether the wide search adds views aimed at the belief's most probable places to the
   // visibility map's candidates (ours; explore has no DP to aim with, the baselines none).
   virtual bool aims_at_places() const { return false; }
+  // Whether the wide search takes the first view of the best order over a few good places
+  // (tour.hpp) rather than the best score alone (ours and explore), and a view's gain for that
+  // order: what the score divides by the cost.
+  virtual bool orders_places() const { return false; }
+  virtual double gain(const RatedView&, const Weights&) const { return 0; }
 };
 
 // The strategies by name, ours first.
