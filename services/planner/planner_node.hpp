@@ -52,7 +52,9 @@
 // - wide search (no detection yet): lambda_ni, lambda_dp_wide, and the gain per unit of motion
 //   (Ye & Tsotsos' efficiency): RF = (lambda_dp DP + lambda_ni NI) / (1 + NF / cost_length_m).
 //   With the map server's support prior p sits on the supports not yet looked at and in unknown
-//   space, so DP leads the robot there and NI values making more supports visible;
+//   space, so DP leads the robot there and NI values making more supports visible. The next view
+//   is the first of the best order over the best tour_stops views (planning::order_stops), so
+//   that places near each other are taken together;
 // - deep search (a detection whose confidence is below found_confidence): first a confirm view,
 //   the detected position seen from a ring around it (1.5, 2, 1.2, 2.5 m; the nearest walk, not
 //   a view taken already: the same image would say the same), else lambda_ni_deep,
