@@ -39,7 +39,10 @@ std::optional<End> Mission::decided(std::vector<Option> list) {
   std::uint32_t best = 0;
   for (const auto& o : options) {
     rated = rated || o.rated;
-    best = std::max(best, o.i_max);
+    // Searching, the unknown in reach is what a view not taken yet (nor refused) can reveal: with
+    // the only rich options repeats, every other one was skipped as low in information and the
+    // robot looked around where it stood, view after view, however much p a view held.
+    if (!rules.search || fresh(o.view)) best = std::max(best, o.i_max);
   }
   if (!rated || best >= rules.min_expected_voxels) return std::nullopt;
   if (rules.search) {  // nothing unknown is left in reach: the search goes on over what is known, by DP

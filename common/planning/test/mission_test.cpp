@@ -203,6 +203,32 @@ TEST(Mission, LowInformationEndsAnExplorationAndTurnsASearchToTheSweep) {
   EXPECT_DOUBLE_EQ(sweep->walk.view.x, 1.0);
 }
 
+TEST(Mission, ASearchWhoseRichOptionsAreRepeatsGoesOnByDp) {
+  // Small room seed 3: the two options that could reveal min_expected_voxels were views taken
+  // already; every other one was skipped as low in information, and the robot looked around
+  // where it stood for the rest of the budget, never at the target's place (p 0.14 there).
+  Fixture s(true);
+  s.ways.around = core::SensorConfiguration{0, 0, M_PI, -20 * kDeg};
+  s.m.reached({2, 3, 0, 0});
+  s.m.refused_goal({4, 3, 0, 0}, "no way");
+  const auto g = s.next({option(2, 3, 0, 0, 10, 2800), option(4, 3, 0, 0, 9, 900),
+                         option(3, 1, 0, -50, 5, 40), option(1, 1, 0, 0, 1, 30)});
+  ASSERT_TRUE(g);
+  EXPECT_EQ(g->kind, GoalKind::kOption);
+  EXPECT_DOUBLE_EQ(g->walk.view.x, 3.0) << "the best option by RF not taken, low in information or not";
+  EXPECT_TRUE(s.m.exhausted);
+  EXPECT_FALSE(s.m.after_view(BeliefSummary{}));
+  EXPECT_EQ(s.m.mode, "sweep");
+  // A rich option not taken yet keeps the wide search and its rule.
+  Fixture w(true);
+  w.m.reached({2, 3, 0, 0});
+  const auto h =
+      w.next({option(2, 3, 0, 0, 10, 2800), option(3, 1, 0, -50, 5, 40), option(5, 1, 0, 0, 1, 300)});
+  ASSERT_TRUE(h);
+  EXPECT_DOUBLE_EQ(h->walk.view.x, 5.0);
+  EXPECT_FALSE(w.m.exhausted);
+}
+
 TEST(Mission, ADetectionIsConfirmedFirstThenFound) {
   Fixture f(true);
   f.m.reached({0, 0, 0, 0});

@@ -135,7 +135,8 @@ class Mission {
   Weights weights(const Weights& exploring) const;
 
   // A decision's options, best first. Exploring, with the unknown in reach exhausted (a rated
-  // best Imax below min_expected_voxels): the end. Searching, the search goes on by DP (sweep).
+  // best Imax below min_expected_voxels): the end. Searching (the best over the options not taken
+  // or refused yet), the search goes on by DP (sweep).
   std::optional<End> decided(std::vector<Option> list);
   // The next goal from the options (see the header's rules); nullopt: none left. detection: the
   // latest belief's position, if any (a deep search confirms it first).
