@@ -2,7 +2,7 @@
 # Real maps (issue 15): 50-view explorations and a search on the real office map fr_079.bt and on
 # its hard variants (build/bin/vsearch_maps: moved down 0.5 m, tilted 1 degree, 400 stray voxels
 # below the floor, a floor uneven by +-0.3 m in independent 2 m tiles and in smooth patches, the
-# region where the original's start is chosen, (0.275, -0.025), emptied within 2 m), and on a
+# region where the original's start is chosen (read from its exploration) emptied within 2 m), and on a
 # 200 x 200 x 20 m synthetic outdoor map at 0.2 m explored in a 30 x 30 m --bounds. Writes
 # DIR/maps/*.bt, DIR/<map>-{explore,search}/ and DIR/table.md.
 #   tools/experiments/real_maps.sh [DIR] [VIEWS] [SEED]
@@ -24,7 +24,6 @@ make_variant tilt --tilt-deg 1
 make_variant stray --stray 400
 make_variant uneven_tiles --uneven 0.3
 make_variant uneven_smooth --uneven 0.3 --smooth
-make_variant empty_start --empty-region 0.275,-0.025,2.0
 [ -f "$dir/maps/outdoor.bt" ] || "$bin/vsearch_maps" outdoor "$dir/maps/outdoor.bt" > /dev/null
 
 row() {  # map label, scene, mission, extra options...
@@ -60,6 +59,11 @@ EOF
 for m in fr_079 down tilt stray uneven_tiles uneven_smooth empty_start; do
   scene=$dir/maps/$m.bt
   [ "$m" = fr_079 ] && scene=$real
+  if [ "$m" = empty_start ]; then  # where the original's start was chosen, emptied
+    at=$(python3 -c "import json, sys; s = json.load(open(sys.argv[1]))['start']; print('%s,%s' % (s['x'], s['y']))" \
+      "$dir/fr_079-explore/metrics.json")
+    make_variant empty_start --empty-region "$at,2.0"
+  fi
   row "$m" "$scene" explore
   row "$m" "$scene" search --seed "$seed"
 done
