@@ -189,6 +189,7 @@ void GatewayNode::handle(const msg::NextView& nv) {
     // The glances from where the robot stands (they count until it walks).
     if (std::hypot(from.x - looked_from_.x(), from.y - looked_from_.y()) > 0.02) {
       looked_.clear();
+      unseen_refused_.clear();
       looked_from_ = {from.x, from.y};
     }
     // Where the robot starts (it has not walked yet) it can turn on the spot: the launcher checks
@@ -200,17 +201,31 @@ void GatewayNode::handle(const msg::NextView& nv) {
     double heading = from.yaw;
     if (walk) {
       const auto& grid = *grid_;
-      // Where the body touched the world is an obstacle whatever the map says.
-      auto path = navigation::astar(
-          grid, navigation::walk_mask(grid, config_.robot, config_.free_radius, false, contacts_, from.x, from.y), from.x,
-          from.y, goal.x, goal.y);
-      // No way on floor seen free: the way over floor not seen yet (obstacles inflated, unknown
-      // walkable), to be looked at before it is walked (the check of the way below).
-      if (!path && config_.check_way && navigation::way_checkable(grid.resolution)) {
-        path = navigation::astar(
-            grid, navigation::walk_mask(grid, config_.robot, config_.free_radius, true, contacts_, from.x, from.y), from.x,
-            from.y, goal.x, goal.y);
+      // Where the body touched the world is an obstacle whatever the map says; so is, from here and
+      // where a way round it exists, a cell a way was refused on (the same shortest way would cross
+      // it again, goal after goal).
+      auto plan = [&](const std::vector<Eigen::Vector2d>& avoid) {
+        auto p = navigation::astar(
+            grid,
+            navigation::walk_mask(grid, config_.robot, config_.free_radius, false, avoid, from.x, from.y),
+            from.x, from.y, goal.x, goal.y);
+        // No way on floor seen free: the way over floor not seen yet (obstacles inflated, unknown
+        // walkable), to be looked at before it is walked (the check of the way below).
+        if (!p && config_.check_way && navigation::way_checkable(grid.resolution))
+          p = navigation::astar(
+              grid,
+              navigation::walk_mask(grid, config_.robot, config_.free_radius, true, avoid, from.x, from.y),
+              from.x, from.y, goal.x, goal.y);
+        return p;
+      };
+      std::optional<navigation::Path> path;
+      if (!unseen_refused_.empty()) {
+        std::vector<Eigen::Vector2d> avoid = contacts_;
+        avoid.insert(avoid.end(), unseen_refused_.begin(), unseen_refused_.end());
+        path = plan(avoid);
+        if (path) counters_.add("walks.round_refused_cells");
       }
+      if (!path) path = plan(contacts_);
       if (!path) {
         // The nearest obstacle cells say why.
         std::vector<std::pair<double, Eigen::Vector2d>> near;
@@ -300,6 +315,7 @@ void GatewayNode::handle(const msg::NextView& nv) {
     }
     if (way.occupied_cells > 0 || !target || glances >= config_.glances_max) {
       const auto& c = way.cells.front().centre;
+      if (walk) unseen_refused_.emplace_back(c.x(), c.y());
       return refuse(nv, "rejected.unseen_way",
                     "the body's way to (" + std::to_string(goal.x) + ", " + std::to_string(goal.y) + ") covers " +
                         std::to_string(way.unknown_cells) + " cells not seen free and " +

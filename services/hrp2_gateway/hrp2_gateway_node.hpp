@@ -118,6 +118,9 @@ class GatewayNode {
   std::vector<Glance> looked_;              // the glances from where the robot stands
   Eigen::Vector2d looked_from_{std::nan(""), std::nan("")};
   std::vector<Eigen::Vector2d> contacts_;  // where the body touched the world (obstacles from then on)
+  // The cells ways were refused on from where the robot stands (glances did not see them free):
+  // obstacles for the walks planned from here, as contacts, so the next way goes round them.
+  std::vector<Eigen::Vector2d> unseen_refused_;
   std::optional<msg::ViewReached> last_answer_;          // the last decision's answer...
   bus::Participant participant_;
   bus::StatusReporter status_;

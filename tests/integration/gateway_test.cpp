@@ -7,7 +7,7 @@
 // - domain 57: a walk over floor the map has not seen free is looked at first (glances: depth
 //   clouds the map server integrates, no views), then walked without a contact, and walked back;
 // - domain 58: with no glance allowed the same walk is refused (rejected.unseen_way) and the robot
-//   stays where it stood.
+//   stays where it stood; the same goal again walks round the cell it was refused on.
 #include "harness.hpp"
 
 #include <vsearch/msg/planningPubSubTypes.h>
@@ -202,6 +202,18 @@ TEST(Gateway, RefusesAWayItCannotSeeFree) {
   ASSERT_TRUE(st && st->error_code == 0);
   EXPECT_EQ(nlohmann::json::parse(st->body_json).at("distance_m").get<double>(), 0.0);
   EXPECT_TRUE(f.h.supervisor.running("hrp2_gateway"));
+  // The same goal again from where it stands: the walk goes round the cell the way was refused on
+  // (office seed 17 was refused 20 times on one cell beside the body, the same shortest way each
+  // time), so the refusal names another first cell.
+  const auto first_at = [](const std::string& why) { return why.substr(why.find("first at")); };
+  f.out->write(next_view(3, 1.8, 2.0, 0, -20));
+  const auto again = f.reached->next(60s);
+  ASSERT_TRUE(again);
+  EXPECT_FALSE(again->reached());
+  EXPECT_EQ(again->refusal_counter(), "rejected.unseen_way") << again->refusal_reason();
+  EXPECT_NE(first_at(again->refusal_reason()), first_at(r->refusal_reason())) << again->refusal_reason();
+  EXPECT_TRUE(process::Supervisor::wait_until(
+      [&] { return f.h.monitor.counter("hrp2_gateway", "walks.round_refused_cells") == 1; }, 5s));
 }
 
 TEST(Gateway, TheMissionGoesOnWithTheNextCandidateAfterARefusal) {
