@@ -12,6 +12,12 @@ namespace {
 
 constexpr double kRes = 0.1;
 
+// A solid column at voxel (x, y): occupied from z = 0 up to top, free above it below z = free_to.
+void solid_column(std::vector<test::VoxelSet>& voxels, int x, int y, int top, int free_to) {
+  for (int z = 0; z <= top; ++z) voxels.push_back({x, y, z, VoxelState::kOccupied});
+  for (int z = top + 1; z < free_to; ++z) voxels.push_back({x, y, z, VoxelState::kFree});
+}
+
 // A 6 x 4 m floor whose top is at -0.3 + 0.02 x (a slope of about 1 degree), one voxel thick;
 // a table top at 0.7 m above it over x in [1, 2), a 0.4 m crate at x in [3, 3.5), y in [1, 1.5),
 // a 2.5 m wall at x in [5, 5.1), stray voxels 1 m below the floor, a hole of unseen floor.
@@ -115,9 +121,7 @@ TEST(Ground, AStairOfVoxelsUpABoxIsNoFloor) {
   for (int x = 0; x < 40; ++x)
     for (int y = 0; y < 15; ++y) {
       const bool box = x >= 20 && x < 25 && y >= 5 && y < 10, rim = x == 19 && y >= 5 && y < 10;
-      const int top = box ? 2 : rim ? 1 : 0;
-      for (int z = 0; z <= top; ++z) voxels.push_back({x, y, z, VoxelState::kOccupied});
-      for (int z = top + 1; z < 30; ++z) voxels.push_back({x, y, z, VoxelState::kFree});
+      solid_column(voxels, x, y, box ? 2 : rim ? 1 : 0, 30);
     }
   test::set_voxels(map, voxels);
   const DenseView v = DenseView::of(map, Box{{0.0, 0.0, -0.5}, {2.0, 0.75, 1.5}});
@@ -165,9 +169,7 @@ TEST(Ground, ABoxClimbedAlongItsRimIsNoFloor) {
         const int a = (turn % 2 ? v : u) * (turn < 2 ? 1 : -1), b = (turn % 2 ? u : v) * (turn < 2 ? 1 : -1);
         const bool box = std::abs(a) + std::abs(b) <= 3,
                    rim = !box && a < 0 && std::abs(a) + std::abs(b) == 4;
-        const int top = box ? 2 : rim ? 1 : 0;
-        for (int z = 0; z <= top; ++z) voxels.push_back({x, y, z, VoxelState::kOccupied});
-        for (int z = top + 1; z < 30; ++z) voxels.push_back({x, y, z, VoxelState::kFree});
+        solid_column(voxels, x, y, box ? 2 : rim ? 1 : 0, 30);
       }
     test::set_voxels(map, voxels);
     const DenseView v = DenseView::of(map, Box{{0.0, 0.0, -0.5}, {2.0, 2.0, 1.5}});
