@@ -64,6 +64,10 @@ void VisibilityMapConfig::validate() const {
   core::require(std::isfinite(walkable_low_fraction) && walkable_low_fraction >= 0 && walkable_low_fraction <= 1, c,
                 "walkable_low_fraction", walkable_low_fraction, "must be in [0, 1]");
   core::require(std::isfinite(body_top) && body_top > z_floor, c, "body_top", body_top, "must be above z_floor");
+  core::require(threads >= 0 && threads <= visibility::VisibilityMap::kMaxThreads, c, "threads", threads,
+                "must be in 0.." + std::to_string(visibility::VisibilityMap::kMaxThreads) +
+                    " (0: the machine's cores, up to " +
+                    std::to_string(visibility::VisibilityMap::kDefaultThreads) + ")");
 }
 
 VisibilityMapConfig VisibilityMapConfig::from_json(const nlohmann::json& j) {
@@ -83,6 +87,7 @@ VisibilityMapConfig VisibilityMapConfig::from_json(const nlohmann::json& j) {
   r.get("robot_move_threshold", cfg.robot_move_threshold);
   r.get("walkable_known_fraction", cfg.walkable_known_fraction);
   r.get("walkable_low_fraction", cfg.walkable_low_fraction);
+  r.get("threads", cfg.threads);
   r.finish();
   cfg.validate();
   return cfg;
@@ -102,7 +107,8 @@ nlohmann::json VisibilityMapConfig::to_json() const {
           {"grid_margin", grid_margin},
           {"robot_move_threshold", robot_move_threshold},
           {"walkable_known_fraction", walkable_known_fraction},
-          {"walkable_low_fraction", walkable_low_fraction}};
+          {"walkable_low_fraction", walkable_low_fraction},
+          {"threads", threads}};
 }
 
 void VisibilityMapConfig::apply_robot(const core::RobotDescription& robot) {
@@ -141,6 +147,7 @@ visibility::LocalMaximaParams VisibilityMapConfig::maxima_params() const {
   p.window_xy = window_xy;
   p.window_orientation = window_orientation;
   p.max_candidates = static_cast<std::size_t>(max_candidates);
+  p.threads = threads;
   return p;
 }
 
@@ -317,6 +324,7 @@ void VisibilityMapNode::update_visibility(Batch& b) {
   if (!vm_ || vm_->grid().resolution != grid.resolution || b.plane_changed) {
     vm_.reset();  // free the old one first: both can be large
     vm_ = std::make_unique<visibility::VisibilityMap>(vparams_, grid);
+    vm_->set_threads(config_.threads);
   } else if (vm_->grid() != grid) {
     vm_->set_grid(grid);  // keeps the layer stamps
   }

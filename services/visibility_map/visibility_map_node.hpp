@@ -68,6 +68,7 @@ struct VisibilityMapConfig {
   std::int64_t max_candidates = 0;     // 0: all local maxima
   double grid_margin = 1.0;            // metres added around the map's known x-y bounds
   double robot_move_threshold = 0.05;  // metres the robot must move to recompute the candidates
+  int threads = 0;  // threads of the visibility map's rows and of the local maxima (0: the cores, up to 4)
   std::string export_dir;              // "pictures" {dir} writes only inside it ("": refused)
   int domain = -1;
 

@@ -1,11 +1,13 @@
 // Visibility map benchmarks, each beside its baseline in the same run:
 //   BM_VisibilityMap/baseline      the paper's method (§II-C): for every boundary voxel, visit every
 //                                  configuration of its visibility sphere
-//   BM_VisibilityMap/ours          VisibilityMap::compute (stamps + row difference arrays)
+//   BM_VisibilityMap/ours          VisibilityMap::compute (stamps + row difference arrays), rows
+//                                  over the machine's cores (up to 4); /ours_1_thread on one
 //   BM_VisibilityMapIncremental    VisibilityMap::update with one view's boundary change, beside
-//                                  a full recompute of the new map
+//                                  a full recompute of the new map (/ours_1_thread: one thread)
 //   BM_VisibilityMapIncremental/lookaround_36_views   every view of a 36-view look-around in turn
 //   BM_LocalMaxima                 non-maximum suppression 9 x 9 x 3 x 3 over the reachable area
+//                                  (/ours_1_thread: one thread)
 //   BM_LocalMaxima/baseline        the same rule by scanning each configuration's whole window
 //                                  (both over all configurations; /ours_reachable: the reachable area)
 //   BM_RealMap_*                   the same on the real office map fr_079.bt (the per-sphere
@@ -13,7 +15,9 @@
 //                                  same sample: on all of them it would take minutes)
 // The paper's case: deploy/scenes/lab.json (12 x 6 x 3 m) at 5 cm, mapped from the robot's start
 // until it has ~14,500 boundary voxels; configurations 240 x 120 x 200 (20 pan x 10 tilt bins of
-// 18 degrees), Rmin 0.5 m, Rmax 3 m, visual plane 1.4 m. One core (the library is single-threaded).
+// 18 degrees), Rmin 0.5 m, Rmax 3 m, visual plane 1.4 m. The visibility map folds its rows on
+// the machine's cores (VisibilityMap::set_threads, up to 4), the local maxima their rows likewise
+// (LocalMaximaParams::threads); the /ours_1_thread rows are the same on one thread.
 // The reachable area (for local maxima) is taken from the most open free place of each map.
 #include "vsearch/core/geometry.hpp"
 #include "vsearch/sim/depth_camera.hpp"
@@ -206,10 +210,12 @@ void visibility_baseline(benchmark::State& state, const Case& c, std::size_t eve
   state.counters["voxels_used"] = benchmark::Counter(static_cast<double>(voxels.size()));
 }
 
-void visibility_ours(benchmark::State& state, const Case& c, std::size_t every) {
+// threads: VisibilityMap::set_threads (0: its default, the machine's cores up to 4).
+void visibility_ours(benchmark::State& state, const Case& c, std::size_t every, int threads = 0) {
   if (!c.error.empty()) return state.SkipWithError(c.error.c_str());
   const auto voxels = sample(c.boundary, every);
   VisibilityMap m(c.params, c.grid);
+  m.set_threads(threads);
   m.compute(voxels);  // builds the layer stamps once (cached per map)
   for (auto _ : state) {
     m.compute(voxels);
@@ -217,11 +223,13 @@ void visibility_ours(benchmark::State& state, const Case& c, std::size_t every) 
   }
   counters(state, c, m);
   state.counters["voxels_used"] = benchmark::Counter(static_cast<double>(voxels.size()));
+  state.SetLabel(std::to_string(m.threads()) + " thread(s)");
 }
 
-void incremental(benchmark::State& state, const Case& c, bool full) {
+void incremental(benchmark::State& state, const Case& c, bool full, int threads = 0) {
   if (!c.error.empty()) return state.SkipWithError(c.error.c_str());
   VisibilityMap m(c.params, c.grid);
+  m.set_threads(threads);
   m.compute(c.next_boundary);
   m.compute(c.boundary);
   VisibilityMap check(c.params, c.grid);
@@ -237,25 +245,29 @@ void incremental(benchmark::State& state, const Case& c, bool full) {
     m.compute(c.boundary);
     state.ResumeTiming();
   }
-  state.SetLabel(full ? "full recompute of the new map" : "update(added, removed)");
+  state.SetLabel(std::string(full ? "full recompute of the new map" : "update(added, removed)") + ", " +
+                 std::to_string(m.threads()) + " thread(s)");
   state.counters["added"] = benchmark::Counter(static_cast<double>(c.added.size()));
   state.counters["removed"] = benchmark::Counter(static_cast<double>(c.removed.size()));
   counters(state, c, m);
 }
 
 // Over every configuration (the paper's 5.76 million), or over the reachable area only.
-void maxima(benchmark::State& state, const Case& c, bool reference, bool reachable_only) {
+void maxima(benchmark::State& state, const Case& c, bool reference, bool reachable_only, int threads = 0) {
   if (!c.error.empty()) return state.SkipWithError(c.error.c_str());
   VisibilityMap m(c.params, c.grid);
   m.compute(c.boundary);
   const std::vector<std::uint8_t> mask = reachable_only ? c.reachable : std::vector<std::uint8_t>{};
-  const auto expect = visibility::local_maxima(m, mask);
+  visibility::LocalMaximaParams lp;
+  lp.threads = threads;
+  const auto expect = visibility::local_maxima(m, mask, lp);
   std::size_t n = 0;
   for (auto _ : state) {
-    const auto cand = reference ? visibility::local_maxima_reference(m, mask) : visibility::local_maxima(m, mask);
+    const auto cand =
+        reference ? visibility::local_maxima_reference(m, mask) : visibility::local_maxima(m, mask, lp);
     n = cand.size();
     state.PauseTiming();
-    if (reference && cand.size() != expect.size()) state.SkipWithError("reference and ours differ");
+    if (cand.size() != expect.size()) state.SkipWithError("reference and ours differ");
     state.ResumeTiming();
   }
   std::size_t reachable = 0;
@@ -332,9 +344,12 @@ void BM_VisibilityMapIncremental_lookaround(benchmark::State& state) {
 
 void BM_VisibilityMap_baseline(benchmark::State& s) { visibility_baseline(s, lab_case(), 1); }
 void BM_VisibilityMap_ours(benchmark::State& s) { visibility_ours(s, lab_case(), 1); }
+void BM_VisibilityMap_ours_1_thread(benchmark::State& s) { visibility_ours(s, lab_case(), 1, 1); }
 void BM_VisibilityMapIncremental_ours(benchmark::State& s) { incremental(s, lab_case(), false); }
+void BM_VisibilityMapIncremental_ours_1_thread(benchmark::State& s) { incremental(s, lab_case(), false, 1); }
 void BM_VisibilityMapIncremental_full(benchmark::State& s) { incremental(s, lab_case(), true); }
 void BM_LocalMaxima_ours(benchmark::State& s) { maxima(s, lab_case(), false, false); }
+void BM_LocalMaxima_ours_1_thread(benchmark::State& s) { maxima(s, lab_case(), false, false, 1); }
 void BM_LocalMaxima_baseline(benchmark::State& s) { maxima(s, lab_case(), true, false); }
 void BM_LocalMaxima_reachable(benchmark::State& s) { maxima(s, lab_case(), false, true); }
 void BM_RealMap_VisibilityMap_baseline(benchmark::State& s) { visibility_baseline(s, real_case(), 64); }
@@ -349,11 +364,18 @@ void BM_RealMap_LocalMaxima_reachable(benchmark::State& s) { maxima(s, real_case
 
 BENCHMARK(BM_VisibilityMap_baseline)->Name("BM_VisibilityMap/baseline")->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_VisibilityMap_ours)->Name("BM_VisibilityMap/ours")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisibilityMap_ours_1_thread)
+    ->Name("BM_VisibilityMap/ours_1_thread")
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisibilityMapIncremental_ours)->Name("BM_VisibilityMapIncremental/ours")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VisibilityMapIncremental_ours_1_thread)
+    ->Name("BM_VisibilityMapIncremental/ours_1_thread")
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisibilityMapIncremental_full)->Name("BM_VisibilityMapIncremental/full")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_VisibilityMapIncremental_lookaround)->Name("BM_VisibilityMapIncremental/lookaround_36_views")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LocalMaxima_baseline)->Name("BM_LocalMaxima/baseline")->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_LocalMaxima_ours)->Name("BM_LocalMaxima/ours")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LocalMaxima_ours_1_thread)->Name("BM_LocalMaxima/ours_1_thread")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LocalMaxima_reachable)->Name("BM_LocalMaxima/ours_reachable")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RealMap_VisibilityMap_baseline)->Name("BM_RealMap_VisibilityMap/baseline_1_in_64")->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_RealMap_VisibilityMap_ours_sample)->Name("BM_RealMap_VisibilityMap/ours_1_in_64")->Unit(benchmark::kMillisecond);

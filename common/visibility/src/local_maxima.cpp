@@ -11,6 +11,7 @@
 #include <limits>
 #include <numeric>
 #include <stdexcept>
+#include <thread>
 
 namespace vsearch::visibility {
 
@@ -22,6 +23,9 @@ void check(const VisibilityMap& map, const std::vector<std::uint8_t>& reachable,
   if (p.window_orientation < 1 || p.window_orientation % 2 == 0)
     throw std::invalid_argument("local maxima: window_orientation = " + std::to_string(p.window_orientation) +
                                 " must be odd and >= 1");
+  if (p.threads < 0 || p.threads > 64)
+    throw std::invalid_argument("local maxima: threads = " + std::to_string(p.threads) +
+                                " must be in 0..64 (0: the machine's cores)");
   if (!reachable.empty() && reachable.size() != map.grid().cells())
     throw std::invalid_argument("local maxima: reachable mask has " + std::to_string(reachable.size()) +
                                 " cells, the grid " + std::to_string(map.grid().cells()));
@@ -167,34 +171,43 @@ VSEARCH_CLONES bool any_survivor(const std::uint32_t* v, const T* m, int no) {
   return any != 0;
 }
 
-
-}  // namespace
+// The box of the reachable cells: values elsewhere count as 0 in every window.
+struct Box {
+  int x0, x1, y0, y1;
+  bool empty() const { return x1 < x0; }
+};
+Box reachable_box(const VisibilityMap& map, const std::vector<std::uint8_t>& reachable) {
+  const int nx = map.grid().nx, ny = map.grid().ny;
+  Box b{nx, -1, ny, -1};
+  for (int iy = 0; iy < ny; ++iy)
+    for (int ix = 0; ix < nx; ++ix)
+      if (is_reachable(reachable, static_cast<std::size_t>(iy) * nx + ix)) {
+        b.x0 = std::min(b.x0, ix);
+        b.x1 = std::max(b.x1, ix);
+        b.y0 = std::min(b.y0, iy);
+        b.y1 = std::max(b.y1, iy);
+      }
+  return b;
+}
 
 // Row by row: each row's orientation maxima, then its running maxima along x, kept in a ring of
 // window_xy rows; a row's window maximum is the maximum over its ring neighbours. Everything but
-// the visibility values themselves stays in cache.
+// the visibility values themselves stays in cache. Box rows [row_begin, row_end) only (a thread's
+// share: it makes the window_xy / 2 rows on either side of its share again).
 // T: 16 bits when every value fits (half the memory traffic, twice the lanes), else 32.
 // Returns false when T is too narrow for the values.
 template <typename T>
 bool survivors_of(const VisibilityMap& map, const std::vector<std::uint8_t>& reachable,
-                  const LocalMaximaParams& params, std::vector<std::size_t>& survivors) {
-  const int nx = map.grid().nx, ny = map.grid().ny, np = map.pan_bins(), nt = map.tilt_bins(), no = np * nt;
+                  const LocalMaximaParams& params, const Box& box, int row_begin, int row_end,
+                  std::vector<std::size_t>& survivors) {
+  const int nx = map.grid().nx, np = map.pan_bins(), nt = map.tilt_bins(), no = np * nt;
   const int ho = std::min(params.window_orientation / 2, np);
   const int hxy = params.window_xy / 2;
   const auto& v = map.values();
-  // Only the reachable cells' bounding box matters: values elsewhere count as 0 in every window.
-  int x0 = nx, x1 = -1, y0 = ny, y1 = -1;
-  for (int iy = 0; iy < ny; ++iy)
-    for (int ix = 0; ix < nx; ++ix)
-      if (is_reachable(reachable, static_cast<std::size_t>(iy) * nx + ix)) {
-        x0 = std::min(x0, ix);
-        x1 = std::max(x1, ix);
-        y0 = std::min(y0, iy);
-        y1 = std::max(y1, iy);
-      }
   survivors.clear();
-  if (x1 < x0) return true;
-  const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
+  if (box.empty() || row_end <= row_begin) return true;
+  const int x0 = box.x0, y0 = box.y0;
+  const int bw = box.x1 - box.x0 + 1, bh = box.y1 - box.y0 + 1;
   const std::size_t row_len = static_cast<std::size_t>(bw) * no;
   const int ring_n = 2 * hxy + 1;
   std::vector<T> orient(row_len), ring(static_cast<std::size_t>(ring_n) * row_len), m(row_len);
@@ -221,8 +234,8 @@ bool survivors_of(const VisibilityMap& map, const std::vector<std::uint8_t>& rea
       std::fill_n(slot, row_len, T{0});
     }
   };
-  for (int by = 0; by < std::min(bh, hxy); ++by) make_row(by);
-  for (int by = 0; by < bh; ++by) {
+  for (int by = std::max(0, row_begin - hxy); by < std::min(bh, row_begin + hxy); ++by) make_row(by);
+  for (int by = row_begin; by < row_end; ++by) {
     if (by + hxy < bh) make_row(by + hxy);
     if (!fits) return false;
     if (!row_any[static_cast<std::size_t>(by)]) continue;
@@ -243,12 +256,46 @@ bool survivors_of(const VisibilityMap& map, const std::vector<std::uint8_t>& rea
   return true;
 }
 
+// The survivors of every box row, in row order: the rows cut into one share per thread.
+template <typename T>
+bool all_survivors(const VisibilityMap& map, const std::vector<std::uint8_t>& reachable,
+                   const LocalMaximaParams& params, const Box& box, std::vector<std::size_t>& survivors) {
+  const int bh = box.empty() ? 0 : box.y1 - box.y0 + 1;
+  int threads = params.threads > 0 ? params.threads
+                                   : std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1,
+                                                LocalMaximaParams::kDefaultThreads);
+  // A share of fewer rows than the window would make more rows again than it keeps.
+  threads = std::max(1, std::min(threads, bh / std::max(1, params.window_xy)));
+  if (threads == 1) return survivors_of<T>(map, reachable, params, box, 0, bh, survivors);
+  std::vector<std::vector<std::size_t>> part(static_cast<std::size_t>(threads));
+  std::vector<char> fits(static_cast<std::size_t>(threads), 1);
+  auto share = [&](int t) {
+    fits[static_cast<std::size_t>(t)] =
+        survivors_of<T>(map, reachable, params, box, bh * t / threads, bh * (t + 1) / threads,
+                        part[static_cast<std::size_t>(t)]);
+  };
+  std::vector<std::thread> workers;
+  for (int t = 1; t < threads; ++t) workers.emplace_back(share, t);
+  share(0);
+  for (auto& w : workers) w.join();
+  survivors.clear();
+  for (int t = 0; t < threads; ++t) {
+    if (!fits[static_cast<std::size_t>(t)]) return false;
+    survivors.insert(survivors.end(), part[static_cast<std::size_t>(t)].begin(),
+                     part[static_cast<std::size_t>(t)].end());
+  }
+  return true;
+}
+
+}  // namespace
+
 std::vector<Candidate> local_maxima(const VisibilityMap& map, const std::vector<std::uint8_t>& reachable,
                                     const LocalMaximaParams& params) {
   check(map, reachable, params);
+  const Box box = reachable_box(map, reachable);
   std::vector<std::size_t> survivors;
-  if (!survivors_of<std::uint16_t>(map, reachable, params, survivors))
-    survivors_of<std::uint32_t>(map, reachable, params, survivors);
+  if (!all_survivors<std::uint16_t>(map, reachable, params, box, survivors))
+    all_survivors<std::uint32_t>(map, reachable, params, box, survivors);
   return settle(map, survivors, params);
 }
 

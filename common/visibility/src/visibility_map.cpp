@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <thread>
 #include <tuple>
 
 namespace vsearch::visibility {
@@ -93,8 +94,7 @@ VisibilityMap::VisibilityMap(const VisibilityParams& params, const ConfigGrid& g
   stamp_built_.assign(1 << 16, false);
   values_.assign(configurations(), 0);
   pad_ = 2 * reach_ + 2;
-  row_.assign(static_cast<std::size_t>(grid_.nx + 2 * pad_) * n_elem_, 0);
-  row2_.assign(row_.size(), 0);
+  set_threads(0);
 }
 
 void VisibilityMap::set_grid(const ConfigGrid& grid) {
@@ -104,8 +104,25 @@ void VisibilityMap::set_grid(const ConfigGrid& grid) {
   grid_ = grid;
   values_.assign(configurations(), 0);
   values_.shrink_to_fit();
-  row_.assign(static_cast<std::size_t>(grid_.nx + 2 * pad_) * n_elem_, 0);
-  row2_.assign(row_.size(), 0);
+  for (auto& b : rows_) {
+    b.row.assign(static_cast<std::size_t>(grid_.nx + 2 * pad_) * n_elem_, 0);
+    b.row2.assign(b.row.size(), 0);
+  }
+}
+
+void VisibilityMap::set_threads(int threads) {
+  if (threads < 0 || threads > kMaxThreads)
+    throw std::invalid_argument("visibility: threads = " + std::to_string(threads) + " must be in 0.." +
+                                std::to_string(kMaxThreads) + " (0: the machine's cores)");
+  if (threads == 0)
+    threads = std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, kDefaultThreads);
+  threads_ = threads;
+  rows_.resize(static_cast<std::size_t>(threads));
+  for (auto& b : rows_)
+    if (b.row.size() != static_cast<std::size_t>(grid_.nx + 2 * pad_) * n_elem_) {
+      b.row.assign(static_cast<std::size_t>(grid_.nx + 2 * pad_) * n_elem_, 0);
+      b.row2.assign(b.row.size(), 0);
+    }
 }
 
 double VisibilityMap::dz_of(int key_z) const {
@@ -198,8 +215,10 @@ void VisibilityMap::update(const std::vector<VoxelKey>& added, const std::vector
 void VisibilityMap::accumulate(const std::vector<VoxelKey>& added, const std::vector<VoxelKey>& removed,
                                bool fresh) {
   const int nx = grid_.nx, ny = grid_.ny, ne = n_elem_, no = orientations();
-  if (fresh) clear();
-  if (nx == 0 || ny == 0) return;
+  if (nx == 0 || ny == 0) {
+    if (fresh) clear();
+    return;
+  }
   // Voxels in x-runs: consecutive columns of one row and layer with the same sign. A run of
   // len voxels adds each stamp run as a trapezoid: four writes to a second-order difference row,
   // whatever len is. Voxels farther than reach from every cell contribute nothing.
@@ -233,89 +252,113 @@ void VisibilityMap::accumulate(const std::vector<VoxelKey>& added, const std::ve
       i = j;
     }
   }
-  if (items.empty()) return;
-
-  std::vector<std::int32_t> pair(static_cast<std::size_t>(ne)), pair1(pair.size()), pair2(pair.size());
-  std::int32_t* const row0 = row_.data() + static_cast<std::size_t>(pad_) * ne;  // column 0
-  std::int32_t* const row2 = row2_.data() + static_cast<std::size_t>(pad_) * ne;
-  std::size_t first = 0;  // first item with cy >= iy - reach
-  for (int iy = 0; iy < ny; ++iy) {
-    while (first < items.size() && items[first].cy < iy - reach_) ++first;
-    if (first == items.size()) break;
-    if (items[first].cy > iy + reach_) continue;
-    // Every voxel's runs land in [cx - reach, cx + reach + 1] (the buffer has room on both sides);
-    // writes right of the grid are never read, writes left of it are folded into column 0.
-    int xmin = nx, xmax = -1, left = 0, xmax2 = -1, left2 = 0;
-    for (std::size_t i = first; i < items.size() && items[i].cy <= iy + reach_; ++i) {
-      const Item& it = items[i];
-      const Stamp& s = *it.stamp;
-      const int dy = iy - it.cy;
-      const Run* r = s.runs.data() + s.row_begin[dy + reach_];
-      const Run* end = s.runs.data() + s.row_begin[dy + reach_ + 1];
-      if (r == end) continue;
-      const int sign = it.sign;
-      if (it.len == 1) {
-        std::int32_t* base = row0 + static_cast<std::ptrdiff_t>(it.cx) * ne;
-        for (; r != end; ++r) {
-          base[r->first] += sign;
-          base[r->past] -= sign;
-        }
-        left = std::max(left, reach_ - it.cx);
-      } else {
-        std::int32_t* base = row2 + static_cast<std::ptrdiff_t>(it.cx) * ne;
-        std::int32_t* shifted = base + static_cast<std::ptrdiff_t>(it.len) * ne;
-        for (; r != end; ++r) {
-          base[r->first] += sign;
-          shifted[r->first] -= sign;
-          base[r->past] -= sign;
-          shifted[r->past] += sign;
-        }
-        left2 = std::max(left2, reach_ - it.cx);
-        xmax2 = std::max(xmax2, std::min(nx - 1, it.cx + it.len + reach_ + 1));
-      }
-      xmin = std::min(xmin, std::max(0, it.cx - reach_));
-      xmax = std::max(xmax, std::min(nx - 1, it.cx + it.len + reach_));
-    }
-    if (xmax < xmin) continue;
-    // Fold the writes left of column 0 into it (second-order ones after their first prefix sum).
-    std::int32_t* acc2 = pair2.data();  // running first prefix of the second-order row
-    const bool runs = xmax2 >= 0;
-    if (runs) {
-      left = std::max(left, left2);
-      std::fill(pair2.begin(), pair2.end(), 0);
-      for (int x = -left2; x < 0; ++x) {
-        std::int32_t* c2 = row2 + static_cast<std::ptrdiff_t>(x) * ne;
-        std::int32_t* c1 = row0 + static_cast<std::ptrdiff_t>(x) * ne;
-        for (int e = 0; e < ne; ++e) {
-          acc2[e] += c2[e];
-          c1[e] += acc2[e];
-          c2[e] = 0;
-        }
-      }
-    }
-    for (int x = -left; x < 0; ++x) {
-      std::int32_t* c = row0 + static_cast<std::ptrdiff_t>(x) * ne;
-      for (int e = 0; e < ne; ++e) {
-        row0[e] += c[e];
-        c[e] = 0;
-      }
-    }
-    // One pass along x: prefix sums (second order, then first), and each cell's visibilities as
-    // its 2 x 2 elementary neighbours.
-    std::int32_t* acc = pair1.data();
-    std::fill(pair1.begin(), pair1.end(), 0);
-    std::uint32_t* out = values_.data() + (static_cast<std::size_t>(iy) * nx) * no;
-    const int nt = n_tilt_;
-    for (int x = xmin; x <= xmax; ++x)
-      fold_cell(acc, runs && x <= xmax2 ? acc2 : nullptr, row0 + static_cast<std::ptrdiff_t>(x) * ne,
-                row2 + static_cast<std::ptrdiff_t>(x) * ne, pair.data(), out + static_cast<std::size_t>(x) * no, ne,
-                n_pan_, nt);
-    // fold_cell zeroed [xmin, xmax]; what is left: second-order writes past xmax2 and writes right of the grid.
-    if (runs)
-      std::fill(row2 + static_cast<std::ptrdiff_t>(xmax2 + 1) * ne, row2 + static_cast<std::ptrdiff_t>(nx + pad_) * ne, 0);
-    if (xmax == nx - 1)
-      std::fill(row0 + static_cast<std::ptrdiff_t>(nx) * ne, row0 + static_cast<std::ptrdiff_t>(nx + pad_) * ne, 0);
+  if (items.empty()) {
+    if (fresh) clear();
+    return;
   }
+
+  // Rows are independent given the items: each worker folds rows iy = t, t + T, ... into its own
+  // difference rows (left zeroed for the next row) and writes only those rows of values_.
+  const int threads = std::max(1, std::min({threads_, ny, static_cast<int>(rows_.size())}));
+  auto fold_rows = [&](int t) {
+    RowBuffer& buf = rows_[static_cast<std::size_t>(t)];
+    std::vector<std::int32_t> pair(static_cast<std::size_t>(ne)), pair1(pair.size()), pair2(pair.size());
+    std::int32_t* const row0 = buf.row.data() + static_cast<std::size_t>(pad_) * ne;  // column 0
+    std::int32_t* const row2 = buf.row2.data() + static_cast<std::size_t>(pad_) * ne;
+    std::size_t first = 0;  // first item with cy >= iy - reach
+    if (fresh)              // this worker's rows start from zero
+      for (int iy = t; iy < ny; iy += threads)
+        std::fill_n(values_.data() + static_cast<std::size_t>(iy) * nx * no,
+                    static_cast<std::size_t>(nx) * no, 0u);
+    for (int iy = t; iy < ny; iy += threads) {
+      while (first < items.size() && items[first].cy < iy - reach_) ++first;
+      if (first == items.size()) break;
+      if (items[first].cy > iy + reach_) continue;
+      // Every voxel's runs land in [cx - reach, cx + reach + 1] (the buffer has room on both sides);
+      // writes right of the grid are never read, writes left of it are folded into column 0.
+      int xmin = nx, xmax = -1, left = 0, xmax2 = -1, left2 = 0;
+      for (std::size_t i = first; i < items.size() && items[i].cy <= iy + reach_; ++i) {
+        const Item& it = items[i];
+        const Stamp& s = *it.stamp;
+        const int dy = iy - it.cy;
+        const Run* r = s.runs.data() + s.row_begin[dy + reach_];
+        const Run* end = s.runs.data() + s.row_begin[dy + reach_ + 1];
+        if (r == end) continue;
+        const int sign = it.sign;
+        if (it.len == 1) {
+          std::int32_t* base = row0 + static_cast<std::ptrdiff_t>(it.cx) * ne;
+          for (; r != end; ++r) {
+            base[r->first] += sign;
+            base[r->past] -= sign;
+          }
+          left = std::max(left, reach_ - it.cx);
+        } else {
+          std::int32_t* base = row2 + static_cast<std::ptrdiff_t>(it.cx) * ne;
+          std::int32_t* shifted = base + static_cast<std::ptrdiff_t>(it.len) * ne;
+          for (; r != end; ++r) {
+            base[r->first] += sign;
+            shifted[r->first] -= sign;
+            base[r->past] -= sign;
+            shifted[r->past] += sign;
+          }
+          left2 = std::max(left2, reach_ - it.cx);
+          xmax2 = std::max(xmax2, std::min(nx - 1, it.cx + it.len + reach_ + 1));
+        }
+        xmin = std::min(xmin, std::max(0, it.cx - reach_));
+        xmax = std::max(xmax, std::min(nx - 1, it.cx + it.len + reach_));
+      }
+      if (xmax < xmin) continue;
+      // Fold the writes left of column 0 into it (second-order ones after their first prefix sum).
+      std::int32_t* acc2 = pair2.data();  // running first prefix of the second-order row
+      const bool runs = xmax2 >= 0;
+      if (runs) {
+        left = std::max(left, left2);
+        std::fill(pair2.begin(), pair2.end(), 0);
+        for (int x = -left2; x < 0; ++x) {
+          std::int32_t* c2 = row2 + static_cast<std::ptrdiff_t>(x) * ne;
+          std::int32_t* c1 = row0 + static_cast<std::ptrdiff_t>(x) * ne;
+          for (int e = 0; e < ne; ++e) {
+            acc2[e] += c2[e];
+            c1[e] += acc2[e];
+            c2[e] = 0;
+          }
+        }
+      }
+      for (int x = -left; x < 0; ++x) {
+        std::int32_t* c = row0 + static_cast<std::ptrdiff_t>(x) * ne;
+        for (int e = 0; e < ne; ++e) {
+          row0[e] += c[e];
+          c[e] = 0;
+        }
+      }
+      // One pass along x: prefix sums (second order, then first), and each cell's visibilities as
+      // its 2 x 2 elementary neighbours.
+      std::int32_t* acc = pair1.data();
+      std::fill(pair1.begin(), pair1.end(), 0);
+      std::uint32_t* out = values_.data() + (static_cast<std::size_t>(iy) * nx) * no;
+      const int nt = n_tilt_;
+      for (int x = xmin; x <= xmax; ++x)
+        fold_cell(acc, runs && x <= xmax2 ? acc2 : nullptr, row0 + static_cast<std::ptrdiff_t>(x) * ne,
+                  row2 + static_cast<std::ptrdiff_t>(x) * ne, pair.data(),
+                  out + static_cast<std::size_t>(x) * no, ne, n_pan_, nt);
+      // fold_cell zeroed [xmin, xmax]; what is left: second-order writes past xmax2 and writes right of the
+      // grid.
+      if (runs)
+        std::fill(row2 + static_cast<std::ptrdiff_t>(xmax2 + 1) * ne,
+                  row2 + static_cast<std::ptrdiff_t>(nx + pad_) * ne, 0);
+      if (xmax == nx - 1)
+        std::fill(row0 + static_cast<std::ptrdiff_t>(nx) * ne,
+                  row0 + static_cast<std::ptrdiff_t>(nx + pad_) * ne, 0);
+    }
+  };
+  if (threads == 1) {
+    fold_rows(0);
+    return;
+  }
+  std::vector<std::thread> workers;
+  for (int t = 1; t < threads; ++t) workers.emplace_back(fold_rows, t);
+  fold_rows(0);
+  for (auto& w : workers) w.join();
 }
 
 namespace {

@@ -82,6 +82,34 @@ TEST(LocalMaxima, EqualsReferenceOnRandomMaps) {
   }
 }
 
+// The rows cut into shares for 1, 2, 3 or 8 threads (shares of one window's rows and fewer
+// threads than asked where the box is short): the reference's candidates, in its order.
+TEST(LocalMaxima, EveryThreadCountGivesTheReferencesCandidates) {
+  std::mt19937 rng(4);
+  for (int ny : {12, 47}) {
+    const ConfigGrid g = grid(21, ny);
+    std::uniform_int_distribution<int> x(kZero - 5, kZero + 25), y(kZero - 5, kZero + ny + 4),
+        z(kZero, kZero + 18);
+    std::vector<VoxelKey> voxels;
+    for (int i = 0; i < 40 * ny / 4; ++i) voxels.push_back({x(rng), y(rng), z(rng)});
+    VisibilityMap m(params(), g);
+    m.compute(voxels);
+    std::vector<std::uint8_t> reachable(g.cells(), 1);
+    for (std::size_t c = 0; c < reachable.size(); ++c) reachable[c] = (rng() % 4) != 0;
+    const auto ref = local_maxima_reference(m, reachable);
+    ASSERT_GT(ref.size(), 10u);
+    for (int threads : {1, 2, 3, 8}) {
+      LocalMaximaParams p;
+      p.threads = threads;
+      EXPECT_TRUE(same(local_maxima(m, reachable, p), ref)) << threads << " threads, " << ny << " rows";
+    }
+  }
+  LocalMaximaParams bad;
+  bad.threads = -1;
+  VisibilityMap m(params(), grid(3, 3));
+  EXPECT_THROW(local_maxima(m, {}, bad), std::invalid_argument);
+}
+
 // One voxel on the +x axis: its four configurations tie (pan bins 0 and n - 1 across the wrap,
 // two tilt bins); with a 3-bin window one survives per cell, in index order.
 TEST(LocalMaxima, PanWindowWrapsAround) {

@@ -116,6 +116,39 @@ TEST(VisibilityMap, IncrementalEqualsFullAfterRandomDeltas) {
   EXPECT_EQ(inc.values(), brute_force_visibility(p, g, current));
 }
 
+// Rows folded by 1, 2, 3 or 7 threads (more threads than some grids have rows): the same values
+// as the reference, full and incremental.
+TEST(VisibilityMap, EveryThreadCountGivesTheSameValues) {
+  std::mt19937 rng(11);
+  const VisibilityParams p = small_params();
+  for (int ny : {5, 17}) {
+    const ConfigGrid g = small_grid(23, ny);
+    const auto voxels = random_voxels(rng, 200, g);
+    const std::vector<VoxelKey> before(voxels.begin(), voxels.begin() + 120);
+    const std::vector<VoxelKey> added(voxels.begin() + 120, voxels.end());
+    const std::vector<VoxelKey> removed(voxels.begin(), voxels.begin() + 30);
+    std::vector<VoxelKey> after(voxels.begin() + 30, voxels.end());
+    const auto ref = brute_force_visibility(p, g, voxels);
+    const auto ref_after = brute_force_visibility(p, g, after);
+    for (int threads : {1, 2, 3, 7}) {
+      VisibilityMap m(p, g);
+      m.set_threads(threads);
+      EXPECT_EQ(m.threads(), threads);
+      m.compute(voxels);
+      EXPECT_EQ(m.values(), ref) << threads << " threads, " << ny << " rows";
+      m.compute(before);
+      m.update(added, removed);
+      EXPECT_EQ(m.values(), ref_after) << threads << " threads, " << ny << " rows, update";
+    }
+  }
+  VisibilityMap m(p, small_grid());
+  EXPECT_THROW(m.set_threads(-1), std::invalid_argument);
+  EXPECT_THROW(m.set_threads(VisibilityMap::kMaxThreads + 1), std::invalid_argument);
+  m.set_threads(0);
+  EXPECT_GE(m.threads(), 1);
+  EXPECT_LE(m.threads(), VisibilityMap::kDefaultThreads);
+}
+
 // Walls and floors: runs of voxels along x (the second-order path), some crossing the grid's edges.
 TEST(VisibilityMap, RunsOfVoxelsEqualBruteForce) {
   std::mt19937 rng(11);

@@ -18,6 +18,10 @@ struct LocalMaximaParams {
   int window_xy = 9;           // cells, odd
   int window_orientation = 3;  // bins, odd
   std::size_t max_candidates = 0;  // 0: all
+  // Threads, each over a share of the rows (the result does not depend on it): 0 = the machine's
+  // cores, at most kDefaultThreads.
+  static constexpr int kDefaultThreads = 4;
+  int threads = 0;
 };
 
 struct Candidate {

@@ -26,6 +26,7 @@
 // runs of cells in one elementary cell. The full map is computed row by row: every voxel within
 // Rmax of the row adds its stamp's runs to a difference array of the row (two writes per run),
 // a prefix sum along x and the 2 x 2 sum over elementary cells give the row's visibilities.
+// Rows are independent: threads fold every T-th row each (set_threads).
 // The cost per voxel is proportional to the perimeter of its footprint, not its area; the
 // incremental update runs the same on the voxels that appeared (+1) and vanished (-1).
 #pragma once
@@ -97,6 +98,12 @@ class VisibilityMap {
   // Moves to another grid of the same resolution (values cleared; the layer stamps, which do not
   // depend on the grid, are kept). Throws std::invalid_argument for another resolution.
   void set_grid(const ConfigGrid& grid);
+  // The rows of compute() and update() are folded by this many threads (each its own row
+  // buffers; the values do not depend on it): 1..kMaxThreads, 0 = the machine's cores, at most
+  // kDefaultThreads (the default). Throws std::invalid_argument out of range.
+  static constexpr int kMaxThreads = 64, kDefaultThreads = 4;
+  void set_threads(int threads);
+  int threads() const { return threads_; }
   // Recompute from all boundary voxels.
   void compute(const std::vector<VoxelKey>& boundary);
   // Apply a change of the boundary set: the result equals compute() on the new set.
@@ -140,8 +147,12 @@ class VisibilityMap {
   std::vector<bool> stamp_built_;
   std::vector<std::uint32_t> values_;
   int pad_ = 0;                        // row buffer cells left of column 0 (runs starting left of the grid)
-  std::vector<std::int32_t> row_;      // [pad + ix][e] difference / prefix row, ix in [-pad, nx + pad)
-  std::vector<std::int32_t> row2_;     // the same, second-order differences of runs of voxels
+  struct RowBuffer {
+    std::vector<std::int32_t> row;   // [pad + ix][e] difference / prefix row, ix in [-pad, nx + pad)
+    std::vector<std::int32_t> row2;  // the same, second-order differences of runs of voxels
+  };
+  std::vector<RowBuffer> rows_;  // one per thread
+  int threads_ = 1;
 };
 
 // The reference: for every configuration, count the boundary voxels it sees (same layout).
