@@ -55,6 +55,8 @@ void VisibilityMapConfig::validate() const {
                 "must be odd, in 1..101 bins");
   core::require(max_candidates >= 0, c, "max_candidates", static_cast<double>(max_candidates),
                 "must be >= 0 (0: all local maxima)");
+  core::require(std::isfinite(grid_chunk) && grid_chunk >= 0.1 && grid_chunk <= 1000, c, "grid_chunk",
+                grid_chunk, "must be in [0.1, 1000] metres");
   core::require(std::isfinite(grid_margin) && grid_margin >= 0 && grid_margin <= 100, c, "grid_margin", grid_margin,
                 "must be in [0, 100] metres");
   core::require(std::isfinite(robot_move_threshold) && robot_move_threshold >= 0, c, "robot_move_threshold",
@@ -84,6 +86,7 @@ VisibilityMapConfig VisibilityMapConfig::from_json(const nlohmann::json& j) {
   r.get("window_orientation", cfg.window_orientation);
   r.get("max_candidates", cfg.max_candidates);
   r.get("grid_margin", cfg.grid_margin);
+  r.get("grid_chunk", cfg.grid_chunk);
   r.get("robot_move_threshold", cfg.robot_move_threshold);
   r.get("walkable_known_fraction", cfg.walkable_known_fraction);
   r.get("walkable_low_fraction", cfg.walkable_low_fraction);
@@ -105,6 +108,7 @@ nlohmann::json VisibilityMapConfig::to_json() const {
           {"window_orientation", window_orientation},
           {"max_candidates", max_candidates},
           {"grid_margin", grid_margin},
+          {"grid_chunk", grid_chunk},
           {"robot_move_threshold", robot_move_threshold},
           {"walkable_known_fraction", walkable_known_fraction},
           {"walkable_low_fraction", walkable_low_fraction},
@@ -303,10 +307,22 @@ void VisibilityMapNode::handle(const msg::RobotState& r, Batch& b) {
 
 // The configuration grid: the known x-y box plus the margin, its edges rounded out to whole
 // metres so that it changes (a full recompute) only when the map grows by a metre or so.
-visibility::ConfigGrid VisibilityMapNode::config_grid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const {
+// The cells over the known bounds with grid_margin, their edges on multiples of `chunk` metres.
+visibility::ConfigGrid VisibilityMapNode::known_grid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                                                     double chunk) const {
   const double m = config_.grid_margin;
-  return visibility::ConfigGrid::covering(map().resolution(), std::floor(lo.x() - m), std::floor(lo.y() - m),
-                                          std::ceil(hi.x() + m), std::ceil(hi.y() + m));
+  auto down = [&](double v) { return std::floor(v / chunk) * chunk; };
+  auto up = [&](double v) { return std::ceil(v / chunk) * chunk; };
+  return visibility::ConfigGrid::covering(map().resolution(), down(lo.x() - m), down(lo.y() - m),
+                                          up(hi.x() + m), up(hi.y() + m));
+}
+
+// The configuration grid: its edges on multiples of grid_chunk, so that a growing map (every view
+// of a look-around) recomputes the whole visibility map only when it crosses one, and the grid
+// depends on the known bounds alone (a restarted service finds the same).
+visibility::ConfigGrid VisibilityMapNode::config_grid(const Eigen::Vector3d& lo,
+                                                      const Eigen::Vector3d& hi) const {
+  return known_grid(lo, hi, config_.grid_chunk);
 }
 
 // Caller holds results_mutex_.
@@ -355,9 +371,9 @@ void VisibilityMapNode::evaluate(const Batch& b) {
   Eigen::Vector3d lo, hi;
   if (!map().known_bounds(lo, hi)) return;
   auto t0 = std::chrono::steady_clock::now();
-  // The 2D projection over the configuration grid (its margin is unknown space), once per map
-  // version and grid: a robot move alone reuses it.
-  const visibility::ConfigGrid& cg = vm_->grid();
+  // The 2D projection over the known bounds and grid_margin (the configuration grid's cells beyond
+  // are unknown space, unreachable), once per map version and grid: a robot move alone reuses it.
+  const visibility::ConfigGrid cg = known_grid(lo, hi, 1.0);
   if (projection_version_ != version || projection_grid_ != cg || projection_plane_ != vparams_.z_head) {
     const double h = cg.resolution / 2;
     // Above the floor the ground model finds from the robot's feet (its head height less the

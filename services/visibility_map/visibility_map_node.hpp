@@ -67,6 +67,7 @@ struct VisibilityMapConfig {
   int window_orientation = 3;          // ...and pan / tilt bins (odd)
   std::int64_t max_candidates = 0;     // 0: all local maxima
   double grid_margin = 1.0;            // metres added around the map's known x-y bounds
+  double grid_chunk = 4.0;             // metres: the grid's edges lie on multiples of it
   double robot_move_threshold = 0.05;  // metres the robot must move to recompute the candidates
   int threads = 0;  // threads of the visibility map's rows and of the local maxima (0: the cores, up to 4)
   std::string export_dir;              // "pictures" {dir} writes only inside it ("": refused)
@@ -107,6 +108,8 @@ class VisibilityMapNode {
   void applied(const world::MapDelta& d);
   const world::OccupancyMap& map() const { return replica_->map(); }
   visibility::ConfigGrid config_grid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const;
+  // The cells over the known bounds with grid_margin, their edges on multiples of chunk metres.
+  visibility::ConfigGrid known_grid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double chunk) const;
   void update_visibility(Batch& b);
   void evaluate(const Batch& b);
   // vismap/heat: the largest visibility over the orientations per reachable cell.

@@ -38,7 +38,64 @@ void BoundaryTracker::reset(const world::OccupancyMap& map) {
 }
 
 BoundaryChange BoundaryTracker::update(const world::OccupancyMap& map, const world::MapDelta& delta) {
-  // The voxels whose status may have changed: the changed ones and their 6-neighbours.
+  // The voxels whose status may have changed: the changed ones and their 6-neighbours. Their
+  // states (and their neighbours', 2 voxels around the changed ones) come from a dense copy of
+  // the delta's box where that box is not much larger than the delta (a view's delta: tens of
+  // thousands of voxels in a few metres), else from the octree.
+  BoundaryChange change;
+  if (delta.voxels.empty()) return change;
+  int lo[3] = {65535, 65535, 65535}, hi[3] = {0, 0, 0};
+  for (const auto& u : delta.voxels)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min<int>(lo[a], u.key[a]);
+      hi[a] = std::max<int>(hi[a], u.key[a]);
+    }
+  double volume = 1.0;
+  for (int a = 0; a < 3; ++a) volume *= hi[a] - lo[a] + 5;
+  const bool dense = lo[0] >= 2 && lo[1] >= 2 && lo[2] >= 2 && hi[0] <= 65533 && hi[1] <= 65533 &&
+                     hi[2] <= 65533 && volume <= 64.0 * static_cast<double>(delta.voxels.size()) + (1 << 22);
+  auto settle = [&](std::uint64_t p, bool now) {
+    const bool was = set_.count(p) != 0;
+    if (now == was) return;
+    const VoxelKey k{static_cast<int>(p >> 32), static_cast<int>((p >> 16) & 0xffff),
+                     static_cast<int>(p & 0xffff)};
+    if (now) {
+      set_.insert(p);
+      change.added.push_back(k);
+    } else {
+      set_.erase(p);
+      change.removed.push_back(k);
+    }
+  };
+  if (dense) {
+    const double res = map.resolution();
+    auto centre = [&](int k) { return (k - 32768 + 0.5) * res; };
+    const world::Box box{{centre(lo[0] - 2), centre(lo[1] - 2), centre(lo[2] - 2)},
+                         {centre(hi[0] + 2), centre(hi[1] + 2), centre(hi[2] + 2)}};
+    const auto view = world::DenseView::of(map, box);
+    const auto& o = view.origin_key();
+    const auto& cells = view.cells();
+    const std::int64_t sx = 1, sy = view.dims().x(),
+                       sz = static_cast<std::int64_t>(view.dims().x()) * view.dims().y();
+    const std::int64_t step[6] = {sx, -sx, sy, -sy, sz, -sz};
+    constexpr auto kFree = static_cast<std::uint8_t>(world::VoxelState::kFree);
+    seen_.assign(cells.size(), 0);
+    for (const auto& u : delta.voxels) {
+      const int x = u.key[0], y = u.key[1], z = u.key[2];
+      for (int n = -1; n < 6; ++n) {
+        const int vx = x + (n < 0 ? 0 : kSix[n][0]), vy = y + (n < 0 ? 0 : kSix[n][1]),
+                  vz = z + (n < 0 ? 0 : kSix[n][2]);
+        const std::int64_t i = view.index(vx - o[0], vy - o[1], vz - o[2]);
+        if (seen_[i]) continue;
+        seen_[i] = 1;
+        bool now = false;
+        if (cells[i] != kFree)
+          for (std::int64_t d : step) now = now || cells[i + d] == kFree;
+        settle(pack(vx, vy, vz), now);
+      }
+    }
+    return change;
+  }
   std::vector<std::uint64_t> touched;
   touched.reserve(delta.voxels.size() * 7);
   for (const auto& u : delta.voxels) {
@@ -49,18 +106,9 @@ BoundaryChange BoundaryTracker::update(const world::OccupancyMap& map, const wor
   }
   std::sort(touched.begin(), touched.end());
   touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
-  BoundaryChange change;
   for (std::uint64_t p : touched) {
     const int x = static_cast<int>(p >> 32), y = static_cast<int>((p >> 16) & 0xffff), z = static_cast<int>(p & 0xffff);
-    const bool now = is_boundary(map, x, y, z);
-    const bool was = set_.count(p) != 0;
-    if (now && !was) {
-      set_.insert(p);
-      change.added.push_back({x, y, z});
-    } else if (!now && was) {
-      set_.erase(p);
-      change.removed.push_back({x, y, z});
-    }
+    settle(p, is_boundary(map, x, y, z));
   }
   return change;
 }

@@ -3,8 +3,11 @@
 
 #include "clones.hpp"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <thread>
 #include <tuple>
@@ -16,6 +19,27 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr int kTreeMaxVal = 32768;  // OctoMap's key of coordinate 0 (16-bit keys)
 
 std::string num(double v) { return std::to_string(v); }
+
+// v sized n and zero. Its memory is reused while it holds n and n is at least half of it; a new
+// buffer is asked for in huge pages (MADV_HUGEPAGE) before its first touch: the service's grid of
+// 18.6 million configurations (74 MB) took 150 ms to fault in 4 KB pages, 6 ms in 2 MB ones.
+void zero_values(std::vector<std::uint32_t>& v, std::size_t n) {
+  if (v.capacity() >= n && 2 * n >= v.capacity()) {
+    v.assign(n, 0u);
+    return;
+  }
+  std::vector<std::uint32_t>().swap(v);
+  v.reserve(n);
+#ifdef __linux__
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  std::uintptr_t b = reinterpret_cast<std::uintptr_t>(v.data());
+  std::uintptr_t e = b + n * sizeof(std::uint32_t);
+  b = (b + kHuge - 1) & ~(kHuge - 1);
+  e &= ~(kHuge - 1);
+  if (e > b) madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);  // a hint: fine if refused
+#endif
+  v.assign(n, 0u);
+}
 }  // namespace
 
 int VisibilityParams::pan_bins() const {
@@ -92,7 +116,7 @@ VisibilityMap::VisibilityMap(const VisibilityParams& params, const ConfigGrid& g
   tilt0_ = params_.tilt_center(0);
   stamps_.resize(1 << 16);
   stamp_built_.assign(1 << 16, false);
-  values_.assign(configurations(), 0);
+  zero_values(values_, configurations());
   pad_ = 2 * reach_ + 2;
   set_threads(0);
 }
@@ -102,8 +126,7 @@ void VisibilityMap::set_grid(const ConfigGrid& grid) {
     throw std::invalid_argument("visibility: set_grid to " + std::to_string(grid.nx) + " x " + std::to_string(grid.ny) +
                                 " at resolution " + num(grid.resolution) + " from resolution " + num(grid_.resolution));
   grid_ = grid;
-  values_.assign(configurations(), 0);
-  values_.shrink_to_fit();
+  zero_values(values_, configurations());
   for (auto& b : rows_) {
     b.row.assign(static_cast<std::size_t>(grid_.nx + 2 * pad_) * n_elem_, 0);
     b.row2.assign(b.row.size(), 0);

@@ -300,6 +300,41 @@ TEST(BoundaryTracker, UpdatesEqualAFullRescan) {
   EXPECT_GT(tracker.size(), 100u);
 }
 
+// A delta scattered over 150 x 150 m (its box far larger than it) takes the octree's states: the
+// same set as a full rescan, as a compact delta's dense copy gives.
+TEST(BoundaryTracker, AScatteredDeltaEqualsAFullRescan) {
+  world::OccupancyMap map;
+  BoundaryTracker tracker;
+  tracker.reset(map);
+  for (int step = 0; step < 3; ++step) {
+    world::MapDelta d;
+    d.base_version = map.version();
+    d.version = map.version() + 1;
+    d.resolution = map.resolution();
+    for (int i = 0; i < 40; ++i) {
+      world::VoxelUpdate v;
+      const int spread = step == 1 ? 3000 : 20;  // step 1: 150 m apart at 5 cm
+      v.key = octomap::OcTreeKey(static_cast<octomap::key_type>(32768 + (i % 2) * spread + i % 5),
+                                 static_cast<octomap::key_type>(32768 + (i / 2 % 2) * spread + i % 3),
+                                 static_cast<octomap::key_type>(32768 + i % 4));
+      v.state = i % 3 == 0 ? world::VoxelState::kOccupied : world::VoxelState::kFree;
+      v.log_odds = octomap::logodds(v.state == world::VoxelState::kOccupied ? map.params().clamp_max
+                                                                            : map.params().clamp_min);
+      d.voxels.push_back(v);
+    }
+    map.apply_delta(d);
+    tracker.update(map, d);
+    BoundaryTracker full;
+    full.reset(map);
+    auto a = tracker.voxels(), b = full.voxels();
+    auto key = [](const VoxelKey& v) { return std::tie(v.x, v.y, v.z); };
+    std::sort(a.begin(), a.end(), [&](const VoxelKey& p, const VoxelKey& q) { return key(p) < key(q); });
+    std::sort(b.begin(), b.end(), [&](const VoxelKey& p, const VoxelKey& q) { return key(p) < key(q); });
+    EXPECT_TRUE(a == b) << "step " << step;
+    EXPECT_GT(a.size(), 10u) << "step " << step;
+  }
+}
+
 TEST(Pictures, WritesTwoPngs) {
   const ConfigGrid g = grid(30, 20);
   VisibilityMap m(params(), g);

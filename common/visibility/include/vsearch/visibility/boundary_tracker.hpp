@@ -1,6 +1,7 @@
 // The set of boundary voxels of a map (paper §II-C: occupied or unknown voxels with a free
 // 6-neighbour), kept up to date from map deltas: only the changed voxels and their 6-neighbours
-// can change status, so a delta yields the voxels that became boundary and those that stopped.
+// can change status, so a delta yields the voxels that became boundary and those that stopped
+// (their states read from a dense copy of the delta's box where it is compact, else the octree).
 #pragma once
 
 #include "vsearch/visibility/visibility_map.hpp"
@@ -33,6 +34,7 @@ class BoundaryTracker {
     return (static_cast<std::uint64_t>(x) << 32) | (static_cast<std::uint64_t>(y) << 16) | static_cast<std::uint64_t>(z);
   }
   std::unordered_set<std::uint64_t> set_;
+  std::vector<std::uint8_t> seen_;  // update's scratch: the delta's box, voxels looked at
 };
 
 }  // namespace vsearch::visibility
