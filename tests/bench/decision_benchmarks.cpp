@@ -84,7 +84,11 @@ class System {
     start("sim_plant", "sim_plant", {"--scene", std::string(VSEARCH_DEPLOY_DIR) + "/scenes/lab.json"});
     start("visibility_map", "visibility_map", {"--config", (dir_ / "visibility_map.json").string()});
     start("planner", "planner", {"--config", (dir_ / "planner.json").string()});
-    for (int w = 0; w < workers; ++w) start("rating_worker-" + std::to_string(w), "rating_worker", {"--id", "w" + std::to_string(w)});
+    // VSEARCH_BENCH_EXTERNAL_WORKERS: the workers run elsewhere (other hosts, started by
+    // tools/experiments/decision_scaling.sh on this domain); the benchmark waits for them.
+    if (!std::getenv("VSEARCH_BENCH_EXTERNAL_WORKERS"))
+      for (int w = 0; w < workers; ++w)
+        start("rating_worker-" + std::to_string(w), "rating_worker", {"--id", "w" + std::to_string(w)});
     robot_ = std::make_unique<bus::RobotClient>(*participant_);
     ok_ = robot_->wait_ready(30s) && monitor_->wait_for_matched("sim_plant", bus::kRobotCommand.name, 1, 30s) &&
           monitor_->wait_for_matched("map_server", bus::kSensorCloud.name, 1, 30s) &&

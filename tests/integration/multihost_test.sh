@@ -9,6 +9,7 @@
 #   tests/integration/multihost_test.sh BIN_DIR
 set -euo pipefail
 bin=${1:?usage: multihost_test.sh BIN_DIR}
+. "$(dirname "$0")/../../tools/lib/netns_hosts.sh"
 views=12
 domain=72
 tag=vs$$
@@ -19,8 +20,7 @@ cleanup() {
   for p in "${pids[@]}"; do kill -TERM "$p" 2> /dev/null || true; done
   sleep 0.5
   for p in "${pids[@]}"; do kill -KILL "$p" 2> /dev/null || true; done
-  for ns in "$A" "$B" "$C"; do ip netns pids "$ns" 2> /dev/null | xargs -r kill -KILL 2> /dev/null || true; done
-  for ns in "$A" "$B" "$C"; do ip netns del "$ns" 2> /dev/null || true; done
+  netns_hosts_remove "$tag" 3
   [ -n "${KEEP_TMP:-}" ] || rm -rf "$tmp"
 }
 trap cleanup EXIT
@@ -30,29 +30,7 @@ fail() {
   exit 1
 }
 
-ip netns add "$A" || fail "cannot make network namespaces (ip netns add needs CAP_NET_ADMIN: run as root)"
-ip netns add "$B"
-ip netns add "$C"
-ip -n "$A" link set lo up
-ip -n "$A" link add br0 type bridge mcast_snooping 0
-ip -n "$A" addr add 10.77.0.1/24 dev br0
-ip -n "$A" link set br0 up
-ip -n "$A" route add 224.0.0.0/4 dev br0
-n=2
-for ns in "$B" "$C"; do
-  end=${ns: -1}
-  ip link add "${tag}${end}" type veth peer name "${tag}${end}p"
-  ip link set "${tag}${end}" netns "$A"
-  ip link set "${tag}${end}p" netns "$ns"
-  ip -n "$A" link set "${tag}${end}" master br0
-  ip -n "$A" link set "${tag}${end}" up
-  ip -n "$ns" link set "${tag}${end}p" name eth0
-  ip -n "$ns" addr add "10.77.0.$n/24" dev eth0
-  ip -n "$ns" link set eth0 up
-  ip -n "$ns" link set lo up
-  ip -n "$ns" route add 224.0.0.0/4 dev eth0
-  n=$((n + 1))
-done
+netns_hosts_make "$tag" 3 || fail "cannot make network namespaces (ip netns add needs CAP_NET_ADMIN: run as root)"
 
 # Small rating jobs, so that every decision spreads over the three workers.
 echo '{"batch_size": 4}' > "$tmp/planner.json"
