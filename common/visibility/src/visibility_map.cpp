@@ -172,28 +172,36 @@ namespace {
 
 // One cell of a row: the prefix sums along x (second order when acc2, then first order) give the
 // cell's elementary counts acc; its visibilities are the 2 x 2 elementary neighbours, added to o.
-// The difference cells it reads are zeroed for the next row.
-VSEARCH_CLONES void fold_cell(std::int32_t* acc, std::int32_t* acc2, std::int32_t* c1, std::int32_t* c2,
-                              std::int32_t* pair, std::uint32_t* o, int ne, int np, int nt) {
-  std::int32_t any = 0;
+// The difference cells it reads are zeroed for the next row. T: the rows' cells, 32 bits or 16
+// (sums modulo 2^16: exact where every count fits, read as signed for an update's changes).
+template <typename T, bool kSigned>
+inline __attribute__((always_inline)) void fold_cell_body(T* acc, T* acc2, T* c1, T* c2, std::int32_t* pair,
+                                                          std::uint32_t* o, int ne, int np, int nt) {
+  T any = 0;
   if (acc2) {
     for (int e = 0; e < ne; ++e) {
-      acc2[e] += c2[e];
-      acc[e] += c1[e] + acc2[e];
+      acc2[e] = static_cast<T>(acc2[e] + c2[e]);
+      acc[e] = static_cast<T>(acc[e] + c1[e] + acc2[e]);
       c1[e] = 0;
       c2[e] = 0;
       any |= acc[e];
     }
   } else {
     for (int e = 0; e < ne; ++e) {
-      acc[e] += c1[e];
+      acc[e] = static_cast<T>(acc[e] + c1[e]);
       c1[e] = 0;
       any |= acc[e];
     }
   }
   if (any == 0) return;  // nothing changes here
+  auto wide = [](T v) {
+    if constexpr (kSigned && sizeof(T) == 2)
+      return static_cast<std::int32_t>(static_cast<std::int16_t>(v));
+    else
+      return static_cast<std::int32_t>(v);
+  };
   // pairs over tilt, flat: pair[a (nt + 1) + j] = E[a][j] + E[a][j + 1] (j = nt unused)
-  for (int e = 0; e + 1 < ne; ++e) pair[e] = acc[e] + acc[e + 1];
+  for (int e = 0; e + 1 < ne; ++e) pair[e] = wide(acc[e]) + wide(acc[e + 1]);
   const int nt1 = nt + 1;
   for (int k = 0; k < np; ++k) {
     const std::int32_t* lo = pair + (k == 0 ? np - 1 : k - 1) * nt1;
@@ -201,6 +209,20 @@ VSEARCH_CLONES void fold_cell(std::int32_t* acc, std::int32_t* acc2, std::int32_
     std::uint32_t* ok = o + k * nt;
     for (int j = 0; j < nt; ++j) ok[j] += static_cast<std::uint32_t>(lo[j] + hi[j]);
   }
+}
+VSEARCH_CLONES void fold_cell(std::int32_t* acc, std::int32_t* acc2, std::int32_t* c1, std::int32_t* c2,
+                              std::int32_t* pair, std::uint32_t* o, int ne, int np, int nt) {
+  fold_cell_body<std::int32_t, true>(acc, acc2, c1, c2, pair, o, ne, np, nt);
+}
+VSEARCH_CLONES void fold_cell_u16(std::uint16_t* acc, std::uint16_t* acc2, std::uint16_t* c1,
+                                  std::uint16_t* c2, std::int32_t* pair, std::uint32_t* o, int ne, int np,
+                                  int nt) {
+  fold_cell_body<std::uint16_t, false>(acc, acc2, c1, c2, pair, o, ne, np, nt);
+}
+VSEARCH_CLONES void fold_cell_s16(std::uint16_t* acc, std::uint16_t* acc2, std::uint16_t* c1,
+                                  std::uint16_t* c2, std::int32_t* pair, std::uint32_t* o, int ne, int np,
+                                  int nt) {
+  fold_cell_body<std::uint16_t, true>(acc, acc2, c1, c2, pair, o, ne, np, nt);
 }
 
 }  // namespace
@@ -283,11 +305,32 @@ void VisibilityMap::accumulate(const std::vector<VoxelKey>& added, const std::ve
   // Rows are independent given the items: each worker folds rows iy = t, t + T, ... into its own
   // difference rows (left zeroed for the next row) and writes only those rows of values_.
   const int threads = std::max(1, std::min({threads_, ny, static_cast<int>(rows_.size())}));
-  auto fold_rows = [&](int t) {
+  // The rows' cells: 16 bits where every count of this call fits (a full compute's counts are
+  // at most the voxels, an update's changes at most its added or its removed ones), else 32.
+  std::size_t plus = 0, minus = 0;
+  for (const Item& it : items) (it.sign > 0 ? plus : minus) += static_cast<std::size_t>(it.len);
+  const int width = fresh ? (plus <= 65535 ? 16 : 32) : (std::max(plus, minus) <= 32767 ? 16 : 32);
+  const std::size_t row_cells = static_cast<std::size_t>(grid_.nx + 2 * pad_) * n_elem_;
+  auto fold_rows = [&](int t, auto cell_type) {
+    using T = decltype(cell_type);
     RowBuffer& buf = rows_[static_cast<std::size_t>(t)];
-    std::vector<std::int32_t> pair(static_cast<std::size_t>(ne)), pair1(pair.size()), pair2(pair.size());
-    std::int32_t* const row0 = buf.row.data() + static_cast<std::size_t>(pad_) * ne;  // column 0
-    std::int32_t* const row2 = buf.row2.data() + static_cast<std::size_t>(pad_) * ne;
+    T* row_data;
+    T* row2_data;
+    if constexpr (sizeof(T) == 2) {
+      if (buf.row16.size() != row_cells) {
+        buf.row16.assign(row_cells, 0);
+        buf.row16b.assign(row_cells, 0);
+      }
+      row_data = buf.row16.data();
+      row2_data = buf.row16b.data();
+    } else {
+      row_data = buf.row.data();
+      row2_data = buf.row2.data();
+    }
+    std::vector<T> pair1(static_cast<std::size_t>(ne)), pair2(pair1.size());
+    std::vector<std::int32_t> pair(static_cast<std::size_t>(ne));
+    T* const row0 = row_data + static_cast<std::size_t>(pad_) * ne;  // column 0
+    T* const row2 = row2_data + static_cast<std::size_t>(pad_) * ne;
     std::size_t first = 0;  // first item with cy >= iy - reach
     if (fresh)              // this worker's rows start from zero
       for (int iy = t; iy < ny; iy += threads)
@@ -309,20 +352,20 @@ void VisibilityMap::accumulate(const std::vector<VoxelKey>& added, const std::ve
         if (r == end) continue;
         const int sign = it.sign;
         if (it.len == 1) {
-          std::int32_t* base = row0 + static_cast<std::ptrdiff_t>(it.cx) * ne;
+          T* base = row0 + static_cast<std::ptrdiff_t>(it.cx) * ne;
           for (; r != end; ++r) {
-            base[r->first] += sign;
-            base[r->past] -= sign;
+            base[r->first] = static_cast<T>(base[r->first] + sign);
+            base[r->past] = static_cast<T>(base[r->past] - sign);
           }
           left = std::max(left, reach_ - it.cx);
         } else {
-          std::int32_t* base = row2 + static_cast<std::ptrdiff_t>(it.cx) * ne;
-          std::int32_t* shifted = base + static_cast<std::ptrdiff_t>(it.len) * ne;
+          T* base = row2 + static_cast<std::ptrdiff_t>(it.cx) * ne;
+          T* shifted = base + static_cast<std::ptrdiff_t>(it.len) * ne;
           for (; r != end; ++r) {
-            base[r->first] += sign;
-            shifted[r->first] -= sign;
-            base[r->past] -= sign;
-            shifted[r->past] += sign;
+            base[r->first] = static_cast<T>(base[r->first] + sign);
+            shifted[r->first] = static_cast<T>(shifted[r->first] - sign);
+            base[r->past] = static_cast<T>(base[r->past] - sign);
+            shifted[r->past] = static_cast<T>(shifted[r->past] + sign);
           }
           left2 = std::max(left2, reach_ - it.cx);
           xmax2 = std::max(xmax2, std::min(nx - 1, it.cx + it.len + reach_ + 1));
@@ -332,55 +375,69 @@ void VisibilityMap::accumulate(const std::vector<VoxelKey>& added, const std::ve
       }
       if (xmax < xmin) continue;
       // Fold the writes left of column 0 into it (second-order ones after their first prefix sum).
-      std::int32_t* acc2 = pair2.data();  // running first prefix of the second-order row
+      T* acc2 = pair2.data();  // running first prefix of the second-order row
       const bool runs = xmax2 >= 0;
       if (runs) {
         left = std::max(left, left2);
         std::fill(pair2.begin(), pair2.end(), 0);
         for (int x = -left2; x < 0; ++x) {
-          std::int32_t* c2 = row2 + static_cast<std::ptrdiff_t>(x) * ne;
-          std::int32_t* c1 = row0 + static_cast<std::ptrdiff_t>(x) * ne;
+          T* c2 = row2 + static_cast<std::ptrdiff_t>(x) * ne;
+          T* c1 = row0 + static_cast<std::ptrdiff_t>(x) * ne;
           for (int e = 0; e < ne; ++e) {
-            acc2[e] += c2[e];
-            c1[e] += acc2[e];
+            acc2[e] = static_cast<T>(acc2[e] + c2[e]);
+            c1[e] = static_cast<T>(c1[e] + acc2[e]);
             c2[e] = 0;
           }
         }
       }
       for (int x = -left; x < 0; ++x) {
-        std::int32_t* c = row0 + static_cast<std::ptrdiff_t>(x) * ne;
+        T* c = row0 + static_cast<std::ptrdiff_t>(x) * ne;
         for (int e = 0; e < ne; ++e) {
-          row0[e] += c[e];
+          row0[e] = static_cast<T>(row0[e] + c[e]);
           c[e] = 0;
         }
       }
       // One pass along x: prefix sums (second order, then first), and each cell's visibilities as
       // its 2 x 2 elementary neighbours.
-      std::int32_t* acc = pair1.data();
-      std::fill(pair1.begin(), pair1.end(), 0);
+      T* acc = pair1.data();
+      std::fill(pair1.begin(), pair1.end(), T{0});
       std::uint32_t* out = values_.data() + (static_cast<std::size_t>(iy) * nx) * no;
       const int nt = n_tilt_;
-      for (int x = xmin; x <= xmax; ++x)
-        fold_cell(acc, runs && x <= xmax2 ? acc2 : nullptr, row0 + static_cast<std::ptrdiff_t>(x) * ne,
-                  row2 + static_cast<std::ptrdiff_t>(x) * ne, pair.data(),
-                  out + static_cast<std::size_t>(x) * no, ne, n_pan_, nt);
+      for (int x = xmin; x <= xmax; ++x) {
+        T* a2 = runs && x <= xmax2 ? acc2 : nullptr;
+        T* c1 = row0 + static_cast<std::ptrdiff_t>(x) * ne;
+        T* c2 = row2 + static_cast<std::ptrdiff_t>(x) * ne;
+        std::uint32_t* o = out + static_cast<std::size_t>(x) * no;
+        if constexpr (sizeof(T) == 4)
+          fold_cell(acc, a2, c1, c2, pair.data(), o, ne, n_pan_, nt);
+        else if (fresh)
+          fold_cell_u16(acc, a2, c1, c2, pair.data(), o, ne, n_pan_, nt);
+        else
+          fold_cell_s16(acc, a2, c1, c2, pair.data(), o, ne, n_pan_, nt);
+      }
       // fold_cell zeroed [xmin, xmax]; what is left: second-order writes past xmax2 and writes right of the
       // grid.
       if (runs)
         std::fill(row2 + static_cast<std::ptrdiff_t>(xmax2 + 1) * ne,
-                  row2 + static_cast<std::ptrdiff_t>(nx + pad_) * ne, 0);
+                  row2 + static_cast<std::ptrdiff_t>(nx + pad_) * ne, T{0});
       if (xmax == nx - 1)
         std::fill(row0 + static_cast<std::ptrdiff_t>(nx) * ne,
-                  row0 + static_cast<std::ptrdiff_t>(nx + pad_) * ne, 0);
+                  row0 + static_cast<std::ptrdiff_t>(nx + pad_) * ne, T{0});
     }
   };
+  auto fold = [&](int t) {
+    if (width == 16)
+      fold_rows(t, std::uint16_t{0});
+    else
+      fold_rows(t, std::int32_t{0});
+  };
   if (threads == 1) {
-    fold_rows(0);
+    fold(0);
     return;
   }
   std::vector<std::thread> workers;
-  for (int t = 1; t < threads; ++t) workers.emplace_back(fold_rows, t);
-  fold_rows(0);
+  for (int t = 1; t < threads; ++t) workers.emplace_back(fold, t);
+  fold(0);
   for (auto& w : workers) w.join();
 }
 

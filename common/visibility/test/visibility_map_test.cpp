@@ -149,6 +149,27 @@ TEST(VisibilityMap, EveryThreadCountGivesTheSameValues) {
   EXPECT_LE(m.threads(), VisibilityMap::kDefaultThreads);
 }
 
+// Counts beyond 16 bits take the 32-bit rows: a full compute of 70,000 copies of one voxel, and an
+// update that adds 40,000 copies and removes 33,000 of another (changes beyond +-32,767); the
+// same values as the reference.
+TEST(VisibilityMap, CountsBeyondSixteenBitsTakeTheWideRows) {
+  const VisibilityParams p = small_params();
+  const ConfigGrid g = small_grid(12, 9);
+  const VoxelKey a{kZero + 6, kZero + 4, kZero + 9}, b{kZero + 3, kZero + 5, kZero + 12};
+  std::vector<VoxelKey> many(70000, a);
+  many.push_back(b);
+  VisibilityMap m(p, g);
+  m.compute(many);
+  EXPECT_EQ(m.values(), brute_force_visibility(p, g, many));
+  std::vector<VoxelKey> before(33000, b), added(40000, a), removed(33000, b);
+  before.push_back(a);
+  m.compute(before);
+  m.update(added, removed);
+  std::vector<VoxelKey> after(40001, a);
+  EXPECT_EQ(m.values(), brute_force_visibility(p, g, after));
+  EXPECT_GT(*std::max_element(m.values().begin(), m.values().end()), 40000u);
+}
+
 // Walls and floors: runs of voxels along x (the second-order path), some crossing the grid's edges.
 TEST(VisibilityMap, RunsOfVoxelsEqualBruteForce) {
   std::mt19937 rng(11);

@@ -26,7 +26,9 @@
 // runs of cells in one elementary cell. The full map is computed row by row: every voxel within
 // Rmax of the row adds its stamp's runs to a difference array of the row (two writes per run),
 // a prefix sum along x and the 2 x 2 sum over elementary cells give the row's visibilities.
-// Rows are independent: threads fold every T-th row each (set_threads).
+// Rows are independent: threads fold every T-th row each (set_threads). The rows' difference cells
+// are 16 bits where every count of the call fits (a full compute's counts at most its voxels, an
+// update's changes at most its added or removed ones: sums modulo 2^16 are then exact), else 32.
 // The cost per voxel is proportional to the perimeter of its footprint, not its area; the
 // incremental update runs the same on the voxels that appeared (+1) and vanished (-1).
 #pragma once
@@ -150,6 +152,7 @@ class VisibilityMap {
   struct RowBuffer {
     std::vector<std::int32_t> row;   // [pad + ix][e] difference / prefix row, ix in [-pad, nx + pad)
     std::vector<std::int32_t> row2;  // the same, second-order differences of runs of voxels
+    std::vector<std::uint16_t> row16, row16b;  // the same in 16 bits (sums modulo 2^16), made on first use
   };
   std::vector<RowBuffer> rows_;  // one per thread
   int threads_ = 1;
