@@ -240,9 +240,15 @@ bool survivors_of(const VisibilityMap& map, const std::vector<std::uint8_t>& rea
     if (!fits) return false;
     if (!row_any[static_cast<std::size_t>(by)]) continue;
     const int lo = std::max(0, by - hxy), hi = std::min(bh - 1, by + hxy);
-    std::copy_n(ring.data() + static_cast<std::size_t>(lo % ring_n) * row_len, row_len, m.data());
-    for (int k = lo + 1; k <= hi; ++k)
-      max_into(m.data(), ring.data() + static_cast<std::size_t>(k % ring_n) * row_len, row_len);
+    // The window's rows a block at a time: the block of m stays in L1 while each row's streams by
+    // once (row by row over whole rows, m went through L2 once per row of the window).
+    constexpr std::size_t kBlock = 2048;
+    for (std::size_t e0 = 0; e0 < row_len; e0 += kBlock) {
+      const std::size_t len = std::min(kBlock, row_len - e0);
+      std::copy_n(ring.data() + static_cast<std::size_t>(lo % ring_n) * row_len + e0, len, m.data() + e0);
+      for (int k = lo + 1; k <= hi; ++k)
+        max_into(m.data() + e0, ring.data() + static_cast<std::size_t>(k % ring_n) * row_len + e0, len);
+    }
     for (int bx = 0; bx < bw; ++bx) {
       const std::size_t cell = static_cast<std::size_t>(by + y0) * nx + (bx + x0);
       if (!is_reachable(reachable, cell)) continue;
