@@ -4,6 +4,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/vsearch/CMakeLists.txt)
 endif()
 add_subdirectory(object_model)
 add_subdirectory(maps)
+add_subdirectory(stereo)
 # The measurement of the recognizer's range on rendered views (tools/experiments/detector_range.cpp).
 add_executable(detector_range experiments/detector_range.cpp)
 target_link_libraries(detector_range PRIVATE vsearch_sim vsearch_recognition vsearch_core nlohmann_json::nlohmann_json)

@@ -12,8 +12,10 @@ set(VSEARCH_BENCH_SOURCES
   navigation_benchmarks.cpp
   rating_benchmarks.cpp
   record_benchmarks.cpp
+  stereo_benchmarks.cpp
 )
 set(VSEARCH_BENCH_DEPS
+  vsearch_stereo
   vsearch_record
   vsearch_visibility
   vsearch_navigation

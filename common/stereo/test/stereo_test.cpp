@@ -1,0 +1,182 @@
+// The stereo library on the simulator's own pairs (the lab, the left and right cameras 0.14 m
+// apart, textured, with sensor noise) against the rendered depth: the share of bad pixels and the
+// depth error, StereoSGBM beside plain StereoBM; the cloud; bad input refused and named.
+#include "vsearch/stereo/stereo.hpp"
+
+#include "vsearch/core/config.hpp"
+#include "vsearch/core/geometry.hpp"
+#include "vsearch/sim/image_camera.hpp"
+#include "vsearch/sim/scene.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+namespace vsearch::stereo {
+namespace {
+
+struct Pair {
+  Image left, right;
+  Intrinsics k;
+  std::vector<float> depth;  // the left camera's, along z; 0 = none
+};
+
+Image image_of(const sim::ImageFrame& f) { return {f.camera.width, f.camera.height, f.grey}; }
+
+// The lab from the robot's start: the left camera at (x, y, 1.4) looking along pan, tilt; the
+// right one baseline metres to its right.
+Pair render_pair(double x, double y, double pan, double tilt, double baseline = 0.14) {
+  static const sim::Scene scene = sim::Scene::load(VSEARCH_DEPLOY_DIR "/scenes/lab.json");
+  sim::ImageCameraParams ip;
+  ip.depth_noise_k = 0.0;  // the truth
+  const Eigen::Isometry3d left = core::sensor_pose({x, y, pan, tilt}, 1.4);
+  const Eigen::Isometry3d right = left * Eigen::Translation3d(baseline, 0, 0);
+  const auto fl = sim::render_image(scene, left, ip, std::nullopt, nullptr, 1);
+  const auto fr = sim::render_image(scene, right, ip, std::nullopt, nullptr, 2);
+  return {image_of(fl), image_of(fr), {fl.camera.fx, fl.camera.fy, fl.camera.cx, fl.camera.cy}, fl.depth};
+}
+
+struct Accuracy {
+  double bad1 = 0, bad2 = 0, coverage = 0;             // of the pixels with a true depth in range
+  double median_error_near = 0, median_error_far = 0;  // metres: depth below / above 2.5 m
+};
+
+Accuracy accuracy(const Pair& pr, const Disparity& d, const StereoParams& p) {
+  std::size_t truth = 0, valid = 0, bad1 = 0, bad2 = 0;
+  std::vector<double> near, far;
+  for (std::size_t i = 0; i < pr.depth.size(); ++i) {
+    const double z = pr.depth[i];
+    if (!(z >= p.min_range && z <= p.max_range)) continue;
+    ++truth;
+    const double got = d.value[i] / 16.0;
+    if (got < 1.0) continue;
+    ++valid;
+    const double want = pr.k.fx * p.baseline / z;
+    bad1 += std::fabs(got - want) > 1.0;
+    bad2 += std::fabs(got - want) > 2.0;
+    (z < 2.5 ? near : far).push_back(std::fabs(depth_of(got, pr.k, p) - z));
+  }
+  auto median = [](std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  Accuracy a;
+  a.coverage = static_cast<double>(valid) / static_cast<double>(std::max<std::size_t>(1, truth));
+  a.bad1 = static_cast<double>(bad1) / static_cast<double>(std::max<std::size_t>(1, valid));
+  a.bad2 = static_cast<double>(bad2) / static_cast<double>(std::max<std::size_t>(1, valid));
+  a.median_error_near = median(near);
+  a.median_error_far = median(far);
+  return a;
+}
+
+// Two views of the lab: SGBM finds most of the true disparities within 2 px, and does better
+// than plain BM (more pixels matched, fewer of them wrong).
+TEST(Stereo, SimulatorPairsAgainstTheirDepth) {
+  const StereoParams p;
+  for (const auto& pose :
+       {std::array<double, 4>{1.2, 3.0, 0.0, -0.35}, std::array<double, 4>{6.0, 1.5, 1.9, -0.2}}) {
+    const Pair pr = render_pair(pose[0], pose[1], pose[2], pose[3]);
+    const Result sgbm = disparity(pr.left, pr.right, p);
+    const Result bm = disparity(pr.left, pr.right, p, Matcher::kBm);
+    ASSERT_TRUE(sgbm.ok) << sgbm.error;
+    ASSERT_TRUE(bm.ok) << bm.error;
+    EXPECT_LT(sgbm.row_error, 1.0) << "a rendered pair is rectified";
+    const Accuracy a = accuracy(pr, sgbm.disparity, p), b = accuracy(pr, bm.disparity, p);
+    std::printf(
+        "pose (%.1f, %.1f, pan %.2f, tilt %.2f): SGBM coverage %.3f bad>1px %.3f bad>2px %.3f depth error "
+        "median %.3f m below 2.5 m, %.3f m beyond; BM coverage %.3f bad>1px %.3f bad>2px %.3f (%.3f, %.3f "
+        "m)\n",
+        pose[0], pose[1], pose[2], pose[3], a.coverage, a.bad1, a.bad2, a.median_error_near,
+        a.median_error_far, b.coverage, b.bad1, b.bad2, b.median_error_near, b.median_error_far);
+    EXPECT_GT(a.coverage, 0.6);
+    EXPECT_LT(a.bad2, 0.1);
+    EXPECT_LT(a.median_error_near, 0.05);
+    EXPECT_GT(a.coverage, b.coverage);
+    // The cloud: points within range, in front of the camera, near the true surfaces.
+    const auto cloud = to_cloud(sgbm.disparity, pr.k, p);
+    ASSERT_GT(cloud.size(), 10000u);
+    std::size_t close = 0;
+    for (const auto& q : cloud) {
+      EXPECT_GE(q.z(), p.min_range);
+      EXPECT_LE(q.z(), p.max_range);
+      const int u = static_cast<int>(std::lround(q.x() * pr.k.fx / q.z() + pr.k.cx));
+      const int v = static_cast<int>(std::lround(q.y() * pr.k.fy / q.z() + pr.k.cy));
+      if (u < 0 || v < 0 || u >= pr.left.width || v >= pr.left.height) continue;
+      const float z = pr.depth[static_cast<std::size_t>(v) * pr.left.width + u];
+      close += z > 0 && std::fabs(z - q.z()) < 0.05 + 0.02 * z * z;
+    }
+    EXPECT_GT(static_cast<double>(close) / static_cast<double>(cloud.size()), 0.85);
+  }
+}
+
+// Bad pairs: refused with their counter and a line naming what was wrong.
+TEST(Stereo, BadPairsAreRefusedAndNamed) {
+  const StereoParams p;
+  const Pair pr = render_pair(1.2, 3.0, 0.0, -0.35);
+  Image small{320, 240, std::vector<std::uint8_t>(320 * 240, 100)};
+  Result r = disparity(pr.left, small, p);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.counter, "rejected.size_mismatch");
+  EXPECT_NE(r.error.find("640 x 480"), std::string::npos) << r.error;
+  r = disparity(pr.left, Image{}, p);
+  EXPECT_EQ(r.counter, "rejected.empty");
+  EXPECT_NE(r.error.find("right"), std::string::npos) << r.error;
+  Image cut = pr.right;
+  cut.grey.resize(cut.grey.size() / 2);
+  r = disparity(pr.left, cut, p);
+  EXPECT_EQ(r.counter, "rejected.truncated");
+  // The right image 8 rows lower: not rectified.
+  Image low = pr.right;
+  std::fill(low.grey.begin(), low.grey.end(), std::uint8_t{40});
+  for (int v = 8; v < low.height; ++v)
+    std::copy_n(pr.right.grey.begin() + static_cast<std::ptrdiff_t>(v - 8) * low.width, low.width,
+                low.grey.begin() + static_cast<std::ptrdiff_t>(v) * low.width);
+  r = disparity(pr.left, low, p);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.counter, "rejected.unrectified");
+  EXPECT_GT(r.row_error, 5.0);
+  EXPECT_NE(r.error.find("not rectified"), std::string::npos) << r.error;
+  // The same pair again: fine (nothing kept from the refusals).
+  EXPECT_TRUE(disparity(pr.left, pr.right, p).ok);
+}
+
+TEST(Stereo, ParamsFromJsonNameTheirKey) {
+  EXPECT_EQ(StereoParams::from_json({{"num_disparities", 128}}).num_disparities, 128);
+  auto bad = [](const nlohmann::json& j, const std::string& key) {
+    try {
+      StereoParams::from_json(j);
+      ADD_FAILURE() << j.dump() << " accepted";
+    } catch (const core::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  };
+  bad({{"num_disparities", 100}}, "num_disparities");
+  bad({{"block_size", 4}}, "block_size");
+  bad({{"baseline", -0.1}}, "baseline");
+  bad({{"mode", "fast"}}, "mode");
+  bad({{"max_range", 0.1}}, "max_range");
+  bad({{"baseline_m", 0.1}}, "baseline_m");
+  const StereoParams p;
+  EXPECT_EQ(StereoParams::from_json(p.to_json()).to_json(), p.to_json());
+}
+
+// The disparity PNG: 16 bits in 1/16 pixel, invalid 0, read back as written.
+TEST(Stereo, DisparityPngHoldsSixteenthsOfAPixel) {
+  Disparity d{4, 2, {16, 32, -16, 1600, 0, 8, 5000, -1}, 0};
+  const auto path = (std::filesystem::temp_directory_path() / "vsearch-stereo-test.png").string();
+  std::string why;
+  ASSERT_TRUE(write_disparity_png(path, d, why)) << why;
+  Image back;
+  EXPECT_TRUE(read_grey_png(path, back, why)) << why;  // readable (as grey)
+  EXPECT_EQ(back.width, 4);
+  EXPECT_FALSE(read_grey_png(path + ".missing", back, why));
+  EXPECT_NE(why.find("missing"), std::string::npos) << why;
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace vsearch::stereo
