@@ -15,7 +15,8 @@ int main(int argc, char** argv) {
                 "(collisions stop the robot and are counted) and renders depth clouds and, for a search, camera\n"
                 "images of a textured target (--target, --images), over DDS.");
   cli.option("scene", VSEARCH_DEPLOY_DIR "/scenes/lab.json", "scene file (JSON) or OctoMap .bt used as truth")
-      .option("robot", VSEARCH_DEPLOY_DIR "/robots/hrp2.json", "robot description (JSON): camera, head, footprint, speeds")
+      .option("robot", VSEARCH_DEPLOY_DIR "/robots/hrp2.json",
+              "robot description (JSON): camera, head, footprint, speeds")
       .option("domain", "-1", "DDS domain id (-1: $VSEARCH_DOMAIN_ID or 0)")
       .flag("realtime", "pace motions in real time (default: as fast as the computation allows)")
       .option("noise-k", "0.001", "depth noise sigma = k d^2")
@@ -23,10 +24,18 @@ int main(int argc, char** argv) {
       .option("target", "", "the search's target x,y,z,yaw: its centre and yaw (with --target-size)")
       .option("target-size", "0.2,0.2,0.138", "the target box's size sx,sy,sz (metres)")
       .option("target-texture", "", "image file shown on the target's four vertical faces")
-      .option("state-dir", "", "persist the robot here (sim_plant.json); a restarted sim_plant goes on from it")
-      .option("bounds", "", "a region of a large map xmin,ymin,zmin,xmax,ymax,zmax (the launcher's --bounds): the scene's box, where its floor is found")
-      .option("start", "", "the robot's start x,y,yaw (metres, radians; default: a JSON scene's robot_start, or for a .bt where the whole body fits on the largest connected floor)")
-      .flag("images", "publish the left camera image with each view (sensor/image), for the recognizer");
+      .option("state-dir", "",
+              "persist the robot here (sim_plant.json); a restarted sim_plant goes on from it")
+      .option("bounds", "",
+              "a region of a large map xmin,ymin,zmin,xmax,ymax,zmax (the launcher's --bounds): the scene's "
+              "box, where its floor is found")
+      .option("start", "",
+              "the robot's start x,y,yaw (metres, radians; default: a JSON scene's robot_start, or for a .bt "
+              "where the whole body fits on the largest connected floor)")
+      .flag("images", "publish the left camera image with each view (sensor/image), for the recognizer")
+      .option("depth", "rendered",
+              "rendered (each view's depth cloud on sensor/cloud) or stereo (its rectified pair on "
+              "sensor/stereo, for the stereo service)");
   core::add_secure_option(cli);
   try {
     cli.parse(argc, argv);
@@ -43,6 +52,9 @@ int main(int argc, char** argv) {
     cfg.camera.noise_k = cli.get_double("noise-k");
     cfg.camera.seed = static_cast<std::uint64_t>(cli.get_int("seed"));
     cfg.images = cli.has("images");
+    if (cli.get("depth") != "rendered" && cli.get("depth") != "stereo")
+      throw core::CliError("--depth must be rendered or stereo, not '" + cli.get("depth") + "'");
+    cfg.stereo = cli.get("depth") == "stereo";
     cfg.state_dir = cli.get("state-dir");
     if (cli.has("bounds")) {
       const std::vector<double> b = core::parse_doubles(cli.get("bounds"), "--bounds");

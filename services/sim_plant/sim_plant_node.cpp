@@ -85,8 +85,12 @@ SimPlantNode::SimPlantNode(const SimPlantConfig& config)
                                std::to_string(c->point.z()) + ")");
   }
   state_out_ = participant_.writer<msg::RobotStatePubSubType>(bus::kRobotState);
-  cloud_out_ = participant_.writer<msg::DepthCloudPubSubType>(bus::kSensorCloud);
-  if (config_.images) image_out_ = participant_.writer<msg::CameraImagePubSubType>(bus::kSensorImage);
+  if (config_.stereo) {
+    stereo_out_ = participant_.writer<msg::StereoPairPubSubType>(bus::kSensorStereo);
+  } else {
+    cloud_out_ = participant_.writer<msg::DepthCloudPubSubType>(bus::kSensorCloud);
+    if (config_.images) image_out_ = participant_.writer<msg::CameraImagePubSubType>(bus::kSensorImage);
+  }
   result_out_ = participant_.writer<msg::CommandResultPubSubType>(bus::kCommandResult);
   command_in_ = participant_.reader<msg::RobotCommandPubSubType>(bus::kRobotCommand, [this](const msg::RobotCommand& c) {
     if (!queue_.push(c)) counters_.add("rejected.queue_full");
@@ -96,7 +100,9 @@ SimPlantNode::SimPlantNode(const SimPlantConfig& config)
   });
   status_.track(*command_in_, bus::kRobotCommand.name);
   status_.track(*capture_in_, bus::kCaptureRequest.name);
-  status_.track(*cloud_out_, bus::kSensorCloud.name);  // its writer: a map server reads the views
+  if (cloud_out_)
+    status_.track(*cloud_out_, bus::kSensorCloud.name);  // its writer: a map server reads the views
+  if (stereo_out_) status_.track(*stereo_out_, bus::kSensorStereo.name);  // a stereo service reads them
   if (auto c = sim::body_contact(scene_, config_.robot, pose_.body.x, pose_.body.y, pose_.body.yaw, config_.body_z_min))
     core::log_warn("the robot goes on in contact with '", c->solid, "' at (", c->point.x(), ", ", c->point.y(), ")");
   core::log_info("scene '", scene_.name(), "' from ", config.scene_path, ", ", scene_.solids().size(),
@@ -306,6 +312,10 @@ void SimPlantNode::capture(std::uint64_t command_id, bool image) {
   // view id as well: a sensor's outliers do not repeat where it looks again, and repeated glances
   // from one place would otherwise pile the same outliers into certain obstacles.
   const std::uint64_t key = image ? noise_key(sc) : noise_key(sc) ^ (view_id_ * 0x9E3779B97F4A7C15ULL);
+  if (stereo_out_) {
+    publish_pair(pose, key, image);
+    return;
+  }
   const sim::DepthFrame f = sim::render_depth(scene_, pose, config_.camera, key);
   msg::DepthCloud cloud;
   cloud.header().stamp(bus::now_stamp());
@@ -352,6 +362,44 @@ void SimPlantNode::capture(std::uint64_t command_id, bool image) {
   counters_.add("processed");
   core::log_info("view ", view_id_, " (command ", command_id, "): ", f.points.size(), " points at (", sc.x, ", ", sc.y,
                  ") pan ", sc.pan, " tilt ", sc.tilt, image ? "" : " (a glance: no image)");
+}
+
+// The view's rectified pair: the left camera at pose, the right one robot.baseline along its x
+// axis, both the head's image camera (textured, the target's faces, noise: the right one's drawn
+// apart from the left one's).
+void SimPlantNode::publish_pair(const Eigen::Isometry3d& pose, std::uint64_t key, bool image) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const sim::GreyTexture* tex = target_solid_ ? &texture_ : nullptr;
+  const Eigen::Isometry3d right = pose * Eigen::Translation3d(config_.robot.baseline, 0, 0);
+  const sim::ImageFrame l = sim::render_image(scene_, pose, image_params_, target_solid_, tex, key);
+  const sim::ImageFrame r =
+      sim::render_image(scene_, right, image_params_, target_solid_, tex, key ^ 0x5EED5EED5EEDULL);
+  msg::StereoPair m;
+  m.header().stamp(bus::now_stamp());
+  m.header().seq(++seq_);
+  m.header().frame_id("world");
+  m.view_id(view_id_);
+  m.sensor_pose(bus::to_msg(pose));
+  msg::CameraIntrinsics k;
+  k.fx(l.camera.fx);
+  k.fy(l.camera.fy);
+  k.cx(l.camera.cx);
+  k.cy(l.camera.cy);
+  k.baseline(config_.robot.baseline);
+  m.intrinsics(k);
+  m.width(static_cast<std::uint32_t>(l.camera.width));
+  m.height(static_cast<std::uint32_t>(l.camera.height));
+  m.encoding("mono8");
+  m.left(l.grey);
+  m.right(r.grey);
+  m.max_range(static_cast<float>(config_.camera.max_range));
+  m.recognize(image && config_.images);
+  stereo_out_->write(m);
+  counters_.add("pairs");
+  counters_.add("processed");
+  core::log_info("view ", view_id_, ": stereo pair ", l.camera.width, " x ", l.camera.height, " in ",
+                 std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(),
+                 " ms", image ? "" : " (a glance)");
 }
 
 double SimPlantNode::head_height() const {

@@ -11,10 +11,11 @@
 // holds the target (a textured box added to the scene at a given placement: depth, collisions
 // and images see it) and with each view publishes the left camera image (sensor/image: grey,
 // twice the depth camera's resolution, the head's 640 x 480 cameras, with per-pixel depth) that
-// the recognizer looks for it in. With a state directory it persists the robot after each command
-// and view, and a restarted sim_plant goes on from there (the same pose, clock and view ids).
-// Algorithms (scene,
-// depth rendering, collision, motion timing) live in common/sim and common/robot.
+// the recognizer looks for it in. With --depth stereo it publishes each view's rectified pair
+// instead (sensor/stereo), and the stereo service makes the cloud and the image. With a state directory it
+// persists the robot after each command and view, and a restarted sim_plant goes on from there (the same
+// pose, clock and view ids). Algorithms (scene, depth rendering, collision, motion timing) live in common/sim
+// and common/robot.
 #pragma once
 
 #include "vsearch/bus/participant.hpp"
@@ -49,6 +50,9 @@ struct SimPlantConfig {
   std::optional<sim::TargetPlacement> target;  // the search's target
   std::string target_texture;          // the image on its four vertical faces (any image file)
   bool images = false;                 // publish camera images (sensor/image) with each view
+  // --depth stereo: each view's rectified pair (sensor/stereo, the right camera robot.baseline to
+  // the left one's right), for the stereo service to make its cloud and image; no rendered cloud.
+  bool stereo = false;
   int image_scale = 2;                 // camera image size = the depth camera's times this
   int domain = -1;                     // DDS domain (-1: $VSEARCH_DOMAIN_ID or 0)
   std::string state_dir;               // persisted robot (sim_plant.json): a restart keeps pose and clock
@@ -71,6 +75,7 @@ class SimPlantNode {
   bool trajectory_of(const msg::RobotCommand& c, robot::Trajectory& t, std::string& counter, std::string& why) const;
   void capture(std::uint64_t command_id, bool image = true);  // image false: a glance, the depth cloud alone
   void publish_state(bool moving = false);
+  void publish_pair(const Eigen::Isometry3d& pose, std::uint64_t key, bool image);
   // The camera's height: the visual plane above the floor under the body (Scene::floor_at).
   double head_height() const;
   void advance_idle();  // the robot's clock runs at wall speed while it stands
@@ -95,6 +100,7 @@ class SimPlantNode {
   std::unique_ptr<bus::Writer<msg::RobotStatePubSubType>> state_out_;
   std::unique_ptr<bus::Writer<msg::DepthCloudPubSubType>> cloud_out_;
   std::unique_ptr<bus::Writer<msg::CameraImagePubSubType>> image_out_;
+  std::unique_ptr<bus::Writer<msg::StereoPairPubSubType>> stereo_out_;
   std::unique_ptr<bus::Writer<msg::CommandResultPubSubType>> result_out_;
   std::unique_ptr<bus::Reader<msg::RobotCommandPubSubType>> command_in_;
   std::unique_ptr<bus::Reader<msg::CaptureRequestPubSubType>> capture_in_;

@@ -1,7 +1,7 @@
 # Multi-process tests: real services as processes, real DDS, on private domains
 # (bus_test 41, perception loop 42, bad input 43/44, visibility map 45/46, planner 47/48/49,
 # explore 50, gateway 51/52/57/58, search 53-55, record 63-67, security 68, multihost 72, survival 73/74,
-# real maps 75, live view 76/77).
+# real maps 75, live view 76/77, stereo 80/81).
 add_library(vsearch_test_harness STATIC harness.cpp)
 target_link_libraries(vsearch_test_harness PUBLIC vsearch_process vsearch_bus GTest::gtest)
 target_compile_definitions(vsearch_test_harness PRIVATE VSEARCH_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
@@ -9,6 +9,10 @@ vsearch_warnings(vsearch_test_harness)
 
 vsearch_test(perception_loop_test LABEL integration TIMEOUT 240
   SOURCES perception_loop_test.cpp DEPS vsearch_test_harness vsearch_sim vsearch_world_model)
+vsearch_test(stereo_integration_test LABEL integration TIMEOUT 240
+  SOURCES stereo_test.cpp DEPS vsearch_test_harness vsearch_sim vsearch_world_model)
+add_dependencies(stereo_integration_test sim_plant map_server stereo)
+set_tests_properties(stereo_integration_test PROPERTIES RUN_SERIAL TRUE)
 vsearch_test(bad_input_test LABEL component TIMEOUT 120
   SOURCES bad_input_test.cpp DEPS vsearch_test_harness vsearch_world_model)
 vsearch_test(visibility_map_test LABEL integration TIMEOUT 300

@@ -39,7 +39,10 @@ int lookaround_main(int argc, char** argv) {
       .option("domain", "-1", "DDS domain id (-1: a private one for this run)")
       .option("azimuths", "12", "body orientations, evenly spread over 360 degrees")
       .option("tilts", "-35,-10,15", "head tilts at each orientation, degrees")
-      .option("timeout", "60", "seconds allowed for each step");
+      .option("timeout", "60", "seconds allowed for each step")
+      .option(
+          "depth", "rendered",
+          "rendered (the simulator's depth camera) or stereo (the head's pair through the stereo service)");
   cli.parse(argc, argv, 2);
   if (cli.help_requested()) {
     std::cout << cli.help();
@@ -53,6 +56,10 @@ int lookaround_main(int argc, char** argv) {
   const int azimuths = cli.get_int("azimuths");
   const std::vector<double> tilts = core::parse_doubles(cli.get("tilts"), "--tilts");
   if (azimuths < 1 || tilts.empty()) throw core::CliError("need at least one azimuth and one tilt");
+  const std::string depth = cli.get("depth");
+  if (depth != "rendered" && depth != "stereo")
+    throw core::CliError("--depth must be rendered or stereo, not '" + depth + "'");
+  const bool stereo = depth == "stereo";
   std::filesystem::remove_all(out / "state");
 
   // The services stop when sup goes, after the launcher's DDS entities (declared after it): a
@@ -62,11 +69,12 @@ int lookaround_main(int argc, char** argv) {
   bus::Participant participant(bus::BusOptions::from(domain, "vsearch"));
   bus::StatusMonitor monitor(participant);
   core::log_info("DDS domain ", domain, ", output in ", out.string());
-  start_services(sup, monitor, domain,
-                 {{"sim_plant", {"--scene", cli.get("scene")}},
-                  {"map_server", {"--state-dir", (out / "state").string(), "--export-dir", out.string()}},
-                  {"visibility_map", {"--export-dir", out.string()}}},
-                 timeout);
+  std::vector<ServiceLaunch> services = {
+      {"sim_plant", {"--scene", cli.get("scene"), "--depth", depth}},
+      {"map_server", {"--state-dir", (out / "state").string(), "--export-dir", out.string()}},
+      {"visibility_map", {"--export-dir", out.string()}}};
+  if (stereo) services.push_back({"stereo", {}});
+  start_services(sup, monitor, domain, services, timeout);
   // The latest candidate set (vismap/candidates keeps the latest for late joiners too).
   std::mutex candidates_mutex;
   std::optional<msg::CandidateSet> candidates;
@@ -78,9 +86,11 @@ int lookaround_main(int argc, char** argv) {
   bus::RobotClient robot(participant);
   // Volatile readers miss what was written before both ends matched: drive only when sim_plant
   // reads our commands and sim_plant's cloud writer and the map server's reader see each other.
-  if (!robot.wait_ready(timeout) || !monitor.wait_for_matched("sim_plant", bus::kRobotCommand.name, 1, timeout) ||
+  if (!robot.wait_ready(timeout) ||
+      !monitor.wait_for_matched("sim_plant", bus::kRobotCommand.name, 1, timeout) ||
       !monitor.wait_for_matched("map_server", bus::kSensorCloud.name, 1, timeout) ||
-      !monitor.wait_for_matched("sim_plant", bus::kSensorCloud.name, 1, timeout))
+      !monitor.wait_for_matched(stereo ? "stereo" : "sim_plant", bus::kSensorCloud.name, 1, timeout) ||
+      (stereo && !monitor.wait_for_matched("sim_plant", bus::kSensorStereo.name, 1, timeout)))
     throw std::runtime_error("sim_plant and map_server did not match each other and us, or no robot/state");
   std::vector<double> tilts_rad;
   for (double t : tilts) tilts_rad.push_back(t * M_PI / 180.0);
@@ -125,6 +135,7 @@ int lookaround_main(int argc, char** argv) {
 
   nlohmann::json summary = {
       {"views", views},
+      {"depth", depth},
       {"domain", domain},
       {"scene", cli.get("scene")},
       {"map", (out / "map.bt").string()},

@@ -183,25 +183,45 @@ int mission_main(int argc, char** argv, bool search) {
       .option("lambda-mc", "", "motion cost weight (default: the planner's, 0.1 as the paper's exploration)")
       .option("lambda-ni", "", "new information weight (default: the planner's, 1000)")
       .option("planner-config", "", "planner config file (JSON; --lambda-* override its weights)")
-      .flag("walk-unseen", "walk floor not seen free (the gateway neither checks the body's way nor glances at it, the "
-                           "planner looks first with views): the behaviour before the way was checked, for comparison")
+      .flag("walk-unseen",
+            "walk floor not seen free (the gateway neither checks the body's way nor glances at it, the "
+            "planner looks first with views): the behaviour before the way was checked, for comparison")
+      .option("depth", "rendered",
+              "where the map's depth comes from: rendered (the simulator's depth camera) or stereo (the "
+              "head's rectified pair, the stereo service: StereoSGBM)")
       .option("observable", "", "a .bt of the voxels observable from the reachable area (default: computed)")
-      .option("observable-limit", "600", "seconds the observable voxels may take before the run stops with a message (0: no limit)")
-      .option("start", "", "the robot's start x,y,yaw (metres, radians; default: a JSON scene's robot_start, for a .bt where the whole body fits on the largest connected floor); a start in contact is refused")
-      .option("bounds", "", "a region of interest of a large map: xmin,ymin,xmax,ymax or xmin,ymin,zmin,xmax,ymax,zmax (metres); every service with a box gets it")
-      .option("resolution", "", "the robot's map resolution (metres; default: a .bt truth's own, within [0.05, 0.5], else 0.05); the planning grids follow it")
+      .option("observable-limit", "600",
+              "seconds the observable voxels may take before the run stops with a message (0: no limit)")
+      .option("start", "",
+              "the robot's start x,y,yaw (metres, radians; default: a JSON scene's robot_start, for a .bt "
+              "where the whole body fits on the largest connected floor); a start in contact is refused")
+      .option("bounds", "",
+              "a region of interest of a large map: xmin,ymin,xmax,ymax or xmin,ymin,zmin,xmax,ymax,zmax "
+              "(metres); every service with a box gets it")
+      .option("resolution", "",
+              "the robot's map resolution (metres; default: a .bt truth's own, within [0.05, 0.5], else "
+              "0.05); the planning grids follow it")
       .flag("no-observable", "do not compute the observable voxels (observable unknown % is then -1)")
       .flag("realtime", "pace the robot's motions in real time (demonstrations)")
       .option("domain", "-1", "DDS domain id (-1: a private one for this run)")
       .option("timeout", "60", "seconds allowed for each start-up step and each view")
-      .option("remote-workers", "0", "rating workers started elsewhere on --domain (other hosts): wait for them too")
-      .flag("attach", "the services run already on --domain (containers, other hosts): start none, wait for them")
-      .flag("print-services", "print the services this run would start (JSON: name, executable, args) and exit")
-      .option("drop-percent", "0", "a lossy network: every participant (the services' too) sends over Fast DDS's test UDP transport, which drops this percentage of DATA messages (0..90)")
-      .option("max-restarts", "5", "a service that dies is restarted with backoff, at most this many times a minute; past that the mission fails (0: any death fails it)")
+      .option("remote-workers", "0",
+              "rating workers started elsewhere on --domain (other hosts): wait for them too")
+      .flag("attach",
+            "the services run already on --domain (containers, other hosts): start none, wait for them")
+      .flag("print-services",
+            "print the services this run would start (JSON: name, executable, args) and exit")
+      .option("drop-percent", "0",
+              "a lossy network: every participant (the services' too) sends over Fast DDS's test UDP "
+              "transport, which drops this percentage of DATA messages (0..90)")
+      .option("max-restarts", "5",
+              "a service that dies is restarted with backoff, at most this many times a minute; past that "
+              "the mission fails (0: any death fails it)")
       .option("record", "", "record the mission's DDS traffic to this MCAP file (default: DIR/mission.mcap)")
       .flag("no-record", "do not record the mission")
-      .option("live", "", "PORT: serve the mission live to Foxglove on ws://HOST:PORT (vsearch live; its counts in DIR/live.json)");
+      .option("live", "",
+              "PORT: serve the mission live to Foxglove on ws://HOST:PORT (vsearch live; its counts in "
+              "DIR/live.json)");
   core::add_secure_option(cli);
   if (search)
     cli.option("object", "", "object model file (vsearch_model build; default: built from --object-image)")
@@ -248,6 +268,9 @@ int mission_main(int argc, char** argv, bool search) {
   if (max_restarts < 0 || max_restarts > 100) throw core::CliError("--max-restarts must be in 0..100");
   const int remote_workers = cli.get_int("remote-workers");
   if (remote_workers < 0 || remote_workers > 64) throw core::CliError("--remote-workers must be in 0..64");
+  const std::string depth = cli.get("depth");
+  if (depth != "rendered" && depth != "stereo")
+    throw core::CliError("--depth must be rendered or stereo, not '" + depth + "'");
   const bool attach = cli.has("attach");
   if ((attach || remote_workers > 0) && cli.get_int("domain") < 0)
     throw core::CliError("--attach and --remote-workers need the deployment's --domain");
@@ -379,6 +402,13 @@ int mission_main(int argc, char** argv, bool search) {
     services.back().args.insert(services.back().args.end(), {"--config", gateway_file.string()});
   }
   if (cli.has("realtime")) services[0].args.push_back("--realtime");
+  // Stereo: the simulator sends each view's pair, the stereo service makes its cloud (and, for the
+  // recognizer, its image with the pair's depth).
+  if (depth == "stereo") {
+    services[0].args.insert(services[0].args.end(), {"--depth", "stereo"});
+    services.push_back(
+        {"stereo", search ? std::vector<std::string>{"--images"} : std::vector<std::string>{}});
+  }
   if (search) {
     char target[256], size[128], range[64], detector[96];
     std::snprintf(target, sizeof target, "%.9g,%.9g,%.9g,%.9g", ss.target.center.x(), ss.target.center.y(),
@@ -519,16 +549,26 @@ int mission_main(int argc, char** argv, bool search) {
   }
 
   // Volatile topics lose what is written before both ends match: start once everyone sees everyone.
-  std::vector<Match> matches = {{"map_server", bus::kSensorCloud.name, 1},      {"sim_plant", bus::kSensorCloud.name, 1},
-                                      {"sim_plant", bus::kRobotCommand.name, 1},      {"hrp2_gateway", bus::kNextView.name, 1},
-                                      {"hrp2_gateway", bus::kViewReached.name, 1},    {"planner", bus::kViewReached.name, 1},
-                                      {"planner", bus::kMapInfo.name, 1},             {"planner", bus::kCandidates.name, 1},
-                                      {"planner", bus::kNextView.name, 1},
-                                      // state topics too: a late sample comes, but a match that
-                                      // never comes (DDS security, Fast DDS 2.9.1) must be seen
-                                      {"planner", bus::kRobotState.name, 1},       {"planner", bus::kMapGrid2D.name, 1},
-                                      {"visibility_map", bus::kRobotState.name, 1}, {"visibility_map", bus::kMapSnapshot.name, 1},
-                                      {"visibility_map", bus::kCandidates.name, 1}};
+  const char* cloud_writer = depth == "stereo" ? "stereo" : "sim_plant";
+  std::vector<Match> matches = {{"map_server", bus::kSensorCloud.name, 1},
+                                {cloud_writer, bus::kSensorCloud.name, 1},
+                                {"sim_plant", bus::kRobotCommand.name, 1},
+                                {"hrp2_gateway", bus::kNextView.name, 1},
+                                {"hrp2_gateway", bus::kViewReached.name, 1},
+                                {"planner", bus::kViewReached.name, 1},
+                                {"planner", bus::kMapInfo.name, 1},
+                                {"planner", bus::kCandidates.name, 1},
+                                {"planner", bus::kNextView.name, 1},
+                                // state topics too: a late sample comes, but a match that
+                                // never comes (DDS security, Fast DDS 2.9.1) must be seen
+                                {"planner", bus::kRobotState.name, 1},
+                                {"planner", bus::kMapGrid2D.name, 1},
+                                {"visibility_map", bus::kRobotState.name, 1},
+                                {"visibility_map", bus::kMapSnapshot.name, 1},
+                                {"visibility_map", bus::kCandidates.name, 1}};
+  if (depth == "stereo")
+    matches.insert(matches.end(),
+                   {{"sim_plant", bus::kSensorStereo.name, 1}, {"stereo", bus::kSensorStereo.name, 1}});
   if (search)
     matches.insert(matches.end(), {{"recognizer", bus::kSensorImage.name, 1},
                                    {"map_server", bus::kDetections.name, 1},
@@ -647,6 +687,7 @@ int mission_main(int argc, char** argv, bool search) {
   }
   const double wall_s = seconds_since(t_start);
   nlohmann::json metrics = {
+      {"depth", depth},
       {"views", progress.size()},
       {"view_budget", views},
       {"unknown_percent", unknown},
@@ -659,7 +700,8 @@ int mission_main(int argc, char** argv, bool search) {
       {"truth_reachable_cells", truth_reachable},
       {"view_configurations", configs},
       {"final_unknown_percent", records.empty() ? 100.0 : records.back().unknown_percent},
-      {"final_observable_unknown_percent", records.empty() ? -1.0 : records.back().observable_unknown_percent},
+      {"final_observable_unknown_percent",
+       records.empty() ? -1.0 : records.back().observable_unknown_percent},
       {"distance_m", robot_state ? robot_state->distance_walked() : 0.0},
       {"head_rotation_rad", robot_state ? robot_state->head_rotation() : 0.0},
       {"collisions", robot_state ? robot_state->collisions() : 0u},
@@ -667,8 +709,12 @@ int mission_main(int argc, char** argv, bool search) {
       {"motion_s", robot_state ? robot_state->motion_time() : 0.0},
       {"wall_s", wall_s},
       {"mission_wall_s", mission_s},
-      {"end_state", ended ? ended->first : final_progress ? final_progress->state() : "interrupted"},
-      {"end_reason", ended ? ended->second : final_progress ? final_progress->reason() : "interrupted"},
+      {"end_state", ended            ? ended->first
+                    : final_progress ? final_progress->state()
+                                     : "interrupted"},
+      {"end_reason", ended            ? ended->second
+                     : final_progress ? final_progress->reason()
+                                      : "interrupted"},
       {"restarts", supervision.report()},
       {"drop_percent", drop_percent},
       {"refused", mission.value("refused", 0)},
@@ -677,12 +723,16 @@ int mission_main(int argc, char** argv, bool search) {
       {"glances", gateway.is_object() ? gateway.value("glances", 0) : 0},
       {"stalls", mission.value("stalls", 0)},
       {"stall_reasons", mission.value("stall_reasons", nlohmann::json::object())},
-      {"weights", {{"lambda_ni", planner_cfg.value("lambda_ni", 1000.0)}, {"lambda_mc", planner_cfg.value("lambda_mc", 0.1)}}},
+      {"weights",
+       {{"lambda_ni", planner_cfg.value("lambda_ni", 1000.0)},
+        {"lambda_mc", planner_cfg.value("lambda_mc", 0.1)}}},
       {"workers", workers},
       {"remote_workers", remote_workers},
       {"attached", attach},
-      {"live", cli.has("live") ? nlohmann::json{{"port", cli.get_int("live")}, {"stats", "live.json"}} : nlohmann::json(nullptr)},
-      {"recording", started.empty() || started[0].name != "recorder" ? nlohmann::json(nullptr) : nlohmann::json(started[0].args[2])},
+      {"live", cli.has("live") ? nlohmann::json{{"port", cli.get_int("live")}, {"stats", "live.json"}}
+                               : nlohmann::json(nullptr)},
+      {"recording", started.empty() || started[0].name != "recorder" ? nlohmann::json(nullptr)
+                                                                     : nlohmann::json(started[0].args[2])},
       {"scene", cli.get("scene")},
       {"robot", robot.to_json()},
       {"domain", domain},
@@ -694,8 +744,11 @@ int mission_main(int argc, char** argv, bool search) {
       {"gateway", gateway},
       {"planner", planner},
       {"files",
-       {{"final_map", "final_map.bt"}, {"top_view", "pictures/top_view.png"}, {"progress", "pictures/progress.png"},
-        {"progress_csv", "progress.csv"}, {"visibility_map", vis_pictures}}}};
+       {{"final_map", "final_map.bt"},
+        {"top_view", "pictures/top_view.png"},
+        {"progress", "pictures/progress.png"},
+        {"progress_csv", "progress.csv"},
+        {"visibility_map", vis_pictures}}}};
   if (search) {
     const nlohmann::json sj = mission.value("search", nlohmann::json::object());
     const bool found = sj.value("found", false);

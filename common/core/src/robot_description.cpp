@@ -72,6 +72,7 @@ void RobotDescription::validate() const {
   require(image_width >= 8 && image_width <= 8192, c, "camera.width", image_width, "must be in 8..8192");
   require(image_height >= 8 && image_height <= 8192, c, "camera.height", image_height, "must be in 8..8192");
   finite("camera.max_range", max_range, max_range > 0 && max_range <= 100, "must be in (0, 100] metres");
+  finite("camera.baseline", baseline, baseline > 0 && baseline <= 2, "must be in (0, 2] metres");
   finite("footprint.half_length", half_length, half_length > 0 && half_length <= 5, "must be in (0, 5] metres");
   finite("footprint.half_width", half_width, half_width > 0 && half_width <= 5, "must be in (0, 5] metres");
   finite("footprint.height", body_height, body_height > 0 && body_height <= 5, "must be in (0, 5] metres");
@@ -102,6 +103,7 @@ RobotDescription RobotDescription::from_json(const nlohmann::json& j) {
     cam.get("width", d.image_width);
     cam.get("height", d.image_height);
     cam.get("max_range", d.max_range);
+    if (top.child("camera").contains("baseline")) cam.get("baseline", d.baseline);
     cam.finish();
   }
   {
@@ -133,23 +135,26 @@ RobotDescription RobotDescription::load(const std::string& path) {
 }
 
 nlohmann::json RobotDescription::to_json() const {
-  return {{"name", name},
-          {"visual_plane_height", visual_plane_height},
-          {"head",
-           {{"pan_min_deg", pan_min / kDeg},
-            {"pan_max_deg", pan_max / kDeg},
-            {"tilt_min_deg", tilt_min / kDeg},
-            {"tilt_max_deg", tilt_max / kDeg},
-            {"speed_deg_s", head_speed / kDeg}}},
-          {"camera",
-           {{"hfov_deg", hfov / kDeg},
-            {"vfov_deg", vfov / kDeg},
-            {"width", image_width},
-            {"height", image_height},
-            {"max_range", max_range}}},
-          {"footprint", {{"half_length", half_length}, {"half_width", half_width}, {"height", body_height}}},
-          {"safety_margin", safety_margin},
-          {"walking", {{"speed", walking_speed}, {"turning_speed_deg_s", turning_speed / kDeg}, {"step_max", step_max}}}};
+  return {
+      {"name", name},
+      {"visual_plane_height", visual_plane_height},
+      {"head",
+       {{"pan_min_deg", pan_min / kDeg},
+        {"pan_max_deg", pan_max / kDeg},
+        {"tilt_min_deg", tilt_min / kDeg},
+        {"tilt_max_deg", tilt_max / kDeg},
+        {"speed_deg_s", head_speed / kDeg}}},
+      {"camera",
+       {{"hfov_deg", hfov / kDeg},
+        {"vfov_deg", vfov / kDeg},
+        {"width", image_width},
+        {"height", image_height},
+        {"max_range", max_range},
+        {"baseline", baseline}}},
+      {"footprint", {{"half_length", half_length}, {"half_width", half_width}, {"height", body_height}}},
+      {"safety_margin", safety_margin},
+      {"walking",
+       {{"speed", walking_speed}, {"turning_speed_deg_s", turning_speed / kDeg}, {"step_max", step_max}}}};
 }
 
 }  // namespace vsearch::core

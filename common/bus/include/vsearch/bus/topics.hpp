@@ -19,6 +19,7 @@ inline constexpr TopicSpec kCommandResult{"robot/command_result", "stream"};
 inline constexpr TopicSpec kCaptureRequest{"sensor/capture", "stream"};
 inline constexpr TopicSpec kSensorCloud{"sensor/cloud", "stream"};
 inline constexpr TopicSpec kSensorImage{"sensor/image", "stream"};
+inline constexpr TopicSpec kSensorStereo{"sensor/stereo", "stream"};  // the stereo head's pair (issue 18)
 inline constexpr TopicSpec kMapDelta{"map/delta", "delta"};
 // The delta profile keeps this many versions for late joiners; snapshots come at least as often.
 inline constexpr int kDeltaHistory = 32;
@@ -41,10 +42,10 @@ inline constexpr TopicSpec kServiceRequest{"vsearch/request", "stream"};
 inline constexpr TopicSpec kServiceReply{"vsearch/reply", "stream"};
 // Every fixed topic above (the recorder's and replayer's table of QoS).
 inline constexpr TopicSpec kAllTopics[] = {
-    kRobotState, kRobotCommand,  kCommandResult,  kCaptureRequest, kSensorCloud,      kSensorImage,     kMapDelta,
-    kMapSnapshot, kMapGrid2D,    kMapInfo,        kTargetProbability, kTargetBelief,  kCandidates,      kVisibilityHeat, kRatingResult,
-    kRatingHeartbeat, kNextView, kViewReached,    kDetections,     kMissionProgress,  kServiceStatus,   kServiceRequest,
-    kServiceReply};
+    kRobotState,   kRobotCommand, kCommandResult,   kCaptureRequest, kSensorCloud,     kSensorImage,
+    kSensorStereo, kMapDelta,     kMapSnapshot,     kMapGrid2D,      kMapInfo,         kTargetProbability,
+    kTargetBelief, kCandidates,   kVisibilityHeat,  kRatingResult,   kRatingHeartbeat, kNextView,
+    kViewReached,  kDetections,   kMissionProgress, kServiceStatus,  kServiceRequest,  kServiceReply};
 // Rating jobs go to one topic per worker: rating/job/<worker id>.
 inline constexpr const char* kRatingJobPrefix = "rating/job/";
 inline constexpr const char* kRatingJobQos = "stream";

@@ -7,14 +7,15 @@
 //    "visual_plane_height": 1.4,
 //    "head": {"pan_min_deg": -90, "pan_max_deg": 90, "tilt_min_deg": -90, "tilt_max_deg": 90,
 //             "speed_deg_s": 60},
-//    "camera": {"hfov_deg": 33, "vfov_deg": 33, "width": 320, "height": 240, "max_range": 6},
+//    "camera": {"hfov_deg": 33, "vfov_deg": 33, "width": 320, "height": 240, "max_range": 6,
+//               "baseline": 0.14},
 //    "footprint": {"half_length": 0.30, "half_width": 0.25, "height": 1.55},
 //    "safety_margin": 0.10,
 //    "walking": {"speed": 0.25, "turning_speed_deg_s": 30, "step_max": 0.10}}
 //
-// Every key is required (a description is a whole robot) but walking.step_max (default 0.10 m,
-// for descriptions written before it); a missing or unknown key, a wrong type, a non-finite or
-// out-of-range value throws core::ConfigError naming the key.
+// Every key is required (a description is a whole robot) but walking.step_max (default 0.10 m)
+// and camera.baseline (default 0.14 m), for descriptions written before them; a missing or unknown key, a
+// wrong type, a non-finite or out-of-range value throws core::ConfigError naming the key.
 #pragma once
 
 #include <nlohmann/json_fwd.hpp>
@@ -36,6 +37,9 @@ struct RobotDescription {
   double hfov = 33.0 * M_PI / 180, vfov = 33.0 * M_PI / 180;  // radians
   int image_width = 320, image_height = 240;
   double max_range = 6.0;  // metres of usable stereo depth
+  // The stereo head: the right camera this far along the left one's x axis (rectified: the same
+  // intrinsics, rows aligned); HRP-2's head cameras were about 0.14 m apart.
+  double baseline = 0.14;
   // walking bounding box about the body's centre (x forward), its height, and the margin kept
   // from obstacles
   double half_length = 0.30, half_width = 0.25, body_height = 1.55;

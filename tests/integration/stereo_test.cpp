@@ -1,0 +1,194 @@
+// Integration (issue 18): the stereo head's path with real processes on private DDS domains.
+// - Domain 80: sim_plant --depth stereo, the stereo service and map_server; after a scripted
+//   look-around the map's occupied voxels match the ground-truth surfaces the views saw
+//   (the perception loop's method: one voxel of tolerance), the figures printed beside the
+//   rendered path's bar (0.95).
+// - Domain 81: the stereo service alone, sent bad pairs (two sizes, no right image, truncated,
+//   unrectified, a bad encoding, bad intrinsics): each refused and counted by reason, and the
+//   next, good pair becomes a cloud on sensor/cloud.
+#include "harness.hpp"
+
+#include "vsearch/core/geometry.hpp"
+#include "vsearch/sim/depth_camera.hpp"
+#include "vsearch/sim/image_camera.hpp"
+#include "vsearch/world_model/dense_view.hpp"
+#include "vsearch/world_model/occupancy_map.hpp"
+
+#include "vsearch/bus/convert.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <vsearch/msg/sensingPubSubTypes.h>
+
+#include <atomic>
+#include <unordered_set>
+
+namespace vsearch::testing {
+namespace {
+
+using namespace std::chrono_literals;
+constexpr double kHeadHeight = 1.4;
+
+struct KeyHash {
+  std::size_t operator()(const octomap::OcTreeKey& k) const {
+    return (static_cast<std::size_t>(k[0]) << 32) ^ (static_cast<std::size_t>(k[1]) << 16) ^ k[2];
+  }
+};
+using KeySet = std::unordered_set<octomap::OcTreeKey, KeyHash>;
+
+bool near(const KeySet& set, const octomap::OcTreeKey& k) {
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz)
+        if (set.count(octomap::OcTreeKey(static_cast<uint16_t>(k[0] + dx), static_cast<uint16_t>(k[1] + dy),
+                                         static_cast<uint16_t>(k[2] + dz))))
+          return true;
+  return false;
+}
+
+TEST(Stereo, LookAroundFromThePairsMapsTheSeenSurfaces) {
+  TempDir tmp("stereo-perception");
+  const std::string scene_path = std::string(VSEARCH_DEPLOY_DIR) + "/scenes/lab.json";
+  ServiceHarness h(80, tmp.path / "logs");
+  h.start("map_server", {"--state-dir", (tmp.path / "state").string(), "--export-dir", tmp.path.string()});
+  h.start("stereo", {});
+  h.start("sim_plant", {"--scene", scene_path, "--depth", "stereo"});
+  wait_matched(h, "map_server", bus::kSensorCloud.name);
+  wait_matched(h, "stereo", bus::kSensorCloud.name);
+  wait_matched(h, "stereo", bus::kSensorStereo.name);
+  wait_matched(h, "sim_plant", bus::kSensorStereo.name);
+  const std::vector<ViewPose> views = look_around(h, 8, {-30, 0});
+  ASSERT_EQ(views.size(), 16u);
+  ASSERT_TRUE(process::Supervisor::wait_until(
+      [&] { return h.monitor.counter("map_server", "processed") >= 16; }, 60s))
+      << h.supervisor.read_log("stereo") << h.supervisor.read_log("map_server");
+  EXPECT_TRUE(
+      process::Supervisor::wait_until([&] { return h.monitor.counter("stereo", "clouds") >= 16; }, 10s));
+  auto r = h.requester.call("map_server", "save",
+                            nlohmann::json{{"path", (tmp.path / "map.ot").string()}}.dump(), 10s);
+  ASSERT_TRUE(r && r->error_code == 0);
+  const world::OccupancyMap map = world::OccupancyMap::load((tmp.path / "map.ot").string());
+
+  const sim::Scene scene = sim::Scene::load(scene_path);
+  sim::DepthCameraParams cam;
+  cam.noise_k = 0.0;
+  cam.outlier_fraction = 0.0;
+  KeySet truth;
+  for (const auto& v : views) {
+    const auto frame =
+        sim::render_depth(scene, core::sensor_pose({v.x, v.y, v.pan, v.tilt}, kHeadHeight), cam);
+    for (const auto& p : frame.points)
+      if (auto k = map.key_of(p.cast<double>())) truth.insert(*k);
+  }
+  KeySet occupied;
+  const world::DenseView dense = world::DenseView::of_known(map);
+  for (int z = 0; z < dense.dims().z(); ++z)
+    for (int y = 0; y < dense.dims().y(); ++y)
+      for (int x = 0; x < dense.dims().x(); ++x)
+        if (dense.at(x, y, z) == world::VoxelState::kOccupied) occupied.insert(dense.key(x, y, z));
+  ASSERT_GT(occupied.size(), 1000u);
+  std::size_t tp_precision = 0, tp_recall = 0;
+  for (const auto& k : occupied) tp_precision += near(truth, k);
+  for (const auto& k : truth) tp_recall += near(occupied, k);
+  const double precision = static_cast<double>(tp_precision) / occupied.size();
+  const double recall = static_cast<double>(tp_recall) / truth.size();
+  std::cout << "from stereo: precision " << precision << " recall " << recall << " (" << occupied.size()
+            << " occupied, " << truth.size()
+            << " ground-truth surface voxels; the rendered path's bar is 0.95)" << std::endl;
+  EXPECT_GE(precision, 0.85);
+  EXPECT_GE(recall, 0.8);
+}
+
+msg::StereoPair pair_of(const sim::ImageFrame& l, const sim::ImageFrame& r, std::uint64_t view) {
+  msg::StereoPair m;
+  m.header().stamp(bus::now_stamp());
+  m.view_id(view);
+  m.sensor_pose(bus::to_msg(l.sensor_pose));
+  msg::CameraIntrinsics k;
+  k.fx(l.camera.fx);
+  k.fy(l.camera.fy);
+  k.cx(l.camera.cx);
+  k.cy(l.camera.cy);
+  k.baseline(0.14);
+  m.intrinsics(k);
+  m.width(static_cast<std::uint32_t>(l.camera.width));
+  m.height(static_cast<std::uint32_t>(l.camera.height));
+  m.encoding("mono8");
+  m.left(l.grey);
+  m.right(r.grey);
+  m.max_range(6.0f);
+  m.recognize(false);
+  return m;
+}
+
+TEST(Stereo, BadPairsAreRefusedAndCountedTheNextIsMapped) {
+  TempDir tmp("stereo-bad");
+  ServiceHarness h(81, tmp.path / "logs");
+  h.start("stereo", {});
+  auto out = h.participant.writer<msg::StereoPairPubSubType>(bus::kSensorStereo);
+  std::atomic<int> clouds{0};
+  std::atomic<std::uint64_t> last_view{0};
+  auto in = h.participant.reader<msg::DepthCloudPubSubType>(bus::kSensorCloud, [&](const msg::DepthCloud& c) {
+    ++clouds;
+    last_view = c.view_id();
+  });
+  wait_matched(h, "stereo", bus::kSensorStereo.name);
+  wait_matched(h, "stereo", bus::kSensorCloud.name);
+  const sim::Scene scene = sim::Scene::load(std::string(VSEARCH_DEPLOY_DIR) + "/scenes/lab.json");
+  sim::ImageCameraParams ip;
+  const Eigen::Isometry3d pose = core::sensor_pose({1.2, 3.0, 0.0, -0.35}, kHeadHeight);
+  const auto l = sim::render_image(scene, pose, ip, std::nullopt, nullptr, 1);
+  const auto r =
+      sim::render_image(scene, pose * Eigen::Translation3d(0.14, 0, 0), ip, std::nullopt, nullptr, 2);
+  ip.width = 320;
+  ip.height = 240;
+  const auto small =
+      sim::render_image(scene, pose * Eigen::Translation3d(0.14, 0, 0), ip, std::nullopt, nullptr, 2);
+  std::vector<std::pair<std::string, msg::StereoPair>> bad;
+  {
+    auto m = pair_of(l, small, 1);  // the right image 320 x 240: as many bytes as it has, not 640 x 480's
+    bad.emplace_back("rejected.truncated", m);
+  }
+  {
+    auto m = pair_of(l, r, 2);
+    m.right({});
+    bad.emplace_back("rejected.empty", m);
+  }
+  {
+    auto m = pair_of(l, r, 3);
+    std::vector<std::uint8_t> low(r.grey.size(), 40);  // 8 rows lower: not rectified
+    std::copy(r.grey.begin(), r.grey.end() - 8 * 640, low.begin() + 8 * 640);
+    m.right(low);
+    bad.emplace_back("rejected.unrectified", m);
+  }
+  {
+    auto m = pair_of(l, r, 4);
+    m.encoding("bgr8");
+    bad.emplace_back("rejected.bad_encoding", m);
+  }
+  {
+    auto m = pair_of(l, r, 5);
+    auto k = m.intrinsics();
+    k.baseline(std::nan(""));
+    m.intrinsics(k);
+    bad.emplace_back("rejected.bad_intrinsics", m);
+  }
+  for (const auto& [counter, m] : bad) {
+    out->write(m);
+    EXPECT_TRUE(process::Supervisor::wait_until(
+        [&, c = counter] { return h.monitor.counter("stereo", c) >= 1; }, 20s))
+        << counter << "\n"
+        << h.supervisor.read_log("stereo");
+  }
+  EXPECT_EQ(clouds.load(), 0);
+  EXPECT_TRUE(h.supervisor.running("stereo"));
+  out->write(pair_of(l, r, 6));
+  ASSERT_TRUE(process::Supervisor::wait_until([&] { return clouds.load() >= 1; }, 20s))
+      << h.supervisor.read_log("stereo");
+  EXPECT_EQ(last_view.load(), 6u);
+  EXPECT_TRUE(
+      process::Supervisor::wait_until([&] { return h.monitor.counter("stereo", "pairs") == 6; }, 10s));
+}
+
+}  // namespace
+}  // namespace vsearch::testing
