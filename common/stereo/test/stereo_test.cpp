@@ -113,6 +113,52 @@ TEST(Stereo, SimulatorPairsAgainstTheirDepth) {
   }
 }
 
+// A real photograph (shared/data/images/box_in_scene.png) as the left image, the right one the
+// same shifted 12 px to the left (a fronto-parallel scene at one depth, as a rectified rig sees
+// it): the check finds the rows aligned, SGBM finds 12 px on most pixels it matches. The same
+// photograph shifted 6 rows down as well is refused as unrectified.
+TEST(Stereo, ARealPhotographShiftedByAKnownDisparity) {
+  Image photo;
+  std::string why;
+  const std::string path = VSEARCH_DATA_DIR "/images/box_in_scene.png";
+  if (!read_grey_png(path, photo, why)) GTEST_SKIP() << why << " (the shared data is not here)";
+  ASSERT_GT(photo.width, 200);
+  constexpr int kShift = 12;
+  Image left = photo, right = photo, both = photo;
+  for (int v = 0; v < photo.height; ++v)
+    for (int u = 0; u < photo.width; ++u) {
+      const auto at = [&](int uu, int vv) {
+        uu = std::clamp(uu, 0, photo.width - 1);
+        vv = std::clamp(vv, 0, photo.height - 1);
+        return photo.grey[static_cast<std::size_t>(vv) * photo.width + uu];
+      };
+      right.grey[static_cast<std::size_t>(v) * photo.width + u] = at(u + kShift, v);
+      both.grey[static_cast<std::size_t>(v) * photo.width + u] = at(u + kShift, v - 6);
+    }
+  StereoParams p;
+  p.num_disparities = 32;
+  const Result r = disparity(left, right, p);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_LT(r.row_error, 0.5);
+  std::size_t valid = 0, right_disparity = 0;
+  for (int v = 0; v < photo.height; ++v)
+    for (int u = kShift + p.num_disparities; u < photo.width; ++u) {
+      const double d = r.disparity.value[static_cast<std::size_t>(v) * photo.width + u] / 16.0;
+      if (d < 1.0) continue;
+      ++valid;
+      right_disparity += std::fabs(d - kShift) <= 1.0;
+    }
+  const double share =
+      static_cast<double>(right_disparity) / static_cast<double>(std::max<std::size_t>(1, valid));
+  std::printf("real photograph, %d px shift: %zu pixels matched, %.3f of them within 1 px of it\n", kShift,
+              valid, share);
+  EXPECT_GT(valid, static_cast<std::size_t>(photo.width * photo.height / 3));
+  EXPECT_GT(share, 0.9);
+  const Result bad = disparity(left, both, p);
+  EXPECT_FALSE(bad.ok);
+  EXPECT_EQ(bad.counter, "rejected.unrectified");
+}
+
 // Bad pairs: refused with their counter and a line naming what was wrong.
 TEST(Stereo, BadPairsAreRefusedAndNamed) {
   const StereoParams p;
