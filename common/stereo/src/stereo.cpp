@@ -120,19 +120,29 @@ nlohmann::json StereoParams::to_json() const {
 
 double row_error(const Image& left, const Image& right, int features) {
   if (!well_formed(left) || !well_formed(right) || features <= 0) return -1.0;
-  auto orb = cv::ORB::create(features);
+  // Keypoints of ORB's two finest pyramid levels only (coarser ones sit on a grid of 1.2^level
+  // pixels), matched both ways with Lowe's ratio test: in repetitive texture a lone nearest
+  // neighbour is often the wrong copy, and its row says nothing about the rig.
+  auto orb = cv::ORB::create(features, 1.2f, 4);
   std::vector<cv::KeyPoint> kl, kr;
   cv::Mat dl, dr;
   orb->detectAndCompute(as_mat(left), cv::noArray(), kl, dl);
   orb->detectAndCompute(as_mat(right), cv::noArray(), kr, dr);
-  if (dl.empty() || dr.empty()) return -1.0;
-  cv::BFMatcher matcher(cv::NORM_HAMMING, true);  // cross-checked
-  std::vector<cv::DMatch> m;
-  matcher.match(dl, dr, m);
+  if (dl.rows < 2 || dr.rows < 2) return -1.0;
+  cv::BFMatcher matcher(cv::NORM_HAMMING);
+  std::vector<std::vector<cv::DMatch>> lr, rl;
+  matcher.knnMatch(dl, dr, lr, 2);
+  matcher.knnMatch(dr, dl, rl, 2);
   std::vector<double> dy;
-  for (const auto& x : m)
-    dy.push_back(std::fabs(kl[static_cast<std::size_t>(x.queryIdx)].pt.y -
-                           kr[static_cast<std::size_t>(x.trainIdx)].pt.y));
+  for (const auto& m : lr) {
+    if (m.size() < 2 || m[0].distance > 0.8f * m[1].distance) continue;
+    const auto& back = rl[static_cast<std::size_t>(m[0].trainIdx)];
+    if (back.empty() || back[0].trainIdx != m[0].queryIdx) continue;  // not each other's best
+    const cv::KeyPoint& a = kl[static_cast<std::size_t>(m[0].queryIdx)];
+    const cv::KeyPoint& b = kr[static_cast<std::size_t>(m[0].trainIdx)];
+    if (a.octave > 1 || b.octave > 1) continue;
+    dy.push_back(std::fabs(a.pt.y - b.pt.y));
+  }
   if (dy.size() < 12) return -1.0;
   std::nth_element(dy.begin(), dy.begin() + static_cast<std::ptrdiff_t>(dy.size() / 2), dy.end());
   return dy[dy.size() / 2];

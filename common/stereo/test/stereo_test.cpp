@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <random>
 
 namespace vsearch::stereo {
 namespace {
@@ -157,6 +158,22 @@ TEST(Stereo, ARealPhotographShiftedByAKnownDisparity) {
   const Result bad = disparity(left, both, p);
   EXPECT_FALSE(bad.ok);
   EXPECT_EQ(bad.counter, "rejected.unrectified");
+}
+
+// Rendered pairs are rectified: at 40 seeded poses over the lab (any pan, tilts from 60 degrees
+// down to 20 up) the check never refuses one (a search stalled on such a false refusal).
+TEST(Stereo, RenderedPairsAreNeverRefusedAsUnrectified) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> x(0.8, 11.2), y(0.8, 5.2), pan(-M_PI, M_PI), tilt(-1.05, 0.35);
+  const StereoParams p;
+  double worst = 0;
+  for (int i = 0; i < 40; ++i) {
+    const Pair pr = render_pair(x(rng), y(rng), pan(rng), tilt(rng));
+    const double e = row_error(pr.left, pr.right, p.check_features);
+    worst = std::max(worst, e);
+    EXPECT_LE(e, p.max_row_error) << "pose " << i;
+  }
+  std::printf("the rectification check on 40 rendered pairs: worst median row error %.2f px\n", worst);
 }
 
 // Bad pairs: refused with their counter and a line naming what was wrong.
