@@ -40,9 +40,12 @@ struct StereoParams {
   int p1 = 0, p2 = 0;        // smoothness; 0: 8 and 32 x channels x block_size^2
   int disp12_max_diff = 1;   // left-right check, pixels (< 0: off)
   int pre_filter_cap = 31;
-  int uniqueness_ratio = 20;  // percent: the best cost this much below the second (a look-around's map:
-                              // precision 0.886 at 10, 0.962 with 20 and 400)
-  int speckle_window = 400;   // pixels: patches this small are speckles (0: off)
+  // Uniqueness (percent: the best cost this much below the second) and speckles trade the map's
+  // precision against the floor it sees. A look-around's occupied voxels: precision 0.886 with
+  // 10 and 100, 0.962 with 20 and 400. But with 20 and 400 the floor near the robot went unmatched,
+  // and 18 of 20 lab searches got stuck on ways not seen free. With 10 and 100: none stuck.
+  int uniqueness_ratio = 10;
+  int speckle_window = 100;   // pixels: patches this small are speckles (0: off)
   int speckle_range = 2;      // their disparity spread, pixels
   std::string mode = "sgbm";  // "sgbm", "hh" (full two-pass), "sgbm3way"
   // the cloud
