@@ -4,13 +4,17 @@
 # real maps 75, live view 76/77, stereo 80/81).
 add_library(vsearch_test_harness STATIC harness.cpp)
 target_link_libraries(vsearch_test_harness PUBLIC vsearch_process vsearch_bus GTest::gtest)
+# The perception tests' measure of a map against the surfaces its views saw.
+add_library(vsearch_surface_match STATIC surface_match.cpp)
+target_link_libraries(vsearch_surface_match PUBLIC vsearch_test_harness vsearch_sim vsearch_world_model)
+vsearch_warnings(vsearch_surface_match)
 target_compile_definitions(vsearch_test_harness PRIVATE VSEARCH_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 vsearch_warnings(vsearch_test_harness)
 
 vsearch_test(perception_loop_test LABEL integration TIMEOUT 240
-  SOURCES perception_loop_test.cpp DEPS vsearch_test_harness vsearch_sim vsearch_world_model)
+  SOURCES perception_loop_test.cpp DEPS vsearch_surface_match)
 vsearch_test(stereo_integration_test LABEL integration TIMEOUT 240
-  SOURCES stereo_test.cpp DEPS vsearch_test_harness vsearch_sim vsearch_world_model)
+  SOURCES stereo_test.cpp DEPS vsearch_surface_match)
 add_dependencies(stereo_integration_test sim_plant map_server stereo)
 set_tests_properties(stereo_integration_test PROPERTIES RUN_SERIAL TRUE)
 vsearch_test(bad_input_test LABEL component TIMEOUT 120

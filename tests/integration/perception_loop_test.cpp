@@ -4,6 +4,7 @@
 // map server killed with SIGKILL restarts at the same map version with the same map, log-odds
 // included.
 #include "harness.hpp"
+#include "surface_match.hpp"
 
 #include "vsearch/bus/convert_map.hpp"
 #include "vsearch/core/geometry.hpp"
@@ -24,24 +25,6 @@ namespace {
 using namespace std::chrono_literals;
 constexpr int kDomain = 42;
 constexpr double kHeadHeight = 1.4;
-
-struct KeyHash {
-  std::size_t operator()(const octomap::OcTreeKey& k) const {
-    return (static_cast<std::size_t>(k[0]) << 32) ^ (static_cast<std::size_t>(k[1]) << 16) ^ k[2];
-  }
-};
-using KeySet = std::unordered_set<octomap::OcTreeKey, KeyHash>;
-
-bool near(const KeySet& set, const octomap::OcTreeKey& k) {
-  for (int dx = -1; dx <= 1; ++dx)
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dz = -1; dz <= 1; ++dz) {
-        octomap::OcTreeKey n(static_cast<uint16_t>(k[0] + dx), static_cast<uint16_t>(k[1] + dy),
-                             static_cast<uint16_t>(k[2] + dz));
-        if (set.count(n)) return true;
-      }
-  return false;
-}
 
 std::uint64_t map_version(ServiceHarness& h) {
   auto r = h.requester.call("map_server", "stats", "", 10s);
@@ -74,31 +57,12 @@ TEST(PerceptionLoop, LookAroundMapsTheSeenSurfacesAndSurvivesKill) {
   const world::OccupancyMap map = save_and_load(h, tmp.path / "map.ot");
 
   // Ground truth: the surfaces each view saw, rendered without noise.
-  const sim::Scene scene = sim::Scene::load(scene_path);
-  sim::DepthCameraParams cam;
-  cam.noise_k = 0.0;
-  cam.outlier_fraction = 0.0;
-  KeySet truth;
-  for (const auto& v : views) {
-    const auto frame = sim::render_depth(scene, core::sensor_pose({v.x, v.y, v.pan, v.tilt}, kHeadHeight), cam);
-    for (const auto& p : frame.points)
-      if (auto k = map.key_of(p.cast<double>())) truth.insert(*k);
-  }
-  KeySet occupied;
-  const world::DenseView dense = world::DenseView::of_known(map);
-  for (int z = 0; z < dense.dims().z(); ++z)
-    for (int y = 0; y < dense.dims().y(); ++y)
-      for (int x = 0; x < dense.dims().x(); ++x)
-        if (dense.at(x, y, z) == world::VoxelState::kOccupied) occupied.insert(dense.key(x, y, z));
-  ASSERT_GT(truth.size(), 1000u);
-  ASSERT_GT(occupied.size(), 1000u);
-  std::size_t tp_precision = 0, tp_recall = 0;
-  for (const auto& k : occupied) tp_precision += near(truth, k);
-  for (const auto& k : truth) tp_recall += near(occupied, k);
-  const double precision = static_cast<double>(tp_precision) / occupied.size();
-  const double recall = static_cast<double>(tp_recall) / truth.size();
-  std::cout << "precision " << precision << " recall " << recall << " (" << occupied.size() << " occupied, "
-            << truth.size() << " ground-truth surface voxels)" << std::endl;
+  const SurfaceMatch sm = surface_match(map, scene_path, views, kHeadHeight);
+  ASSERT_GT(sm.truth, 1000u);
+  ASSERT_GT(sm.occupied, 1000u);
+  const double precision = sm.precision, recall = sm.recall;
+  std::cout << "precision " << precision << " recall " << recall << " (" << sm.occupied << " occupied, "
+            << sm.truth << " ground-truth surface voxels)" << std::endl;
   EXPECT_GE(precision, 0.95);
   EXPECT_GE(recall, 0.95);
 

@@ -7,6 +7,7 @@
 //   unrectified, a bad encoding, bad intrinsics): each refused and counted by reason, and the
 //   next, good pair becomes a cloud on sensor/cloud.
 #include "harness.hpp"
+#include "surface_match.hpp"
 
 #include "vsearch/core/geometry.hpp"
 #include "vsearch/sim/depth_camera.hpp"
@@ -28,23 +29,6 @@ namespace {
 
 using namespace std::chrono_literals;
 constexpr double kHeadHeight = 1.4;
-
-struct KeyHash {
-  std::size_t operator()(const octomap::OcTreeKey& k) const {
-    return (static_cast<std::size_t>(k[0]) << 32) ^ (static_cast<std::size_t>(k[1]) << 16) ^ k[2];
-  }
-};
-using KeySet = std::unordered_set<octomap::OcTreeKey, KeyHash>;
-
-bool near(const KeySet& set, const octomap::OcTreeKey& k) {
-  for (int dx = -1; dx <= 1; ++dx)
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dz = -1; dz <= 1; ++dz)
-        if (set.count(octomap::OcTreeKey(static_cast<uint16_t>(k[0] + dx), static_cast<uint16_t>(k[1] + dy),
-                                         static_cast<uint16_t>(k[2] + dz))))
-          return true;
-  return false;
-}
 
 TEST(Stereo, LookAroundFromThePairsMapsTheSeenSurfaces) {
   TempDir tmp("stereo-perception");
@@ -69,32 +53,12 @@ TEST(Stereo, LookAroundFromThePairsMapsTheSeenSurfaces) {
   ASSERT_TRUE(r && r->error_code == 0);
   const world::OccupancyMap map = world::OccupancyMap::load((tmp.path / "map.ot").string());
 
-  const sim::Scene scene = sim::Scene::load(scene_path);
-  sim::DepthCameraParams cam;
-  cam.noise_k = 0.0;
-  cam.outlier_fraction = 0.0;
-  KeySet truth;
-  for (const auto& v : views) {
-    const auto frame =
-        sim::render_depth(scene, core::sensor_pose({v.x, v.y, v.pan, v.tilt}, kHeadHeight), cam);
-    for (const auto& p : frame.points)
-      if (auto k = map.key_of(p.cast<double>())) truth.insert(*k);
-  }
-  KeySet occupied;
-  const world::DenseView dense = world::DenseView::of_known(map);
-  for (int z = 0; z < dense.dims().z(); ++z)
-    for (int y = 0; y < dense.dims().y(); ++y)
-      for (int x = 0; x < dense.dims().x(); ++x)
-        if (dense.at(x, y, z) == world::VoxelState::kOccupied) occupied.insert(dense.key(x, y, z));
-  ASSERT_GT(occupied.size(), 1000u);
-  std::size_t tp_precision = 0, tp_recall = 0;
-  for (const auto& k : occupied) tp_precision += near(truth, k);
-  for (const auto& k : truth) tp_recall += near(occupied, k);
-  const double precision = static_cast<double>(tp_precision) / occupied.size();
-  const double recall = static_cast<double>(tp_recall) / truth.size();
-  std::cout << "from stereo: precision " << precision << " recall " << recall << " (" << occupied.size()
-            << " occupied, " << truth.size()
-            << " ground-truth surface voxels; the rendered path's bar is 0.95)" << std::endl;
+  const SurfaceMatch sm = surface_match(map, scene_path, views, kHeadHeight);
+  ASSERT_GT(sm.occupied, 1000u);
+  const double precision = sm.precision, recall = sm.recall;
+  std::cout << "from stereo: precision " << precision << " recall " << recall << " (" << sm.occupied
+            << " occupied, " << sm.truth << " ground-truth surface voxels; the rendered path's bar is 0.95)"
+            << std::endl;
   EXPECT_GE(precision, 0.85);  // 0.886 measured (0.962 with stricter matching, which leaves the floor unseen)
   EXPECT_GE(recall, 0.8);      // 0.861: textureless and far surfaces are not matched
 }
