@@ -22,6 +22,17 @@ namespace vsearch::sim_plant {
 using namespace std::chrono_literals;
 
 namespace {
+
+// A camera's pinhole as a message; baseline 0 for the left camera alone.
+msg::CameraIntrinsics intrinsics_msg(const sim::Pinhole& c, double baseline) {
+  msg::CameraIntrinsics k;
+  k.fx(c.fx);
+  k.fy(c.fy);
+  k.cx(c.cx);
+  k.cy(c.cy);
+  k.baseline(baseline);
+  return k;
+}
 constexpr double kStep = 0.05;                // metres between checked poses
 
 // The key a view's noise is drawn with: where the camera is (x, y to 1 mm, pan and tilt to
@@ -342,13 +353,7 @@ void SimPlantNode::capture(std::uint64_t command_id, bool image) {
     m.header().seq(++seq_);
     m.view_id(view_id_);
     m.sensor_pose(cloud.sensor_pose());
-    msg::CameraIntrinsics k;
-    k.fx(im.camera.fx);
-    k.fy(im.camera.fy);
-    k.cx(im.camera.cx);
-    k.cy(im.camera.cy);
-    k.baseline(0);
-    m.intrinsics(k);
+    m.intrinsics(intrinsics_msg(im.camera, 0.0));
     m.width(static_cast<std::uint32_t>(im.camera.width));
     m.height(static_cast<std::uint32_t>(im.camera.height));
     m.encoding("mono8");
@@ -380,13 +385,7 @@ void SimPlantNode::publish_pair(const Eigen::Isometry3d& pose, std::uint64_t key
   m.header().frame_id("world");
   m.view_id(view_id_);
   m.sensor_pose(bus::to_msg(pose));
-  msg::CameraIntrinsics k;
-  k.fx(l.camera.fx);
-  k.fy(l.camera.fy);
-  k.cx(l.camera.cx);
-  k.cy(l.camera.cy);
-  k.baseline(config_.robot.baseline);
-  m.intrinsics(k);
+  m.intrinsics(intrinsics_msg(l.camera, config_.robot.baseline));
   m.width(static_cast<std::uint32_t>(l.camera.width));
   m.height(static_cast<std::uint32_t>(l.camera.height));
   m.encoding("mono8");

@@ -274,6 +274,20 @@ TEST(Reachable, TheRobotsCellComesFromTheVoxelColumnNotFromRounding) {
   EXPECT_EQ(a.mask[0], 1) << "config cell (0, 0) is 2D cell (0, 0)";
 }
 
+// A tracker's boundary voxels in key order, and those of a full rescan of the map.
+std::vector<VoxelKey> sorted_voxels(const BoundaryTracker& t) {
+  auto v = t.voxels();
+  std::sort(v.begin(), v.end(), [](const VoxelKey& p, const VoxelKey& q) {
+    return std::tie(p.x, p.y, p.z) < std::tie(q.x, q.y, q.z);
+  });
+  return v;
+}
+std::vector<VoxelKey> full_rescan(const world::OccupancyMap& map) {
+  BoundaryTracker full;
+  full.reset(map);
+  return sorted_voxels(full);
+}
+
 TEST(BoundaryTracker, UpdatesEqualAFullRescan) {
   world::OccupancyMap map;
   BoundaryTracker tracker;
@@ -288,12 +302,7 @@ TEST(BoundaryTracker, UpdatesEqualAFullRescan) {
     const std::size_t before = tracker.size();
     const auto change = tracker.update(map, delta);
     EXPECT_EQ(tracker.size(), before + change.added.size() - change.removed.size());
-    BoundaryTracker full;
-    full.reset(map);
-    auto a = tracker.voxels(), b = full.voxels();
-    auto key = [](const VoxelKey& v) { return std::tie(v.x, v.y, v.z); };
-    std::sort(a.begin(), a.end(), [&](const VoxelKey& p, const VoxelKey& q) { return key(p) < key(q); });
-    std::sort(b.begin(), b.end(), [&](const VoxelKey& p, const VoxelKey& q) { return key(p) < key(q); });
+    const auto a = sorted_voxels(tracker), b = full_rescan(map);
     ASSERT_EQ(a.size(), b.size()) << "view " << view;
     EXPECT_TRUE(a == b) << "view " << view;
   }
@@ -324,12 +333,7 @@ TEST(BoundaryTracker, AScatteredDeltaEqualsAFullRescan) {
     }
     map.apply_delta(d);
     tracker.update(map, d);
-    BoundaryTracker full;
-    full.reset(map);
-    auto a = tracker.voxels(), b = full.voxels();
-    auto key = [](const VoxelKey& v) { return std::tie(v.x, v.y, v.z); };
-    std::sort(a.begin(), a.end(), [&](const VoxelKey& p, const VoxelKey& q) { return key(p) < key(q); });
-    std::sort(b.begin(), b.end(), [&](const VoxelKey& p, const VoxelKey& q) { return key(p) < key(q); });
+    const auto a = sorted_voxels(tracker), b = full_rescan(map);
     EXPECT_TRUE(a == b) << "step " << step;
     EXPECT_GT(a.size(), 10u) << "step " << step;
   }
