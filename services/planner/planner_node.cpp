@@ -687,7 +687,8 @@ void PlannerNode::finish(const char* why) {
                        strategy_->rate(v, weights),
                        r->i_max,
                        true,
-                       strategy_->gain(v, weights)});
+                       strategy_->gain(v, weights),
+                       strategy_->detection_gain(v, weights)});
   }
   std::string reason = std::to_string(rated) + " of " + std::to_string(d.chosen.size()) + " rated (" + why + ")";
   // A digest of every rating (candidate, DP, Imin, Imax, N, NI): equal decisions rate equally.

@@ -97,8 +97,13 @@ std::optional<Goal> Mission::next_goal(Ways& ways, const std::optional<Eigen::Ve
     const Option o = options[next_option++];
     const auto& c = o.view;
     // NI's Imin / Imax term rates a view with a handful of unknown voxels, all in sight, as high
-    // as one that reveals a room: a view must be able to reveal min_expected_voxels to be worth it.
-    if (o.rated && o.i_max < rules.min_expected_voxels && !(rules.search && (mode != "wide" || exhausted))) {
+    // as one that reveals a room: a view must be able to reveal min_expected_voxels to be worth it,
+    // unless it is worth more for the chance of detecting the target than for what it reveals
+    // (small room seed 3: the view of a thing on the floor with p 0.46, seen already, skipped for
+    // 11 views while the robot looked at the ceiling).
+    const bool detects = o.detection > 0 && 2 * o.detection >= o.gain;
+    if (o.rated && o.i_max < rules.min_expected_voxels &&
+        !(rules.search && (mode != "wide" || exhausted || detects))) {
       counters.add("mission.low_information");
       continue;
     }

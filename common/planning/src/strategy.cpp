@@ -13,8 +13,9 @@ class Visibility : public Strategy {
   bool aims_at_places() const override { return true; }
   bool orders_places() const override { return true; }
   double gain(const RatedView& v, const Weights& w) const override {
-    return w.lambda_dp * v.dp + w.lambda_ni * v.ni;
+    return detection_gain(v, w) + w.lambda_ni * v.ni;
   }
+  double detection_gain(const RatedView& v, const Weights& w) const override { return w.lambda_dp * v.dp; }
   double rate(const RatedView& v, const Weights& w) override {
     const double g = gain(v, w);
     if (w.wide && w.cost_length_m > 0) return g / (1.0 + v.nf / w.cost_length_m);

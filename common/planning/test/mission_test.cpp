@@ -229,6 +229,33 @@ TEST(Mission, ASearchWhoseRichOptionsAreRepeatsGoesOnByDp) {
   EXPECT_FALSE(w.m.exhausted);
 }
 
+TEST(Mission, AViewWorthItsChanceOfDetectionIsTakenThoughItRevealsLittle) {
+  // Small room seed 3: the view of a thing on the floor (p 0.46), its place seen already, was
+  // skipped as low in information for 11 views while the robot looked at the ceiling.
+  auto rated = [](double x, double rf, std::uint32_t i_max, double detection) {
+    Option o = option(x, 1, 0, -30, rf, i_max);
+    o.gain = rf;
+    o.detection = detection;
+    return o;
+  };
+  Fixture w(true);
+  const auto g = w.next({rated(1, 10, 40, 9), rated(2, 5, 1000, 0)});
+  ASSERT_TRUE(g);
+  EXPECT_DOUBLE_EQ(g->walk.view.x, 1.0) << "a view mostly worth its chance of detection was skipped";
+  EXPECT_EQ(w.counters.get("mission.low_information"), 0u);
+  // Worth mostly what it reveals, and revealing little: skipped, as before.
+  Fixture n(true);
+  const auto h = n.next({rated(1, 10, 40, 4), rated(2, 5, 1000, 0)});
+  ASSERT_TRUE(h);
+  EXPECT_DOUBLE_EQ(h->walk.view.x, 2.0);
+  EXPECT_EQ(n.counters.get("mission.low_information"), 1u);
+  // Exploring, detection is no part of the worth.
+  Fixture e(false);
+  const auto x = e.next({rated(1, 10, 40, 9), rated(2, 5, 1000, 0)});
+  ASSERT_TRUE(x);
+  EXPECT_DOUBLE_EQ(x->walk.view.x, 2.0);
+}
+
 TEST(Mission, ADetectionIsConfirmedFirstThenFound) {
   Fixture f(true);
   f.m.reached({0, 0, 0, 0});

@@ -40,6 +40,11 @@ TEST(Strategy, OursIsEq2AndTheGainPerMotionInTheWideSearch) {
   EXPECT_GT(s->rate(v, w), s->rate(view(0.002, 0.5, 300, 8.0, 160.0), w));
   EXPECT_EQ(s->wide_lambda_dp(1e6), 1e6);
   EXPECT_FALSE(s->known_target());
+  // The chance of detection's part of the gain: lambda_dp DP.
+  EXPECT_DOUBLE_EQ(s->detection_gain(v, w), 2000.0);
+  EXPECT_DOUBLE_EQ(s->gain(v, w), 2500.0);
+  EXPECT_DOUBLE_EQ(make_strategy("random")->detection_gain(v, w), 0.0);
+  EXPECT_DOUBLE_EQ(make_strategy("imax")->detection_gain(v, w), 0.0);
 }
 
 TEST(Strategy, ExploreDropsDpInTheWideSearchOnly) {

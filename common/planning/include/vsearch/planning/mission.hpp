@@ -8,10 +8,11 @@
 //   Searching, when every option was skipped so, the options go again with repeats allowed: the
 //   budget, not the stall rules, ends a search.
 // - Options: a rated option whose Imax is below min_expected_voxels is not worth a view, except
-//   when a search goes on over what is known (deep, sweep); a goal without a walk on seen floor is
-//   kept as the best beyond unseen floor and looked at first (a view from where the seen floor
-//   ends) when the strategy finds it worth it (Strategy::worth_looking_first), else when nothing
-//   else has a walk; with no goal at all the robot looks around where it stands.
+//   when a search goes on over what is known (deep, sweep) or when the chance of detecting the
+//   target is most of its gain (a view of a place seen already, holding p); a goal without a walk on seen
+//   floor is kept as the best beyond unseen floor and looked at first (a view from where the seen floor ends)
+//   when the strategy finds it worth it (Strategy::worth_looking_first), else when nothing else has a walk;
+//   with no goal at all the robot looks around where it stands.
 // - Searching: wide (no detection: the strategy's lambda_dp_wide, lambda_ni), deep (a detection
 //   short of found_confidence: first a confirm view of it from its ring, then lambda_dp_deep,
 //   lambda_ni_deep), sweep (the reachable unknown exhausted, the best Imax below
@@ -61,6 +62,8 @@ struct Option {
   std::uint32_t i_max = 0;
   bool rated = false;  // false: ranked by visibility (nothing was rated)
   double gain = 0;     // the strategy's gain (Strategy::gain), for the order over places
+  double detection =
+      0;  // the part of gain that is the chance of detecting the target (Strategy::detection_gain)
 };
 
 // A view and the walk there (points on the floor, from the robot; empty: where it stands).

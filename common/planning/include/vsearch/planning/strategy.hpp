@@ -70,6 +70,10 @@ class Strategy {
   // order: what the score divides by the cost.
   virtual bool orders_places() const { return false; }
   virtual double gain(const RatedView&, const Weights&) const { return 0; }
+  // The part of gain that is the chance of detecting the target (ours: lambda_dp DP; 0 for a
+  // strategy that does not rate by DP): a view worth mostly that is worth taking although it
+  // reveals little (Mission::next_goal).
+  virtual double detection_gain(const RatedView&, const Weights&) const { return 0; }
 };
 
 // The strategies by name, ours first.
