@@ -57,6 +57,8 @@ void VisibilityMapConfig::validate() const {
                 "must be >= 0 (0: all local maxima)");
   core::require(std::isfinite(grid_chunk) && grid_chunk >= 0.1 && grid_chunk <= 1000, c, "grid_chunk",
                 grid_chunk, "must be in [0.1, 1000] metres");
+  core::require(std::isfinite(bridge) && bridge >= 0 && bridge <= 10, c, "bridge", bridge,
+                "must be in [0, 10] metres");
   core::require(std::isfinite(grid_margin) && grid_margin >= 0 && grid_margin <= 100, c, "grid_margin", grid_margin,
                 "must be in [0, 100] metres");
   core::require(std::isfinite(robot_move_threshold) && robot_move_threshold >= 0, c, "robot_move_threshold",
@@ -82,6 +84,7 @@ VisibilityMapConfig VisibilityMapConfig::from_json(const nlohmann::json& j) {
   r.get("z_floor", cfg.z_floor);
   r.get("blind_radius", cfg.blind_radius);
   r.get("unknown_walkable", cfg.unknown_walkable);
+  r.get("bridge", cfg.bridge);
   r.get("window_xy", cfg.window_xy);
   r.get("window_orientation", cfg.window_orientation);
   r.get("max_candidates", cfg.max_candidates);
@@ -104,6 +107,7 @@ nlohmann::json VisibilityMapConfig::to_json() const {
           {"z_floor", z_floor},
           {"blind_radius", blind_radius},
           {"unknown_walkable", unknown_walkable},
+          {"bridge", bridge},
           {"window_xy", window_xy},
           {"window_orientation", window_orientation},
           {"max_candidates", max_candidates},
@@ -143,6 +147,7 @@ visibility::ReachableParams VisibilityMapConfig::reachable_params() const {
   p.safety_margin = safety_margin;
   p.blind_radius = blind_radius;
   p.unknown_walkable = unknown_walkable;
+  p.bridge = bridge;
   return p;
 }
 

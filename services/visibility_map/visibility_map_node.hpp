@@ -63,6 +63,8 @@ struct VisibilityMapConfig {
   double blind_radius = 0.5;           // unknown floor walkable this near the robot: under its body (the
                                        // camera sees the floor from 0.3 m when it looks down)
   bool unknown_walkable = false;       // every unknown cell walkable (candidates may lie behind unseen walls)
+  double bridge = 1.0;                 // metres: unseen floor this near the area's cells joins its parts
+                                       // (visibility::ReachableParams::bridge; 0: never)
   int window_xy = 9;                   // local maxima window: cells (odd)...
   int window_orientation = 3;          // ...and pan / tilt bins (odd)
   std::int64_t max_candidates = 0;     // 0: all local maxima

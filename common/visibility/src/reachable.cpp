@@ -73,8 +73,24 @@ ReachableArea reachable_area(const world::Grid2D& g, const ConfigGrid& grid, dou
       walkable.at<std::uint8_t>(y, x) = (x == rx && y == ry) ||
                                         (open && (d >= inflate || (blind && d >= clearance)));
     }
+  // Bridges over unseen floor (unknown or partly seen, clear of the inflated obstacles, near a
+  // walkable cell): they join the area's parts, and are no part of it.
+  cv::Mat joined = walkable;
+  if (params.bridge > 0) {
+    cv::Mat to_walkable;
+    cv::distanceTransform(walkable == 0, to_walkable, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+    const float reach = static_cast<float>(params.bridge / res);
+    joined = walkable.clone();
+    for (int y = 0; y < g.height; ++y)
+      for (int x = 0; x < g.width; ++x) {
+        const auto c = static_cast<world::Cell2D>(cells.at<std::uint8_t>(y, x));
+        if ((c == world::Cell2D::kUnknown || c == world::Cell2D::kSeen) && dist.at<float>(y, x) >= inflate &&
+            to_walkable.at<float>(y, x) <= reach)
+          joined.at<std::uint8_t>(y, x) = 1;
+      }
+  }
   cv::Mat labels;
-  cv::connectedComponents(walkable, labels, 4, CV_32S);
+  cv::connectedComponents(joined, labels, 4, CV_32S);
   const int mine = labels.at<int>(ry, rx);
   // Config cell (ix, iy) is 2D cell (ix + ox, iy + oy): both grids are aligned with the voxel columns.
   const int ox = static_cast<int>(grid.key_x0 - 32768 - kx0);
@@ -83,7 +99,7 @@ ReachableArea reachable_area(const world::Grid2D& g, const ConfigGrid& grid, dou
     for (int ix = 0; ix < grid.nx; ++ix) {
       const int x = ix + ox, y = iy + oy;
       if (x < 0 || y < 0 || x >= g.width || y >= g.height) continue;
-      if (labels.at<int>(y, x) == mine) {
+      if (walkable.at<std::uint8_t>(y, x) && labels.at<int>(y, x) == mine) {
         out.mask[static_cast<std::size_t>(iy) * grid.nx + ix] = 1;
         ++out.cells;
       }

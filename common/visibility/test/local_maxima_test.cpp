@@ -240,6 +240,42 @@ TEST(Reachable, UnknownIsWalkableOnlyWhereTheRobotCannotSee) {
   EXPECT_FALSE(c.mask[1 * 40 + 12]) << "the strip beyond the blind radius";
 }
 
+// Floor merely shadowed (a band of unknown or partly seen cells) does not close the way to the
+// free floor beyond with a bridge: the free cells beyond join the area, the band's cells do not,
+// a band wider than two bridges still closes it, and a band through an obstacle's inflation is
+// no way either.
+TEST(Reachable, ABridgeCrossesShadowedFloorToTheFreeFloorBeyond) {
+  const ConfigGrid cg = ConfigGrid::covering(0.05, 0.025, 0.025, 1.975, 0.975);
+  ReachableParams p;
+  p.footprint_radius = 0.1;
+  p.safety_margin = 0.05;
+  p.blind_radius = 0.1;
+  auto banded = [](int from, int to, world::Cell2D kind) {
+    world::Grid2D g = room(20);  // the wall's door spans the whole height: no wall
+    for (int y = 0; y < 20; ++y) {
+      g.cells[y * 40 + 20] = 0;
+      for (int x = from; x <= to; ++x) g.cells[y * 40 + x] = static_cast<std::uint8_t>(kind);
+    }
+    return g;
+  };
+  const auto narrow = banded(12, 15, world::Cell2D::kUnknown);  // 0.2 m of unknown
+  EXPECT_FALSE(reachable_area(narrow, cg, 0.325, 0.525, p).mask[10 * 40 + 30]) << "no bridge: closed";
+  p.bridge = 0.3;
+  const auto a = reachable_area(narrow, cg, 0.325, 0.525, p);
+  ASSERT_TRUE(a.ok()) << a.error;
+  EXPECT_TRUE(a.mask[10 * 40 + 30]) << "the free floor beyond the band";
+  EXPECT_FALSE(a.mask[10 * 40 + 13]) << "the band itself is no candidate's place";
+  EXPECT_TRUE(reachable_area(banded(12, 15, world::Cell2D::kSeen), cg, 0.325, 0.525, p).mask[10 * 40 + 30])
+      << "partly seen floor is bridged as unknown is";
+  EXPECT_FALSE(
+      reachable_area(banded(10, 25, world::Cell2D::kUnknown), cg, 0.325, 0.525, p).mask[10 * 40 + 30])
+      << "0.8 m of unknown is more than two bridges of 0.3 m";
+  // An obstacle in the band (a table leg seen): the band is crossed where it is clear of it only.
+  world::Grid2D leg = narrow;
+  for (int y = 0; y < 20; ++y) leg.cells[y * 40 + 14] = 1;  // a wall inside the band, the whole height
+  EXPECT_FALSE(reachable_area(leg, cg, 0.325, 0.525, p).mask[10 * 40 + 30]) << "through an obstacle";
+}
+
 // Obstacle cells under the robot's footprint are sensor artefacts: ignored (its own cell too).
 TEST(Reachable, ObstaclesUnderTheRobotAreIgnored) {
   world::Grid2D g = room(10);
