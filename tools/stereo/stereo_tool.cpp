@@ -22,7 +22,8 @@ int main(int argc, char** argv) {
               "LEFT RIGHT: the disparity of a rectified stereo pair (StereoSGBM), and its points");
   cli.option("out", "", "the disparity, a 16-bit PNG in 1/16 pixel (invalid: 0)")
       .option("config", "",
-              "stereo parameters (JSON: baseline, num_disparities, block_size, ...; see common/stereo)")
+              "stereo parameters (JSON: baseline, num_disparities, block_size, ...; see common/stereo; "
+              "without num_disparities the range comes from the pair's matched features)")
       .option("cloud", "", "the points as a binary PCD file (needs the camera)")
       .option("camera", "", "fx,fy,cx,cy in pixels (default: a 33-degree horizontal field of view, centred)")
       .option("matcher", "sgbm", "sgbm (StereoSGBM) or bm (plain StereoBM)");
@@ -38,9 +39,11 @@ int main(int argc, char** argv) {
     const std::string matcher = cli.get("matcher");
     if (matcher != "sgbm" && matcher != "bm")
       throw vc::CliError("vsearch_stereo: --matcher must be sgbm or bm, not '" + matcher + "'");
-    const vs::StereoParams p = cli.has("config")
-                                   ? vs::StereoParams::from_json(vc::read_json_file(cli.get("config")))
-                                   : vs::StereoParams{};
+    // A rig's pair of any size: the disparity range from the pair unless the config gives one.
+    const nlohmann::json config =
+        cli.has("config") ? vc::read_json_file(cli.get("config")) : nlohmann::json::object();
+    vs::StereoParams p = vs::StereoParams::from_json(config);
+    if (!config.contains("num_disparities")) p.num_disparities = 0;
     vs::Image left, right;
     std::string why;
     if (!vs::read_grey_png(cli.positional()[0], left, why) ||
@@ -60,7 +63,8 @@ int main(int argc, char** argv) {
     }
     std::cout << "disparity " << r.disparity.width << " x " << r.disparity.height << ", "
               << static_cast<int>(std::lround(100 * r.disparity.valid_fraction)) << " % valid, rows within "
-              << r.row_error << " px: " << cli.get("out") << "\n";
+              << r.row_error << " px, disparities " << p.min_disparity << ".."
+              << p.min_disparity + r.num_disparities - 1 << ": " << cli.get("out") << "\n";
     if (cli.has("cloud")) {
       vs::Intrinsics k;
       if (cli.has("camera")) {

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # vsearch_stereo on files: a rendered lab pair (vsearch_stereo_pair) gives a 16-bit disparity PNG
-# and a PCD cloud; a missing image, a pair of two sizes and a bad config are each refused with one
-# line naming what was wrong (exit 1); --help exits 0.
+# and a PCD cloud, the disparity range taken from the pair; a missing image, a pair of two sizes
+# and a bad config are each refused with one line naming what was wrong (exit 1); --help exits 0.
 #   tools/stereo/stereo_tool_test.sh BIN_DIR DEPLOY_DIR
 set -euo pipefail
 bin=${1:?usage: stereo_tool_test.sh BIN_DIR DEPLOY_DIR}
@@ -19,6 +19,9 @@ out=$("$bin/vsearch_stereo" "$tmp/pair/left.png" "$tmp/pair/right.png" --out "$t
 echo "$out"
 valid=$(echo "$out" | sed -n 's/.*, \([0-9]*\) % valid.*/\1/p')
 [ -n "$valid" ] && [ "$valid" -ge 60 ] || fail "only ${valid:-?} % of the disparities are valid"
+# Without num_disparities in a config the range comes from the pair (a multiple of 16).
+range=$(echo "$out" | sed -n 's/.*disparities 0\.\.\([0-9]*\):.*/\1/p')
+[ -n "$range" ] && [ $(((range + 1) % 16)) -eq 0 ] || fail "no disparity range from the pair in '$out'"
 # The PNG's IHDR: bit depth at byte 24, colour type at byte 25 (0: grey).
 ihdr=$(od -An -tu1 -j24 -N2 "$tmp/d.png" | tr -s ' ')
 [ "$ihdr" = " 16 0" ] || fail "the disparity is not a 16-bit grey PNG (bit depth, colour type:$ihdr)"

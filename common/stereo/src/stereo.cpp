@@ -44,8 +44,10 @@ void StereoParams::validate() const {
           "must be in (0, 10] metres");
   require(min_disparity >= -1024 && min_disparity <= 1024, kContext, "min_disparity", min_disparity,
           "must be in -1024..1024 pixels");
-  require(num_disparities >= 16 && num_disparities <= 1024 && num_disparities % 16 == 0, kContext,
-          "num_disparities", num_disparities, "must be a multiple of 16 in 16..1024");
+  require(
+      num_disparities == 0 || (num_disparities >= 16 && num_disparities <= 1024 && num_disparities % 16 == 0),
+      kContext, "num_disparities", num_disparities,
+      "must be a multiple of 16 in 16..1024 (0: from the pair)");
   require(block_size >= 1 && block_size <= 31 && block_size % 2 == 1, kContext, "block_size", block_size,
           "must be odd, in 1..31 pixels");
   require(p1 >= 0 && p2 >= 0 && (p1 == 0 || p2 == 0 || p2 > p1), kContext, "p2", p2,
@@ -118,8 +120,16 @@ nlohmann::json StereoParams::to_json() const {
           {"check_features", check_features}};
 }
 
-double row_error(const Image& left, const Image& right, int features) {
-  if (!well_formed(left) || !well_formed(right) || features <= 0) return -1.0;
+namespace {
+
+// Features matched left to right: their row differences and disparities (pixels).
+struct Matches {
+  std::vector<double> dy, dx;
+};
+
+Matches orb_matches(const Image& left, const Image& right, int features) {
+  Matches out;
+  if (!well_formed(left) || !well_formed(right) || features <= 0) return out;
   // Keypoints of ORB's two finest pyramid levels only (coarser ones sit on a grid of 1.2^level
   // pixels), matched both ways with Lowe's ratio test: in repetitive texture a lone nearest
   // neighbour is often the wrong copy, and its row says nothing about the rig.
@@ -128,12 +138,11 @@ double row_error(const Image& left, const Image& right, int features) {
   cv::Mat dl, dr;
   orb->detectAndCompute(as_mat(left), cv::noArray(), kl, dl);
   orb->detectAndCompute(as_mat(right), cv::noArray(), kr, dr);
-  if (dl.rows < 2 || dr.rows < 2) return -1.0;
+  if (dl.rows < 2 || dr.rows < 2) return out;
   cv::BFMatcher matcher(cv::NORM_HAMMING);
   std::vector<std::vector<cv::DMatch>> lr, rl;
   matcher.knnMatch(dl, dr, lr, 2);
   matcher.knnMatch(dr, dl, rl, 2);
-  std::vector<double> dy;
   for (const auto& m : lr) {
     if (m.size() < 2 || m[0].distance > 0.8f * m[1].distance) continue;
     const auto& back = rl[static_cast<std::size_t>(m[0].trainIdx)];
@@ -141,11 +150,36 @@ double row_error(const Image& left, const Image& right, int features) {
     const cv::KeyPoint& a = kl[static_cast<std::size_t>(m[0].queryIdx)];
     const cv::KeyPoint& b = kr[static_cast<std::size_t>(m[0].trainIdx)];
     if (a.octave > 1 || b.octave > 1) continue;
-    dy.push_back(std::fabs(a.pt.y - b.pt.y));
+    out.dy.push_back(std::fabs(a.pt.y - b.pt.y));
+    out.dx.push_back(a.pt.x - b.pt.x);
   }
-  if (dy.size() < 12) return -1.0;
+  return out;
+}
+
+constexpr std::size_t kMinMatches = 12;
+
+double median_row_error(std::vector<double> dy) {
+  if (dy.size() < kMinMatches) return -1.0;
   std::nth_element(dy.begin(), dy.begin() + static_cast<std::ptrdiff_t>(dy.size() / 2), dy.end());
   return dy[dy.size() / 2];
+}
+
+}  // namespace
+
+double row_error(const Image& left, const Image& right, int features) {
+  return median_row_error(orb_matches(left, right, features).dy);
+}
+
+int disparities_from_matches(std::vector<double> d, int width) {
+  const int most = std::max(16, std::min(1024, width / 2 / 16 * 16));
+  int n = width / 4 / 16 * 16;
+  if (d.size() >= kMinMatches) {
+    const auto k = static_cast<std::ptrdiff_t>(std::floor(0.98 * static_cast<double>(d.size() - 1)));
+    std::nth_element(d.begin(), d.begin() + k, d.end());
+    const double largest = std::max(0.0, d[static_cast<std::size_t>(k)]);
+    n = static_cast<int>(std::ceil((1.25 * largest + 16.0) / 16.0)) * 16;
+  }
+  return std::clamp(n, 16, most);
 }
 
 Result disparity(const Image& left, const Image& right, const StereoParams& p, Matcher matcher) {
@@ -161,13 +195,25 @@ Result disparity(const Image& left, const Image& right, const StereoParams& p, M
   if (left.width != right.width || left.height != right.height)
     return refuse("rejected.size_mismatch", "the left image is " + size_of(left) + ", the right one " +
                                                 size_of(right) + ": a pair has one size");
-  if (left.width < p.num_disparities + p.block_size)
-    return refuse("rejected.too_small", "the images are " + size_of(left) +
-                                            ": narrower than num_disparities (" +
-                                            std::to_string(p.num_disparities) + ") plus the block");
+  if (left.width < std::max(16, p.num_disparities) + p.block_size)
+    return refuse("rejected.too_small",
+                  "the images are " + size_of(left) + ": narrower than num_disparities (" +
+                      std::to_string(std::max(16, p.num_disparities)) + ") plus the block");
   Result r;
+  Matches matches;
+  if (p.check_features > 0 || p.num_disparities == 0)
+    matches = orb_matches(left, right, p.check_features > 0 ? p.check_features : 500);
+  if (p.num_disparities > 0) {
+    r.num_disparities = p.num_disparities;
+  } else {  // from the matches on one row (a wrong match rarely keeps the row)
+    std::vector<double> on_row;
+    for (std::size_t i = 0; i < matches.dx.size(); ++i)
+      if (matches.dy[i] <= std::max(2.0, p.max_row_error)) on_row.push_back(matches.dx[i]);
+    r.num_disparities = disparities_from_matches(std::move(on_row), left.width);
+  }
+  r.num_disparities = std::min(r.num_disparities, (left.width - p.block_size) / 16 * 16);
   if (p.check_features > 0) {
-    r.row_error = row_error(left, right, p.check_features);
+    r.row_error = median_row_error(matches.dy);
     if (r.row_error > p.max_row_error) {
       Result bad =
           refuse("rejected.unrectified", "the pair is not rectified: matched features differ by " +
@@ -184,14 +230,14 @@ Result disparity(const Image& left, const Image& right, const StereoParams& p, M
                      : p.mode == "sgbm3way" ? cv::StereoSGBM::MODE_SGBM_3WAY
                                             : cv::StereoSGBM::MODE_SGBM;
     auto sgbm =
-        cv::StereoSGBM::create(p.min_disparity, p.num_disparities, p.block_size, p.p1 > 0 ? p.p1 : 8 * area,
+        cv::StereoSGBM::create(p.min_disparity, r.num_disparities, p.block_size, p.p1 > 0 ? p.p1 : 8 * area,
                                p.p2 > 0 ? p.p2 : 32 * area, p.disp12_max_diff, p.pre_filter_cap,
                                p.uniqueness_ratio, p.speckle_window, p.speckle_range, mode);
     sgbm->compute(as_mat(left), as_mat(right), disp);
   } else {
     // StereoBM's own window: at least 15 pixels (a 5-pixel block matches too little texture to
     // pass its uniqueness test), as its users set it.
-    auto bm = cv::StereoBM::create(p.num_disparities, std::max(15, p.block_size | 1));
+    auto bm = cv::StereoBM::create(r.num_disparities, std::max(15, p.block_size | 1));
     bm->setMinDisparity(p.min_disparity);
     bm->setUniquenessRatio(p.uniqueness_ratio);
     bm->setSpeckleWindowSize(p.speckle_window);

@@ -160,6 +160,87 @@ TEST(Stereo, ARealPhotographShiftedByAKnownDisparity) {
   EXPECT_EQ(bad.counter, "rejected.unrectified");
 }
 
+// A real rig's pair need not fit the head's range: num_disparities 0 takes it from the pair's
+// matched features. Two real photographs as two layers: the scene far (16 px) and the box near
+// (130 px, beyond the head's 96). With the range from the pair both layers are measured; with 96
+// the near one is not.
+TEST(Stereo, TheDisparityRangeComesFromThePair) {
+  Image scene, box;
+  std::string why;
+  if (!read_grey_png(VSEARCH_DATA_DIR "/images/box_in_scene.png", scene, why) ||
+      !read_grey_png(VSEARCH_DATA_DIR "/images/box.png", box, why))
+    GTEST_SKIP() << why << " (the shared data is not here)";
+  constexpr int kFar = 16, kNear = 130, kU0 = 260, kW = 160, kV0 = 60, kH = 200;
+  ASSERT_GE(scene.width, kU0 + kW + 8);
+  ASSERT_GE(box.width, kW);
+  ASSERT_GE(box.height, kH - 40);
+  const int w = scene.width, h = scene.height;
+  auto near_at = [&](int u, int v) {  // the box's photo in the left image's [kU0, kU0 + kW) x [kV0, kV0 + kH)
+    return box.grey[static_cast<std::size_t>(std::clamp(v - kV0, 0, box.height - 1)) * box.width + (u - kU0)];
+  };
+  auto in_near = [&](int u, int v) { return u >= kU0 && u < kU0 + kW && v >= kV0 && v < kV0 + kH; };
+  auto far_at = [&](int u, int v) {
+    return scene.grey[static_cast<std::size_t>(v) * w + std::clamp(u, 0, w - 1)];
+  };
+  Image left = scene, right = scene;
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      left.grey[static_cast<std::size_t>(v) * w + u] = in_near(u, v) ? near_at(u, v) : far_at(u, v);
+      right.grey[static_cast<std::size_t>(v) * w + u] =
+          in_near(u + kNear, v) ? near_at(u + kNear, v) : far_at(u + kFar, v);
+    }
+  auto shares = [&](const Result& r, double& near_share, double& far_share) {
+    std::size_t near_n = 0, near_ok = 0, far_n = 0, far_ok = 0;
+    for (int v = kV0 + 8; v < kV0 + kH - 8; ++v)
+      for (int u = 0; u < w; ++u) {
+        const double d = r.disparity.value[static_cast<std::size_t>(v) * w + u] / 16.0;
+        if (u >= kU0 + 8 && u < kU0 + kW - 8) {
+          ++near_n;
+          near_ok += d >= 1.0 && std::fabs(d - kNear) <= 1.0;
+        } else if (u >= kU0 + kW + 8 && u < w - kFar) {  // beyond the box: the scene, seen by both
+          ++far_n;
+          far_ok += d >= 1.0 && std::fabs(d - kFar) <= 1.0;
+        }
+      }
+    near_share = static_cast<double>(near_ok) / static_cast<double>(std::max<std::size_t>(1, near_n));
+    far_share = static_cast<double>(far_ok) / static_cast<double>(std::max<std::size_t>(1, far_n));
+  };
+  StereoParams p;
+  p.num_disparities = 0;
+  const Result r = disparity(left, right, p);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_GE(r.num_disparities, kNear + 16);
+  EXPECT_LE(r.num_disparities, w / 2);
+  EXPECT_EQ(r.num_disparities % 16, 0);
+  double near_share = 0, far_share = 0;
+  shares(r, near_share, far_share);
+  std::printf(
+      "two layers (%d and %d px): range 0..%d from the pair, %.3f of the near layer and %.3f of the far "
+      "one within 1 px\n",
+      kNear, kFar, r.num_disparities - 1, near_share, far_share);
+  EXPECT_GT(near_share, 0.8);
+  EXPECT_GT(far_share, 0.8);
+  p.num_disparities = 96;
+  const Result head = disparity(left, right, p);
+  ASSERT_TRUE(head.ok) << head.error;
+  shares(head, near_share, far_share);
+  std::printf("the same with the head's 96: %.3f of the near layer within 1 px\n", near_share);
+  EXPECT_LT(near_share, 0.1);
+}
+
+TEST(Stereo, TheRangeFromMatchesIsAMultipleOf16WithinHalfTheWidth) {
+  EXPECT_EQ(disparities_from_matches({}, 640), 160) << "too few matches: a quarter of the width";
+  std::vector<double> d(100, 40.0);
+  EXPECT_EQ(disparities_from_matches(d, 640), 80);  // 1.25 x 40 + 16 = 66 -> 80
+  d.assign(100, 300.0);
+  EXPECT_EQ(disparities_from_matches(d, 640), 320) << "at most half the width";
+  d.assign(100, -5.0);
+  EXPECT_EQ(disparities_from_matches(d, 640), 16);
+  d.assign(100, 10.0);
+  d[0] = d[1] = 500;  // two wrong matches of 100: above the 98th percentile
+  EXPECT_EQ(disparities_from_matches(d, 640), 32);
+}
+
 // Rendered pairs are rectified: at 40 seeded poses over the lab (any pan, tilts from 60 degrees
 // down to 20 up) the check never refuses one (a search stalled on such a false refusal).
 TEST(Stereo, RenderedPairsAreNeverRefusedAsUnrectified) {
@@ -209,6 +290,7 @@ TEST(Stereo, BadPairsAreRefusedAndNamed) {
 
 TEST(Stereo, ParamsFromJsonNameTheirKey) {
   EXPECT_EQ(StereoParams::from_json({{"num_disparities", 128}}).num_disparities, 128);
+  EXPECT_EQ(StereoParams::from_json({{"num_disparities", 0}}).num_disparities, 0);  // from the pair
   auto bad = [](const nlohmann::json& j, const std::string& key) {
     try {
       StereoParams::from_json(j);

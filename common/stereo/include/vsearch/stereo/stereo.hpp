@@ -35,7 +35,11 @@ struct StereoParams {
   double baseline = 0.14;  // metres: HRP-2's head cameras
   // StereoSGBM (disparities in [min_disparity, min_disparity + num_disparities), 1/16 px)
   int min_disparity = 0;
-  int num_disparities = 96;  // a multiple of 16: 0.14 m x 555 px / 96 = 0.8 m nearest at 640 px wide
+  // A multiple of 16: 0.14 m x 555 px / 96 = 0.8 m nearest at 640 px wide. 0: from the pair (a
+  // real rig's pair of any size and depth): the ORB features matched left to right, the largest of
+  // their disparities (the 98th percentile) plus a quarter and 16 px, a multiple of 16 at most
+  // half the width; a quarter of the width when fewer than 12 match.
+  int num_disparities = 96;
   int block_size = 5;        // odd
   int p1 = 0, p2 = 0;        // smoothness; 0: 8 and 32 x channels x block_size^2
   int disp12_max_diff = 1;   // left-right check, pixels (< 0: off)
@@ -75,6 +79,7 @@ struct Result {
   std::string error;    // on refusal: what was wrong
   Disparity disparity;
   double row_error = 0;  // the check's median |row difference| (pixels), 0 when not checked
+  int num_disparities = 0;  // the range searched (params' num_disparities, or from the pair)
 };
 
 enum class Matcher { kSgbm, kBm };
@@ -86,6 +91,10 @@ Result disparity(const Image& left, const Image& right, const StereoParams& para
 // The rectification check alone: the median |row difference| of matched features (pixels), or a
 // negative value when too few features matched to tell (fewer than 12).
 double row_error(const Image& left, const Image& right, int features);
+
+// The disparity range for num_disparities 0 (see StereoParams): from the matched features'
+// disparities (left x - right x, pixels), for images `width` wide.
+int disparities_from_matches(std::vector<double> disparities, int width);
 
 // Depth of a disparity d (pixels): fx baseline / d.
 inline double depth_of(double d, const Intrinsics& k, const StereoParams& p) { return k.fx * p.baseline / d; }
