@@ -90,6 +90,9 @@ void PlannerConfig::validate() const {
   core::require(max_refusals >= 1 && max_refusals <= 10000, c, "max_refusals", max_refusals, "must be in 1..10000");
   core::require(std::isfinite(view_timeout_s) && view_timeout_s >= 1 && view_timeout_s <= 36000, c, "view_timeout_s",
                 view_timeout_s, "must be in [1, 36000] s");
+  core::require(
+      std::isfinite(view_data_timeout_s) && view_data_timeout_s >= 0.5 && view_data_timeout_s <= 36000, c,
+      "view_data_timeout_s", view_data_timeout_s, "must be in [0.5, 36000] s");
 }
 
 PlannerConfig PlannerConfig::from_json(const nlohmann::json& j) {
@@ -119,6 +122,7 @@ PlannerConfig PlannerConfig::from_json(const nlohmann::json& j) {
   r.get("repeat_angle_deg", cfg.repeat_angle_deg);
   r.get("max_refusals", cfg.max_refusals);
   r.get("view_timeout_s", cfg.view_timeout_s);
+  r.get("view_data_timeout_s", cfg.view_data_timeout_s);
   r.get("strategy", cfg.strategy);
   r.get("seed", cfg.seed);
   r.get("lambda_dp_wide", cfg.lambda_dp_wide);
@@ -172,6 +176,7 @@ nlohmann::json PlannerConfig::to_json() const {
           {"repeat_angle_deg", repeat_angle_deg},
           {"max_refusals", max_refusals},
           {"view_timeout_s", view_timeout_s},
+          {"view_data_timeout_s", view_data_timeout_s},
           {"strategy", strategy},
           {"seed", seed},
           {"lambda_dp_wide", lambda_dp_wide},
@@ -1058,6 +1063,25 @@ void PlannerNode::handle(const msg::TargetBelief& b) {
   if (m.phase == Phase::kWaitBelief && b.view_id() >= m.awaited_view) after_view();
 }
 
+// The view was taken but its map version (its depth refused by the stereo service, or lost) or
+// its target belief did not come: the view revealed nothing the planner knows of, is not counted as
+// "nothing new" (that ends an exploration), and the mission goes on from what it has.
+void PlannerNode::view_data_missing() {
+  Mission& m = mission_;
+  const bool no_map = m.phase == Phase::kWaitMapInfo;
+  counters_.add(no_map ? "mission.view_without_map" : "mission.view_without_belief");
+  core::log_warn("mission: view id ", m.awaited_view, ": no ", no_map ? "map version" : "target belief",
+                 " in ", config_.view_data_timeout_s, " s (",
+                 no_map ? "its depth refused or lost" : "the belief lost",
+                 "): it revealed nothing known here, the mission goes on");
+  if (no_map) {
+    m.last_revealed = 0;
+    m.integrated(0, false, counters_);
+    m.taken_again = false;
+  }
+  after_view();
+}
+
 void PlannerNode::after_view() {
   Mission& m = mission_;
   std::optional<planning::BeliefSummary> belief;
@@ -1184,7 +1208,13 @@ void PlannerNode::end_mission(const std::string& state_in, const std::string& re
 
 void PlannerNode::check_mission_timeout() {
   if (!mission_active() || decision_) return;
-  if (Clock::now() - mission_.phase_since < std::chrono::duration<double>(config_.view_timeout_s)) return;
+  const auto waited = Clock::now() - mission_.phase_since;
+  if ((mission_.phase == Phase::kWaitMapInfo || mission_.phase == Phase::kWaitBelief) &&
+      waited >= std::chrono::duration<double>(config_.view_data_timeout_s)) {
+    view_data_missing();
+    return;
+  }
+  if (waited < std::chrono::duration<double>(config_.view_timeout_s)) return;
   static const char* names[] = {"idle", "the gateway's answer", "the view's map version", "the view's target belief",
                                 "candidates of the view's map version", "deciding", "done"};
   end_mission("failed", std::string("no progress for ") + std::to_string(config_.view_timeout_s) + " s waiting for " +

@@ -129,7 +129,9 @@ struct PlannerConfig {
   double repeat_distance = 0.3;       // metres: a goal this near a view taken, ...
   double repeat_angle_deg = 20;       // ...looking this near the same way (pan; searching, tilt too), is a repeat
   int max_refusals = 20;              // next views refused in a row (no view reached between) that end the mission
-  double view_timeout_s = 120;        // the gateway's answer, the view's map version, its candidates
+  double view_timeout_s = 120;        // the gateway's answer, the candidates: none by then fails the mission
+  double view_data_timeout_s = 10;    // a view's map version or belief not come by then: the view
+                                      // revealed nothing (its depth refused or lost), the mission goes on
   // the search
   std::string strategy = "visibility";  // "visibility" (ours), "random", "nearest_frontier", "imax", "oracle"
                                         // (knows oracle_target: the lower bound), "explore" (ours, lambda_dp 0 wide)
@@ -248,6 +250,7 @@ class PlannerNode {
   void wait_for_candidates();         // the view is done: wait for the next decision's candidates
   void decide_on_early_candidates();  // candidates that waited for the robot's state or the map
   void add_place_views(Decision& d);
+  void view_data_missing();
   void after_view();  // the view's map version (and belief, searching) came: end or decide
   // The rules of a mission of budget views (a search or not) from the configuration.
   planning::MissionRules mission_rules(std::uint32_t budget, bool search) const;

@@ -15,7 +15,7 @@ vsearch_test(perception_loop_test LABEL integration TIMEOUT 240
   SOURCES perception_loop_test.cpp DEPS vsearch_surface_match)
 vsearch_test(stereo_integration_test LABEL integration TIMEOUT 240
   SOURCES stereo_test.cpp DEPS vsearch_surface_match)
-add_dependencies(stereo_integration_test sim_plant map_server stereo)
+add_dependencies(stereo_integration_test sim_plant map_server stereo vsearch)
 set_tests_properties(stereo_integration_test PROPERTIES RUN_SERIAL TRUE)
 vsearch_test(bad_input_test LABEL component TIMEOUT 120
   SOURCES bad_input_test.cpp DEPS vsearch_test_harness vsearch_world_model)

@@ -6,6 +6,9 @@
 // - Domain 81: the stereo service alone, sent bad pairs (two sizes, no right image, truncated,
 //   unrectified, a bad encoding, bad intrinsics): each refused and counted by reason, and the
 //   next, good pair becomes a cloud on sensor/cloud.
+// - Domain 82: a whole `vsearch explore --depth stereo` whose stereo config keeps only depths of
+//   2.4-2.6 m: views that see nothing there have no cloud, and the mission goes on past each of
+//   them (the planner's view_data_timeout_s) to its budget instead of failing.
 #include "harness.hpp"
 #include "surface_match.hpp"
 
@@ -22,6 +25,7 @@
 #include <vsearch/msg/sensingPubSubTypes.h>
 
 #include <atomic>
+#include <fstream>
 #include <unordered_set>
 
 namespace vsearch::testing {
@@ -152,6 +156,48 @@ TEST(Stereo, BadPairsAreRefusedAndCountedTheNextIsMapped) {
   EXPECT_EQ(last_view.load(), 6u);
   EXPECT_TRUE(
       process::Supervisor::wait_until([&] { return h.monitor.counter("stereo", "pairs") == 6; }, 10s));
+}
+
+TEST(Stereo, AViewWithoutACloudDoesNotEndTheMission) {
+  TempDir tmp("stereo-mission");
+  namespace fs = std::filesystem;
+  const fs::path stereo_config = tmp.path / "stereo.json", planner_config = tmp.path / "planner.json";
+  std::ofstream(stereo_config) << nlohmann::json{{"min_range", 2.4}, {"max_range", 2.6}}.dump();
+  std::ofstream(planner_config) << nlohmann::json{{"view_data_timeout_s", 2.0}}.dump();
+  const fs::path out = tmp.path / "out";
+  const auto run = process::run_command({std::string(VSEARCH_BIN_DIR) + "/vsearch",
+                                         "explore",
+                                         "--scene",
+                                         std::string(VSEARCH_DEPLOY_DIR) + "/scenes/small_room.json",
+                                         "--views",
+                                         "6",
+                                         "--depth",
+                                         "stereo",
+                                         "--stereo-config",
+                                         stereo_config.string(),
+                                         "--planner-config",
+                                         planner_config.string(),
+                                         "--no-observable",
+                                         "--no-record",
+                                         "--workers",
+                                         "1",
+                                         "--domain",
+                                         "82",
+                                         "--out",
+                                         out.string()},
+                                        180s);
+  ASSERT_FALSE(run.timed_out) << run.output;
+  ASSERT_EQ(run.status.kind, process::ExitKind::kExited) << run.output;
+  EXPECT_EQ(run.status.code, 0) << run.output;
+  std::ifstream in(out / "metrics.json");
+  ASSERT_TRUE(in) << run.output;
+  const auto m = nlohmann::json::parse(in);
+  EXPECT_EQ(m.value("end_reason", ""), "view budget spent (6 views)") << run.output;
+  const auto counters = m["planner"]["counters"];
+  const std::uint64_t missing = counters.value("mission.view_without_map", 0);
+  std::cout << missing << " of 6 views without a cloud; the mission ended: " << m.value("end_reason", "")
+            << "\n";
+  EXPECT_GE(missing, 1u) << "no view lost its cloud: the case is not exercised\n" << run.output;
 }
 
 }  // namespace

@@ -189,6 +189,9 @@ int mission_main(int argc, char** argv, bool search) {
       .option("depth", "rendered",
               "where the map's depth comes from: rendered (the simulator's depth camera) or stereo (the "
               "head's rectified pair, the stereo service: StereoSGBM)")
+      .option("stereo-config", "",
+              "the stereo service's config file (JSON, keys as `stereo --print-config` prints; with --depth "
+              "stereo)")
       .option("observable", "", "a .bt of the voxels observable from the reachable area (default: computed)")
       .option("observable-limit", "600",
               "seconds the observable voxels may take before the run stops with a message (0: no limit)")
@@ -271,6 +274,8 @@ int mission_main(int argc, char** argv, bool search) {
   const std::string depth = cli.get("depth");
   if (depth != "rendered" && depth != "stereo")
     throw core::CliError("--depth must be rendered or stereo, not '" + depth + "'");
+  if (cli.has("stereo-config") && depth != "stereo")
+    throw core::CliError("--stereo-config needs --depth stereo");
   const bool attach = cli.has("attach");
   if ((attach || remote_workers > 0) && cli.get_int("domain") < 0)
     throw core::CliError("--attach and --remote-workers need the deployment's --domain");
@@ -408,6 +413,9 @@ int mission_main(int argc, char** argv, bool search) {
     services[0].args.insert(services[0].args.end(), {"--depth", "stereo"});
     services.push_back(
         {"stereo", search ? std::vector<std::string>{"--images"} : std::vector<std::string>{}});
+    if (cli.has("stereo-config"))
+      services.back().args.insert(services.back().args.end(),
+                                  {"--config", fs::absolute(cli.get("stereo-config")).string()});
   }
   if (search) {
     char target[256], size[128], range[64], detector[96];
