@@ -197,8 +197,15 @@ TEST(Planner, SigkilledWorkerIsNoticedAndItsJobsGoToAnother) {
   NextViewWatch views(h.participant);
   start_mapping(h);
   // Small jobs, each taking a worker 100 ms: a decision lasts long enough to kill a worker in it.
+  // At most 30 candidates (15 jobs), whatever the look-around's map gives: the bound below is on
+  // the failover, not on how many candidates the reachable area holds.
   const auto cfg = tmp.path / "planner.json";
-  std::ofstream(cfg) << nlohmann::json{{"batch_size", 2}, {"job_deadline_ms", 1500}, {"decision_deadline_ms", 10000}}.dump();
+  std::ofstream(cfg) << nlohmann::json{
+      {"batch_size", 2},
+      {"max_candidates", 30},
+      {"job_deadline_ms", 1500},
+      {"decision_deadline_ms",
+       10000}}.dump();
   h.start("planner", {"--config", cfg.string()});
   const auto slow = tmp.path / "worker.json";
   std::ofstream(slow) << nlohmann::json{{"job_delay_ms", 100}}.dump();
