@@ -144,6 +144,7 @@ void MapServerConfig::apply_robot(const core::RobotDescription& robot) {
   z_head = robot.body_height;
   visual_plane_height = robot.visual_plane_height;
   step_max = robot.step_max;
+  body_area = 4.0 * robot.half_length * robot.half_width;
   target.detector.hfov = robot.hfov;
   target.detector.vfov = robot.vfov;
   target.detector.z_head = robot.visual_plane_height;
@@ -507,6 +508,7 @@ void MapServerNode::publish_grid() {
       where.y = feet_->y();
       where.floor_z = feet_->z();
       where.ground.step_max = config_.step_max;
+      where.ground.body_area = config_.body_area;
       g = world::project_on_ground(map_, lo.x(), lo.y(), hi.x(), hi.y(), config_.z_floor, config_.z_head, where, true,
                                    world::PartlySeen{config_.walkable_known_fraction, 0.6, 0.9, config_.walk_seen_fraction, config_.free_to});
     } else {

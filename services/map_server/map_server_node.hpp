@@ -57,6 +57,8 @@ struct MapServerConfig {
   double visual_plane_height = 1.4;     // the camera above the robot's feet: a view's sensor origin less this is
                                         // where the robot stands, the ground model's seed (robot description)
   double step_max = 0.10;               // robot description: walking.step_max
+  double body_area = 0.30;              // robot description: the footprint's area (a raised patch smaller is
+                                        // an obstacle, not floor: world::GroundParams::body_area)
   int snapshot_every = 5;               // publish a full snapshot every N versions (and on request)
   std::string state_dir;                // persistence (map + version); empty: none
   std::string export_dir;               // where a "save" request may write (empty: state_dir; both empty: nowhere)

@@ -125,6 +125,7 @@ void VisibilityMapConfig::apply_robot(const core::RobotDescription& robot) {
   z_head = robot.visual_plane_height;
   body_top = robot.body_height;
   step_max = robot.step_max;
+  body_area = 4.0 * robot.half_length * robot.half_width;
   footprint_radius = robot.footprint_radius();
   safety_margin = robot.safety_margin;
 }
@@ -388,6 +389,7 @@ void VisibilityMapNode::evaluate(const Batch& b) {
     where.y = ry;
     where.floor_z = robot_->head_height() - config_.z_head;
     where.ground.step_max = config_.step_max;
+    where.ground.body_area = config_.body_area;
     projection_ = world::project_on_ground(map(), cg.x_of(0) - h, cg.y_of(0) - h, cg.x_of(cg.nx - 1) + h,
                                            cg.y_of(cg.ny - 1) + h, config_.z_floor, config_.body_top, where, true,
                                            world::PartlySeen{config_.walkable_known_fraction, 0.6, config_.walkable_low_fraction});

@@ -52,6 +52,7 @@ struct VisibilityMapConfig {
   double body_top = 1.55;              // ...up to the top of the robot (robot description), both above the floor
                                        // the ground model finds from the robot's feet (world_model/ground.hpp)
   double step_max = 0.10;              // robot description: walking.step_max
+  double body_area = 0.30;  // robot description: the footprint's area (world::GroundParams::body_area)
   // The candidates' reachable area: a column this much seen free, its low band (0.6 m) this much,
   // nothing occupied, is free (world::PartlySeen). Floor merely shadowed (seen over furniture from
   // afar, its foot not) does not close the way: the planner's walk keeps the body on the map

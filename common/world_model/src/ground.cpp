@@ -340,6 +340,65 @@ void GroundModel::settle(const Surfaces& s, const GroundParams& p) {
     }
 }
 
+void GroundModel::drop_bumps(const GroundParams& p) {
+  if (!(p.body_area > 0.0) || empty()) return;
+  // The lowest floor within half the footprint's side of each cell (a square window, min filter
+  // along x then along y), over region 0's floor and inferred cells.
+  const int k = std::max(1, static_cast<int>(std::ceil(0.5 * std::sqrt(p.body_area) / resolution_ - 1e-9)));
+  const float inf = std::numeric_limits<float>::infinity();
+  const std::size_t n = height_.size();
+  auto walked = [&](std::size_t i) {
+    return region_[i] == 0 && (kind_[i] == static_cast<std::uint8_t>(Kind::kFloor) ||
+                               kind_[i] == static_cast<std::uint8_t>(Kind::kInferred));
+  };
+  std::vector<float> low(n, inf), rows(n, inf);
+  for (std::size_t i = 0; i < n; ++i)
+    if (walked(i)) low[i] = height_[i];
+  for (int y = 0; y < ny_; ++y)
+    for (int x = 0; x < nx_; ++x) {
+      float m = inf;
+      for (int dx = std::max(0, x - k); dx <= std::min(nx_ - 1, x + k); ++dx)
+        m = std::min(m, low[index(dx, y)]);
+      rows[index(x, y)] = m;
+    }
+  for (int y = 0; y < ny_; ++y)
+    for (int x = 0; x < nx_; ++x) {
+      float m = inf;
+      for (int dy = std::max(0, y - k); dy <= std::min(ny_ - 1, y + k); ++dy)
+        m = std::min(m, rows[index(x, dy)]);
+      low[index(x, y)] = m;
+    }
+  // Raised cells, 8-connected into patches; a patch smaller than the footprint is an obstacle.
+  std::vector<std::uint8_t> raised(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (walked(i) && height_[i] > low[i] + p.step_max) raised[i] = 1;
+  const double max_cells = p.body_area / (resolution_ * resolution_);
+  std::vector<std::uint32_t> patch;
+  for (std::size_t s0 = 0; s0 < n; ++s0) {
+    if (raised[s0] != 1) continue;
+    patch.assign(1, static_cast<std::uint32_t>(s0));
+    raised[s0] = 2;
+    for (std::size_t head = 0; head < patch.size(); ++head) {
+      const int cx = static_cast<int>(patch[head] % static_cast<std::uint32_t>(nx_));
+      const int cy = static_cast<int>(patch[head] / static_cast<std::uint32_t>(nx_));
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = cx + dx, y = cy + dy;
+          if (x < 0 || y < 0 || x >= nx_ || y >= ny_) continue;
+          const std::size_t m = index(x, y);
+          if (raised[m] != 1) continue;
+          raised[m] = 2;
+          patch.push_back(static_cast<std::uint32_t>(m));
+        }
+    }
+    if (static_cast<double>(patch.size()) >= max_cells) continue;
+    for (const std::uint32_t c : patch) {
+      kind_[c] = static_cast<std::uint8_t>(Kind::kStep);
+      height_[c] = low[c];  // the height it faces, as spread() keeps for a step
+    }
+  }
+}
+
 namespace {
 // Surface heights are voxel centres: a step measured as k voxels may truly be up to one voxel
 // more, so the steps allowed are those the robot climbs whatever the quantisation (step_max less
@@ -371,6 +430,7 @@ GroundModel GroundModel::grow(const Surfaces& s, double x, double y, double z, c
   std::vector<std::uint32_t> queue{static_cast<std::uint32_t>(c)};
   g.spread(s, p, queue, 0, std::numeric_limits<double>::infinity());
   g.settle(s, p);
+  g.drop_bumps(p);
   return g;
 }
 
@@ -425,6 +485,7 @@ GroundModel GroundModel::largest(const Surfaces& s, const GroundParams& params) 
   };
   from(seed, seed_h);
   g.settle(s, p);
+  g.drop_bumps(p);
   for (std::size_t c = 0; c < n; ++c)
     if (s.begin[c] != s.begin[c + 1] && g.kind_[c] == static_cast<std::uint8_t>(Kind::kNone) && g.region_[c] < 0)
       from(c, s.heights[s.begin[c]]);

@@ -185,6 +185,60 @@ TEST(Ground, ABoxClimbedAlongItsRimIsNoFloor) {
   }
 }
 
+// A box on the floor whose top is two voxels up, its rim one voxel up and, between the rim and the
+// top, columns never seen (small room random seed 5 walked into the target so): the growth carries
+// the rim's height across the unseen columns, rising slowly enough, and steps onto the top from
+// there. The top is a patch raised above the floor around it, smaller than the body's footprint:
+// no floor to stand on but an obstacle. A platform of the same height, larger than the footprint
+// and reached by a ramp, stays floor.
+TEST(Ground, ARaisedPatchSmallerThanTheBodyIsNoFloor) {
+  OccupancyMap map(MapParams{0.05});
+  std::vector<test::VoxelSet> voxels;
+  for (int x = 0; x < 80; ++x)
+    for (int y = 0; y < 40; ++y) {
+      const bool box = x >= 22 && x < 26 && y >= 5 && y < 10, unseen = x >= 20 && x < 22 && y >= 5 && y < 10;
+      const bool rim = (x == 19 && y >= 4 && y <= 10) || ((y == 4 || y == 10) && x >= 19 && x < 22);
+      // the platform, 1.5 x 1.5 m at x in [60, 80), y in [10, 40), and its ramp, a voxel up every 8 cells
+      const int platform = x >= 44 && y >= 10 ? std::min((x - 44) / 8, 2) : 0;
+      if (unseen) continue;
+      if (box) {  // seen from above only: its top voxel and the free space over it
+        voxels.push_back({x, y, 2, VoxelState::kOccupied});
+        for (int z = 3; z < 30; ++z) voxels.push_back({x, y, z, VoxelState::kFree});
+        continue;
+      }
+      solid_column(voxels, x, y, rim ? 1 : platform, 30);
+    }
+  test::set_voxels(map, voxels);
+  const DenseView v = DenseView::of(map, Box{{0.0, 0.0, -0.5}, {4.0, 2.0, 1.5}});
+  const Surfaces s = surfaces_of(v);
+  auto floors_on_top = [](const GroundModel& g) {
+    int n = 0;
+    for (int x = 22; x < 26; ++x)
+      for (int y = 5; y < 10; ++y) n += g.kind(x, y) == GroundModel::Kind::kFloor;
+    return n;
+  };
+  GroundParams without;
+  without.body_area = 0.0;
+  const GroundModel before = GroundModel::grow(s, 0.1, 0.1, 0.0, without);
+  ASSERT_FALSE(before.empty());
+  EXPECT_EQ(floors_on_top(before), 20);  // the way the box's top was taken for the floor
+  const GroundModel g = GroundModel::grow(s, 0.1, 0.1, 0.0);
+  EXPECT_EQ(floors_on_top(g), 0);
+  for (int x = 22; x < 26; ++x)
+    for (int y = 5; y < 10; ++y) {
+      EXPECT_EQ(g.kind(x, y), GroundModel::Kind::kStep) << x << ", " << y;
+      EXPECT_NEAR(g.height(x, y), 0.025, 1e-5);  // at the floor beside it: an obstacle above that
+    }
+  EXPECT_NEAR(*g.height_at(0.5, 0.375), 0.025, 1e-5);  // the floor before the box and beyond
+  EXPECT_NEAR(*g.height_at(1.6, 0.375), 0.025, 1e-5);
+  int ix, iy;
+  ASSERT_TRUE(g.cell_of(3.5, 1.5, ix, iy));  // the platform: floor, two voxels up
+  EXPECT_EQ(g.kind(ix, iy), GroundModel::Kind::kFloor);
+  EXPECT_NEAR(g.height(ix, iy), 0.125, 1e-5);
+  ASSERT_TRUE(g.cell_of(3.05, 0.55, ix, iy));  // and its edge, raised above the floor beside it
+  EXPECT_EQ(g.kind(ix, iy), GroundModel::Kind::kFloor);
+}
+
 TEST(Ground, AGridTooLargeIsRefusedByName) {
   octomap::OcTree t(0.05);
   t.updateNode(octomap::point3d(0, 0, 0), true);

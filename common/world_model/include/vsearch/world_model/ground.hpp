@@ -27,7 +27,9 @@
 //   kNone      not reached.
 // Growing by small steps can still climb a cluttered scan (boxes, seats, desks in a row): a last
 // pass brings every cell down to within step_max + 2 slope_max of a plane fitted to its
-// neighbourhood's floor from below (see settle()).
+// neighbourhood's floor from below (see settle()). And a patch raised above the floor around it
+// that the body cannot stand on (smaller than its footprint) is an obstacle, kStep (see
+// drop_bumps()): a box on the floor climbed along its rim and through unseen columns.
 #pragma once
 
 #include "vsearch/world_model/dense_view.hpp"
@@ -75,6 +77,11 @@ struct GroundParams {
   // than step_max, seen at a graze, has a rim one voxel up, and floor, rim and top would otherwise
   // join (the top taken for floor hides the box from the projection).
   double grade_max = 0.35;
+  // m^2: the body's footprint (robot description: footprint, 0.6 x 0.5 m for HRP-2). A patch of
+  // the floor standing more than a step above the lowest floor within half the footprint's side
+  // around it, smaller than this, is no floor but an object's top that the growth reached along a
+  // rim and unseen columns (a box of 0.14 m on the floor, the target itself): kStep. 0: never.
+  double body_area = 0.30;
 };
 
 class GroundModel {
@@ -118,6 +125,9 @@ class GroundModel {
   // the floor cells within 0.5 m, refitted to those not above it (furniture drops out, slopes
   // stay), is the reference; step_max + 2 slope_max above it is too high.
   void settle(const Surfaces& s, const GroundParams& p);
+  // Region 0's raised patches smaller than body_area become kStep at the floor beside them
+  // (GroundParams::body_area).
+  void drop_bumps(const GroundParams& p);
   // Grows region `id` from the queue's cells (already set), inferring across at most gap_max
   // metres of unseen cells; returns its kFloor cells.
   std::size_t spread(const Surfaces& s, const GroundParams& p, std::vector<std::uint32_t>& queue, int id,
