@@ -342,18 +342,20 @@ void GroundModel::settle(const Surfaces& s, const GroundParams& p) {
 
 void GroundModel::drop_bumps(const GroundParams& p) {
   if (!(p.body_area > 0.0) || empty()) return;
-  // The lowest floor within half the footprint's side of each cell (a square window, min filter
-  // along x then along y), over region 0's floor and inferred cells.
+  // A cell of region 0's floor (a surface seen; inferred heights are carried, not seen) is raised
+  // when it stands more than a step above the median floor within half the footprint's side
+  // around it: the median, not the lowest, so that a floor seen with noise (voxels on both sides
+  // of its surface) raises nothing, and a platform's edge (half its window on the platform) is no
+  // bump. The lowest floor there (a min filter along x, then y) picks the few cells to look at.
   const int k = std::max(1, static_cast<int>(std::ceil(0.5 * std::sqrt(p.body_area) / resolution_ - 1e-9)));
   const float inf = std::numeric_limits<float>::infinity();
   const std::size_t n = height_.size();
-  auto walked = [&](std::size_t i) {
-    return region_[i] == 0 && (kind_[i] == static_cast<std::uint8_t>(Kind::kFloor) ||
-                               kind_[i] == static_cast<std::uint8_t>(Kind::kInferred));
+  auto floor_cell = [&](std::size_t i) {
+    return region_[i] == 0 && kind_[i] == static_cast<std::uint8_t>(Kind::kFloor);
   };
   std::vector<float> low(n, inf), rows(n, inf);
   for (std::size_t i = 0; i < n; ++i)
-    if (walked(i)) low[i] = height_[i];
+    if (floor_cell(i)) low[i] = height_[i];
   for (int y = 0; y < ny_; ++y)
     for (int x = 0; x < nx_; ++x) {
       float m = inf;
@@ -368,10 +370,24 @@ void GroundModel::drop_bumps(const GroundParams& p) {
         m = std::min(m, rows[index(x, dy)]);
       low[index(x, y)] = m;
     }
-  // Raised cells, 8-connected into patches; a patch smaller than the footprint is an obstacle.
   std::vector<std::uint8_t> raised(n, 0);
-  for (std::size_t i = 0; i < n; ++i)
-    if (walked(i) && height_[i] > low[i] + p.step_max) raised[i] = 1;
+  std::vector<float> around;
+  for (int y = 0; y < ny_; ++y)
+    for (int x = 0; x < nx_; ++x) {
+      const std::size_t i = index(x, y);
+      if (!floor_cell(i) || !(height_[i] > low[i] + p.step_max)) continue;
+      around.clear();
+      for (int wy = std::max(0, y - k); wy <= std::min(ny_ - 1, y + k); ++wy)
+        for (int wx = std::max(0, x - k); wx <= std::min(nx_ - 1, x + k); ++wx)
+          if (floor_cell(index(wx, wy))) around.push_back(height_[index(wx, wy)]);
+      auto mid = around.begin() + static_cast<std::ptrdiff_t>(around.size() / 2);
+      std::nth_element(around.begin(), mid, around.end());
+      if (height_[i] > *mid + p.step_max) {
+        raised[i] = 1;
+        low[i] = *mid;
+      }
+    }
+  // Raised cells, 8-connected into patches; a patch smaller than the footprint is an obstacle.
   const double max_cells = p.body_area / (resolution_ * resolution_);
   std::vector<std::uint32_t> patch;
   for (std::size_t s0 = 0; s0 < n; ++s0) {
@@ -394,7 +410,7 @@ void GroundModel::drop_bumps(const GroundParams& p) {
     if (static_cast<double>(patch.size()) >= max_cells) continue;
     for (const std::uint32_t c : patch) {
       kind_[c] = static_cast<std::uint8_t>(Kind::kStep);
-      height_[c] = low[c];  // the height it faces, as spread() keeps for a step
+      height_[c] = low[c];  // the floor it stands above, as spread() keeps the height a step faced
     }
   }
 }

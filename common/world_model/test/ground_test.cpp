@@ -190,7 +190,9 @@ TEST(Ground, ABoxClimbedAlongItsRimIsNoFloor) {
 // the rim's height across the unseen columns, rising slowly enough, and steps onto the top from
 // there. The top is a patch raised above the floor around it, smaller than the body's footprint:
 // no floor to stand on but an obstacle. A platform of the same height, larger than the footprint
-// and reached by a ramp, stays floor.
+// and reached by a ramp, stays floor, and so does a floor seen with noise (measured from the
+// lowest floor around, a row of columns a voxel high beside columns a voxel low was a bump: lab
+// oracle seed 6 found such rows across the room, inflated them and was refused 20 times).
 TEST(Ground, ARaisedPatchSmallerThanTheBodyIsNoFloor) {
   OccupancyMap map(MapParams{0.05});
   std::vector<test::VoxelSet> voxels;
@@ -201,6 +203,17 @@ TEST(Ground, ARaisedPatchSmallerThanTheBodyIsNoFloor) {
       // the platform, 1.5 x 1.5 m at x in [60, 80), y in [10, 40), and its ramp, a voxel up every 8 cells
       const int platform = x >= 44 && y >= 10 ? std::min((x - 44) / 8, 2) : 0;
       if (unseen) continue;
+      // Floor seen with noise at x in [2, 40), y in [20, 40): every fifth column's surface a voxel
+      // low, and a diagonal row of columns a voxel high (a graze): nothing there is a bump.
+      if (x >= 2 && x < 40 && y >= 20 && x + y != 45 && (x * 7 + y * 3) % 5 == 0) {
+        voxels.push_back({x, y, -1, VoxelState::kOccupied});
+        for (int z = 0; z < 30; ++z) voxels.push_back({x, y, z, VoxelState::kFree});
+        continue;
+      }
+      if (x >= 2 && x < 40 && y >= 20 && x + y == 45) {
+        solid_column(voxels, x, y, 1, 30);
+        continue;
+      }
       if (box) {  // seen from above only: its top voxel and the free space over it
         voxels.push_back({x, y, 2, VoxelState::kOccupied});
         for (int z = 3; z < 30; ++z) voxels.push_back({x, y, z, VoxelState::kFree});
@@ -231,6 +244,10 @@ TEST(Ground, ARaisedPatchSmallerThanTheBodyIsNoFloor) {
     }
   EXPECT_NEAR(*g.height_at(0.5, 0.375), 0.025, 1e-5);  // the floor before the box and beyond
   EXPECT_NEAR(*g.height_at(1.6, 0.375), 0.025, 1e-5);
+  int noisy_steps = 0;
+  for (int x = 2; x < 40; ++x)
+    for (int y = 20; y < 40; ++y) noisy_steps += g.kind(x, y) == GroundModel::Kind::kStep;
+  EXPECT_EQ(noisy_steps, 0) << "a floor seen with noise raises no bump";
   int ix, iy;
   ASSERT_TRUE(g.cell_of(3.5, 1.5, ix, iy));  // the platform: floor, two voxels up
   EXPECT_EQ(g.kind(ix, iy), GroundModel::Kind::kFloor);

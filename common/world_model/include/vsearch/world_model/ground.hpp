@@ -78,7 +78,7 @@ struct GroundParams {
   // join (the top taken for floor hides the box from the projection).
   double grade_max = 0.35;
   // m^2: the body's footprint (robot description: footprint, 0.6 x 0.5 m for HRP-2). A patch of
-  // the floor standing more than a step above the lowest floor within half the footprint's side
+  // seen floor standing more than a step above the median floor within half the footprint's side
   // around it, smaller than this, is no floor but an object's top that the growth reached along a
   // rim and unseen columns (a box of 0.14 m on the floor, the target itself): kStep. 0: never.
   double body_area = 0.30;
