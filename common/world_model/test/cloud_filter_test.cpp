@@ -72,7 +72,10 @@ TEST(CloudFilter, RandomCloudOnePointPerLeaf) {
   EXPECT_TRUE(filter_cloud({}, CloudFilterParams{}).empty());
 }
 
-TEST(CloudFilter, SameAsPclRadiusOutlierRemoval) {
+// Ours against pcl::VoxelGrid then pcl::RadiusOutlierRemoval: the same leaves in the same order,
+// each centroid within float rounding (PCL sums a leaf's points in its sort's order, which is not
+// stable; ours in input order), the same points kept.
+TEST(CloudFilter, SameAsPclVoxelGridAndRadiusOutlierRemoval) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> u(-2.0f, 2.0f), small(-0.08f, 0.08f);
   for (int trial = 0; trial < 6; ++trial) {
@@ -94,8 +97,19 @@ TEST(CloudFilter, SameAsPclRadiusOutlierRemoval) {
     EXPECT_EQ(a.after_voxel_grid, b.after_voxel_grid);
     EXPECT_EQ(a.after_outlier_removal, b.after_outlier_removal) << "trial " << trial;
     ASSERT_EQ(ours.size(), ref.size());
-    for (std::size_t i = 0; i < ours.size(); ++i) EXPECT_EQ(ours[i], ref[i]) << i;
+    for (std::size_t i = 0; i < ours.size(); ++i) EXPECT_LT((ours[i] - ref[i]).norm(), 1e-5f) << i;
     EXPECT_LT(a.after_outlier_removal, a.after_voxel_grid);
+    // The voxel grid alone, on points of both signs, a leaf apart and on leaf boundaries.
+    CloudFilterParams grid_only = params;
+    grid_only.outlier_min_neighbors = 0;
+    for (int i = 0; i < 500; ++i) pts.emplace_back(0.05f * static_cast<float>(i % 40 - 20), -1.0f, 0.0f);
+    pts.emplace_back(std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f);
+    const auto grid = filter_cloud(pts, grid_only, &a);
+    const auto grid_ref = filter_cloud_pcl(pts, grid_only, &b);
+    EXPECT_EQ(a.input, pts.size());
+    EXPECT_EQ(a.after_voxel_grid, b.after_voxel_grid);
+    ASSERT_EQ(grid.size(), grid_ref.size());
+    for (std::size_t i = 0; i < grid.size(); ++i) EXPECT_LT((grid[i] - grid_ref[i]).norm(), 1e-5f) << i;
   }
 }
 

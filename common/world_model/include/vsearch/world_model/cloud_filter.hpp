@@ -1,5 +1,6 @@
-// Filtering of a stereo cloud before it enters the map, with PCL: voxel-grid downsampling at
-// the map resolution, then radius outlier removal of isolated points (stereo mismatches).
+// Filtering of a depth or stereo cloud before it enters the map: voxel-grid downsampling at the
+// map resolution, then radius outlier removal of isolated points (stereo mismatches); PCL's
+// filters are the reference.
 // Plain data in and out, so that PCL's headers stay in one translation unit.
 #pragma once
 
@@ -24,11 +25,13 @@ struct CloudFilterStats {
   std::size_t after_outlier_removal = 0;
 };
 
-// pcl::VoxelGrid (centroid of each leaf), then the outlier test of pcl::RadiusOutlierRemoval
-// (a point is kept when at least outlier_min_neighbors other points lie within outlier_radius)
-// evaluated on a hash grid of radius-sized cells: the same points as filter_cloud_pcl, without
-// its per-point FLANN queries (about 3 us each, most of the filter's time). Non-finite points
-// are dropped first. Output order: PCL's voxel order.
+// The voxel grid of pcl::VoxelGrid (the centroid of each leaf, PCL's leaves in PCL's order) by a
+// counting sort of leaf numbers, without PCL's copy of the cloud and its sort of pairs (2.4 of
+// the map update's 5.6 ms), then the outlier test of pcl::RadiusOutlierRemoval (a point is kept
+// when at least outlier_min_neighbors other points lie within outlier_radius) evaluated on a hash
+// grid of radius-sized cells, without its per-point FLANN queries (about 3 us each): the points of
+// filter_cloud_pcl, each within float rounding. Non-finite points are dropped first. Output
+// order: PCL's voxel order.
 std::vector<Eigen::Vector3f> filter_cloud(const std::vector<Eigen::Vector3f>& points,
                                           const CloudFilterParams& params,
                                           CloudFilterStats* stats = nullptr);
