@@ -356,20 +356,19 @@ void GroundModel::drop_bumps(const GroundParams& p) {
   std::vector<float> low(n, inf), rows(n, inf);
   for (std::size_t i = 0; i < n; ++i)
     if (floor_cell(i)) low[i] = height_[i];
-  for (int y = 0; y < ny_; ++y)
-    for (int x = 0; x < nx_; ++x) {
-      float m = inf;
-      for (int dx = std::max(0, x - k); dx <= std::min(nx_ - 1, x + k); ++dx)
-        m = std::min(m, low[index(dx, y)]);
-      rows[index(x, y)] = m;
-    }
-  for (int y = 0; y < ny_; ++y)
-    for (int x = 0; x < nx_; ++x) {
-      float m = inf;
-      for (int dy = std::max(0, y - k); dy <= std::min(ny_ - 1, y + k); ++dy)
-        m = std::min(m, rows[index(x, dy)]);
-      low[index(x, y)] = m;
-    }
+  // out(x, y) = the least of in within k cells along the axis (0: x, 1: y).
+  auto min_along = [&](const std::vector<float>& in, std::vector<float>& out, int axis) {
+    for (int y = 0; y < ny_; ++y)
+      for (int x = 0; x < nx_; ++x) {
+        const int c = axis == 0 ? x : y, size = axis == 0 ? nx_ : ny_;
+        float m = inf;
+        for (int d = std::max(0, c - k); d <= std::min(size - 1, c + k); ++d)
+          m = std::min(m, in[axis == 0 ? index(d, y) : index(x, d)]);
+        out[index(x, y)] = m;
+      }
+  };
+  min_along(low, rows, 0);
+  min_along(rows, low, 1);
   std::vector<std::uint8_t> raised(n, 0);
   std::vector<float> around;
   for (int y = 0; y < ny_; ++y)
