@@ -144,7 +144,7 @@ void MapServerConfig::apply_robot(const core::RobotDescription& robot) {
   z_head = robot.body_height;
   visual_plane_height = robot.visual_plane_height;
   step_max = robot.step_max;
-  body_area = 4.0 * robot.half_length * robot.half_width;
+  body_area = robot.footprint_area();
   target.detector.hfov = robot.hfov;
   target.detector.vfov = robot.vfov;
   target.detector.z_head = robot.visual_plane_height;

@@ -83,7 +83,7 @@ SimPlantNode::SimPlantNode(const SimPlantConfig& config)
   image_params_.min_range = config_.camera.min_range;
   image_params_.depth_noise_k = config_.camera.noise_k;
   image_params_.seed = config_.camera.seed;
-  scene_.set_step_max(config_.robot.step_max);
+  scene_.set_walking(config_.robot.step_max, config_.robot.footprint_area());
   if (config_.bounds) scene_.restrict_to(config_.bounds->first, config_.bounds->second);
   scene_.set_robot_start(config_.start ? *config_.start : sim::choose_start(scene_, config_.robot).start);
   pose_.body = {scene_.robot_start().x, scene_.robot_start().y, core::wrap_angle(scene_.robot_start().yaw)};

@@ -125,7 +125,7 @@ void VisibilityMapConfig::apply_robot(const core::RobotDescription& robot) {
   z_head = robot.visual_plane_height;
   body_top = robot.body_height;
   step_max = robot.step_max;
-  body_area = 4.0 * robot.half_length * robot.half_width;
+  body_area = robot.footprint_area();
   footprint_radius = robot.footprint_radius();
   safety_margin = robot.safety_margin;
 }

@@ -294,7 +294,7 @@ int mission_main(int argc, char** argv, bool search) {
 
   const core::RobotDescription robot = core::RobotDescription::load(cli.get("robot"));
   sim::Scene scene = sim::Scene::load(cli.get("scene"));
-  scene.set_step_max(robot.step_max);
+  scene.set_walking(robot.step_max, robot.footprint_area());
   if (cli.has("bounds")) restrict_scene(scene, cli.get("bounds"));
   const double resolution = cli.has("resolution") ? cli.get_double("resolution")
                             : scene.octree() ? std::clamp(scene.octree()->getResolution(), 0.05, 0.5)

@@ -43,6 +43,7 @@ class Strict {
 }  // namespace
 
 double RobotDescription::footprint_radius() const { return std::hypot(half_length, half_width); }
+double RobotDescription::footprint_area() const { return 4.0 * half_length * half_width; }
 
 bool RobotDescription::head_within_limits(double pan, double tilt) const {
   constexpr double eps = 1e-9;

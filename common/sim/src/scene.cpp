@@ -753,6 +753,7 @@ const world::GroundModel* Scene::ground() const {
         *truth_, bounds_min_.x(), bounds_min_.y(), bounds_min_.z(), bounds_max_.x(), bounds_max_.y(), bounds_max_.z()));
     world::GroundParams p;
     p.step_max = step_max_;
+    p.body_area = body_area_;
     auto g = std::make_shared<world::GroundModel>(world::GroundModel::largest(*s, p));
     ground_->surfaces = std::move(s);
     ground_->median = g->median_floor();

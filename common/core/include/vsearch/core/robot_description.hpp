@@ -52,6 +52,9 @@ struct RobotDescription {
 
   // The footprint's circumscribed radius: hypot(half_length, half_width).
   double footprint_radius() const;
+  // The footprint's area, 4 half_length half_width: a raised patch of floor smaller than this is no
+  // floor to stand on (world::GroundParams::body_area).
+  double footprint_area() const;
   // True when (pan, tilt), relative to the body, is within the head's limits.
   bool head_within_limits(double pan, double tilt) const;
   // "pan [-90, 90], tilt [-90, 90] deg": for messages that refuse a head target.

@@ -108,7 +108,12 @@ class Scene {
   const world::GroundModel* ground() const;
   // The surfaces the ground model was found from (where a target can stand), null for JSON.
   const world::Surfaces* surfaces() const;
-  void set_step_max(double step_max) { step_max_ = step_max; }
+  // The robot's walking limits for the truth's ground model (before its first use): the highest
+  // step and the footprint's area (world::GroundParams).
+  void set_walking(double step_max, double body_area) {
+    step_max_ = step_max;
+    body_area_ = body_area;
+  }
 
   // Distance along a unit direction from origin to the first surface, if one is within max_range.
   std::optional<double> raycast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
@@ -159,6 +164,7 @@ class Scene {
   RobotStart robot_start_;
   std::shared_ptr<const octomap::OcTree> truth_;  // set for .bt scenes
   double step_max_ = 0.10;
+  double body_area_ = 0.30;
   std::size_t isolated_removed_ = 0;
   // The .bt truth's ground, found once on first use (shared by copies).
   struct GroundOnce {
