@@ -3,7 +3,7 @@
 # computeRayKeys), the detection probability DP and the new information NI with Imin / Imax;
 # and the OctoMap baseline (computeRayKeys + search per voxel) it is held to.
 vsearch_library(vsearch_rating
-  SOURCES src/rating.cpp
+  SOURCES src/rating.cpp src/ray_template.cpp
   DEPS vsearch_core vsearch_world_model)
 # Rater and the OctoMap baseline must round alike (their terms are compared exactly): no fused
 # multiply-adds, whatever -march a build adds.

@@ -231,12 +231,17 @@ void RatingWorkerNode::serve_pending() {
   }
 }
 
+void RatingWorkerNode::make_rater(const rating::RatingParams& params) {
+  rater_ = std::make_unique<rating::Rater>(*view_, probability_, params, templates_);
+  rated_ = {};
+}
+
 void RatingWorkerNode::refresh_view(std::uint64_t probability_version, double plane) {
   const std::uint64_t pv = probability_version == 0 || !target_ ? 0 : target_version_;
   rating::RatingParams params = config_.rating_params();
   params.z_head = plane;
   if (view_ && view_version_ == replica_->version() && probability_version_ == pv) {
-    if (rater_ && rater_->params().z_head != plane) rater_ = std::make_unique<rating::Rater>(*view_, probability_, params);
+    if (rater_ && rater_->params().z_head != plane) make_rater(params);
     return;
   }
   rater_.reset();
@@ -256,7 +261,7 @@ void RatingWorkerNode::refresh_view(std::uint64_t probability_version, double pl
         for (int x = 0; x < d.x(); ++x)
           if (const auto i = t.voxel_at(view_->center(x, y, z)))
             probability_[view_->index(x, y, z)] = static_cast<float>(t.p[*i] * share);
-    rater_ = std::make_unique<rating::Rater>(*view_, probability_, params);
+    make_rater(params);
     return;
   }
   // Uniform target probability over the voxels that can hold it (not occupied).
@@ -268,7 +273,7 @@ void RatingWorkerNode::refresh_view(std::uint64_t probability_version, double pl
     for (std::size_t i = 0; i < cells.size(); ++i)
       if (static_cast<world::VoxelState>(cells[i]) != world::VoxelState::kOccupied) probability_[i] = p;
   }
-  rater_ = std::make_unique<rating::Rater>(*view_, probability_, params);
+  make_rater(params);
 }
 
 void RatingWorkerNode::rate(const msg::RatingJob& j) {
@@ -319,6 +324,10 @@ void RatingWorkerNode::rate(const msg::RatingJob& j) {
   result_out_->write(r);
   counters_.add("jobs");
   counters_.add("candidates", j.candidates().size());
+  const rating::RateCounts rc = rater_->counts();  // this Rater's, since its map version
+  counters_.add("rated.templated", rc.templated - rated_.templated);
+  counters_.add("rated.dda", rc.dda - rated_.dda);
+  rated_ = rc;
   core::log_info("job ", j.job_id(), " (decision ", j.decision_id(), "): ", j.candidates().size(),
                  " candidates at map version ", replica_->version(), ", p version ", probability_version_,
                  " (best DP ", best_dp, ", best NI ", best_ni, ") in ",

@@ -2,7 +2,7 @@
 // same with OctoMap's own ray casting on the octree (rate_with_octomap, the baseline).
 //
 // Both cast the same rays (Frame, optical_directions) and count with the same rules and the same
-// floating-point expressions (centre_offset, rho_term, DP's summation), so that their terms are
+// floating-point expressions (centre_offset, rho_term, DpSum: ray_walk.hpp), so that their terms are
 // equal exactly (no fused multiply-adds: CMakeLists.txt). Rater::rate walks the DDA of
 // OcTreeBaseImpl::computeRayKeys (octomap 1.9, Amanatides & Woo) in two passes per batch of rays:
 //   1. the DDA itself, with computeRayKeys' arithmetic on its types (float origin, end, direction
@@ -20,15 +20,22 @@
 //      t_in > rmin + 0.9 res and t_out < rmax - 0.9 res in (the key counts that bound these come
 //      from t_max / t_delta, 3 keys kept in hand). A ray's keys in the view are an interval (each
 //      box coordinate is monotone along the ray).
-// DP is summed afterwards over Psi's voxels with p != 0 in the order they were counted, term i
-// into partial sum i mod 4 (AVX2: the four lanes of one register).
+// DP is summed afterwards over Psi's voxels with p != 0 (DpSum: limbs summed as integers, so in
+// any order the same; AVX2: four terms at a time).
+// Configurations at a column centre are rated with ray templates instead (ray_template.hpp).
 // The stamp box: voxels within R = ceil(rmax / res) + 2 of the sensor's voxel on each axis
 // (every voxel a ray yields), 2^b a side, its fastest axis the one closest to the line of sight.
 #include "vsearch/rating/rating.hpp"
 
+#include "ray_template.hpp"
+#include "ray_walk.hpp"
+
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -41,21 +48,9 @@
 
 namespace vsearch::rating {
 
+using namespace detail;
+
 namespace {
-
-constexpr int kKeyCenter = 32768;  // OctoMap's tree_max_val at depth 16: the key of coordinate 0
-constexpr double kPi = 3.14159265358979323846;
-constexpr int kMaxRays = 4096;  // per axis
-using Stamp = std::uint16_t;    // Rater::stamp_: (generation << kFlagBits) | flags
-constexpr unsigned kPsiBit = 1u;
-constexpr unsigned kIminBit = 2u;
-constexpr int kFlagBits = 2;
-constexpr std::uint32_t kMaxGeneration = (1u << (16 - kFlagBits)) - 1u;  // then the box is cleared
-constexpr int kMaxBoxBits = 9;  // 512^3 stamps (256 MiB): rmax / res <= 253
-
-constexpr std::uint8_t kUnknown = static_cast<std::uint8_t>(world::VoxelState::kUnknown);
-constexpr std::uint8_t kFree = static_cast<std::uint8_t>(world::VoxelState::kFree);
-constexpr std::uint8_t kOccupied = static_cast<std::uint8_t>(world::VoxelState::kOccupied);
 
 [[noreturn]] void bad(const std::string& what, double got) {
   std::ostringstream s;
@@ -79,158 +74,9 @@ RatingParams effective(RatingParams p, double resolution) {
   return p;
 }
 
-// OcTreeBaseImpl::coordToKeyChecked at depth 16.
-bool to_key(double resolution_factor, float coordinate, int& key) {
-  const double f = std::floor(resolution_factor * coordinate);
-  if (!(f >= -kKeyCenter && f < kKeyCenter)) return false;
-  key = static_cast<int>(f) + kKeyCenter;
-  return true;
-}
-
-// Offset from the sensor to the centre of key k along one axis (keyToCoord(k) - s).
-inline double centre_offset(int k, double resolution, double s) {
-  return (static_cast<double>(k - kKeyCenter) + 0.5) * resolution - s;
-}
-
-// rho of a voxel at squared distance d2 whose offset from the sensor has dot product `dot` with
-// the line of sight: (r0 / d)^2 cos(theta) = r0^2 dot / d^3, clamped to [0, 1].
-inline double rho_term(double rho2, double d2, double dot) {
-  const double r = (rho2 * dot) / (d2 * std::sqrt(d2));
-  const double c = r > 0.0 ? r : 0.0;  // NaN (d = 0): 0
-  return c < 1.0 ? c : 1.0;
-}
-
-// DP = sum of p rho over Psi's voxels in the order they were counted, term i into partial sum
-// i mod 4, then (s0 + s1) + (s2 + s3): the summation both implementations use.
-// r0^2 of rho: rho_range, or rmin where it is 0.
-inline double rho_square(const RatingParams& p) {
-  const double r0 = p.rho_range > 0.0 ? p.rho_range : p.rmin;
-  return r0 * r0;
-}
-
-// eta of a voxel whose offset from the sensor has squared horizontal length h2 and squared height
-// z2: 1 up to elevation_full, 0 from elevation_zero on, linear in the elevation between (as the
-// target belief's detection_probability).
-struct Elevation {
-  bool on = false;
-  double full = 0.0, zero = 0.0;
-  explicit Elevation(const RatingParams& p)
-      : on(p.elevation_full < kPi / 2 - 1e-12), full(p.elevation_full), zero(p.elevation_zero) {}
-  double eta(double h2, double z2) const {
-    if (!on) return 1.0;
-    const double phi = std::atan2(std::sqrt(z2), std::sqrt(h2));
-    if (phi >= zero) return 0.0;
-    return phi > full ? (zero - phi) / (zero - full) : 1.0;
-  }
-};
-
-struct DpSum {
-  double lane[4] = {0.0, 0.0, 0.0, 0.0};
-  std::size_t count = 0;
-  void add(double term) { lane[count++ & 3] += term; }
-  double total() const { return (lane[0] + lane[1]) + (lane[2] + lane[3]); }
-};
-
-// The rays' unit directions in the optical frame, in ray order (j rows down, i across): through
-// the image plane z = 1 at u in [-tan(hfov/2), tan(hfov/2)] (x right), v in [-tan(vfov/2),
-// tan(vfov/2)] (y down), evenly spaced, both ends included (one ray: the line of sight).
-std::vector<double> optical_directions(const RatingParams& p) {
-  const double tu = std::tan(p.hfov / 2.0), tv = std::tan(p.vfov / 2.0);
-  std::vector<double> out;
-  out.reserve(3 * static_cast<std::size_t>(p.rays_x) * p.rays_y);
-  for (int j = 0; j < p.rays_y; ++j)
-    for (int i = 0; i < p.rays_x; ++i) {
-      const double u = p.rays_x > 1 ? tu * (2.0 * i / (p.rays_x - 1) - 1.0) : 0.0;
-      const double v = p.rays_y > 1 ? tv * (2.0 * j / (p.rays_y - 1) - 1.0) : 0.0;
-      const Eigen::Vector3d d = Eigen::Vector3d(u, v, 1.0).normalized();
-      out.insert(out.end(), {d.x(), d.y(), d.z()});
-    }
-  return out;
-}
-
-// One rating's camera: the sensor (double, and float as OctoMap gets it), world from optical.
-struct Frame {
-  Eigen::Vector3d sensor;
-  octomap::point3d origin;
-  Eigen::Matrix3d rot;
-  Eigen::Vector3d los;
-  double rmax;
-
-  Frame(const RatingParams& p, const core::SensorConfiguration& c)
-      : sensor(c.x, c.y, p.z_head),
-        origin(static_cast<float>(c.x), static_cast<float>(c.y), static_cast<float>(p.z_head)),
-        rot(core::sensor_pose(c, p.z_head).linear()),
-        los(core::line_of_sight(c.pan, c.tilt)),
-        rmax(p.rmax) {}
-
-  // The end of the ray of optical direction d: the point at rmax along it.
-  octomap::point3d end(const double* d) const {
-    const Eigen::Vector3d w = rot * Eigen::Vector3d(d[0], d[1], d[2]);
-    const Eigen::Vector3d e = sensor + rmax * w;
-    return octomap::point3d(static_cast<float>(e.x()), static_cast<float>(e.y()), static_cast<float>(e.z()));
-  }
-};
-
 Terms finish(const RatingParams& p, Terms t) {
   t.ni = new_information(t, p.alpha_avg, p.alpha_err);
   return t;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Pass 1: the DDA. A walk's index is (view index << 32) + stamp box index: one int64 add per step
-// moves both (the box index stays in [0, 2^27), so the low half never borrows from the high).
-
-// computeRayKeys' initial state of one ray.
-struct RaySetup {
-  double t[3], dt[3];
-  double len;             // the ray's length (float, as computeRayKeys compares it)
-  std::int64_t step[3];   // the walk index's change on a step along each axis
-  std::uint32_t box_end;  // the end key's box index
-  int n_total;            // |end key - origin key|_1: the only step that can reach the end key
-  int sign[3];            // computeRayKeys' step per axis
-  bool valid;             // false: the ray yields no key
-  enum { kInside, kPartly, kOutside } view;  // its keys' box against the view
-};
-
-// Output of pass 1 for a group of W rays: the walk index of step k of lane l at [k * W + l];
-// count[l]: steps k >= 1 with exit distance <= length (computeRayKeys' test).
-struct WalkOut {
-  std::int64_t* index;
-  int count[4];
-};
-
-// The keys k >= 0 of a ray with exit distance below x: its crossings of the voxel borders
-// before x (step k's exit is crossing k + 1), about sum_a (x - t_a) / dt_a + 1 per axis. Exact
-// to within a crossing per axis (t_a is accumulated, not multiplied): callers keep 3 in hand.
-int keys_before(const RaySetup& r, double x) {
-  double n = 0.0;
-  for (int a = 0; a < 3; ++a)
-    if (x > r.t[a]) n += std::floor((x - r.t[a]) / r.dt[a]) + 1.0;
-  return static_cast<int>(std::min(n, 1e6));
-}
-
-void walk_scalar(const RaySetup& r, std::int64_t start, WalkOut& out, int max_steps) {
-  double t0 = r.t[0], t1 = r.t[1], t2 = r.t[2];
-  std::int64_t x = start;
-  out.index[0] = x;
-  int count = 0;
-  for (int k = 1; k < max_steps; ++k) {
-    if (t0 < t1) {
-      if (t0 < t2) {
-        t0 += r.dt[0], x += r.step[0];
-      } else {
-        t2 += r.dt[2], x += r.step[2];
-      }
-    } else if (t1 < t2) {
-      t1 += r.dt[1], x += r.step[1];
-    } else {
-      t2 += r.dt[2], x += r.step[2];
-    }
-    out.index[k] = x;
-    if (std::min(std::min(t0, t1), t2) > r.len) break;
-    ++count;
-  }
-  out.count[0] = count;
 }
 
 #ifdef VSEARCH_RATING_X86
@@ -340,28 +186,29 @@ __attribute__((target("avx2"))) void walk_avx2(const RaySetup* const* rays, std:
   }
 }
 
-// DP's terms p rho over Psi's records [0, m - m % 4), four at a time, term i into lane[i % 4]:
-// the centre offsets computed as centre_offset does (the tables' values), then rho_term's
-// expression lane by lane (max / min as its comparisons: NaN to 0).
+// DP's terms p rho over Psi's records [0, m - m % 4), four at a time, into DpSum's limbs: the
+// centre offsets computed as centre_offset does (the tables' values), then rho_term's expression
+// lane by lane (max / min as its comparisons: NaN to 0), then DpSum::add's split.
 struct DpGeometry {
-  int base[3];  // key - kKeyCenter of box coordinate 0
+  int base[3];  // key difference to the sensor's key of box coordinate 0
   int shift[3];
   std::uint32_t mask;
-  double res, sensor[3], los[3], rho2;
+  double res, fraction[3], los[3], rho2;
 };
 
 __attribute__((target("avx2"))) std::size_t dp_avx2(const std::uint32_t* box, const float* p, std::size_t m,
-                                                    const DpGeometry& g, double* lane) {
-  __m256d acc = _mm256_loadu_pd(lane);
+                                                    const DpGeometry& g, DpSum& sum) {
+  __m256i acc[3] = {_mm256_setzero_si256(), _mm256_setzero_si256(), _mm256_setzero_si256()};
+  const __m256d limit = _mm256_set1_pd(2048.0), s20 = _mm256_set1_pd(0x1p20), s31 = _mm256_set1_pd(0x1p31);
   const __m128i mask = _mm_set1_epi32(static_cast<int>(g.mask));
-  const __m256d half = _mm256_set1_pd(0.5), res = _mm256_set1_pd(g.res), rho2 = _mm256_set1_pd(g.rho2),
-                zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
+  const __m256d res = _mm256_set1_pd(g.res), rho2 = _mm256_set1_pd(g.rho2), zero = _mm256_setzero_pd(),
+                one = _mm256_set1_pd(1.0);
   __m128i shift[3], base[3];
-  __m256d sensor[3], los[3];
+  __m256d fraction[3], los[3];
   for (int a = 0; a < 3; ++a) {
     shift[a] = _mm_cvtsi32_si128(g.shift[a]);
     base[a] = _mm_set1_epi32(g.base[a]);
-    sensor[a] = _mm256_set1_pd(g.sensor[a]);
+    fraction[a] = _mm256_set1_pd(g.fraction[a]);
     los[a] = _mm256_set1_pd(g.los[a]);
   }
   std::size_t i = 0;
@@ -370,7 +217,7 @@ __attribute__((target("avx2"))) std::size_t dp_avx2(const std::uint32_t* box, co
     __m256d o[3];
     for (int a = 0; a < 3; ++a) {
       const __m128i l = _mm_add_epi32(_mm_and_si128(_mm_srl_epi32(b, shift[a]), mask), base[a]);
-      o[a] = _mm256_sub_pd(_mm256_mul_pd(_mm256_add_pd(_mm256_cvtepi32_pd(l), half), res), sensor[a]);
+      o[a] = _mm256_add_pd(_mm256_mul_pd(_mm256_cvtepi32_pd(l), res), fraction[a]);
     }
     const __m256d d2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(o[0], o[0]), _mm256_mul_pd(o[1], o[1])),
                                      _mm256_mul_pd(o[2], o[2]));
@@ -378,9 +225,23 @@ __attribute__((target("avx2"))) std::size_t dp_avx2(const std::uint32_t* box, co
                                      _mm256_mul_pd(o[2], los[2]));
     const __m256d r = _mm256_div_pd(_mm256_mul_pd(rho2, dt), _mm256_mul_pd(d2, _mm256_sqrt_pd(d2)));
     const __m256d c = _mm256_min_pd(_mm256_max_pd(r, zero), one);
-    acc = _mm256_add_pd(acc, _mm256_mul_pd(_mm256_cvtps_pd(_mm_loadu_ps(p + i)), c));
+    const __m256d t = _mm256_mul_pd(_mm256_cvtps_pd(_mm_loadu_ps(p + i)), c);
+    // DpSum::add, lane by lane: terms outside [0, 2048) to 0, then the three truncated limbs.
+    const __m256d ok = _mm256_and_pd(_mm256_cmp_pd(t, zero, _CMP_GE_OQ), _mm256_cmp_pd(t, limit, _CMP_LT_OQ));
+    const __m256d q = _mm256_mul_pd(_mm256_and_pd(t, ok), s20);
+    const __m128i l1 = _mm256_cvttpd_epi32(q);
+    const __m256d q2 = _mm256_mul_pd(_mm256_sub_pd(q, _mm256_cvtepi32_pd(l1)), s31);
+    const __m128i l2 = _mm256_cvttpd_epi32(q2);
+    const __m128i l3 = _mm256_cvttpd_epi32(_mm256_mul_pd(_mm256_sub_pd(q2, _mm256_cvtepi32_pd(l2)), s31));
+    acc[0] = _mm256_add_epi64(acc[0], _mm256_cvtepi32_epi64(l1));
+    acc[1] = _mm256_add_epi64(acc[1], _mm256_cvtepi32_epi64(l2));
+    acc[2] = _mm256_add_epi64(acc[2], _mm256_cvtepi32_epi64(l3));
   }
-  _mm256_storeu_pd(lane, acc);
+  for (int k = 0; k < 3; ++k) {
+    alignas(32) std::int64_t v[4];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(v), acc[k]);
+    sum.limb[k] += (v[0] + v[1]) + (v[2] + v[3]);
+  }
   return i;
 }
 
@@ -632,8 +493,62 @@ double rho(const RatingParams& p, double d, double theta) {
   return std::clamp(f * std::cos(theta), 0.0, 1.0);
 }
 
-Rater::Rater(const world::DenseView& view, const std::vector<float>& probability, const RatingParams& params)
-    : view_(view), probability_(probability), params_(effective(params, view.resolution())) {
+struct RayTemplateCache::Impl {
+  std::size_t max_bytes;
+  mutable std::mutex m;
+  std::map<std::vector<double>, std::shared_ptr<const detail::RayTemplate>> held;
+  Stats stats;
+
+  // The template of (p, res, pan, tilt), built where missing; nullptr where there is none.
+  std::shared_ptr<const detail::RayTemplate> get(const RatingParams& p, double res, double pan, double tilt) {
+    std::vector<double> key = {res,
+                               p.rmin,
+                               p.rmax,
+                               p.rho_range,
+                               p.elevation_full,
+                               p.elevation_zero,
+                               p.hfov,
+                               p.vfov,
+                               static_cast<double>(p.rays_x),
+                               static_cast<double>(p.rays_y),
+                               p.z_head,
+                               pan,
+                               tilt};
+    std::lock_guard<std::mutex> lock(m);
+    if (const auto it = held.find(key); it != held.end()) return it->second;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto t = detail::build_template(p, res, pan, tilt);
+    stats.build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++stats.built;
+    const std::size_t bytes = t ? t->bytes() : sizeof(key);
+    if (stats.bytes + bytes > max_bytes) {
+      held.clear();
+      stats.bytes = 0;
+      ++stats.emptied;
+    }
+    held.emplace(std::move(key), t);
+    stats.bytes += bytes;
+    stats.templates = held.size();
+    return t;
+  }
+};
+
+RayTemplateCache::RayTemplateCache(std::size_t max_bytes) : impl_(std::make_unique<Impl>()) {
+  impl_->max_bytes = max_bytes;
+}
+RayTemplateCache::~RayTemplateCache() = default;
+RayTemplateCache::Stats RayTemplateCache::stats() const {
+  std::lock_guard<std::mutex> lock(impl_->m);
+  return impl_->stats;
+}
+
+Rater::Rater(const world::DenseView& view, const std::vector<float>& probability, const RatingParams& params,
+             std::shared_ptr<RayTemplateCache> templates)
+    : view_(view),
+      probability_(probability),
+      params_(effective(params, view.resolution())),
+      templates_(templates ? std::move(templates) : std::make_shared<RayTemplateCache>()),
+      template_scratch_(std::make_shared<detail::TemplateScratch>()) {
   const std::size_t cells = view.cells().size();
   if (!probability.empty() && probability.size() != cells)
     throw std::invalid_argument("Rater: probability has " + std::to_string(probability.size()) +
@@ -675,6 +590,20 @@ Terms Rater::rate(const core::SensorConfiguration& c) const {
   int ko[3];
   for (int a = 0; a < 3; ++a)
     if (!to_key(res_factor, f.origin(a), ko[a])) return t;  // every ray out of the tree
+  if (use_templates_ && sensor_fraction(ko[0], res, f.sensor.x()) == 0.0 &&
+      sensor_fraction(ko[1], res, f.sensor.y()) == 0.0) {  // at a column centre
+    const auto tmpl = templates_->impl_->get(p, res, c.pan, c.tilt);
+    detail::TemplateCounts tc;
+    const bool done = tmpl && rate_with_template(*tmpl, f, ko, p, res, optical_, view_, probability_,
+                                                 *template_scratch_, tc, t);
+    counts_.rays_checked += tc.rays_checked;
+    counts_.rays_different += tc.rays_different;
+    if (done) {
+      ++counts_.templated;
+      return finish(p, t);
+    }
+  }
+  ++counts_.dda;
 
   if (++generation_ > kMaxGeneration) {
     std::fill(stamp_.begin(), stamp_.end(), Stamp{0});
@@ -707,13 +636,15 @@ Terms Rater::rate(const core::SensorConfiguration& c) const {
   }
   // Per axis and box coordinate: the centre's offset squared and times the line of sight.
   table_.resize(6 * static_cast<std::size_t>(side));
-  const double sensor[3] = {f.sensor.x(), f.sensor.y(), f.sensor.z()};
+  const double fraction[3] = {sensor_fraction(ko[0], res, f.sensor.x()),
+                              sensor_fraction(ko[1], res, f.sensor.y()),
+                              sensor_fraction(ko[2], res, f.sensor.z())};
   const double* dot[3];
   for (int a = 0; a < 3; ++a) {
     double* sq = table_.data() + (2 * a) * side;
     double* dt = table_.data() + (2 * a + 1) * side;
     for (int l = 0; l < side; ++l) {
-      const double o = centre_offset(ko[a] - rb + l, res, sensor[a]);
+      const double o = centre_offset(l - rb, res, fraction[a]);
       sq[l] = o * o;
       dt[l] = o * f.los[a];
     }
@@ -732,6 +663,15 @@ Terms Rater::rate(const core::SensorConfiguration& c) const {
       (ko[0] - vlo[0]) * vstride[0] + (ko[1] - vlo[1]) * vstride[1] + (ko[2] - vlo[2]) * vstride[2];
   const std::int64_t start =
       static_cast<std::int64_t>(static_cast<std::uint64_t>(view_origin) << 32) + box_origin;
+
+  WalkLayout layout;
+  for (int a = 0; a < 3; ++a) {
+    layout.vstride[a] = vstride[a];
+    layout.bstride[a] = bstride[a];
+    layout.vlo[a] = vlo[a];
+    layout.vhi[a] = vhi[a];
+  }
+  layout.box_origin = box_origin;
 
   const int lanes = kernel_ == RayKernel::kAvx2 ? 4 : kernel_ == RayKernel::kSse2 ? 2 : 1;
 #ifdef VSEARCH_RATING_X86
@@ -760,50 +700,7 @@ Terms Rater::rate(const core::SensorConfiguration& c) const {
       batch_rays[b] = &idle;
       if (r0 + b >= rays) continue;
       RaySetup& r = setups[b];
-      const octomap::point3d end = f.end(&optical_[3 * (r0 + b)]);
-      int ke[3];
-      if (!to_key(res_factor, end(0), ke[0]) || !to_key(res_factor, end(1), ke[1]) ||
-          !to_key(res_factor, end(2), ke[2]))
-        continue;
-      if (ke[0] == ko[0] && ke[1] == ko[1] && ke[2] == ko[2]) continue;  // same cell: no key
-      octomap::point3d direction = end - f.origin;
-      const float length = static_cast<float>(direction.norm());
-      direction /= length;
-      r.len = length;
-      r.n_total = 0;
-      r.view = RaySetup::kInside;
-      std::int64_t box_end = box_origin;
-      for (int a = 0; a < 3; ++a) {
-        int s;
-        if (direction(a) > 0.0)
-          s = 1;
-        else if (direction(a) < 0.0)
-          s = -1;
-        else
-          s = 0;
-        if (s != 0) {
-          double border = (static_cast<double>(ko[a] - kKeyCenter) + 0.5) * res;  // keyToCoord
-          border += static_cast<float>(s * res * 0.5);
-          r.t[a] = (border - f.origin(a)) / direction(a) + 0.0;  // + 0.0: no -0.0 (same order)
-          r.dt[a] = res / std::fabs(direction(a));
-        } else {
-          r.t[a] = std::numeric_limits<double>::max();
-          r.dt[a] = std::numeric_limits<double>::max();
-        }
-        r.sign[a] = s;
-        r.step[a] =
-            s * static_cast<std::int64_t>(static_cast<std::uint64_t>(vstride[a]) << 32) + s * bstride[a];
-        r.n_total += std::abs(ke[a] - ko[a]);
-        box_end += (ke[a] - ko[a]) * bstride[a];
-        // Keys stay between the origin's and the end's, one past at most: in the view?
-        const int lo = std::min(ko[a], ke[a]) - 1, hi = std::max(ko[a], ke[a]) + 1;
-        if (hi < vlo[a] || lo > vhi[a])
-          r.view = RaySetup::kOutside;
-        else if ((lo < vlo[a] || hi > vhi[a]) && r.view == RaySetup::kInside)
-          r.view = RaySetup::kPartly;
-      }
-      r.box_end = static_cast<std::uint32_t>(box_end);
-      r.valid = true;
+      if (!setup_ray(f, f.end(&optical_[3 * (r0 + b)]), res, ko, layout, r)) continue;
       batch_rays[b] = &r;
     }
 
@@ -841,8 +738,8 @@ Terms Rater::rate(const core::SensorConfiguration& c) const {
     }
   }
 
-  // DP over Psi's voxels with p != 0, in the order they were counted: first their p, packed.
-  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  // DP over Psi's voxels with p != 0: first their p, packed.
+  DpSum dp;
   if (!probability_.empty()) {
     const float* prob = probability_.data();
     const std::int64_t* index = rec_index_.data();
@@ -876,33 +773,23 @@ Terms Rater::rate(const core::SensorConfiguration& c) const {
     if (kernel_ == RayKernel::kAvx2 && !el.on) {  // the elevation factor: scalar (atan2)
       DpGeometry g;
       for (int a = 0; a < 3; ++a) {
-        g.base[a] = ko[a] - rb - kKeyCenter;
+        g.base[a] = -rb;
         g.shift[a] = w.shift[a];
-        g.sensor[a] = sensor[a];
+        g.fraction[a] = fraction[a];
         g.los[a] = f.los[a];
       }
       g.mask = w.mask;
       g.res = res;
       g.rho2 = w.rho2;
-      double lane[4] = {0.0, 0.0, 0.0, 0.0};
-      i = dp_avx2(box, rp, m, g, lane);
-      s0 = lane[0], s1 = lane[1], s2 = lane[2], s3 = lane[3];
+      i = dp_avx2(box, rp, m, g, dp);
     }
 #endif
-    for (; i + 4 <= m; i += 4) {
-      s0 += term(i);
-      s1 += term(i + 1);
-      s2 += term(i + 2);
-      s3 += term(i + 3);
-    }
-    if (i < m) s0 += term(i);
-    if (i + 1 < m) s1 += term(i + 1);
-    if (i + 2 < m) s2 += term(i + 2);
+    for (; i < m; ++i) dp.add(term(i));
   }
   t.n = w.n;
   t.i_min = w.i_min;
   t.i_max = w.i_max;
-  t.dp = (s0 + s1) + (s2 + s3);
+  t.dp = dp.total();
   return finish(p, t);
 }
 
@@ -924,6 +811,13 @@ Terms rate_with_octomap(const octomap::OcTree& tree, const world::DenseView& vie
   const double res = tree.getResolution();
   const double rmin2 = p.rmin * p.rmin, rmax2 = p.rmax * p.rmax, rho2 = rho_square(p);
   const octomap::OcTreeKey okey = view.origin_key();
+  // The sensor's key, as computeRayKeys finds it (every ray yields nothing when it has none).
+  int ko[3];
+  for (int a = 0; a < 3; ++a)
+    if (!to_key(1.0 / res, f.origin(a), ko[a])) return finish(p, t);
+  const double fraction[3] = {sensor_fraction(ko[0], res, f.sensor.x()),
+                              sensor_fraction(ko[1], res, f.sensor.y()),
+                              sensor_fraction(ko[2], res, f.sensor.z())};
   using KeySet = std::unordered_set<octomap::OcTreeKey, octomap::OcTreeKey::KeyHash>;
   KeySet in_n, in_psi, in_imin;
   octomap::KeyRay ray;
@@ -935,9 +829,9 @@ Terms rate_with_octomap(const octomap::OcTree& tree, const world::DenseView& vie
     auto it = ray.begin();
     for (; it != ray.end(); ++it) {  // to the first occupied voxel: N, Psi, Imax, Imin
       const octomap::OcTreeKey& key = *it;
-      const double ox = centre_offset(key[0], res, f.sensor.x());
-      const double oy = centre_offset(key[1], res, f.sensor.y());
-      const double oz = centre_offset(key[2], res, f.sensor.z());
+      const double ox = centre_offset(key[0] - ko[0], res, fraction[0]);
+      const double oy = centre_offset(key[1] - ko[1], res, fraction[1]);
+      const double oz = centre_offset(key[2] - ko[2], res, fraction[2]);
       const double d2 = ox * ox + oy * oy + oz * oz;
       const bool in_range = d2 >= rmin2 && d2 <= rmax2;
       const octomap::OcTreeNode* node = tree.search(key);
@@ -964,9 +858,9 @@ Terms rate_with_octomap(const octomap::OcTree& tree, const world::DenseView& vie
     }
     for (; it != ray.end(); ++it) {  // the rest: N only
       const octomap::OcTreeKey& key = *it;
-      const double ox = centre_offset(key[0], res, f.sensor.x());
-      const double oy = centre_offset(key[1], res, f.sensor.y());
-      const double oz = centre_offset(key[2], res, f.sensor.z());
+      const double ox = centre_offset(key[0] - ko[0], res, fraction[0]);
+      const double oy = centre_offset(key[1] - ko[1], res, fraction[1]);
+      const double oz = centre_offset(key[2] - ko[2], res, fraction[2]);
       const double d2 = ox * ox + oy * oy + oz * oz;
       if (d2 >= rmin2 && d2 <= rmax2) in_n.insert(key);
     }

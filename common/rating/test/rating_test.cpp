@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <memory>
 #include <random>
 #include <set>
 #include <stdexcept>
@@ -504,6 +505,82 @@ TEST(Rating, EqualsOctomapBaselineOnRandomMaps) {
   q.rmax = 0.35;  // a thin shell: every key decided exactly
   q.rays_x = q.rays_y = 21;
   random_case(0.05, 40, 40, 24, false, q, 6);
+}
+
+// Candidates as the visibility map makes them (column centres, orientation bins' centres) are
+// rated with ray templates: equal to the baseline, exactly, near the origin and 150 m from it
+// (coarser float rounding: more rays re-walked, and some whose keys are not the template's),
+// with and without the elevation factor; and equal to the DDA alone.
+void column_case(int offset, const RatingParams& p, unsigned seed, rating::RateCounts& counts) {
+  auto map = map_at(0.05);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const int nx = 64, ny = 60, nz = 32;
+  std::vector<Voxel> v;
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) {
+        const double r = u(rng);
+        if (r < 0.55)
+          v.push_back({offset + x, offset + y, z, VoxelState::kFree});
+        else if (r < 0.6)
+          v.push_back({offset + x, offset + y, z, VoxelState::kOccupied});
+      }
+  set_voxels(map, v);
+  const auto view = world::DenseView::of_known(map);
+  std::vector<float> prob(view.cells().size());
+  for (auto& q : prob) q = u(rng) < 0.3 ? 0.0f : static_cast<float>(u(rng) * 1e-3);
+  auto templates = std::make_shared<rating::RayTemplateCache>();
+  rating::Rater with(view, prob, p, templates), without(view, prob, p);
+  without.use_templates(false);
+  for (int i = 0; i < 24; ++i) {
+    const int kx = offset + static_cast<int>(u(rng) * nx), ky = offset + static_cast<int>(u(rng) * ny);
+    const int k = static_cast<int>(u(rng) * 20) % 20, j = static_cast<int>(u(rng) * 10) % 10;
+    const core::SensorConfiguration c{(kx + 0.5) * 0.05, (ky + 0.5) * 0.05,
+                                      core::wrap_angle(k * (2 * kPi / 20)),
+                                      -kPi / 2 + (j + 0.5) * (kPi / 10)};
+    const Terms b = rating::rate_with_octomap(map.octree(), view, prob, p, c);
+    const std::string what = "offset " + std::to_string(offset) + " at (" + std::to_string(c.x) + ", " +
+                             std::to_string(c.y) + ", bins " + std::to_string(k) + ", " + std::to_string(j) +
+                             ")";
+    expect_same(with.rate(c), b, "templates, " + what);
+    expect_same(without.rate(c), b, "DDA, " + what);
+  }
+  EXPECT_EQ(with.counts().templated, 24u);
+  EXPECT_EQ(with.counts().dda, 0u);
+  EXPECT_EQ(without.counts().templated, 0u);
+  EXPECT_GE(templates->stats().built, 1u);
+  counts.templated += with.counts().templated;
+  counts.rays_checked += with.counts().rays_checked;
+  counts.rays_different += with.counts().rays_different;
+}
+
+TEST(Rating, TemplatesEqualTheBaselineAtColumnCentres) {
+  RatingParams p;  // the defaults at 5 cm: 37 x 37 rays
+  p.z_head = 0.8;
+  rating::RateCounts near, far;
+  column_case(0, p, 11, near);
+  column_case(3000, p, 12, far);  // 150 m from the origin
+  p.elevation_full = 0.4;
+  p.elevation_zero = 0.9;
+  p.z_head = 0.525;  // on a voxel border
+  column_case(0, p, 13, near);
+  EXPECT_GT(near.rays_checked, 0u);
+  EXPECT_GT(far.rays_checked, near.rays_checked);
+  EXPECT_GT(far.rays_different, 0u);  // the path for rays off their template ran
+}
+
+// A configuration off the column centres is the DDA's.
+TEST(Rating, OffTheColumnCentresTheDda) {
+  const auto map = map_at(0.05);
+  const auto view = world::DenseView::of_known(map);
+  const std::vector<float> none;
+  rating::Rater r(view, none, RatingParams{});
+  r.rate({0.025, 0.025, 0.0, 0.0});
+  r.rate({0.03, 0.025, 0.0, 0.0});
+  r.rate({0.025, 0.0251, 0.0, 0.0});
+  EXPECT_EQ(r.counts().templated, 1u);
+  EXPECT_EQ(r.counts().dda, 2u);
 }
 
 // NI with other weights than the Rater's (a rating job carries the planner's): eq. 4 on the counts.

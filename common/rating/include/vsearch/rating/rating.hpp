@@ -18,14 +18,18 @@
 // - Psi: the voxels before and including the first occupied voxel of each ray (occlusion by
 //   known obstacles), free or unknown ones contributing to DP;
 // - DP = sum over Psi of p(v, t) rho(v) eta(v), rho the resolution factor documented at rho(),
-//   eta the elevation factor (RatingParams::elevation_full);
+//   eta the elevation factor (RatingParams::elevation_full); each term in [0, 2048) (valid ones
+//   are in [0, 1]; others count 0) is summed in fixed point, to 2^-82, so that the sum is the same
+//   double whatever order a path visits the voxels in;
 // - NI = alpha_avg (Imax + Imin) / (2 N) + alpha_err Imin / Imax, and NI = 0 when Imax = 0.
 #pragma once
 
 #include "vsearch/core/geometry.hpp"
 #include "vsearch/world_model/dense_view.hpp"
 
+#include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace vsearch::rating {
@@ -85,14 +89,58 @@ double rho(const RatingParams& p, double d, double theta);
 // baseline). kAuto: AVX2 where the CPU has it, else SSE2 (x86-64), else scalar.
 enum class RayKernel { kAuto, kScalar, kSse2, kAvx2 };
 
+namespace detail {
+struct TemplateScratch;
+}
+
+// Ray templates: the planner's candidates stand at the centres of voxel columns (the visibility
+// map's configuration cells, sensor_fraction 0 on x and y) and look along the centres of its
+// orientation bins, so that all candidates of one orientation cast the same rays from the same
+// point of their voxel. A template (one per pan, tilt and RatingParams) holds the keys every ray
+// yields relative to the sensor's, the voxels they cross with what does not depend on the column
+// (in [rmin, rmax], rho, eta: N is the template's), and per ray the rounding margin of its DDA's
+// decisions: Rater::rate re-walks with the DDA only the rays whose margin the configuration's
+// float rounding could reach, and walks those whose keys then differ on their own keys, so that
+// every term stays equal to the DDA's and the baseline's. The cache holds them across Raters (the
+// rating worker makes one per map version) up to max_bytes (then it is emptied); thread-safe.
+class RayTemplateCache {
+ public:
+  explicit RayTemplateCache(std::size_t max_bytes = std::size_t{512} << 20);
+  ~RayTemplateCache();
+  RayTemplateCache(const RayTemplateCache&) = delete;
+  RayTemplateCache& operator=(const RayTemplateCache&) = delete;
+  struct Stats {
+    std::size_t templates = 0;   // held now
+    std::size_t bytes = 0;       // held now
+    std::uint64_t built = 0;     // ever
+    std::uint64_t emptied = 0;   // times the cache reached max_bytes
+    double build_seconds = 0.0;  // building them, in all
+  };
+  Stats stats() const;
+
+ private:
+  friend class Rater;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// How a Rater rated (Rater::counts).
+struct RateCounts {
+  std::uint64_t templated = 0;       // configurations rated with a ray template
+  std::uint64_t dda = 0;             // with the DDA (not at a column centre, templates off, or none)
+  std::uint64_t rays_checked = 0;    // template rays re-walked for their margin
+  std::uint64_t rays_different = 0;  // of those, rays whose keys were not the template's
+};
+
 // probability: p(v, t) per voxel of view (view.index order), empty = 0 everywhere; voxels
 // outside the view have p = 0 and are unknown. The Rater keeps references to view and
 // probability (they must outlive it) and a stamp box of 2^(3 b) uint16 around the sensor, 2^b >=
 // 2 ceil(rmax / resolution) + 5 (128^3, 4 MiB, for the defaults at 5 cm). The constructor
 // validates params and throws std::invalid_argument on them, on a probability of the wrong
 // size, on rmax / resolution > 253 or on a view of 2^31 voxels or more.
-// Cost (BM_RateCandidate, the lab after a look-around, defaults at 5 cm, 37 x 37 rays): about
-// 0.4 ms a configuration on one core with AVX2, 17 times less than rate_with_octomap.
+// Cost (BM_RateCandidate, the lab after a look-around, defaults at 5 cm, 37 x 37 rays, one core):
+// with ray templates (the visibility map's candidates) about 0.17 ms a configuration, with the DDA
+// (AVX2, configurations anywhere) about 0.4 ms; rate_with_octomap takes 6.8 ms.
 //
 // Ray traversal: the keys OcTree::computeRayKeys(origin, end) yields, with origin the sensor and
 // end the point at rmax along the ray, both in float as OctoMap takes them: the sensor's voxel
@@ -106,13 +154,18 @@ enum class RayKernel { kAuto, kScalar, kSse2, kAvx2 };
 // unknown sensor voxel gives Imin = 0.
 class Rater {
  public:
-  Rater(const world::DenseView& view, const std::vector<float>& probability, const RatingParams& params);
+  // templates: the ray templates to use and keep (nullptr: the Rater's own).
+  Rater(const world::DenseView& view, const std::vector<float>& probability, const RatingParams& params,
+        std::shared_ptr<RayTemplateCache> templates = nullptr);
   Terms rate(const core::SensorConfiguration& c) const;  // thread-compatible: one Rater per thread
   const RatingParams& params() const { return params_; }
   // Picks the kernel (tests, benchmarks); throws std::invalid_argument when this build or CPU
   // lacks it. kernel(): the one in use (never kAuto).
   void use_kernel(RayKernel k);
   RayKernel kernel() const { return kernel_; }
+  // Ray templates for configurations at column centres (default on; off: the DDA for all).
+  void use_templates(bool on) { use_templates_ = on; }
+  const RateCounts& counts() const { return counts_; }
 
  private:
   const world::DenseView& view_;
@@ -135,14 +188,18 @@ class Rater {
   mutable std::vector<std::int64_t> rec_index_;
   mutable std::vector<std::uint32_t> rec_box_;
   mutable std::vector<float> rec_p_;
+  std::shared_ptr<RayTemplateCache> templates_;
+  bool use_templates_ = true;
+  mutable std::shared_ptr<detail::TemplateScratch> template_scratch_;
+  mutable RateCounts counts_;
 };
 
 // The baseline: the same terms with OctoMap's own ray casting on the octree (computeRayKeys and
 // a search() per voxel until the ray's first occupied voxel, hash sets of keys for "once"), as
 // OctoMap-based planners do. Same rays, same values, exactly, when view holds every known voxel
 // the rays reach (DenseView::of_known): states come from the tree, p from the view (DP: the
-// terms of Psi's voxels with p != 0 in the order they were first counted, term i into partial
-// sum i mod 4, then (s0 + s1) + (s2 + s3), as Rater sums them).
+// terms of Psi's voxels with p != 0, each split into fixed-point limbs summed as integers, as
+// Rater sums them: the same double in any order, within 2^-82 a term of the exact sum).
 // Throws std::invalid_argument on bad params, a probability of the wrong size, or a tree whose
 // resolution is not the view's.
 Terms rate_with_octomap(const octomap::OcTree& tree, const world::DenseView& view,
