@@ -320,7 +320,7 @@ bool rate_with_template(const RayTemplate& t, const Frame& f, const int ko[3], c
     const int vy = vb[1] + run.by, vz = vb[2] + run.bz, vx0 = vb[0] + run.bx, len = run.len;
     int lo = 0, hi = 0;
     if (vy >= 0 && vy < dims.y() && vz >= 0 && vz < dims.z()) {
-      lo = std::max(0, -vx0);
+      lo = std::min(len, std::max(0, -vx0));  // [lo, hi): the run's voxels inside the view
       hi = std::max(lo, std::min(len, dims.x() - vx0));
     }
     const std::int64_t base =

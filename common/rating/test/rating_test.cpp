@@ -534,8 +534,11 @@ void column_case(int offset, const RatingParams& p, unsigned seed, rating::RateC
   rating::Rater with(view, prob, p, templates), without(view, prob, p);
   without.use_templates(false);
   for (int i = 0; i < 24; ++i) {
-    const int kx = offset + static_cast<int>(u(rng) * nx), ky = offset + static_cast<int>(u(rng) * ny);
-    const int k = static_cast<int>(u(rng) * 20) % 20, j = static_cast<int>(u(rng) * 10) % 10;
+    // The first at the map's corners: rays and whole rows of voxels outside the view.
+    const int kx = offset + (i < 4 ? (i % 2) * (nx - 1) : static_cast<int>(u(rng) * nx)),
+              ky = offset + (i < 4 ? (i / 2) * (ny - 1) : static_cast<int>(u(rng) * ny));
+    const int k = i < 4 ? (i % 2 == 0 ? 10 : 0) : static_cast<int>(u(rng) * 20) % 20,  // corners: outwards
+        j = static_cast<int>(u(rng) * 10) % 10;
     const core::SensorConfiguration c{(kx + 0.5) * 0.05, (ky + 0.5) * 0.05,
                                       core::wrap_angle(k * (2 * kPi / 20)),
                                       -kPi / 2 + (j + 0.5) * (kPi / 10)};
