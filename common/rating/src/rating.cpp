@@ -188,7 +188,7 @@ __attribute__((target("avx2"))) void walk_avx2(const RaySetup* const* rays, std:
 
 // DP's terms p rho over Psi's records [0, m - m % 4), four at a time, into DpSum's limbs: the
 // centre offsets computed as centre_offset does (the tables' values), then rho_term's expression
-// lane by lane (max / min as its comparisons: NaN to 0), then DpSum::add's split.
+// lane by lane (max / min as its comparisons: NaN to 0), then DpSum::add.
 struct DpGeometry {
   int base[3];  // key difference to the sensor's key of box coordinate 0
   int shift[3];
@@ -198,8 +198,6 @@ struct DpGeometry {
 
 __attribute__((target("avx2"))) std::size_t dp_avx2(const std::uint32_t* box, const float* p, std::size_t m,
                                                     const DpGeometry& g, DpSum& sum) {
-  __m256i acc[3] = {_mm256_setzero_si256(), _mm256_setzero_si256(), _mm256_setzero_si256()};
-  const __m256d limit = _mm256_set1_pd(2048.0), s20 = _mm256_set1_pd(0x1p20), s31 = _mm256_set1_pd(0x1p31);
   const __m128i mask = _mm_set1_epi32(static_cast<int>(g.mask));
   const __m256d res = _mm256_set1_pd(g.res), rho2 = _mm256_set1_pd(g.rho2), zero = _mm256_setzero_pd(),
                 one = _mm256_set1_pd(1.0);
@@ -225,22 +223,9 @@ __attribute__((target("avx2"))) std::size_t dp_avx2(const std::uint32_t* box, co
                                      _mm256_mul_pd(o[2], los[2]));
     const __m256d r = _mm256_div_pd(_mm256_mul_pd(rho2, dt), _mm256_mul_pd(d2, _mm256_sqrt_pd(d2)));
     const __m256d c = _mm256_min_pd(_mm256_max_pd(r, zero), one);
-    const __m256d t = _mm256_mul_pd(_mm256_cvtps_pd(_mm_loadu_ps(p + i)), c);
-    // DpSum::add, lane by lane: terms outside [0, 2048) to 0, then the three truncated limbs.
-    const __m256d ok = _mm256_and_pd(_mm256_cmp_pd(t, zero, _CMP_GE_OQ), _mm256_cmp_pd(t, limit, _CMP_LT_OQ));
-    const __m256d q = _mm256_mul_pd(_mm256_and_pd(t, ok), s20);
-    const __m128i l1 = _mm256_cvttpd_epi32(q);
-    const __m256d q2 = _mm256_mul_pd(_mm256_sub_pd(q, _mm256_cvtepi32_pd(l1)), s31);
-    const __m128i l2 = _mm256_cvttpd_epi32(q2);
-    const __m128i l3 = _mm256_cvttpd_epi32(_mm256_mul_pd(_mm256_sub_pd(q2, _mm256_cvtepi32_pd(l2)), s31));
-    acc[0] = _mm256_add_epi64(acc[0], _mm256_cvtepi32_epi64(l1));
-    acc[1] = _mm256_add_epi64(acc[1], _mm256_cvtepi32_epi64(l2));
-    acc[2] = _mm256_add_epi64(acc[2], _mm256_cvtepi32_epi64(l3));
-  }
-  for (int k = 0; k < 3; ++k) {
-    alignas(32) std::int64_t v[4];
-    _mm256_store_si256(reinterpret_cast<__m256i*>(v), acc[k]);
-    sum.limb[k] += (v[0] + v[1]) + (v[2] + v[3]);
+    alignas(32) double t[4];
+    _mm256_store_pd(t, _mm256_mul_pd(_mm256_cvtps_pd(_mm_loadu_ps(p + i)), c));
+    for (int k = 0; k < 4; ++k) sum.add(t[k]);
   }
   return i;
 }
@@ -461,6 +446,29 @@ void view_interval(const std::int64_t* index, int lanes, int keys, const Count& 
 
 }  // namespace
 
+namespace detail {
+
+int walk_lanes(RayKernel k) { return k == RayKernel::kAvx2 ? 4 : k == RayKernel::kSse2 ? 2 : 1; }
+
+int walk_groups(RayKernel k) {
+#ifdef VSEARCH_RATING_X86
+  return k == RayKernel::kScalar ? 1 : kGroups;
+#else
+  (void)k;
+  return 1;
+#endif
+}
+
+void walk_batch(RayKernel k, const RaySetup* const* rays, std::int64_t start, WalkOut* out, int max_steps) {
+#ifdef VSEARCH_RATING_X86
+  if (k == RayKernel::kAvx2) return walk_avx2(rays, start, out, max_steps);
+  if (k == RayKernel::kSse2) return walk_sse2(rays, start, out, max_steps);
+#endif
+  walk_scalar(*rays[0], start, out[0], max_steps);
+}
+
+}  // namespace detail
+
 void RatingParams::validate() const {
   if (!std::isfinite(rmin) || rmin < 0.0) bad("rmin must be finite and >= 0", rmin);
   if (!std::isfinite(rmax) || rmax <= rmin) bad("rmax must be finite and > rmin", rmax);
@@ -594,7 +602,7 @@ Terms Rater::rate(const core::SensorConfiguration& c) const {
       sensor_fraction(ko[1], res, f.sensor.y()) == 0.0) {  // at a column centre
     const auto tmpl = templates_->impl_->get(p, res, c.pan, c.tilt);
     detail::TemplateCounts tc;
-    const bool done = tmpl && rate_with_template(*tmpl, f, ko, p, res, optical_, view_, probability_,
+    const bool done = tmpl && rate_with_template(*tmpl, f, ko, p, res, optical_, kernel_, view_, probability_,
                                                  *template_scratch_, tc, t);
     counts_.rays_checked += tc.rays_checked;
     counts_.rays_different += tc.rays_different;

@@ -21,8 +21,8 @@ constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 // distances t_a <= t_b (which axis steps) scaled by (1 + t_a) (1 / |d_a| + 1 / |d_b|), and the gap
 // between the exit distance and the length (where the walk stops) by (1 + t) / |d| + 1: a
 // perturbation e of the coordinates moves an exit distance t of axis a by at most
-// e (1 + t) / |d_a| (rounding_bound), so decisions whose scaled gap exceeds twice the sum of both
-// walks' bounds go the same way.
+// e (1 + t) / |d_a| (rounding_bound), so decisions whose scaled gap exceeds the sum of both
+// walks' bounds go the same way (rate_with_template re-walks the rays whose margin is below it).
 int walk_with_margin(const RaySetup& r, std::int64_t start, std::int64_t* index, int max_steps,
                      double& margin) {
   double t[3] = {r.t[0], r.t[1], r.t[2]};
@@ -212,9 +212,9 @@ std::shared_ptr<const RayTemplate> build_template(const RatingParams& p, double 
 }
 
 bool rate_with_template(const RayTemplate& t, const Frame& f, const int ko[3], const RatingParams& p,
-                        double res, const std::vector<double>& optical, const world::DenseView& view,
-                        const std::vector<float>& probability, TemplateScratch& s, TemplateCounts& counts,
-                        Terms& out) {
+                        double res, const std::vector<double>& optical, RayKernel kernel,
+                        const world::DenseView& view, const std::vector<float>& probability,
+                        TemplateScratch& s, TemplateCounts& counts, Terms& out) {
   const int radius = t.radius, bits = t.bits, side = 1 << bits;
   for (int a = 0; a < 3; ++a)
     if (ko[a] - radius - 1 < 0 || ko[a] + radius + 1 > 2 * kKeyCenter - 1) return false;
@@ -231,13 +231,14 @@ bool rate_with_template(const RayTemplate& t, const Frame& f, const int ko[3], c
   const double rmin2 = p.rmin * p.rmin, rmax2 = p.rmax * p.rmax, rho2 = rho_square(p);
 
   // 1. The rays whose margin this configuration's rounding could reach: the DDA's own keys.
+  // E of this configuration's coordinates and of the reference's (rounding_bound: full ulps where
+  // rounding is to the nearest, half an ulp; over 25,011 rays whose keys were not the template's,
+  // 0 to 1,550 m from the origin, the largest margin was 0.34 of this bound).
   const double bound =
-      2.0 *
-          (rounding_bound(
-               std::max({std::fabs(f.sensor.x()), std::fabs(f.sensor.y()), std::fabs(f.sensor.z())}) + p.rmax,
-               p.rmax) +
-           t.error_ref) +
-      1e-12;
+      rounding_bound(
+          std::max({std::fabs(f.sensor.x()), std::fabs(f.sensor.y()), std::fabs(f.sensor.z())}) + p.rmax,
+          p.rmax) +
+      t.error_ref + 1e-12;
   s.rewalked.assign(nrays, 0);
   s.actual.clear();
   s.actual_begin.resize(nrays);
@@ -250,7 +251,6 @@ bool rate_with_template(const RayTemplate& t, const Frame& f, const int ko[3], c
   w.bstride[2] = static_cast<std::int64_t>(side) * side;
   w.box_origin = static_cast<std::uint32_t>(radius * (w.bstride[0] + w.bstride[1] + w.bstride[2]));
   const int max_steps = 3 * side + 8;
-  s.walk.resize(static_cast<std::size_t>(max_steps));
   // A voxel id of box index b: the template's, else an extra one (its state, p, rho, eta here).
   auto id_of = [&](std::uint32_t b) -> std::uint32_t {
     const auto it = std::lower_bound(t.box.begin(), t.box.end(), b);
@@ -278,34 +278,60 @@ bool rate_with_template(const RayTemplate& t, const Frame& f, const int ko[3], c
     s.extras.push_back(x);
     return n + static_cast<std::uint32_t>(s.extras.size() - 1);
   };
-  for (const std::uint32_t r : t.ray_by_margin) {
-    const auto& tr = t.rays[r];
-    if (tr.margin > bound) break;
-    ++counts.rays_checked;
-    RaySetup rs;
-    WalkOut wo;
-    wo.index = s.walk.data();
-    int keys = 0;
-    if (setup_ray(f, f.end(&optical[3 * r]), res, ko, w, rs)) {
-      walk_scalar(rs, w.box_origin, wo, max_steps);
-      keys = keys_of(rs, wo.index, wo.count[0]);
+  std::size_t checked = 0;
+  while (checked < nrays && t.rays[t.ray_by_margin[checked]].margin <= bound) ++checked;
+  counts.rays_checked += checked;
+  const int lanes = walk_lanes(kernel), groups = walk_groups(kernel), batch = lanes * groups;
+  const std::size_t group_size = static_cast<std::size_t>(max_steps) * static_cast<std::size_t>(lanes);
+  s.walk.resize(group_size * static_cast<std::size_t>(groups));
+  RaySetup setups[16];
+  const RaySetup* batch_rays[16];
+  RaySetup idle{};
+  idle.t[0] = idle.t[1] = idle.t[2] = 1.0;
+  idle.dt[0] = idle.dt[1] = idle.dt[2] = 1.0;
+  idle.len = -1.0;
+  idle.valid = false;
+  for (std::size_t c0 = 0; c0 < checked; c0 += static_cast<std::size_t>(batch)) {
+    for (int b = 0; b < batch; ++b) {
+      batch_rays[b] = &idle;
+      if (c0 + static_cast<std::size_t>(b) >= checked) continue;
+      const std::uint32_t r = t.ray_by_margin[c0 + static_cast<std::size_t>(b)];
+      if (setup_ray(f, f.end(&optical[3 * r]), res, ko, w, setups[b])) batch_rays[b] = &setups[b];
     }
-    const std::uint32_t* ts = t.seq.data() + tr.begin;
-    bool same = static_cast<std::uint32_t>(keys) == tr.len;
-    for (int k = 0; same && k < keys; ++k) same = static_cast<std::uint32_t>(s.walk[k]) == t.box[ts[k]];
-    if (same) continue;
-    ++counts.rays_different;
-    s.rewalked[r] = 1;
-    const std::size_t begin = s.actual.size();
-    s.actual_begin[r] = static_cast<std::uint32_t>(begin);
-    s.actual_len[r] = static_cast<std::uint32_t>(keys);
-    for (int k = 0; k < keys; ++k) s.actual.push_back(id_of(static_cast<std::uint32_t>(s.walk[k])));
-    // Who crosses the template's voxels now: this ray no longer crosses some, and crosses others.
-    const std::uint32_t* as = s.actual.data() + begin;
-    for (std::uint32_t k = 0; k < tr.len; ++k)
-      if (std::find(as, as + keys, ts[k]) == as + keys) s.delta.emplace_back(ts[k], -1);
-    for (int k = 0; k < keys; ++k)
-      if (as[k] < n && std::find(ts, ts + tr.len, as[k]) == ts + tr.len) s.delta.emplace_back(as[k], +1);
+    WalkOut wo[4];
+    for (int g = 0; g < groups; ++g) wo[g].index = s.walk.data() + static_cast<std::size_t>(g) * group_size;
+    walk_batch(kernel, batch_rays, w.box_origin, wo, max_steps);
+    for (int b = 0; b < batch && c0 + static_cast<std::size_t>(b) < checked; ++b) {
+      const std::uint32_t r = t.ray_by_margin[c0 + static_cast<std::size_t>(b)];
+      const auto& tr = t.rays[r];
+      const RaySetup& rs = *batch_rays[b];
+      const int g = b / lanes, l = b % lanes;
+      const std::int64_t* index = wo[g].index + l;
+      auto key = [&](int k) {
+        return static_cast<std::uint32_t>(index[static_cast<std::ptrdiff_t>(k) * lanes]);
+      };
+      int keys = 0;
+      if (rs.valid) {  // computeRayKeys' end key rule
+        keys = 1 + wo[g].count[l];
+        if (rs.n_total < keys && key(rs.n_total) == rs.box_end) keys = rs.n_total;
+      }
+      const std::uint32_t* ts = t.seq.data() + tr.begin;
+      bool same = static_cast<std::uint32_t>(keys) == tr.len;
+      for (int k = 0; same && k < keys; ++k) same = key(k) == t.box[ts[k]];
+      if (same) continue;
+      ++counts.rays_different;
+      s.rewalked[r] = 1;
+      const std::size_t begin = s.actual.size();
+      s.actual_begin[r] = static_cast<std::uint32_t>(begin);
+      s.actual_len[r] = static_cast<std::uint32_t>(keys);
+      for (int k = 0; k < keys; ++k) s.actual.push_back(id_of(key(k)));
+      // Who crosses the template's voxels now: this ray no longer crosses some, and crosses others.
+      const std::uint32_t* as = s.actual.data() + begin;
+      for (std::uint32_t k = 0; k < tr.len; ++k)
+        if (std::find(as, as + keys, ts[k]) == as + keys) s.delta.emplace_back(ts[k], -1);
+      for (int k = 0; k < keys; ++k)
+        if (as[k] < n && std::find(ts, ts + tr.len, as[k]) == ts + tr.len) s.delta.emplace_back(as[k], +1);
+    }
   }
 
   // 2. The voxels' states, run by run (outside the view: unknown).
@@ -416,28 +442,26 @@ bool rate_with_template(const RayTemplate& t, const Frame& f, const int ko[3], c
     }
   }
 
-  // 5. Imax, Imin and DP over the voxels in range, run by run (p from the view's rows).
+  // 5. Imax and Imin over the voxels in range; DP over those in the view, run by run (p from the
+  // view's rows).
   std::uint32_t i_min = 0, i_max = 0;
-  DpSum dp;
-  const float* prob = probability.empty() ? nullptr : probability.data();
   const std::uint8_t* in_range = t.flags_init.data();  // 0: in range
-  for (std::size_t q = 0; q < nruns; ++q) {
-    const auto& run = t.runs[q];
-    const std::uint32_t u0 = run.u0;
-    const int lo = s.run_lo[q], hi = s.run_hi[q];
-    const float* pr = prob ? prob + s.run_base[q] : nullptr;
-    for (int off = 0; off < run.len; ++off) {
-      const std::uint32_t v = u0 + static_cast<std::uint32_t>(off);
-      if (in_range[v] != 0) continue;
-      i_min += imin[v];
-      if (!psi[v]) continue;
-      i_max += state[v] == kUnknown;
-      if (pr && off >= lo && off < hi) {
-        const float pv = pr[off];
-        if (pv != 0.0f) {
-          const double term = pv * t.rho[v];
-          dp.add(el.on ? term * t.eta[v] : term);
-        }
+  for (std::uint32_t v = 0; v < n; ++v) {
+    const unsigned in = in_range[v] == 0;
+    i_min += in & imin[v];
+    i_max += in & psi[v] & static_cast<unsigned>(state[v] == kUnknown);
+  }
+  DpSum dp;
+  if (!probability.empty()) {
+    const float* prob = probability.data();
+    for (std::size_t q = 0; q < nruns; ++q) {
+      const std::uint32_t u0 = t.runs[q].u0;
+      const float* pr = prob + s.run_base[q];
+      for (int off = s.run_lo[q]; off < s.run_hi[q]; ++off) {
+        const std::uint32_t v = u0 + static_cast<std::uint32_t>(off);
+        if (!psi[v] || in_range[v] != 0 || pr[off] == 0.0f) continue;
+        const double term = pr[off] * t.rho[v];
+        dp.add(el.on ? term * t.eta[v] : term);
       }
     }
   }

@@ -99,8 +99,8 @@ struct TemplateCounts {
 // probability. False when the template cannot serve it (keys beyond the tree's range).
 // optical: the rays' optical directions (optical_directions(p)).
 bool rate_with_template(const RayTemplate& t, const Frame& f, const int ko[3], const RatingParams& p,
-                        double res, const std::vector<double>& optical, const world::DenseView& view,
-                        const std::vector<float>& probability, TemplateScratch& s, TemplateCounts& counts,
-                        Terms& out);
+                        double res, const std::vector<double>& optical, RayKernel kernel,
+                        const world::DenseView& view, const std::vector<float>& probability,
+                        TemplateScratch& s, TemplateCounts& counts, Terms& out);
 
 }  // namespace vsearch::rating::detail

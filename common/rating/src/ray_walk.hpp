@@ -79,31 +79,17 @@ struct Elevation {
   }
 };
 
-// DP = the sum of its terms t = p rho (eta), each split into three limbs, t 2^20 = l1 + l2 2^-31 +
-// l3 2^-62 + r (l1, l2, l3 truncated, 0 <= r < 2^-62), and the limbs summed as integers. The sum
-// does not depend on the order of the terms, so that every path (the DDA's records, the templates'
-// voxels, the baseline's hash sets) gives the same double; it is within 2^-82 a term of the exact
-// sum. Terms outside [0, 2048) (NaN) count 0 (valid terms are in [0, 1]).
+// DP = the sum of its terms t = p rho (eta), each truncated to a multiple of 2^-62 and the
+// multiples summed as integers (128 bits). The sum does not depend on the order of the terms, so
+// that every path (the DDA's records, the templates' voxels, the baseline's hash sets) gives the
+// same double; it is within 2^-62 a term of the exact sum. Terms outside [0, 2) (NaN) count 0
+// (valid terms are in [0, 1]).
 struct DpSum {
-  std::int64_t limb[3] = {0, 0, 0};
+  unsigned __int128 sum = 0;
   void add(double t) {
-    if (!(t >= 0.0 && t < 2048.0)) return;
-    const double q = t * 0x1p20;
-    const int l1 = static_cast<int>(q);
-    const double q2 = (q - l1) * 0x1p31;  // the fraction: exact
-    const int l2 = static_cast<int>(q2);
-    const int l3 = static_cast<int>((q2 - l2) * 0x1p31);
-    limb[0] += l1;
-    limb[1] += l2;
-    limb[2] += l3;
+    if (t >= 0.0 && t < 2.0) sum += static_cast<std::uint64_t>(t * 0x1p62);
   }
-  void add(const DpSum& o) {
-    for (int i = 0; i < 3; ++i) limb[i] += o.limb[i];
-  }
-  double total() const {
-    return static_cast<double>(limb[0]) * 0x1p-20 + static_cast<double>(limb[1]) * 0x1p-51 +
-           static_cast<double>(limb[2]) * 0x1p-82;
-  }
+  double total() const { return static_cast<double>(sum) * 0x1p-62; }
 };
 
 // The rays' unit directions in the optical frame, in ray order (j rows down, i across): through
@@ -264,5 +250,12 @@ inline void walk_scalar(const RaySetup& r, std::int64_t start, WalkOut& out, int
   }
   out.count[0] = count;
 }
+
+// The DDA of a batch of walk_lanes(k) x walk_groups(k) rays with kernel k (rating.cpp): out[g]
+// for group g, step j of lane l at out[g].index[j * lanes + l]; rays[i] = an invalid RaySetup with
+// len < 0 for an idle lane.
+int walk_lanes(RayKernel k);
+int walk_groups(RayKernel k);
+void walk_batch(RayKernel k, const RaySetup* const* rays, std::int64_t start, WalkOut* out, int max_steps);
 
 }  // namespace vsearch::rating::detail
