@@ -11,6 +11,11 @@
 #include <limits>
 #include <numeric>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#define VSEARCH_TEMPLATE_X86 1
+#endif
+
 namespace vsearch::rating::detail {
 
 namespace {
@@ -64,6 +69,74 @@ int keys_of(const RaySetup& r, const std::int64_t* index, int count) {
   return keys;
 }
 
+#ifdef VSEARCH_TEMPLATE_X86
+template <bool kEta>
+__attribute__((target("avx2"))) std::size_t dp_runs_avx2(const RayTemplate& t, const float* prob,
+                                                         const std::uint8_t* psi, const TemplateScratch& s,
+                                                         DpSum& dp) {
+  const __m256d zero = _mm256_setzero_pd(), two = _mm256_set1_pd(2.0), s30 = _mm256_set1_pd(0x1p30),
+                s31 = _mm256_set1_pd(0x1p31);
+  __m256i high = _mm256_setzero_si256(), low = _mm256_setzero_si256();
+  const std::size_t nruns = t.runs.size();
+  for (std::size_t q = 0; q < nruns; ++q) {
+    const std::uint32_t u0 = t.runs[q].u0;
+    const float* pr = prob + s.run_base[q];
+    const std::uint8_t* ps = psi + u0;
+    const double* rho = t.rho_in.data() + u0;
+    const double* eta = kEta ? t.eta.data() + u0 : nullptr;
+    int off = s.run_lo[q];
+    const int end = s.run_hi[q];
+    for (; off + 4 <= end; off += 4) {
+      std::int32_t b;
+      std::memcpy(&b, ps + off, 4);
+      const __m256d m = _mm256_cvtepi32_pd(_mm_cvtepu8_epi32(_mm_cvtsi32_si128(b)));
+      __m256d v = _mm256_mul_pd(
+          _mm256_mul_pd(_mm256_cvtps_pd(_mm_loadu_ps(pr + off)), _mm256_loadu_pd(rho + off)), m);
+      if (kEta) v = _mm256_mul_pd(v, _mm256_loadu_pd(eta + off));
+      const __m256d ok = _mm256_and_pd(_mm256_cmp_pd(v, zero, _CMP_GE_OQ), _mm256_cmp_pd(v, two, _CMP_LT_OQ));
+      const __m256d qv = _mm256_mul_pd(_mm256_and_pd(v, ok), s30);
+      const __m128i h = _mm256_cvttpd_epi32(qv);
+      const __m128i l = _mm256_cvttpd_epi32(_mm256_mul_pd(_mm256_sub_pd(qv, _mm256_cvtepi32_pd(h)), s31));
+      high = _mm256_add_epi64(high, _mm256_cvtepi32_epi64(h));
+      low = _mm256_add_epi64(low, _mm256_cvtepi32_epi64(l));
+    }
+    for (; off < end; ++off) {
+      const double term = pr[off] * rho[off] * static_cast<double>(ps[off]);
+      dp.add(kEta ? term * eta[off] : term);
+    }
+  }
+  alignas(32) std::int64_t hv[4], lv[4];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(hv), high);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lv), low);
+  dp.add_limbs((hv[0] + hv[1]) + (hv[2] + hv[3]), (lv[0] + lv[1]) + (lv[2] + lv[3]));
+  return nruns;
+}
+#endif
+
+// DP's terms ((p rho) psi) eta over the runs' voxels in the view (run q: [lo[q], hi[q]) of
+// u0 + ..., p from prob + base[q]); kAvx2: four at a time (DpSum's two limbs), the rest one by one.
+template <bool kEta>
+void dp_runs(const RayTemplate& t, const float* prob, const std::uint8_t* psi, const TemplateScratch& s,
+             RayKernel kernel, DpSum& dp) {
+  const std::size_t nruns = t.runs.size();
+  std::size_t q = 0;
+  (void)kernel;
+#ifdef VSEARCH_TEMPLATE_X86
+  if (kernel == RayKernel::kAvx2) q = dp_runs_avx2<kEta>(t, prob, psi, s, dp);
+#endif
+  for (; q < nruns; ++q) {
+    const std::uint32_t u0 = t.runs[q].u0;
+    const float* pr = prob + s.run_base[q];
+    const std::uint8_t* ps = psi + u0;
+    const double* rho = t.rho_in.data() + u0;
+    const double* eta = kEta ? t.eta.data() + u0 : nullptr;
+    for (int off = s.run_lo[q]; off < s.run_hi[q]; ++off) {
+      const double term = pr[off] * rho[off] * static_cast<double>(ps[off]);
+      dp.add(kEta ? term * eta[off] : term);
+    }
+  }
+}
+
 double float_ulp(double m) { return m > 0.0 ? std::ldexp(1.0, std::ilogb(m) - 23) : std::ldexp(1.0, -149); }
 
 }  // namespace
@@ -79,7 +152,7 @@ double rounding_bound(double m, double rmax) {
 
 std::size_t RayTemplate::bytes() const {
   return box.size() *
-             (sizeof(std::uint32_t) * 2 + sizeof(std::uint8_t) + sizeof(std::uint16_t) + sizeof(double)) +
+             (sizeof(std::uint32_t) * 2 + sizeof(std::uint8_t) + sizeof(std::uint16_t) + 2 * sizeof(double)) +
          eta.size() * sizeof(double) + runs.size() * sizeof(Run) + seq.size() * sizeof(std::uint32_t) +
          rays.size() * (sizeof(Ray) + sizeof(std::uint32_t)) + sizeof(*this);
 }
@@ -158,6 +231,7 @@ std::shared_ptr<const RayTemplate> build_template(const RatingParams& p, double 
   const Elevation el(p);
   t->flags_init.resize(n);
   t->rho.resize(n);
+  t->rho_in.resize(n);
   if (el.on) t->eta.resize(n);
   t->crossers.assign(n, 0);
   t->run_of.resize(n);
@@ -173,6 +247,7 @@ std::shared_ptr<const RayTemplate> build_template(const RatingParams& p, double 
     t->flags_init[u] = in ? 0 : 3;
     t->n_in += in;
     t->rho[u] = rho_term(rho2, d2, ox * f.los.x() + oy * f.los.y() + oz * f.los.z());
+    t->rho_in[u] = in ? t->rho[u] : 0.0;
     if (el.on) t->eta[u] = el.eta(ox * ox + oy * oy, oz * oz);
     if (u > 0 && b == t->box[u - 1] + 1 && (b & mask) != 0 && t->runs.back().len < 0xffff) {
       ++t->runs.back().len;
@@ -451,19 +526,14 @@ bool rate_with_template(const RayTemplate& t, const Frame& f, const int ko[3], c
     i_min += in & imin[v];
     i_max += in & psi[v] & static_cast<unsigned>(state[v] == kUnknown);
   }
+  // DP without branches: a voxel out of Psi or out of range adds a term 0 (rho_in: 0 out of
+  // range), which changes no limb.
   DpSum dp;
   if (!probability.empty()) {
-    const float* prob = probability.data();
-    for (std::size_t q = 0; q < nruns; ++q) {
-      const std::uint32_t u0 = t.runs[q].u0;
-      const float* pr = prob + s.run_base[q];
-      for (int off = s.run_lo[q]; off < s.run_hi[q]; ++off) {
-        const std::uint32_t v = u0 + static_cast<std::uint32_t>(off);
-        if (!psi[v] || in_range[v] != 0 || pr[off] == 0.0f) continue;
-        const double term = pr[off] * t.rho[v];
-        dp.add(el.on ? term * t.eta[v] : term);
-      }
-    }
+    if (el.on)
+      dp_runs<true>(t, probability.data(), psi, s, kernel, dp);
+    else
+      dp_runs<false>(t, probability.data(), psi, s, kernel, dp);
   }
   for (const auto& x : s.extras) {
     if (!x.in) continue;

@@ -79,17 +79,22 @@ struct Elevation {
   }
 };
 
-// DP = the sum of its terms t = p rho (eta), each truncated to a multiple of 2^-62 and the
+// DP = the sum of its terms t = p rho (eta), each truncated to a multiple of 2^-61 and the
 // multiples summed as integers (128 bits). The sum does not depend on the order of the terms, so
 // that every path (the DDA's records, the templates' voxels, the baseline's hash sets) gives the
-// same double; it is within 2^-62 a term of the exact sum. Terms outside [0, 2) (NaN) count 0
-// (valid terms are in [0, 1]).
+// same double; it is within 2^-61 a term of the exact sum. Terms outside [0, 2) (NaN) count 0
+// (valid terms are in [0, 1]). trunc(t 2^61) = trunc(t 2^30) 2^31 + trunc(frac(t 2^30) 2^31)
+// exactly (each step is exact in double): the SIMD paths add those two int32 limbs.
 struct DpSum {
   unsigned __int128 sum = 0;
   void add(double t) {
-    if (t >= 0.0 && t < 2.0) sum += static_cast<std::uint64_t>(t * 0x1p62);
+    if (t >= 0.0 && t < 2.0) sum += static_cast<std::uint64_t>(static_cast<std::int64_t>(t * 0x1p61));
   }
-  double total() const { return static_cast<double>(sum) * 0x1p-62; }
+  void add_limbs(std::int64_t high, std::int64_t low) {  // sums of trunc(t 2^30), of the rest
+    sum += (static_cast<unsigned __int128>(static_cast<std::uint64_t>(high)) << 31) +
+           static_cast<std::uint64_t>(low);
+  }
+  double total() const { return static_cast<double>(sum) * 0x1p-61; }
 };
 
 // The rays' unit directions in the optical frame, in ray order (j rows down, i across): through

@@ -531,8 +531,9 @@ void column_case(int offset, const RatingParams& p, unsigned seed, rating::RateC
   std::vector<float> prob(view.cells().size());
   for (auto& q : prob) q = u(rng) < 0.3 ? 0.0f : static_cast<float>(u(rng) * 1e-3);
   auto templates = std::make_shared<rating::RayTemplateCache>();
-  rating::Rater with(view, prob, p, templates), without(view, prob, p);
+  rating::Rater with(view, prob, p, templates), without(view, prob, p), scalar(view, prob, p, templates);
   without.use_templates(false);
+  scalar.use_kernel(rating::RayKernel::kScalar);  // the templates' scalar DP and re-walks
   for (int i = 0; i < 24; ++i) {
     // The first at the map's corners: rays and whole rows of voxels outside the view.
     const int kx = offset + (i < 4 ? (i % 2) * (nx - 1) : static_cast<int>(u(rng) * nx)),
@@ -548,6 +549,7 @@ void column_case(int offset, const RatingParams& p, unsigned seed, rating::RateC
                              ")";
     expect_same(with.rate(c), b, "templates, " + what);
     expect_same(without.rate(c), b, "DDA, " + what);
+    expect_same(scalar.rate(c), b, "templates, scalar, " + what);
   }
   EXPECT_EQ(with.counts().templated, 24u);
   EXPECT_EQ(with.counts().dda, 0u);
