@@ -10,6 +10,8 @@
 //                                  (/ours_1_thread: one thread)
 //   BM_LocalMaxima/baseline        the same rule by scanning each configuration's whole window
 //                                  (both over all configurations; /ours_reachable: the reachable area)
+//   BM_Projection/ours             the 2D projection on the ground model, as the service makes it for
+//                                  each map version (beside the flat one: /flat_baseline)
 //   BM_RealMap_*                   the same on the real office map fr_079.bt (the per-sphere
 //                                  baseline there on every 64th boundary voxel, beside ours on the
 //                                  same sample: on all of them it would take minutes)
@@ -360,6 +362,44 @@ void BM_RealMap_VisibilityMapIncremental_full(benchmark::State& s) { incremental
 void BM_RealMap_LocalMaxima_ours(benchmark::State& s) { maxima(s, real_case(), false, false); }
 void BM_RealMap_LocalMaxima_reachable(benchmark::State& s) { maxima(s, real_case(), false, true); }
 
+// The 2D projection the visibility map service makes of each map version (its defaults: from
+// 0.10 m to the body's top at 1.55 m above the floor the ground model finds from the robot's feet,
+// partly seen columns walkable from half known free), over the lab after the 36-view look-around;
+// baseline: the flat projection of the same box (no ground model, the floor at z = 0).
+void projection(benchmark::State& state, bool ground) {
+  static const auto map = [] {
+    const auto scene = sim::Scene::load(VSEARCH_DEPLOY_DIR "/scenes/lab.json");
+    return std::make_pair(bench::lab_look_around(scene), scene.robot_start());
+  }();
+  Eigen::Vector3d lo, hi;
+  map.first.known_bounds(lo, hi);
+  std::size_t cells = 0;
+  for (auto _ : state) {
+    world::Grid2D g;
+    if (ground) {
+      world::GroundProjection where;
+      where.x = map.second.x;
+      where.y = map.second.y;
+      where.floor_z = 0.0;
+      where.ground.step_max = 0.10;
+      where.ground.body_area = 0.30;
+      g = world::project_on_ground(map.first, lo.x() - 1.0, lo.y() - 1.0, hi.x() + 1.0, hi.y() + 1.0, 0.10,
+                                   1.55, where, true, world::PartlySeen{0.5, 0.6, 0.0});
+    } else {
+      g = world::project_obstacles(
+          world::DenseView::of(
+              map.first, world::Box{{lo.x() - 1.0, lo.y() - 1.0, 0.10}, {hi.x() + 1.0, hi.y() + 1.0, 1.55}}),
+          0.10, 1.55);
+    }
+    cells = static_cast<std::size_t>(g.width) * g.height;
+    benchmark::DoNotOptimize(g);
+  }
+  state.counters["cells"] = static_cast<double>(cells);
+  state.SetLabel(ground ? "project_on_ground (ground model)" : "project_obstacles (flat)");
+}
+void BM_Projection_ours(benchmark::State& s) { projection(s, true); }
+void BM_Projection_flat(benchmark::State& s) { projection(s, false); }
+
 }  // namespace
 
 BENCHMARK(BM_VisibilityMap_baseline)->Name("BM_VisibilityMap/baseline")->Unit(benchmark::kMillisecond)->Iterations(1);
@@ -384,3 +424,5 @@ BENCHMARK(BM_RealMap_VisibilityMapIncremental_ours)->Name("BM_RealMap_Visibility
 BENCHMARK(BM_RealMap_VisibilityMapIncremental_full)->Name("BM_RealMap_VisibilityMapIncremental/full")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RealMap_LocalMaxima_ours)->Name("BM_RealMap_LocalMaxima/ours")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RealMap_LocalMaxima_reachable)->Name("BM_RealMap_LocalMaxima/ours_reachable")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Projection_ours)->Name("BM_Projection/ours")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Projection_flat)->Name("BM_Projection/flat_baseline")->Unit(benchmark::kMillisecond);
