@@ -274,26 +274,27 @@ void VisibilityMap::accumulate(const std::vector<VoxelKey>& added, const std::ve
   };
   std::vector<Item> items;
   {
-    struct Key {
-      int sign, cy, z, cx;
-    };
-    std::vector<Key> keys;
+    // Sorted by (cy, sign, z, cx), packed into one integer (cy and cx offset by reach, 20 bits
+    // each: grids are far narrower than 2^20 cells; z the key's 16 bits; the sign's bit: removed
+    // first).
+    std::vector<std::uint64_t> keys;
     keys.reserve(added.size() + removed.size());
     for (int sign : {1, -1})
       for (const VoxelKey& v : sign > 0 ? added : removed) {
         const int cx = v.x - grid_.key_x0, cy = v.y - grid_.key_y0;
         if (cy < -reach_ || cy >= ny + reach_ || cx < -reach_ || cx >= nx + reach_) continue;
-        keys.push_back({sign, cy, v.z, cx});
+        keys.push_back(
+            (static_cast<std::uint64_t>(cy + reach_) << 40) | (static_cast<std::uint64_t>(sign > 0) << 36) |
+            (static_cast<std::uint64_t>(v.z & 0xffff) << 20) | static_cast<std::uint64_t>(cx + reach_));
       }
-    std::sort(keys.begin(), keys.end(), [](const Key& p, const Key& q) {
-      return std::tie(p.cy, p.sign, p.z, p.cx) < std::tie(q.cy, q.sign, q.z, q.cx);
-    });
+    std::sort(keys.begin(), keys.end());
+    auto cy_of = [&](std::uint64_t k) { return static_cast<int>(k >> 40) - reach_; };
+    auto cx_of = [&](std::uint64_t k) { return static_cast<int>(k & 0xfffff) - reach_; };
     for (std::size_t i = 0; i < keys.size();) {
-      std::size_t j = i + 1;
-      while (j < keys.size() && keys[j].cy == keys[i].cy && keys[j].sign == keys[i].sign && keys[j].z == keys[i].z &&
-             keys[j].cx == keys[j - 1].cx + 1)
-        ++j;
-      items.push_back({keys[i].cx, keys[i].cy, static_cast<int>(j - i), &stamp(keys[i].z), keys[i].sign});
+      std::size_t j = i + 1;  // the same row, sign and layer, consecutive columns
+      while (j < keys.size() && (keys[j] >> 20) == (keys[i] >> 20) && keys[j] == keys[j - 1] + 1) ++j;
+      items.push_back({cx_of(keys[i]), cy_of(keys[i]), static_cast<int>(j - i),
+                       &stamp(static_cast<int>((keys[i] >> 20) & 0xffff)), (keys[i] >> 36) & 1 ? 1 : -1});
       i = j;
     }
   }
