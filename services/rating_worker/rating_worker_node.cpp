@@ -156,6 +156,7 @@ void RatingWorkerNode::run() {
     }
     serve_pending();
     replica_->tick();
+    prepare_view();
     status_.tick("running");
   }
   status_.publish("stopping");
@@ -236,6 +237,16 @@ void RatingWorkerNode::make_rater(const rating::RatingParams& params) {
   rated_ = {};
 }
 
+// While no work waits: the view (and p) of the replica's newest version, as the last job wanted
+// them, so that the next decision's jobs find it made (the visibility map and the planner take
+// longer to send them than the view takes to make).
+void RatingWorkerNode::prepare_view() {
+  if (!last_job_ || !replica_->fed() || queue_.size() > 0 || !pending_.empty()) return;
+  if (view_ && view_version_ == replica_->version()) return;
+  refresh_view(last_job_->probability_version, last_job_->plane);
+  counters_.add("views_prepared");
+}
+
 void RatingWorkerNode::refresh_view(std::uint64_t probability_version, double plane) {
   const std::uint64_t pv = probability_version == 0 || !target_ ? 0 : target_version_;
   rating::RatingParams params = config_.rating_params();
@@ -284,6 +295,7 @@ void RatingWorkerNode::rate(const msg::RatingJob& j) {
   // the robot description: a floor at z = 0).
   const double plane = j.head_height() != 0.0 && std::isfinite(j.head_height()) ? j.head_height() : config_.z_head;
   refresh_view(j.probability_version(), plane);
+  last_job_ = LastJob{j.probability_version(), plane};
   msg::RatingResult r = result_for(j);
   const auto& w = j.weights();
   std::vector<msg::CandidateRating> out(j.candidates().size());

@@ -85,7 +85,8 @@ class RatingWorkerNode {
   void refuse(const msg::RatingJob& j, int code, const std::string& why, const char* counter);
   msg::RatingResult result_for(const msg::RatingJob& j);
   void heartbeat();  // on heartbeat_thread_
-  void make_rater(const rating::RatingParams& params);  // for view_ and probability_, templates_ kept
+  void make_rater(const rating::RatingParams& params);
+  void prepare_view();  // for view_ and probability_, templates_ kept
   void refresh_view(std::uint64_t probability_version, double plane);
 
   RatingWorkerConfig config_;
@@ -102,6 +103,11 @@ class RatingWorkerNode {
   std::unique_ptr<rating::Rater> rater_;
   // Ray templates outlive the Raters (one per map version): they depend on the parameters only.
   std::shared_ptr<rating::RayTemplateCache> templates_ = std::make_shared<rating::RayTemplateCache>();
+  struct LastJob {
+    std::uint64_t probability_version;
+    double plane;
+  };
+  std::optional<LastJob> last_job_;  // what the last job rated with (prepare_view makes the next view alike)
   rating::RateCounts rated_;  // rater_->counts() at the last job (for the counters)
   std::uint64_t seq_ = 0;
   // The heartbeat has a thread of its own: a long job must not look like a dead worker.

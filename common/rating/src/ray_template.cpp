@@ -35,7 +35,10 @@ int walk_with_margin(const RaySetup& r, std::int64_t start, std::int64_t* index,
   index[0] = x;
   int count = 0;
   double m = std::numeric_limits<double>::infinity();
-  auto inv = [&](int a) { return r.dir[a] != 0.0f ? 1.0 / std::fabs(static_cast<double>(r.dir[a])) : 0.0; };
+  double inverse[3];
+  for (int a = 0; a < 3; ++a)
+    inverse[a] = r.dir[a] != 0.0f ? 1.0 / std::fabs(static_cast<double>(r.dir[a])) : 0.0;
+  auto inv = [&](int a) { return inverse[a]; };
   for (int k = 1; k < max_steps; ++k) {
     int a;
     if (t[0] < t[1])
@@ -189,12 +192,17 @@ std::shared_ptr<const RayTemplate> build_template(const RatingParams& p, double 
   const std::size_t nrays = optical.size() / 3;
   const int max_steps = 3 * side + 8;
   std::vector<std::int64_t> index(static_cast<std::size_t>(max_steps));
-  std::vector<std::int32_t> id(std::size_t{1} << (3 * bits), -1);
+  // Box index -> voxel: the thread's scratch (8 MiB for the defaults), all -1 between builds.
+  static thread_local std::vector<std::int32_t> id;
+  if (id.size() < (std::size_t{1} << (3 * bits))) id.assign(std::size_t{1} << (3 * bits), -1);
   std::vector<std::uint32_t> boxes, seq;
   t->rays.resize(nrays);
   for (std::size_t i = 0; i < nrays; ++i) {
     RaySetup r;
-    if (!setup_ray(f, f.end(&optical[3 * i]), res, ko, w, r)) return nullptr;
+    if (!setup_ray(f, f.end(&optical[3 * i]), res, ko, w, r)) {
+      for (const std::uint32_t b : boxes) id[b] = -1;
+      return nullptr;
+    }
     double margin = 0.0;
     const int count = walk_with_margin(r, w.box_origin, index.data(), max_steps, margin);
     const int keys = keys_of(r, index.data(), count);
@@ -214,15 +222,27 @@ std::shared_ptr<const RayTemplate> build_template(const RatingParams& p, double 
       seq.push_back(static_cast<std::uint32_t>(id[b]));
     }
   }
+  for (const std::uint32_t b : boxes) id[b] = -1;
   // Voxels sorted by box index.
   const std::size_t n = boxes.size();
-  std::vector<std::uint32_t> order(n), rank(n);
-  std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(),
-            [&](std::uint32_t a, std::uint32_t b) { return boxes[a] < boxes[b]; });
-  for (std::size_t u = 0; u < n; ++u) rank[order[u]] = static_cast<std::uint32_t>(u);
+  std::vector<std::uint64_t> order(n);  // (box index, first-visit index), sorted
+  for (std::size_t i = 0; i < n; ++i) order[i] = (static_cast<std::uint64_t>(boxes[i]) << 32) | i;
+  {  // LSD radix sort on the box index (3 bits x 9 at most: two passes of 14 bits)
+    std::vector<std::uint64_t> tmp(n);
+    for (int shift = 32; shift < 32 + 3 * bits; shift += 14) {
+      std::vector<std::uint32_t> count((1u << 14) + 1, 0);
+      for (const std::uint64_t v : order) ++count[((v >> shift) & 0x3fff) + 1];
+      for (std::size_t c = 1; c < count.size(); ++c) count[c] += count[c - 1];
+      for (const std::uint64_t v : order) tmp[count[(v >> shift) & 0x3fff]++] = v;
+      order.swap(tmp);
+    }
+  }
+  std::vector<std::uint32_t> rank(n);
   t->box.resize(n);
-  for (std::size_t u = 0; u < n; ++u) t->box[u] = boxes[order[u]];
+  for (std::size_t u = 0; u < n; ++u) {
+    rank[order[u] & 0xffffffffu] = static_cast<std::uint32_t>(u);
+    t->box[u] = static_cast<std::uint32_t>(order[u] >> 32);
+  }
   t->seq.resize(seq.size());
   for (std::size_t k = 0; k < seq.size(); ++k) t->seq[k] = rank[seq[k]];
 
