@@ -1,3 +1,3 @@
 add_executable(rating_worker main.cpp rating_worker_node.cpp)
-target_link_libraries(rating_worker PRIVATE vsearch_rating vsearch_world_model vsearch_bus vsearch_core)
+target_link_libraries(rating_worker PRIVATE vsearch_rating vsearch_visibility vsearch_world_model vsearch_bus vsearch_core)
 vsearch_warnings(rating_worker)

@@ -6,6 +6,7 @@
 #include "vsearch/core/config.hpp"
 #include "vsearch/core/log.hpp"
 #include "vsearch/core/signals.hpp"
+#include "vsearch/visibility/visibility_map.hpp"
 
 #include <unistd.h>
 
@@ -39,6 +40,10 @@ void RatingWorkerConfig::validate() const {
                 "must be in (0, 600]");
   core::require(std::isfinite(job_delay_ms) && job_delay_ms >= 0 && job_delay_ms <= 60000, c, "job_delay_ms",
                 job_delay_ms, "must be in [0, 60000]");
+  core::require(warm_pan_bins >= -1 && warm_pan_bins <= 3600, c, "warm_pan_bins", warm_pan_bins,
+                "must be in [-1, 3600] (0: the visibility map's default, -1: none)");
+  core::require(warm_tilt_bins >= -1 && warm_tilt_bins <= 1800, c, "warm_tilt_bins", warm_tilt_bins,
+                "must be in [-1, 1800] (0: the visibility map's default, -1: none)");
   for (char ch : worker_id)
     core::require(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-', c, "worker_id",
                   static_cast<double>(ch), "may hold letters, digits, '_' and '-' only (it names a topic)");
@@ -58,17 +63,27 @@ RatingWorkerConfig RatingWorkerConfig::from_json(const nlohmann::json& j) {
   r.get("heartbeat_ms", cfg.heartbeat_ms);
   r.get("job_wait_s", cfg.job_wait_s);
   r.get("job_delay_ms", cfg.job_delay_ms);
+  r.get("warm_pan_bins", cfg.warm_pan_bins);
+  r.get("warm_tilt_bins", cfg.warm_tilt_bins);
   r.finish();
   cfg.validate();
   return cfg;
 }
 
 nlohmann::json RatingWorkerConfig::to_json() const {
-  return {{"worker_id", worker_id}, {"rmin", rmin},         {"rmax", rmax},
-          {"rho_range", rho_range}, {"elevation_full", elevation_full}, {"elevation_zero", elevation_zero},
+  return {{"worker_id", worker_id},
+          {"rmin", rmin},
+          {"rmax", rmax},
+          {"rho_range", rho_range},
+          {"elevation_full", elevation_full},
+          {"elevation_zero", elevation_zero},
           {"rays_x", rays_x},
-          {"rays_y", rays_y},       {"heartbeat_ms", heartbeat_ms},
-          {"job_wait_s", job_wait_s}, {"job_delay_ms", job_delay_ms}};
+          {"rays_y", rays_y},
+          {"heartbeat_ms", heartbeat_ms},
+          {"job_wait_s", job_wait_s},
+          {"job_delay_ms", job_delay_ms},
+          {"warm_pan_bins", warm_pan_bins},
+          {"warm_tilt_bins", warm_tilt_bins}};
 }
 
 void RatingWorkerConfig::apply_robot(const core::RobotDescription& robot) {
@@ -240,11 +255,40 @@ void RatingWorkerNode::make_rater(const rating::RatingParams& params) {
 // While no work waits: the view (and p) of the replica's newest version, as the last job wanted
 // them, so that the next decision's jobs find it made (the visibility map and the planner take
 // longer to send them than the view takes to make).
+// Then the ray templates of the warm bins' centres, so that a decision's new orientations seldom
+// wait for theirs.
 void RatingWorkerNode::prepare_view() {
   if (!last_job_ || !replica_->fed() || queue_.size() > 0 || !pending_.empty()) return;
-  if (view_ && view_version_ == replica_->version()) return;
-  refresh_view(last_job_->probability_version, last_job_->plane);
-  counters_.add("views_prepared");
+  if (!view_ || view_version_ != replica_->version()) {
+    refresh_view(last_job_->probability_version, last_job_->plane);
+    counters_.add("views_prepared");
+    return;
+  }
+  // A template takes about 2 ms: build them back to back while nothing arrives.
+  while (queue_.size() == 0 && !core::stop_requested() && warm_template()) counters_.add("templates_warmed");
+}
+
+bool RatingWorkerNode::warm_template() {
+  if (!rater_ || !view_ || config_.warm_pan_bins < 0 || config_.warm_tilt_bins < 0) return false;
+  visibility::VisibilityParams vp;  // its bins' centres, as the visibility map computes them
+  vp.hfov = config_.hfov_deg * kDeg;
+  vp.vfov = config_.vfov_deg * kDeg;
+  vp.n_pan = config_.warm_pan_bins;
+  vp.n_tilt = config_.warm_tilt_bins;
+  const int np = vp.pan_bins(), nt = vp.tilt_bins();
+  if (warm_plane_ != rater_->params().z_head) {
+    warm_plane_ = rater_->params().z_head;
+    warm_next_ = 0;
+  }
+  while (warm_next_ < static_cast<std::size_t>(np) * static_cast<std::size_t>(nt)) {
+    const int k = static_cast<int>(warm_next_ / static_cast<std::size_t>(nt)),
+              j = static_cast<int>(warm_next_ % static_cast<std::size_t>(nt));
+    ++warm_next_;
+    if (templates_->prepare(rater_->params(), view_->resolution(), core::wrap_angle(vp.pan_center(k)),
+                            vp.tilt_center(j)))
+      return true;  // else a job built it already
+  }
+  return false;
 }
 
 void RatingWorkerNode::refresh_view(std::uint64_t probability_version, double plane) {

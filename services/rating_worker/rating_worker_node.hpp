@@ -54,6 +54,11 @@ struct RatingWorkerConfig {
   double heartbeat_ms = 100;
   double job_wait_s = 2.0;   // how long a job may wait for its map version
   double job_delay_ms = 0;   // a pause before each job: a slow host, for trying the planner's failover
+  // The orientation bins whose ray templates are built while no work waits (the visibility map's
+  // candidates look along their centres): 0 = the visibility map's defaults for this camera
+  // (VisibilityParams), -1 = none (templates are then built by the jobs that need them).
+  int warm_pan_bins = 0;
+  int warm_tilt_bins = 0;
   int domain = -1;
 
   void validate() const;
@@ -86,7 +91,9 @@ class RatingWorkerNode {
   msg::RatingResult result_for(const msg::RatingJob& j);
   void heartbeat();  // on heartbeat_thread_
   void make_rater(const rating::RatingParams& params);
-  void prepare_view();  // for view_ and probability_, templates_ kept
+  void prepare_view();
+  bool warm_template();  // one more of the warm bins' templates; false when none was built  // for view_ and
+                         // probability_, templates_ kept
   void refresh_view(std::uint64_t probability_version, double plane);
 
   RatingWorkerConfig config_;
@@ -108,7 +115,10 @@ class RatingWorkerNode {
     double plane;
   };
   std::optional<LastJob> last_job_;  // what the last job rated with (prepare_view makes the next view alike)
-  rating::RateCounts rated_;  // rater_->counts() at the last job (for the counters)
+  rating::RateCounts rated_;
+  std::size_t warm_next_ = 0;  // the next warm bin (pan-major)
+  double warm_plane_ =
+      0.0;  // the plane the warm bins were built for  // rater_->counts() at the last job (for the counters)
   std::uint64_t seq_ = 0;
   // The heartbeat has a thread of its own: a long job must not look like a dead worker.
   std::atomic<std::uint32_t> queued_{0};

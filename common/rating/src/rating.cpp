@@ -545,6 +545,12 @@ RayTemplateCache::RayTemplateCache(std::size_t max_bytes) : impl_(std::make_uniq
   impl_->max_bytes = max_bytes;
 }
 RayTemplateCache::~RayTemplateCache() = default;
+bool RayTemplateCache::prepare(const RatingParams& params, double resolution, double pan, double tilt) {
+  const std::uint64_t before = stats().built;
+  impl_->get(params, resolution, pan, tilt);
+  return stats().built > before;
+}
+
 RayTemplateCache::Stats RayTemplateCache::stats() const {
   std::lock_guard<std::mutex> lock(impl_->m);
   return impl_->stats;

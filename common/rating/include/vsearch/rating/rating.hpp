@@ -117,6 +117,9 @@ class RayTemplateCache {
     double build_seconds = 0.0;  // building them, in all
   };
   Stats stats() const;
+  // Builds the template of (params as Rater::params() holds them, the view's resolution, pan,
+  // tilt) ahead of its ratings; false when it was there already (or there is none for it).
+  bool prepare(const RatingParams& params, double resolution, double pan, double tilt);
 
  private:
   friend class Rater;
