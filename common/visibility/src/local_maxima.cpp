@@ -144,39 +144,17 @@ VSEARCH_CLONES bool orientation_max(const std::uint32_t* v, T* out, int np, int 
   return true;
 }
 
-// out[x] = max of in[x - h .. x + h] (clamped) over n vectors of len, as a sparse table: level k
-// holds the maxima of 2^k consecutive vectors (each level one max per entry from the one below),
-// and a window is the max of two level-k entries that cover it, 2^k <= its length < 2^(k+1):
-// about log2(2h + 1) + 1 maxima an entry instead of 2h. levels: scratch of the levels above 0.
+// out[x] = max of in[x - h .. x + h] (clamped) over n vectors of len.
 template <typename T>
-VSEARCH_CLONES void max_of(T* o, const T* a, const T* b, std::size_t n) {
-  for (std::size_t e = 0; e < n; ++e) o[e] = std::max(a[e], b[e]);
-}
-
-template <typename T>
-void window_max_x(const T* in, T* out, int n, int len, int h, std::vector<T>& levels) {
-  const std::size_t l = static_cast<std::size_t>(len);
-  int top = 0;
-  while ((2 << top) <= std::min(2 * h + 1, n)) ++top;
-  levels.resize(static_cast<std::size_t>(top) * static_cast<std::size_t>(n) * l);
-  auto level = [&](int k) -> const T* {
-    return k == 0 ? in : levels.data() + static_cast<std::size_t>(k - 1) * n * l;
-  };
-  for (int k = 1; k <= top; ++k) {  // level k: max of level k - 1 at x and x + 2^(k-1)
-    T* lk = levels.data() + static_cast<std::size_t>(k - 1) * n * l;
-    const T* lp = level(k - 1);
-    const int step = 1 << (k - 1), valid = n - (1 << k) + 1;
-    for (int x = 0; x < valid; ++x)
-      max_of(lk + static_cast<std::size_t>(x) * l, lp + static_cast<std::size_t>(x) * l,
-             lp + static_cast<std::size_t>(x + step) * l, l);
-  }
+VSEARCH_CLONES void window_max_x(const T* in, T* out, int n, int len, int h) {
   for (int x = 0; x < n; ++x) {
-    const int lo = std::max(0, x - h), hi = std::min(n - 1, x + h), w = hi - lo + 1;
-    int k = 0;
-    while ((2 << k) <= w) ++k;
-    const T* lk = level(k);
-    max_of(out + static_cast<std::size_t>(x) * l, lk + static_cast<std::size_t>(lo) * l,
-           lk + static_cast<std::size_t>(hi - (1 << k) + 1) * l, l);
+    T* o = out + static_cast<std::size_t>(x) * len;
+    const int lo = std::max(0, x - h), hi = std::min(n - 1, x + h);
+    std::copy_n(in + static_cast<std::size_t>(lo) * len, len, o);
+    for (int k = lo + 1; k <= hi; ++k) {
+      const T* a = in + static_cast<std::size_t>(k) * len;
+      for (int e = 0; e < len; ++e) o[e] = std::max(o[e], a[e]);
+    }
   }
 }
 
@@ -233,7 +211,7 @@ bool survivors_of(const VisibilityMap& map, const std::vector<std::uint8_t>& rea
   const std::size_t row_len = static_cast<std::size_t>(bw) * no;
   const int ring_n = 2 * hxy + 1;
   std::vector<T> orient(row_len), ring(static_cast<std::size_t>(ring_n) * row_len), m(row_len);
-  std::vector<T> pad(static_cast<std::size_t>(no + 2 * nt * ho)), levels;
+  std::vector<T> pad(static_cast<std::size_t>(no + 2 * nt * ho));
   std::vector<char> row_any(static_cast<std::size_t>(bh), 0);  // a row of the box with a reachable cell
   bool fits = true;
   auto make_row = [&](int by) {  // orientation + x maxima of box row by into its ring slot
@@ -251,7 +229,7 @@ bool survivors_of(const VisibilityMap& map, const std::vector<std::uint8_t>& rea
     }
     row_any[static_cast<std::size_t>(by)] = any;
     if (any) {
-      window_max_x(orient.data(), slot, bw, no, hxy, levels);
+      window_max_x(orient.data(), slot, bw, no, hxy);
     } else {
       std::fill_n(slot, row_len, T{0});
     }
