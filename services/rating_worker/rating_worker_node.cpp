@@ -255,37 +255,45 @@ void RatingWorkerNode::make_rater(const rating::RatingParams& params) {
 // While no work waits: the view (and p) of the replica's newest version, as the last job wanted
 // them, so that the next decision's jobs find it made (the visibility map and the planner take
 // longer to send them than the view takes to make).
-// Then the ray templates of the warm bins' centres, so that a decision's new orientations seldom
-// wait for theirs.
+// Then the ray templates the jobs wanted (they were rated with the DDA meanwhile) and those of
+// the warm bins' centres, so that a decision's new orientations seldom go without theirs.
 void RatingWorkerNode::prepare_view() {
-  if (!last_job_ || !replica_->fed() || queue_.size() > 0 || !pending_.empty()) return;
-  if (!view_ || view_version_ != replica_->version()) {
+  if (!replica_->fed() || queue_.size() > 0 || !pending_.empty()) return;
+  if (last_job_ && (!view_ || view_version_ != replica_->version())) {
     refresh_view(last_job_->probability_version, last_job_->plane);
     counters_.add("views_prepared");
     return;
   }
   // A template takes about 2 ms: build them back to back while nothing arrives.
-  while (queue_.size() == 0 && !core::stop_requested() && warm_template()) counters_.add("templates_warmed");
+  while (queue_.size() == 0 && !core::stop_requested() && (templates_->prepare_wanted() || warm_template()))
+    counters_.add("templates_warmed");
 }
 
+// The warm bins at the plane the last job rated at (before any job: this worker's own), for the
+// map's resolution, with the parameters a Rater makes of them (rating::Rater::params()).
 bool RatingWorkerNode::warm_template() {
-  if (!rater_ || !view_ || config_.warm_pan_bins < 0 || config_.warm_tilt_bins < 0) return false;
+  if (config_.warm_pan_bins < 0 || config_.warm_tilt_bins < 0) return false;
+  const double res = replica_->map().resolution();
+  rating::RatingParams params = config_.rating_params();
+  params.z_head = last_job_ ? last_job_->plane : config_.z_head;
+  params.rays_x = params.rays_across(res);
+  params.rays_y = params.rays_down(res);
   visibility::VisibilityParams vp;  // its bins' centres, as the visibility map computes them
   vp.hfov = config_.hfov_deg * kDeg;
   vp.vfov = config_.vfov_deg * kDeg;
   vp.n_pan = config_.warm_pan_bins;
   vp.n_tilt = config_.warm_tilt_bins;
   const int np = vp.pan_bins(), nt = vp.tilt_bins();
-  if (warm_plane_ != rater_->params().z_head) {
-    warm_plane_ = rater_->params().z_head;
+  if (warm_plane_ != params.z_head || warm_resolution_ != res) {
+    warm_plane_ = params.z_head;
+    warm_resolution_ = res;
     warm_next_ = 0;
   }
   while (warm_next_ < static_cast<std::size_t>(np) * static_cast<std::size_t>(nt)) {
     const int k = static_cast<int>(warm_next_ / static_cast<std::size_t>(nt)),
               j = static_cast<int>(warm_next_ % static_cast<std::size_t>(nt));
     ++warm_next_;
-    if (templates_->prepare(rater_->params(), view_->resolution(), core::wrap_angle(vp.pan_center(k)),
-                            vp.tilt_center(j)))
+    if (templates_->prepare(params, res, core::wrap_angle(vp.pan_center(k)), vp.tilt_center(j)))
       return true;  // else a job built it already
   }
   return false;

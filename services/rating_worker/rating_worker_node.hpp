@@ -109,16 +109,18 @@ class RatingWorkerNode {
   std::uint64_t target_version_ = 0;                    // ...and its version
   std::unique_ptr<rating::Rater> rater_;
   // Ray templates outlive the Raters (one per map version): they depend on the parameters only.
-  std::shared_ptr<rating::RayTemplateCache> templates_ = std::make_shared<rating::RayTemplateCache>();
+  // Missing ones are wanted, not built, by a job (the DDA rates it): prepare_view builds them.
+  std::shared_ptr<rating::RayTemplateCache> templates_ =
+      std::make_shared<rating::RayTemplateCache>(std::size_t{512} << 20, false);
   struct LastJob {
     std::uint64_t probability_version;
     double plane;
   };
   std::optional<LastJob> last_job_;  // what the last job rated with (prepare_view makes the next view alike)
-  rating::RateCounts rated_;
-  std::size_t warm_next_ = 0;  // the next warm bin (pan-major)
-  double warm_plane_ =
-      0.0;  // the plane the warm bins were built for  // rater_->counts() at the last job (for the counters)
+  rating::RateCounts rated_;         // rater_->counts() at the last job (for the counters)
+  std::size_t warm_next_ = 0;        // the next warm bin (pan-major)
+  double warm_plane_ = 0.0;          // the plane and resolution the warm bins are built for
+  double warm_resolution_ = 0.0;
   std::uint64_t seq_ = 0;
   // The heartbeat has a thread of its own: a long job must not look like a dead worker.
   std::atomic<std::uint32_t> queued_{0};

@@ -33,9 +33,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <limits>
 #include <map>
 #include <mutex>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -503,27 +505,44 @@ double rho(const RatingParams& p, double d, double theta) {
 
 struct RayTemplateCache::Impl {
   std::size_t max_bytes;
+  bool on_demand = true;
   mutable std::mutex m;
   std::map<std::vector<double>, std::shared_ptr<const detail::RayTemplate>> held;
+  struct Wanted {
+    RatingParams p;
+    double res, pan, tilt;
+  };
+  std::deque<Wanted> wanted;
+  std::set<std::vector<double>> wanted_keys;
   Stats stats;
 
-  // The template of (p, res, pan, tilt), built where missing; nullptr where there is none.
-  std::shared_ptr<const detail::RayTemplate> get(const RatingParams& p, double res, double pan, double tilt) {
-    std::vector<double> key = {res,
-                               p.rmin,
-                               p.rmax,
-                               p.rho_range,
-                               p.elevation_full,
-                               p.elevation_zero,
-                               p.hfov,
-                               p.vfov,
-                               static_cast<double>(p.rays_x),
-                               static_cast<double>(p.rays_y),
-                               p.z_head,
-                               pan,
-                               tilt};
+  static std::vector<double> key_of(const RatingParams& p, double res, double pan, double tilt) {
+    return {res,
+            p.rmin,
+            p.rmax,
+            p.rho_range,
+            p.elevation_full,
+            p.elevation_zero,
+            p.hfov,
+            p.vfov,
+            static_cast<double>(p.rays_x),
+            static_cast<double>(p.rays_y),
+            p.z_head,
+            pan,
+            tilt};
+  }
+
+  // The template of (p, res, pan, tilt); where it is missing, built (build: true) or wanted.
+  std::shared_ptr<const detail::RayTemplate> get(const RatingParams& p, double res, double pan, double tilt,
+                                                 bool build) {
+    std::vector<double> key = key_of(p, res, pan, tilt);
     std::lock_guard<std::mutex> lock(m);
     if (const auto it = held.find(key); it != held.end()) return it->second;
+    if (!build) {
+      if (wanted_keys.insert(key).second) wanted.push_back({p, res, pan, tilt});
+      return nullptr;
+    }
+    wanted_keys.erase(key);
     const auto t0 = std::chrono::steady_clock::now();
     auto t = detail::build_template(p, res, pan, tilt);
     stats.build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -541,13 +560,25 @@ struct RayTemplateCache::Impl {
   }
 };
 
-RayTemplateCache::RayTemplateCache(std::size_t max_bytes) : impl_(std::make_unique<Impl>()) {
+RayTemplateCache::RayTemplateCache(std::size_t max_bytes, bool build_on_demand)
+    : impl_(std::make_unique<Impl>()) {
   impl_->max_bytes = max_bytes;
+  impl_->on_demand = build_on_demand;
+}
+bool RayTemplateCache::prepare_wanted() {
+  Impl::Wanted w;
+  {
+    std::lock_guard<std::mutex> lock(impl_->m);
+    if (impl_->wanted.empty()) return false;
+    w = impl_->wanted.front();
+    impl_->wanted.pop_front();
+  }
+  return prepare(w.p, w.res, w.pan, w.tilt);
 }
 RayTemplateCache::~RayTemplateCache() = default;
 bool RayTemplateCache::prepare(const RatingParams& params, double resolution, double pan, double tilt) {
   const std::uint64_t before = stats().built;
-  impl_->get(params, resolution, pan, tilt);
+  impl_->get(params, resolution, pan, tilt, true);
   return stats().built > before;
 }
 
@@ -606,7 +637,7 @@ Terms Rater::rate(const core::SensorConfiguration& c) const {
     if (!to_key(res_factor, f.origin(a), ko[a])) return t;  // every ray out of the tree
   if (use_templates_ && sensor_fraction(ko[0], res, f.sensor.x()) == 0.0 &&
       sensor_fraction(ko[1], res, f.sensor.y()) == 0.0) {  // at a column centre
-    const auto tmpl = templates_->impl_->get(p, res, c.pan, c.tilt);
+    const auto tmpl = templates_->impl_->get(p, res, c.pan, c.tilt, templates_->impl_->on_demand);
     detail::TemplateCounts tc;
     const bool done = tmpl && rate_with_template(*tmpl, f, ko, p, res, optical_, kernel_, view_, probability_,
                                                  *template_scratch_, tc, t);

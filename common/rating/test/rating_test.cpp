@@ -575,6 +575,33 @@ TEST(Rating, TemplatesEqualTheBaselineAtColumnCentres) {
   EXPECT_GT(far.rays_different, 0u);  // the path for rays off their template ran
 }
 
+// A cache that does not build on demand: the first rating of an orientation is the DDA's and
+// wants its template; prepare_wanted builds it, and the next rating uses it, with the same terms.
+TEST(Rating, TemplatesWantedAreBuiltLater) {
+  auto map = map_at(0.05);
+  std::vector<Voxel> v;
+  for (int x = 0; x < 80; ++x)  // a floor 4 x 2 m
+    for (int y = 0; y < 40; ++y) v.push_back({x, y, 0, VoxelState::kOccupied});
+  set_voxels(map, v);
+  const auto view = world::DenseView::of_known(map);
+  const std::vector<float> prob(view.cells().size(), 1e-3f);
+  RatingParams p;
+  p.z_head = 1.0;
+  auto templates = std::make_shared<rating::RayTemplateCache>(std::size_t{64} << 20, false);
+  rating::Rater r(view, prob, p, templates);
+  const core::SensorConfiguration c{(10 + 0.5) * 0.05, (19 + 0.5) * 0.05, 0.0, -kPi / 2 + 3.5 * kPi / 10};
+  const Terms first = r.rate(c);
+  EXPECT_EQ(r.counts().dda, 1u);
+  EXPECT_EQ(templates->stats().built, 0u);
+  EXPECT_TRUE(templates->prepare_wanted());
+  EXPECT_FALSE(templates->prepare_wanted());  // wanted once
+  const Terms second = r.rate(c);
+  EXPECT_EQ(r.counts().templated, 1u);
+  expect_same(second, first, "the template's terms against the DDA's");
+  EXPECT_GT(first.n, 0u);
+  EXPECT_GT(first.dp, 0.0);
+}
+
 // A configuration off the column centres is the DDA's.
 TEST(Rating, OffTheColumnCentresTheDda) {
   const auto map = map_at(0.05);

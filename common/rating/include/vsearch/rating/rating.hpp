@@ -103,9 +103,13 @@ struct TemplateScratch;
 // float rounding could reach, and walks those whose keys then differ on their own keys, so that
 // every term stays equal to the DDA's and the baseline's. The cache holds them across Raters (the
 // rating worker makes one per map version) up to max_bytes (then it is emptied); thread-safe.
+// build_on_demand: a rating whose template is missing builds it (about 2 ms); false: that rating
+// takes the DDA and its orientation is wanted, for prepare_wanted to build when there is time (a
+// rating worker's first decision then costs the DDA's 0.4 ms a candidate, not 2 ms for each of
+// some 240 orientations in every worker).
 class RayTemplateCache {
  public:
-  explicit RayTemplateCache(std::size_t max_bytes = std::size_t{512} << 20);
+  explicit RayTemplateCache(std::size_t max_bytes = std::size_t{512} << 20, bool build_on_demand = true);
   ~RayTemplateCache();
   RayTemplateCache(const RayTemplateCache&) = delete;
   RayTemplateCache& operator=(const RayTemplateCache&) = delete;
@@ -120,6 +124,8 @@ class RayTemplateCache {
   // Builds the template of (params as Rater::params() holds them, the view's resolution, pan,
   // tilt) ahead of its ratings; false when it was there already (or there is none for it).
   bool prepare(const RatingParams& params, double resolution, double pan, double tilt);
+  // Builds one wanted template (oldest first); false when none is wanted.
+  bool prepare_wanted();
 
  private:
   friend class Rater;
