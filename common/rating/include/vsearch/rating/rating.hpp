@@ -148,8 +148,8 @@ struct RateCounts {
 // validates params and throws std::invalid_argument on them, on a probability of the wrong
 // size, on rmax / resolution > 253 or on a view of 2^31 voxels or more.
 // Cost (BM_RateCandidate, the lab after a look-around, defaults at 5 cm, 37 x 37 rays, one core):
-// with ray templates (the visibility map's candidates) about 0.17 ms a configuration, with the DDA
-// (AVX2, configurations anywhere) about 0.4 ms; rate_with_octomap takes 6.8 ms.
+// with ray templates (the visibility map's candidates) about 0.09 ms a configuration, with the DDA
+// (AVX2, configurations anywhere) about 0.4 ms; rate_with_octomap takes 7 ms.
 //
 // Ray traversal: the keys OcTree::computeRayKeys(origin, end) yields, with origin the sensor and
 // end the point at rmax along the ray, both in float as OctoMap takes them: the sensor's voxel
