@@ -155,7 +155,7 @@ double rounding_bound(double m, double rmax) {
 
 std::size_t RayTemplate::bytes() const {
   return box.size() *
-             (sizeof(std::uint32_t) * 2 + sizeof(std::uint8_t) + sizeof(std::uint16_t) + 2 * sizeof(double)) +
+             (sizeof(std::uint32_t) * 2 + sizeof(std::uint8_t) + sizeof(std::uint16_t) + sizeof(double)) +
          eta.size() * sizeof(double) + runs.size() * sizeof(Run) + seq.size() * sizeof(std::uint32_t) +
          rays.size() * (sizeof(Ray) + sizeof(std::uint32_t)) + sizeof(*this);
 }
@@ -250,7 +250,6 @@ std::shared_ptr<const RayTemplate> build_template(const RatingParams& p, double 
   const double rmin2 = p.rmin * p.rmin, rmax2 = p.rmax * p.rmax, rho2 = rho_square(p);
   const Elevation el(p);
   t->flags_init.resize(n);
-  t->rho.resize(n);
   t->rho_in.resize(n);
   if (el.on) t->eta.resize(n);
   t->crossers.assign(n, 0);
@@ -266,8 +265,7 @@ std::shared_ptr<const RayTemplate> build_template(const RatingParams& p, double 
     const bool in = d2 >= rmin2 && d2 <= rmax2;
     t->flags_init[u] = in ? 0 : 3;
     t->n_in += in;
-    t->rho[u] = rho_term(rho2, d2, ox * f.los.x() + oy * f.los.y() + oz * f.los.z());
-    t->rho_in[u] = in ? t->rho[u] : 0.0;
+    t->rho_in[u] = in ? rho_term(rho2, d2, ox * f.los.x() + oy * f.los.y() + oz * f.los.z()) : 0.0;
     if (el.on) t->eta[u] = el.eta(ox * ox + oy * oy, oz * oz);
     if (u > 0 && b == t->box[u - 1] + 1 && (b & mask) != 0 && t->runs.back().len < 0xffff) {
       ++t->runs.back().len;
