@@ -155,7 +155,7 @@ double rounding_bound(double m, double rmax) {
 
 std::size_t RayTemplate::bytes() const {
   return box.size() *
-             (sizeof(std::uint32_t) * 2 + sizeof(std::uint8_t) + sizeof(std::uint16_t) + sizeof(double)) +
+             (sizeof(std::uint32_t) + sizeof(std::uint8_t) + sizeof(std::uint16_t) + sizeof(double)) +
          eta.size() * sizeof(double) + runs.size() * sizeof(Run) + seq.size() * sizeof(std::uint32_t) +
          rays.size() * (sizeof(Ray) + sizeof(std::uint32_t)) + sizeof(*this);
 }
@@ -249,11 +249,10 @@ std::shared_ptr<const RayTemplate> build_template(const RatingParams& p, double 
   const std::uint32_t mask = static_cast<std::uint32_t>(side - 1);
   const double rmin2 = p.rmin * p.rmin, rmax2 = p.rmax * p.rmax, rho2 = rho_square(p);
   const Elevation el(p);
-  t->flags_init.resize(n);
+  t->out_of_range.resize(n);
   t->rho_in.resize(n);
   if (el.on) t->eta.resize(n);
   t->crossers.assign(n, 0);
-  t->run_of.resize(n);
   for (std::size_t u = 0; u < n; ++u) {
     const std::uint32_t b = t->box[u];
     const int bx = static_cast<int>(b & mask), by = static_cast<int>((b >> bits) & mask),
@@ -263,7 +262,7 @@ std::shared_ptr<const RayTemplate> build_template(const RatingParams& p, double 
                  oz = centre_offset(bz - radius, res, t->fraction_z);
     const double d2 = ox * ox + oy * oy + oz * oz;
     const bool in = d2 >= rmin2 && d2 <= rmax2;
-    t->flags_init[u] = in ? 0 : 3;
+    t->out_of_range[u] = in ? 0 : 1;
     t->n_in += in;
     t->rho_in[u] = in ? rho_term(rho2, d2, ox * f.los.x() + oy * f.los.y() + oz * f.los.z()) : 0.0;
     if (el.on) t->eta[u] = el.eta(ox * ox + oy * oy, oz * oz);
@@ -273,7 +272,6 @@ std::shared_ptr<const RayTemplate> build_template(const RatingParams& p, double 
       t->runs.push_back({static_cast<std::uint32_t>(u), 1, static_cast<std::int16_t>(bx),
                          static_cast<std::int16_t>(by), static_cast<std::int16_t>(bz)});
     }
-    t->run_of[u] = static_cast<std::uint32_t>(t->runs.size() - 1);
   }
   for (std::uint32_t v : t->seq)
     if (t->crossers[v] < 0xffff) ++t->crossers[v];
@@ -531,16 +529,16 @@ bool rate_with_template(const RayTemplate& t, const Frame& f, const int ko[3], c
       const std::uint32_t v = s.delta[i].first;
       int sum = 0;
       for (; i < s.delta.size() && s.delta[i].first == v; ++i) sum += s.delta[i].second;
-      if (static_cast<int>(t.crossers[v]) + sum <= 0 && t.flags_init[v] == 0) --nn;
+      if (static_cast<int>(t.crossers[v]) + sum <= 0 && !t.out_of_range[v]) --nn;
     }
   }
 
   // 5. Imax and Imin over the voxels in range; DP over those in the view, run by run (p from the
   // view's rows).
   std::uint32_t i_min = 0, i_max = 0;
-  const std::uint8_t* in_range = t.flags_init.data();  // 0: in range
+  const std::uint8_t* out_of_range = t.out_of_range.data();
   for (std::uint32_t v = 0; v < n; ++v) {
-    const unsigned in = in_range[v] == 0;
+    const unsigned in = out_of_range[v] == 0;
     i_min += in & imin[v];
     i_max += in & psi[v] & static_cast<unsigned>(state[v] == kUnknown);
   }

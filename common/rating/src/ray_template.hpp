@@ -35,11 +35,10 @@ struct RayTemplate {
 
   // Voxels, sorted by box index.
   std::vector<std::uint32_t> box;
-  std::vector<std::uint8_t> flags_init;  // 0: centre in [rmin, rmax]; 3: out (never counted)
+  std::vector<std::uint8_t> out_of_range;  // 1: its centre is not in [rmin, rmax] (it counts in nothing)
   std::vector<std::uint16_t> crossers;   // rays that cross it
   std::vector<double> rho_in;            // rho in range, 0 out of it
   std::vector<double> eta;               // empty when the elevation factor is off
-  std::vector<std::uint32_t> run_of;     // its run
   std::uint32_t n_in = 0;                // voxels in range: N
   struct Run {                           // voxels u0 .. u0 + len - 1: consecutive along x
     std::uint32_t u0;
