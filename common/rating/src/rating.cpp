@@ -733,11 +733,7 @@ Terms Rater::rate(const core::SensorConfiguration& c) const {
 
   RaySetup setups[16];
   const RaySetup* batch_rays[16];
-  RaySetup idle{};
-  idle.t[0] = idle.t[1] = idle.t[2] = 1.0;
-  idle.dt[0] = idle.dt[1] = idle.dt[2] = 1.0;
-  idle.len = -1.0;
-  idle.valid = false;
+  const RaySetup idle = idle_ray();
 
   for (std::size_t r0 = 0; r0 < rays; r0 += batch) {
     // computeRayKeys' initialisation, on the same types.

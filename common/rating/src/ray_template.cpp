@@ -377,11 +377,7 @@ bool rate_with_template(const RayTemplate& t, const Frame& f, const int ko[3], c
   s.walk.resize(group_size * static_cast<std::size_t>(groups));
   RaySetup setups[16];
   const RaySetup* batch_rays[16];
-  RaySetup idle{};
-  idle.t[0] = idle.t[1] = idle.t[2] = 1.0;
-  idle.dt[0] = idle.dt[1] = idle.dt[2] = 1.0;
-  idle.len = -1.0;
-  idle.valid = false;
+  const RaySetup idle = idle_ray();
   for (std::size_t c0 = 0; c0 < checked; c0 += static_cast<std::size_t>(batch)) {
     for (int b = 0; b < batch; ++b) {
       batch_rays[b] = &idle;

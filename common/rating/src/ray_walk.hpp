@@ -154,6 +154,16 @@ struct RaySetup {
   enum { kInside, kPartly, kOutside } view;  // its keys' box against the view
 };
 
+// A batch's idle lane: it yields no key.
+inline RaySetup idle_ray() {
+  RaySetup r{};
+  r.t[0] = r.t[1] = r.t[2] = 1.0;
+  r.dt[0] = r.dt[1] = r.dt[2] = 1.0;
+  r.len = -1.0;
+  r.valid = false;
+  return r;
+}
+
 // Where a walk index moves along each axis (view index: high 32 bits, box index: low 32 bits) and
 // the view's keys, for setup_ray.
 struct WalkLayout {
