@@ -171,7 +171,7 @@ void RatingWorkerNode::run() {
     }
     serve_pending();
     replica_->tick();
-    prepare_view();
+    prepare_templates();
     status_.tick("running");
   }
   status_.publish("stopping");
@@ -252,20 +252,16 @@ void RatingWorkerNode::make_rater(const rating::RatingParams& params) {
   rated_ = {};
 }
 
-// While no work waits: the view (and p) of the replica's newest version, as the last job wanted
-// them, so that the next decision's jobs find it made (the visibility map and the planner take
-// longer to send them than the view takes to make).
-// Then the ray templates the jobs wanted (they were rated with the DDA meanwhile) and those of
-// the warm bins' centres, so that a decision's new orientations seldom go without theirs.
-void RatingWorkerNode::prepare_view() {
+// While no work waits: the ray templates the jobs wanted (they were rated with the DDA meanwhile)
+// and those of the warm bins' centres, so that a decision's new orientations seldom go without
+// theirs. (Making the newest version's view ahead too was tried: in missions most versions are
+// glances that no decision rates, and the real maps' missions took 10-20 % longer.)
+void RatingWorkerNode::prepare_templates() {
   if (!replica_->fed() || queue_.size() > 0 || !pending_.empty()) return;
-  if (last_job_ && (!view_ || view_version_ != replica_->version())) {
-    refresh_view(last_job_->probability_version, last_job_->plane);
-    counters_.add("views_prepared");
-    return;
-  }
   // A template takes about 2 ms: build them back to back while nothing arrives.
-  while (queue_.size() == 0 && !core::stop_requested() && (templates_->prepare_wanted() || warm_template()))
+  const double plane = last_job_ ? last_job_->plane : config_.z_head;
+  while (queue_.size() == 0 && !core::stop_requested() &&
+         (templates_->prepare_wanted(plane) || warm_template()))
     counters_.add("templates_warmed");
 }
 

@@ -91,7 +91,7 @@ class RatingWorkerNode {
   msg::RatingResult result_for(const msg::RatingJob& j);
   void heartbeat();  // on heartbeat_thread_
   void make_rater(const rating::RatingParams& params);
-  void prepare_view();
+  void prepare_templates();
   bool warm_template();  // one more of the warm bins' templates; false when none was built  // for view_ and
                          // probability_, templates_ kept
   void refresh_view(std::uint64_t probability_version, double plane);
@@ -109,14 +109,14 @@ class RatingWorkerNode {
   std::uint64_t target_version_ = 0;                    // ...and its version
   std::unique_ptr<rating::Rater> rater_;
   // Ray templates outlive the Raters (one per map version): they depend on the parameters only.
-  // Missing ones are wanted, not built, by a job (the DDA rates it): prepare_view builds them.
+  // Missing ones are wanted, not built, by a job (the DDA rates it): prepare_templates builds them.
   std::shared_ptr<rating::RayTemplateCache> templates_ =
       std::make_shared<rating::RayTemplateCache>(std::size_t{512} << 20, false);
   struct LastJob {
     std::uint64_t probability_version;
     double plane;
   };
-  std::optional<LastJob> last_job_;  // what the last job rated with (prepare_view makes the next view alike)
+  std::optional<LastJob> last_job_;  // what the last job rated with (its plane: the warm bins')
   rating::RateCounts rated_;         // rater_->counts() at the last job (for the counters)
   std::size_t warm_next_ = 0;        // the next warm bin (pan-major)
   double warm_plane_ = 0.0;          // the plane and resolution the warm bins are built for

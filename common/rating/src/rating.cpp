@@ -512,8 +512,8 @@ struct RayTemplateCache::Impl {
     RatingParams p;
     double res, pan, tilt;
   };
-  std::deque<Wanted> wanted;
-  std::set<std::vector<double>> wanted_keys;
+  std::deque<Wanted> wanted;                        // wanted twice, oldest first
+  std::map<std::vector<double>, int> wanted_count;  // ratings that went without it
   Stats stats;
 
   static std::vector<double> key_of(const RatingParams& p, double res, double pan, double tilt) {
@@ -539,10 +539,10 @@ struct RayTemplateCache::Impl {
     std::lock_guard<std::mutex> lock(m);
     if (const auto it = held.find(key); it != held.end()) return it->second;
     if (!build) {
-      if (wanted_keys.insert(key).second) wanted.push_back({p, res, pan, tilt});
+      if (++wanted_count[key] == 2) wanted.push_back({p, res, pan, tilt});
       return nullptr;
     }
-    wanted_keys.erase(key);
+    wanted_count.erase(key);
     const auto t0 = std::chrono::steady_clock::now();
     auto t = detail::build_template(p, res, pan, tilt);
     stats.build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -565,10 +565,15 @@ RayTemplateCache::RayTemplateCache(std::size_t max_bytes, bool build_on_demand)
   impl_->max_bytes = max_bytes;
   impl_->on_demand = build_on_demand;
 }
-bool RayTemplateCache::prepare_wanted() {
+bool RayTemplateCache::prepare_wanted(double plane) {
   Impl::Wanted w;
   {
     std::lock_guard<std::mutex> lock(impl_->m);
+    while (!impl_->wanted.empty() && impl_->wanted.front().p.z_head != plane) {  // forgotten: wanted anew
+      const Impl::Wanted& f = impl_->wanted.front();
+      impl_->wanted_count.erase(Impl::key_of(f.p, f.res, f.pan, f.tilt));
+      impl_->wanted.pop_front();
+    }
     if (impl_->wanted.empty()) return false;
     w = impl_->wanted.front();
     impl_->wanted.pop_front();

@@ -575,8 +575,9 @@ TEST(Rating, TemplatesEqualTheBaselineAtColumnCentres) {
   EXPECT_GT(far.rays_different, 0u);  // the path for rays off their template ran
 }
 
-// A cache that does not build on demand: the first rating of an orientation is the DDA's and
-// wants its template; prepare_wanted builds it, and the next rating uses it, with the same terms.
+// A cache that does not build on demand: an orientation's ratings are the DDA's and want its
+// template; wanted twice at the plane asked for, prepare_wanted builds it, and the next rating
+// uses it, with the same terms.
 TEST(Rating, TemplatesWantedAreBuiltLater) {
   auto map = map_at(0.05);
   std::vector<Voxel> v;
@@ -592,9 +593,15 @@ TEST(Rating, TemplatesWantedAreBuiltLater) {
   const core::SensorConfiguration c{(10 + 0.5) * 0.05, (19 + 0.5) * 0.05, 0.0, -kPi / 2 + 3.5 * kPi / 10};
   const Terms first = r.rate(c);
   EXPECT_EQ(r.counts().dda, 1u);
-  EXPECT_EQ(templates->stats().built, 0u);
-  EXPECT_TRUE(templates->prepare_wanted());
-  EXPECT_FALSE(templates->prepare_wanted());  // wanted once
+  EXPECT_FALSE(templates->prepare_wanted(p.z_head));  // wanted once: not yet
+  r.rate(c);
+  EXPECT_FALSE(templates->prepare_wanted(p.z_head + 0.1));  // another plane's: forgotten
+  r.rate(c);
+  r.rate(c);  // wanted again
+  EXPECT_TRUE(templates->prepare_wanted(p.z_head));
+  EXPECT_FALSE(templates->prepare_wanted(p.z_head));
+  EXPECT_EQ(r.counts().dda, 4u);
+  EXPECT_EQ(templates->stats().built, 1u);
   const Terms second = r.rate(c);
   EXPECT_EQ(r.counts().templated, 1u);
   expect_same(second, first, "the template's terms against the DDA's");

@@ -104,7 +104,8 @@ struct TemplateScratch;
 // every term stays equal to the DDA's and the baseline's. The cache holds them across Raters (the
 // rating worker makes one per map version) up to max_bytes (then it is emptied); thread-safe.
 // build_on_demand: a rating whose template is missing builds it (about 2 ms); false: that rating
-// takes the DDA and its orientation is wanted, for prepare_wanted to build when there is time (a
+// takes the DDA and its template is wanted, for prepare_wanted to build when there is time once
+// a second rating wanted it too (a
 // rating worker's first decision then costs the DDA's 0.4 ms a candidate, not 2 ms for each of
 // some 240 orientations in every worker).
 class RayTemplateCache {
@@ -124,8 +125,10 @@ class RayTemplateCache {
   // Builds the template of (params as Rater::params() holds them, the view's resolution, pan,
   // tilt) ahead of its ratings; false when it was there already (or there is none for it).
   bool prepare(const RatingParams& params, double resolution, double pan, double tilt);
-  // Builds one wanted template (oldest first); false when none is wanted.
-  bool prepare_wanted();
+  // Builds one template wanted by two ratings or more at the visual plane `plane` (oldest first;
+  // those wanted at other planes are forgotten: on an uneven floor a plane seldom comes back);
+  // false when none is.
+  bool prepare_wanted(double plane);
 
  private:
   friend class Rater;
