@@ -259,7 +259,7 @@ void RatingWorkerNode::make_rater(const rating::RatingParams& params) {
 void RatingWorkerNode::prepare_templates() {
   if (!replica_->fed() || queue_.size() > 0 || !pending_.empty()) return;
   // A template takes about 2 ms: build them back to back while nothing arrives.
-  const double plane = last_job_ ? last_job_->plane : config_.z_head;
+  const double plane = plane_of_last_job();
   while (queue_.size() == 0 && !core::stop_requested() &&
          (templates_->prepare_wanted(plane) || warm_template()))
     counters_.add("templates_warmed");
@@ -271,7 +271,7 @@ bool RatingWorkerNode::warm_template() {
   if (config_.warm_pan_bins < 0 || config_.warm_tilt_bins < 0) return false;
   const double res = replica_->map().resolution();
   rating::RatingParams params = config_.rating_params();
-  params.z_head = last_job_ ? last_job_->plane : config_.z_head;
+  params.z_head = plane_of_last_job();
   params.rays_x = params.rays_across(res);
   params.rays_y = params.rays_down(res);
   visibility::VisibilityParams vp;  // its bins' centres, as the visibility map computes them
@@ -343,7 +343,7 @@ void RatingWorkerNode::rate(const msg::RatingJob& j) {
   // the robot description: a floor at z = 0).
   const double plane = j.head_height() != 0.0 && std::isfinite(j.head_height()) ? j.head_height() : config_.z_head;
   refresh_view(j.probability_version(), plane);
-  last_job_ = LastJob{j.probability_version(), plane};
+  last_plane_ = plane;
   msg::RatingResult r = result_for(j);
   const auto& w = j.weights();
   std::vector<msg::CandidateRating> out(j.candidates().size());

@@ -112,11 +112,10 @@ class RatingWorkerNode {
   // Missing ones are wanted, not built, by a job (the DDA rates it): prepare_templates builds them.
   std::shared_ptr<rating::RayTemplateCache> templates_ =
       std::make_shared<rating::RayTemplateCache>(std::size_t{512} << 20, false);
-  struct LastJob {
-    std::uint64_t probability_version;
-    double plane;
-  };
-  std::optional<LastJob> last_job_;  // what the last job rated with (its plane: the warm bins')
+  // The visual plane the last job rated at (before any job: config_.z_head): where templates are
+  // built while no work waits.
+  double plane_of_last_job() const { return last_plane_ ? *last_plane_ : config_.z_head; }
+  std::optional<double> last_plane_;
   rating::RateCounts rated_;         // rater_->counts() at the last job (for the counters)
   std::size_t warm_next_ = 0;        // the next warm bin (pan-major)
   double warm_plane_ = 0.0;          // the plane and resolution the warm bins are built for
